@@ -98,7 +98,9 @@ def _allowed(meta: Mapping[str, Any], kind: type) -> str:
         return "true | false"
     lo, hi = meta["lo"], meta["hi"]
     left = "(" if meta["lo_open"] else "["
-    text = f"{left}{_fmt(lo) if lo is not None else '-inf'}, {_fmt(hi) if hi is not None else 'inf'}]"
+    text = (
+        f"{left}{_fmt(lo) if lo is not None else '-inf'}, {_fmt(hi) if hi is not None else 'inf'}]"
+    )
     if meta["optional"]:
         text += " or none"
     return text
@@ -219,11 +221,7 @@ def _check_rules(key: str, value: Any) -> tuple[str, ...]:
 
 
 DEFAULT_RULES = (
-    "NB NB NB NB NB "
-    "NS NS NS NB NB "
-    "NS ZE ZE ZE NS "
-    "ZE PS PS PS ZE "
-    "PS PB PB PB PS"
+    "NB NB NB NB NB NS NS NS NB NB NS ZE ZE ZE NS ZE PS PS PS ZE PS PB PB PB PS"
 ).split()
 
 

@@ -1,0 +1,46 @@
+"""Traditional model-based impedance control, the baseline (paper eq. 1, design section 7).
+
+Realises the target impedance in full with a fixed target and no learning:
+
+    Ẍ_cmd = (F_e − M_d X − C_d Ẋ) / K_d
+    τ = M(q) (q̈_d − Ẍ_cmd) + C(q, q̇) q̇ + G(q) − F
+
+with X = q_d − q and F_e = F_kd − F (printed order: M_d on X, K_d on Ẍ; the textbook order
+swaps M_d and K_d).
+"""
+
+from __future__ import annotations
+
+from numba import njit
+
+from . import A_X, B_XDD, CD
+
+__all__ = ["impedance_torque"]
+
+
+@njit(cache=True)
+def impedance_torque(
+    x1: float,
+    x2: float,
+    xd1: float,
+    xd2: float,
+    fe1: float,
+    fe2: float,
+    qdd_d1: float,
+    qdd_d2: float,
+    m11: float,
+    m12: float,
+    m22: float,
+    cq1: float,
+    cq2: float,
+    g1: float,
+    g2: float,
+    f1: float,
+    f2: float,
+    ctl,
+) -> tuple[float, float]:
+    """τ at one sample; ``cq`` is C(q, q̇) q̇, ``g`` is G(q), ``f`` the measured F."""
+    b = ctl[B_XDD]
+    a1 = qdd_d1 - (fe1 - ctl[A_X] * x1 - ctl[CD] * xd1) / b
+    a2 = qdd_d2 - (fe2 - ctl[A_X] * x2 - ctl[CD] * xd2) / b
+    return m11 * a1 + m12 * a2 + cq1 + g1 - f1, m12 * a1 + m22 * a2 + cq2 + g2 - f2
