@@ -13,7 +13,6 @@ import logging
 import math
 import sys
 from collections.abc import Callable, Sequence
-from pathlib import Path
 from typing import Any
 
 from . import __version__
@@ -71,7 +70,7 @@ def config_from_args(args: argparse.Namespace, *, default_scenario: str | None) 
     if getattr(args, "config", None):
         cfg = load_config(args.config)
     elif getattr(args, "scenario", None) or default_scenario:
-        cfg = Config.from_scenario(args.scenario or default_scenario)
+        cfg = Config.from_scenario(str(args.scenario or default_scenario))
     else:
         cfg = Config()
     return cfg.with_overrides(parse_sets(args.set))
@@ -229,7 +228,7 @@ def _cmd_fuzzy(args: argparse.Namespace) -> int:
     return 0
 
 
-# -- main --------------------------------------------------------------------------------------------
+# -- main ----------------------------------------------------------------------------------------
 def build_parser() -> argparse.ArgumentParser:
     """The parser of every command."""
     parser = argparse.ArgumentParser(

@@ -178,7 +178,7 @@ def _check_range(key: str, value: float, meta: Mapping[str, Any], allowed: str) 
 def _check_tuple(key: str, value: Any, f: dataclasses.Field[Any]) -> tuple[Any, ...]:
     if f.name == "rules":
         return _check_rules(key, value)
-    n = len(f.default)
+    n = len(f.default)  # type: ignore[arg-type]
     if isinstance(value, str) or not isinstance(value, Sequence) or len(value) != n:
         raise ConfigError(f"{key}: {value!r} must be a list of {n} numbers")
     out = []
@@ -346,7 +346,7 @@ class SessionParams(_Group):
                              lo=0.0, hi=1e6, lo_open=True)  # fmt: skip
 
 
-_GROUPS: dict[str, type[_Group]] = {
+_GROUPS: dict[str, Any] = {
     "robot": RobotParams,
     "limb": LimbParams,
     "exercise": ExerciseParams,
@@ -519,7 +519,9 @@ def load_config(path: str | Path) -> Config:
         else:
             data = tomllib.loads(text)
     except (json.JSONDecodeError, tomllib.TOMLDecodeError) as exc:
-        raise ConfigError(f"--config: {str(p)!r} is not valid {p.suffix[1:] or 'TOML'}: {exc}")
+        raise ConfigError(
+            f"--config: {str(p)!r} is not valid {p.suffix[1:] or 'TOML'}: {exc}"
+        ) from None
     if not isinstance(data, dict):
         raise ConfigError(f"--config: {str(p)!r} does not hold a table of sections")
     if isinstance(data.get("config"), dict):  # a session file

@@ -53,7 +53,7 @@ def write_traces_csv(run: ControllerRun, path: str | Path) -> Path:
 
 
 def write_csv_dir(result: SessionResult, directory: str | Path) -> list[Path]:
-    """``metrics_<controller>.csv`` and ``traces_<controller>.csv`` for every run, in ``directory``."""
+    """Write ``metrics_<controller>.csv`` and ``traces_<controller>.csv`` into ``directory``."""
     d = Path(directory)
     d.mkdir(parents=True, exist_ok=True)
     written = []

@@ -26,14 +26,14 @@ from .controllers import ILIC, KP
 from .controllers.ilic import ilic_torque, impedance_error
 from .controllers.impedance import impedance_torque
 from .dynamics import GRAV, I1, I2, L1, LC1, LC2, M1, M2, coriolis, gravity, mass
-from .limb import B as LB_B
 from .limb import EFFORT as LB_EFFORT
-from .limb import K as LB_K
 from .limb import QC1 as LB_QC1
 from .limb import QC2 as LB_QC2
 from .limb import ROM as LB_ROM
 from .limb import SPASM_GAIN as LB_SPASM_GAIN
 from .limb import SPASM_ON as LB_SPASM_ON
+from .limb import B as LB_B
+from .limb import K as LB_K
 from .reference import CONSTANT, desired_trajectory, target_trajectory
 
 __all__ = [

@@ -17,8 +17,8 @@ from numba import njit
 
 __all__ = [
     "CONSTANT",
-    "SINUSOIDAL",
     "PERIOD",
+    "SINUSOIDAL",
     "desired",
     "desired_trajectory",
     "target",

@@ -290,7 +290,7 @@ def samples_per_iteration(cfg: Config) -> int:
 
 
 def run_session(cfg: Config, controllers: Iterable[str] = CONTROLLERS) -> SessionResult:
-    """Run ``cfg.session.iterations`` iterations of each controller named (same seed, same draws)."""
+    """Run ``cfg.session.iterations`` iterations of each controller, all on the same draws."""
     start = time.perf_counter()
     samples = samples_per_iteration(cfg)
     t = np.arange(samples) * cfg.session.dt

@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 
-from ..config import ControllerParams
+from rehab_dashboard.config import ControllerParams
 
 __all__ = ["CONTROLLERS", "ILIC", "IMPEDANCE", "controller_array", "controller_code"]
 

@@ -21,7 +21,7 @@ from numba import njit
 
 from . import A_X, CD, DELTA, FF_MAX, KP, LAM, RHO, RHO_FF, SAT, SIGMA_MAX, USE_FF
 
-__all__ = ["impedance_error", "ilic_torque", "switching"]
+__all__ = ["ilic_torque", "impedance_error", "switching"]
 
 
 @njit(cache=True)
