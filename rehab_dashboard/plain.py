@@ -98,7 +98,7 @@ def plain_session(cfg: Config, controller: str) -> list[dict[str, np.ndarray]]:
                 [math.sin(t), math.cos(t)]
             )
 
-            def deriv(tt: float, xx: np.ndarray, u: np.ndarray = u) -> np.ndarray:
+            def deriv(tt: float, xx: np.ndarray, u: np.ndarray = u, k: int = k) -> np.ndarray:
                 qq, vv = xx[[0, 2]], xx[[1, 3]]
                 ff_ = _limb(cfg, k, tt, qq, vv)
                 rhs = u + ff_ - coriolis_matrix(qq, vv, rp) @ vv - gravity_vector(qq, rp)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -107,7 +108,7 @@ def test_rk4_agrees_with_substeps_and_euler_is_close(variable):
 def test_printed_law_fails_as_documented(variable, variable_result):
     printed = run_session(variable.with_overrides({"controller.law": "printed"})).ilic
     sigma = [it.trace.sigma.max() for it in printed.iterations]
-    assert all(b > a for a, b in zip(sigma, sigma[1:], strict=False)), sigma
+    assert all(b > a for a, b in itertools.pairwise(sigma)), sigma
     assert sigma[-1] > 1e3
     assert printed.metric("chatter")[-1] > 10 * variable_result.ilic.metric("chatter")[-1]
     assert printed.metric("force_rms")[-1] > 5 * variable_result.ilic.metric("force_rms")[-1]
@@ -191,7 +192,7 @@ def test_encoder_noise_runs_and_degrades_tracking(variable):
 
 
 def test_spring_stiffness_changes_the_band():
-    """The error band mostly reflects the limb (design section 11): a stiffer limb, a tighter band."""
+    """The band mostly reflects the limb (design section 11): a stiffer limb, a tighter band."""
     base = Config.from_scenario("paper-variable-force").with_overrides(
         {"limb.effort": 0.0, "session.iterations": 8}
     )
