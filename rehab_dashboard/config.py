@@ -519,9 +519,8 @@ def load_config(path: str | Path) -> Config:
         else:
             data = tomllib.loads(text)
     except (json.JSONDecodeError, tomllib.TOMLDecodeError) as exc:
-        raise ConfigError(
-            f"--config: {str(p)!r} is not valid {p.suffix[1:] or 'TOML'}: {exc}"
-        ) from None
+        kind = p.suffix[1:].upper() or "TOML"
+        raise ConfigError(f"--config: {str(p)!r} is not valid {kind}: {exc}") from None
     if not isinstance(data, dict):
         raise ConfigError(f"--config: {str(p)!r} does not hold a table of sections")
     if isinstance(data.get("config"), dict):  # a session file

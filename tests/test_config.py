@@ -1,0 +1,182 @@
+"""Configuration: every key of design section 12 with unit and range, files, scenarios, refusals."""
+
+from __future__ import annotations
+
+import json
+import math
+import tomllib
+from importlib import resources
+
+import pytest
+
+from rehab_dashboard.config import (
+    DEFAULT_RULES,
+    SCENARIOS,
+    Config,
+    ConfigError,
+    load_config,
+    param_table,
+)
+
+DESIGN_KEYS = """
+robot.m1 robot.m2 robot.l1 robot.l2 robot.lc1 robot.lc2 robot.I1 robot.I2 robot.g
+limb.stiffness limb.damping limb.rom limb.effort limb.recovery limb.recovery_end
+limb.spasm_iteration limb.spasm_start limb.spasm_duration limb.spasm_gain
+exercise.target exercise.amplitude exercise.initial_state
+controller.law controller.kp controller.rho controller.md controller.cd controller.kd
+controller.delta controller.sigma_max controller.lam controller.rho_ff controller.stop_tol
+fuzzy.enabled fuzzy.rules fuzzy.force_normalised sensing.filter_tau sensing.encoder_noise
+disturbance.amplitude session.iterations session.seed session.dt session.integrator
+""".split()
+
+
+def test_every_design_key_exists_with_unit_and_range():
+    rows = {r.key: r for r in param_table(Config())}
+    missing = [k for k in DESIGN_KEYS if k not in rows]
+    assert not missing
+    for r in rows.values():
+        assert r.allowed and r.doc, r.key
+
+
+def test_defaults_are_the_design_values():
+    c = Config()
+    assert (c.robot.m1, c.robot.l1, c.robot.lc1, c.robot.I1, c.robot.g) == (1, 0.5, 0.2, 0.05, 9.81)
+    assert (c.limb.stiffness, c.limb.damping) == (30, 0.5)
+    assert (c.controller.law, c.controller.delta, c.controller.sigma_max) == ("recommended", 10, 50)
+    assert (c.controller.lam, c.controller.rho_ff, c.controller.ff_max) == (40, 2, 100)
+    assert (c.controller.md, c.controller.cd, c.controller.kd) == (1, 1, 0.5)
+    assert c.sensing.filter_tau == 0.02 and c.session.dt == 0.001
+    assert list(c.fuzzy.rules) == DEFAULT_RULES
+
+
+@pytest.mark.parametrize("name", SCENARIOS)
+def test_scenarios_load_by_name(name):
+    cfg = Config.from_scenario(name)
+    assert cfg.scenario == name
+
+
+def test_scenarios_match_the_design_table():
+    c = Config.from_scenario("paper-constant-force")
+    assert (c.exercise.target, c.exercise.amplitude, c.controller.kp, c.controller.rho) == (
+        "constant", 2.0, 12.0, 15.0)  # fmt: skip
+    assert c.exercise.initial_state == (0.0, 0.0, 1.0, 0.0) and not c.fuzzy.enabled
+    v = Config.from_scenario("paper-variable-force")
+    assert (v.exercise.target, v.controller.kp, v.controller.rho) == ("sinusoidal", 10.0, 10.0)
+    assert v.exercise.initial_state == pytest.approx((0.0, 2 * math.pi, 1.0, 0.0))
+    r = Config.from_scenario("recovering-patient")
+    assert (r.limb.recovery, r.limb.recovery_end, r.limb.spasm_iteration) == (0.3, 0.9, 8)
+    assert (r.session.iterations, r.session.seed, r.fuzzy.enabled) == (12, 1, True)
+
+
+def test_scenario_and_rule_files_are_installed_data():
+    root = resources.files("rehab_dashboard").joinpath("assets")
+    for name in SCENARIOS:
+        assert root.joinpath(f"scenarios/{name}.toml").is_file()
+    rules = tomllib.loads(root.joinpath("default-rules.toml").read_text(encoding="utf-8"))
+    assert [c for row in rules["fuzzy"]["rules"] for c in row] == DEFAULT_RULES
+
+
+def test_a_copied_scenario_file_loads_with_edits(tmp_path):
+    src = resources.files("rehab_dashboard").joinpath("assets/scenarios/paper-variable-force.toml")
+    text = src.read_text(encoding="utf-8").replace("kp = 10.0", "kp = 14.0")
+    path = tmp_path / "mine.toml"
+    path.write_text(text, encoding="utf-8")
+    assert load_config(path).controller.kp == 14.0
+
+
+def test_json_file_round_trip(tmp_path):
+    cfg = Config.from_scenario("recovering-patient").with_overrides({"controller.kp": 11})
+    path = tmp_path / "c.json"
+    path.write_text(json.dumps(cfg.to_mapping()), encoding="utf-8")
+    back = load_config(path)
+    assert back.diff(cfg) == {}
+    assert back == cfg
+
+
+def test_overrides_from_strings():
+    cfg = Config().with_overrides(
+        {
+            "controller.kp": "12",
+            "fuzzy.enabled": "true",
+            "session.iterations": "5",
+            "limb.recovery": "0.5",
+            "exercise.initial_state": "[0, 0, 1, 0]",
+            "fuzzy.rules": " ".join(["ZE"] * 25),
+        }
+    )
+    assert cfg.controller.kp == 12.0 and cfg.fuzzy.enabled and cfg.session.iterations == 5
+    assert cfg.limb.recovery == 0.5 and cfg.exercise.initial_state == (0, 0, 1, 0)
+    assert cfg.fuzzy.rules == ("ZE",) * 25
+    assert cfg.with_overrides({"limb.recovery": "none"}).limb.recovery is None
+
+
+def test_rules_accept_a_nested_table_and_lower_case():
+    nested = [DEFAULT_RULES[i : i + 5] for i in range(0, 25, 5)]
+    nested[0][0] = "nb"
+    cfg = Config().with_overrides({"fuzzy.rules": nested})
+    assert list(cfg.fuzzy.rules) == DEFAULT_RULES
+
+
+@pytest.mark.parametrize(
+    ("key", "value", "words"),
+    [
+        ("controller.kp", -1, ["controller.kp", "-1", "[0, 10000]"]),
+        ("controller.kp", "nan", ["controller.kp", "nan"]),
+        ("controller.kp", math.inf, ["controller.kp", "inf"]),
+        ("controller.kp", "abc", ["controller.kp", "abc", "not a number"]),
+        ("session.iterations", "2.5", ["session.iterations", "integer"]),
+        ("session.iterations", 0, ["session.iterations", "[1, 1000]"]),
+        ("controller.law", "magic", ["controller.law", "magic", "recommended"]),
+        ("fuzzy.enabled", "maybe", ["fuzzy.enabled", "maybe", "true | false"]),
+        ("fuzzy.enabled", 1, ["fuzzy.enabled", "boolean"]),
+        ("exercise.amplitude", 0, ["exercise.amplitude", "(0, 50]"]),
+        ("exercise.initial_state", [0, 1], ["exercise.initial_state", "4 numbers"]),
+        ("fuzzy.rules", ["ZE"] * 24, ["fuzzy.rules", "25", "24"]),
+        ("fuzzy.rules", ["ZE"] * 24 + ["XX"], ["fuzzy.rules", "XX", "NB NS ZE PS PB"]),
+        ("fuzzy.rules", [["ZE"] * 5] * 4, ["fuzzy.rules", "5×5"]),
+        ("no.such_key", 1, ["no.such_key", "unknown"]),
+        ("controller.nope", 1, ["controller.nope", "unknown"]),
+    ],
+)
+def test_bad_values_are_refused_naming_key_value_and_range(key, value, words):
+    with pytest.raises(ConfigError) as exc:
+        Config().with_overrides({key: value})
+    for w in words:
+        assert w in str(exc.value), (w, str(exc.value))
+
+
+def test_a_refused_override_leaves_the_config_unchanged():
+    cfg = Config.from_scenario("paper-variable-force")
+    before = cfg.to_flat()
+    with pytest.raises(ConfigError):
+        cfg.with_overrides({"controller.kp": 12, "controller.rho": -5})
+    assert cfg.to_flat() == before
+
+
+@pytest.mark.parametrize(
+    ("text", "suffix", "words"),
+    [
+        ("[controller\nkp = 1", ".toml", ["not valid TOML"]),
+        ("{not json", ".json", ["not valid JSON"]),
+        ("[1, 2]", ".json", ["table of sections"]),
+        ("[bogus]\nx = 1\n", ".toml", ["bogus", "unknown section"]),
+        ("[controller]\nkp = 'high'\n", ".toml", ["controller.kp", "'high'"]),
+    ],
+)
+def test_bad_files_are_refused(tmp_path, text, suffix, words):
+    path = tmp_path / f"bad{suffix}"
+    path.write_text(text, encoding="utf-8")
+    with pytest.raises(ConfigError) as exc:
+        load_config(path)
+    for w in words:
+        assert w in str(exc.value)
+
+
+def test_a_missing_file_is_refused(tmp_path):
+    with pytest.raises(ConfigError, match="cannot read"):
+        load_config(tmp_path / "nope.toml")
+
+
+def test_unknown_scenario_lists_the_known_ones():
+    with pytest.raises(ConfigError, match="paper-variable-force"):
+        Config.from_scenario("nope")
