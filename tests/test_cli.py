@@ -77,7 +77,7 @@ def test_config_file(capsys, tmp_path):
 
 def test_csv_writes_metrics_and_traces_with_units(capsys, tmp_path):
     code, out, _ = run(capsys, "simulate", "--set", "session.iterations=2", "--csv", str(tmp_path))
-    assert code == 0
+    assert code == 0 and "CSV written" in out
     with (tmp_path / "metrics_ilic.csv").open(encoding="utf-8") as fh:
         rows = list(csv.reader(fh))
     assert rows[0][:3] == ["k [1]", "force_rms [N·m]", "force_max [N·m]"] and len(rows) == 3
