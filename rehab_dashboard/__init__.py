@@ -1,5 +1,91 @@
-"""rehab-dashboard: iterative learning impedance control of an upper-limb rehabilitation robot."""
+"""rehab-dashboard: iterative learning impedance control of an upper-limb rehabilitation robot.
+
+A notebook session::
+
+    import rehab_dashboard as rd
+
+    cfg = rd.make_config("paper-variable-force", controller__kp=12)
+    result = rd.run_session(cfg)            # ILIC and traditional impedance, same seed
+    result.ilic.metric("force_rms")         # per iteration
+    result.ilic.iterations[-1].trace.F      # (1000, 2) interaction torque [N·m]
+    rd.control_surface(41, cfg.fuzzy.rules) # the fuzzy rules' Δε on a grid
+
+The fuzzy functions load scikit-fuzzy on first use only.
+"""
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+from .config import LAWS, SCENARIOS, Config, ConfigError, load_config, param_table
+from .simulation import (
+    ControllerRun,
+    Iteration,
+    IterationMetrics,
+    SessionResult,
+    Trace,
+    run_session,
+)
+
 __version__ = "0.1.0"
+
+__all__ = [
+    "LAWS",
+    "SCENARIOS",
+    "Config",
+    "ConfigError",
+    "ControllerRun",
+    "Iteration",
+    "IterationMetrics",
+    "SessionResult",
+    "Trace",
+    "__version__",
+    "control_surface",
+    "evaluate_fuzzy",
+    "load_config",
+    "make_config",
+    "param_table",
+    "run_session",
+]
+
+
+def make_config(
+    scenario: str | None = None,
+    *,
+    file: str | Path | None = None,
+    overrides: Mapping[str, Any] | None = None,
+    **keys: Any,
+) -> Config:
+    """A config from a scenario name or a file, then overrides.
+
+    Overrides come as a mapping ``{"controller.kp": 12}`` or as keywords with a double
+    underscore for the dot, ``controller__kp=12``. Bad values raise :class:`ConfigError`.
+    """
+    if scenario is not None and file is not None:
+        raise ConfigError("make_config: give a scenario or a file, not both")
+    if file is not None:
+        cfg = load_config(file)
+    elif scenario is not None:
+        cfg = Config.from_scenario(scenario)
+    else:
+        cfg = Config()
+    merged = dict(overrides or {})
+    merged.update({k.replace("__", "."): v for k, v in keys.items()})
+    return cfg.with_overrides(merged)
+
+
+def evaluate_fuzzy(x_t: Any, x_f: Any, rules: Any = None) -> Any:
+    """Δε of the fuzzy rules at normalised (x_T, x_F), scalars or arrays (paper section 2.1)."""
+    from .recovery import DEFAULT_RULES, evaluate
+
+    return evaluate(x_t, x_f, DEFAULT_RULES if rules is None else rules)
+
+
+def control_surface(n: int = 41, rules: Any = None) -> Any:
+    """``(xs, ys, Z)``: Δε of the rules on an n×n grid; see :func:`recovery.control_surface`."""
+    from .recovery import DEFAULT_RULES
+    from .recovery import control_surface as surface
+
+    return surface(n, DEFAULT_RULES if rules is None else rules)

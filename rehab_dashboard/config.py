@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import Any, Self
 
 __all__ = [
+    "DEFAULT_RULES",
     "LAWS",
     "SCENARIOS",
     "Config",

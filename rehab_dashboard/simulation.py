@@ -36,6 +36,7 @@ from .reference import CONSTANT, PERIOD, desired_trajectory, target_code
 
 __all__ = [
     "METRIC_KEYS",
+    "METRIC_UNITS",
     "TRACE_UNITS",
     "ControllerRun",
     "Iteration",
@@ -43,6 +44,7 @@ __all__ = [
     "SessionResult",
     "Trace",
     "run_session",
+    "samples_per_iteration",
 ]
 
 TRACE_UNITS = {
