@@ -144,10 +144,22 @@ def _print_table(result: Any, out: Any) -> None:
     print(f"\ncomputed in {result.elapsed_s * 1000:.0f} ms", file=out)
 
 
+def _show(value: Any) -> str:
+    if value is None:
+        return "none"
+    if isinstance(value, tuple) and value and isinstance(value[0], str):
+        return " ".join(value)
+    if isinstance(value, tuple):
+        return "[" + ", ".join(f"{v:g}" for v in value) + "]"
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    return str(value)
+
+
 def _print_config(cfg: Config, out: Any) -> None:
     rows = param_table(cfg)
     kw = max(len(r.key) for r in rows)
-    vals = [json.dumps(list(r.value) if isinstance(r.value, tuple) else r.value) for r in rows]
+    vals = [_show(r.value) for r in rows]
     vw = min(max(len(v) for v in vals), 40)
     uw = max(len(r.unit) for r in rows)
     aw = max(len(r.allowed) for r in rows)

@@ -97,6 +97,10 @@ def _allowed(meta: Mapping[str, Any], kind: type) -> str:
         return " | ".join(meta["choices"])
     if kind is bool:
         return "true | false"
+    if kind is tuple:
+        if meta.get("doc", "").startswith("25 labels"):
+            return "25 of " + " ".join(_LABELS)
+        return "list of numbers in [-1000, 1000]"
     lo, hi = meta["lo"], meta["hi"]
     left = "(" if meta["lo_open"] else "["
     text = (
