@@ -118,6 +118,26 @@ def test_bad_input_exits_2_with_one_clear_line(capsys, args, words):
         assert w in err, (w, err)
 
 
+@pytest.mark.parametrize(
+    ("body", "words"),
+    [
+        ('[fuzzy]\nrules = [["NB","NB","NB","NB","NB"]]\n', ["fuzzy.rules", "5×5"]),
+        ("[controller]\nkp = nan\n", ["controller.kp", "nan"]),
+        ('[session]\niterations = "many"\n', ["session.iterations", "'many'"]),
+        ("[limb]\nstiffness = -3\n", ["limb.stiffness", "-3", "[0, 10000]"]),
+        ("[nonsense]\nx = 1\n", ["nonsense", "unknown section"]),
+        ("kp = = 3", ["not valid TOML"]),
+    ],
+)
+def test_bad_config_files_exit_2(capsys, tmp_path, body, words):
+    path = tmp_path / "bad.toml"
+    path.write_text(body, encoding="utf-8")
+    code, out, err = run(capsys, "simulate", "--config", str(path))
+    assert code == 2 and out == "" and "Traceback" not in err
+    for w in words:
+        assert w in err, (w, err)
+
+
 def test_argparse_errors_exit_2(capsys):
     with pytest.raises(SystemExit) as exc:
         main(["simulate", "--controller", "pid"])
