@@ -75,6 +75,9 @@ MAX_FILE_BYTES = 200 * 1024 * 1024
 MAX_NAME = 120
 """The longest session name [characters]."""
 
+_UMASK = os.umask(0o022)
+os.umask(_UMASK)
+
 SUMMARY_KEYS = (
     "k",
     "force_rms",
@@ -290,6 +293,7 @@ def save_session(session: SavedSession, path: str | Path) -> Path:
     except OSError as exc:
         raise SessionFileError(f"{p}: cannot write: {exc.strerror}") from None
     try:
+        os.fchmod(fd, 0o666 & ~_UMASK)  # as an ordinary new file, not mkstemp's 0600
         with os.fdopen(fd, "w", encoding="utf-8") as fh:
             fh.write(text)
             fh.flush()

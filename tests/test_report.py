@@ -1,0 +1,176 @@
+"""HTML reports: self-contained, and they render in a headless Chromium with the network off."""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+from playwright.sync_api import Browser, Page, sync_playwright
+from plotly.offline import get_plotlyjs
+
+from rehab_dashboard.compare import compare
+from rehab_dashboard.config import Config
+from rehab_dashboard.importer import import_csv, write_recording_csv
+from rehab_dashboard.io import session_from_result
+from rehab_dashboard.report import (
+    comparison_html,
+    recovery_path,
+    session_figures,
+    session_html,
+    write_html,
+    write_session_report,
+)
+from rehab_dashboard.simulation import SessionResult, run_session
+
+CHROMIUM_ARGS = [
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+]
+
+
+@pytest.fixture(scope="module")
+def variable() -> SessionResult:
+    return run_session(Config.from_scenario("paper-variable-force"))
+
+
+@pytest.fixture(scope="module")
+def recovering() -> SessionResult:
+    return run_session(Config.from_scenario("recovering-patient"))
+
+
+@pytest.fixture(scope="module")
+def browser() -> Iterator[Browser]:
+    with sync_playwright() as p:
+        b = p.chromium.launch(executable_path="/usr/bin/chromium", args=CHROMIUM_ARGS)
+        yield b
+        b.close()
+
+
+def open_offline(browser: Browser, path: Path) -> tuple[Page, list[str], list[str]]:
+    """Open ``path`` from a file:// URL with every other request refused."""
+    context = browser.new_context(viewport={"width": 1200, "height": 900})
+    refused: list[str] = []
+    errors: list[str] = []
+
+    def route(r):  # type: ignore[no-untyped-def]
+        if r.request.url.startswith("file:"):
+            r.continue_()
+        else:
+            refused.append(r.request.url)
+            r.abort()
+
+    context.route("**/*", route)
+    context.set_offline(True)
+    page = context.new_page()
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    page.goto(path.resolve().as_uri())
+    return page, refused, errors
+
+
+def rendered_plots(page: Page, expected: int) -> int:
+    page.wait_for_function(
+        "n => [...document.querySelectorAll('.js-plotly-plot')]"
+        ".filter(e => e.data && e.data.length && e.querySelector('.main-svg')).length >= n",
+        arg=expected,
+        timeout=60_000,
+    )
+    return int(
+        page.evaluate(
+            "() => [...document.querySelectorAll('.js-plotly-plot')]"
+            ".filter(e => e.data && e.data.length).length"
+        )
+    )
+
+
+def _self_contained(text: str) -> None:
+    js = get_plotlyjs()
+    assert text.count(js) == 1  # plotly.js inlined once
+    rest = text.replace(js, "")
+    assert "<script src" not in rest
+    assert not re.search(r"""(src|href)=["']https?://""", rest)
+    assert "cdn.plot.ly" not in rest
+
+
+def test_session_report_sections(variable: SessionResult) -> None:
+    saved = session_from_result(variable, "Monday <patient A>", note="a & b")
+    text = session_html(variable, saved=saved)
+    _self_contained(text)
+    assert "Monday &lt;patient A&gt;" in text
+    assert "a &amp; b" in text
+    for words in (
+        "force tracking, iteration 1",
+        "force tracking, iteration 3",
+        "force tracking, iteration 5",
+        "force tracking, iteration 8",
+        "Paper figure 8",
+        "Traditional impedance control",
+        "position tracking of joint 1",
+        "speed tracking of joint 2",
+        "Control surface",
+        "ΔTTR \\ ΔF̄",
+        "controller.kp",
+        "force_rms",
+    ):
+        assert words in text, words
+
+
+def test_figures_pick_the_paper_iterations(recovering: SessionResult) -> None:
+    titles = [f.layout.title.text for _, f, _ in session_figures(recovering)]
+    ks = [
+        int(t.rsplit(" ", 1)[1])
+        for t in titles
+        if "force tracking, iteration" in t and t.startswith("ILIC")
+    ]
+    assert ks == [1, 3, 5, 8, 12]
+
+
+def test_recovery_path_when_adaptation_is_off(variable: SessionResult) -> None:
+    name, path = recovery_path(variable)
+    assert name == "ilic"
+    assert [p[0] for p in path] == list(range(2, 9))
+    assert all(-1 <= p[1] <= 1 and -1 <= p[2] <= 1 for p in path)
+
+
+@pytest.mark.browser
+def test_session_report_opens_offline_and_renders(
+    tmp_path: Path, browser: Browser, recovering: SessionResult
+) -> None:
+    path = write_session_report(session_from_result(recovering, "Tuesday"), tmp_path / "r.html")
+    page, refused, errors = open_offline(browser, path)
+    expected = len(session_figures(recovering)) + 1  # + the control surface
+    assert rendered_plots(page, expected) == expected
+    assert refused == []
+    assert errors == []
+    n_traces = page.evaluate(
+        "() => [...document.querySelectorAll('.js-plotly-plot')].map(e => e.data.length)"
+    )
+    assert min(n_traces) >= 1
+    assert page.get_by_text("Recovery evaluation").count() == 1
+    page.context.close()
+
+
+@pytest.mark.browser
+def test_comparison_and_recording_reports_render(
+    tmp_path: Path, browser: Browser, variable: SessionResult, recovering: SessionResult
+) -> None:
+    cmp = compare("last week", variable, "today", recovering, iteration=3)
+    path = write_html(comparison_html(cmp), tmp_path / "c.html")
+    page, refused, errors = open_offline(browser, path)
+    assert rendered_plots(page, 4) == 4
+    assert refused == [] and errors == []
+    page.context.close()
+
+    log = write_recording_csv(recovering.ilic, tmp_path / "log.csv")
+    saved, _ = import_csv(log, recovering.config)
+    path = write_session_report(saved, tmp_path / "rec.html")
+    page, refused, errors = open_offline(browser, path)
+    assert rendered_plots(page, 8) >= 8
+    assert refused == [] and errors == []
+    assert page.get_by_text("recorded from").count() == 1
+    page.context.close()
