@@ -1,0 +1,229 @@
+"""The Session folder's player: iteration slider, play/pause, speed and time scrubber.
+
+Playback runs on one thread per client at :data:`FPS` frames per second while playing, and sleeps
+otherwise. Within an iteration the time runs from 0 to the period; with "Run through iterations"
+on, it then moves to the next iteration (after the last, back to the first).
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from collections.abc import Callable
+from typing import Any
+
+import viser
+
+__all__ = ["FPS", "PERIOD", "Player", "Throttle"]
+
+log = logging.getLogger(__name__)
+
+FPS = 25.0
+"""Frames per second of the 3D playback."""
+
+PERIOD = 1.0
+"""Length of one iteration [s]."""
+
+SCRUBBER_HZ = 8.0
+"""How often the time scrubber follows the playback."""
+
+
+class Throttle:
+    """Call ``func(value)`` at most every ``interval`` seconds, always with the latest value
+    (a call that comes too soon is deferred, not lost)."""
+
+    def __init__(self, func: Callable[[Any], None], interval: float) -> None:
+        self._func = func
+        self._interval = interval
+        self._lock = threading.Lock()
+        self._last = 0.0
+        self._timer: threading.Timer | None = None
+        self._value: Any = None
+
+    def __call__(self, value: Any) -> None:
+        with self._lock:
+            self._value = value
+            wait = self._last + self._interval - time.monotonic()
+            if wait > 0:
+                if self._timer is None:
+                    self._timer = threading.Timer(wait, self._fire)
+                    self._timer.daemon = True
+                    self._timer.start()
+                return
+            self._last = time.monotonic()
+        self._func(value)
+
+    def _fire(self) -> None:
+        with self._lock:
+            self._timer = None
+            self._last = time.monotonic()
+            value = self._value
+        try:
+            self._func(value)
+        except Exception:
+            log.exception("throttled update failed")
+
+    def cancel(self) -> None:
+        """Drop a deferred call."""
+        with self._lock:
+            if self._timer is not None:
+                self._timer.cancel()
+                self._timer = None
+
+
+class Player:
+    """The Session folder's playback widgets and the thread that plays."""
+
+    def __init__(
+        self,
+        gui: viser.GuiApi,
+        *,
+        iterations: int,
+        on_iteration: Callable[[int], None],
+        on_time: Callable[[float, bool], None],
+    ) -> None:
+        """``on_iteration(k)`` runs when the iteration changes, ``on_time(t, playing)`` when the
+        time does (every frame while playing)."""
+        self._on_iteration = on_iteration
+        self._on_time = on_time
+        self._lock = threading.Lock()
+        self._wake = threading.Event()
+        self._stop = threading.Event()
+        self._quiet = threading.local()
+        self.iteration: Any = gui.add_slider(
+            "Iteration",
+            min=1,
+            max=max(iterations, 2),
+            step=1,
+            initial_value=1,
+            hint="the iteration (repetition) shown",
+        )
+        self.buttons: Any = gui.add_button_group("Playback", options=("Play", "Pause"))
+        self.speed: Any = gui.add_slider(
+            "Speed [×]",
+            min=0.1,
+            max=2.0,
+            step=0.05,
+            initial_value=0.5,
+            hint="playback speed relative to real time",
+        )
+        self.run_through: Any = gui.add_checkbox(
+            "Run through iterations",
+            initial_value=True,
+            hint="after the end of an iteration, play the next",
+        )
+        self.time: Any = gui.add_slider(
+            "Time [s]",
+            min=0.0,
+            max=PERIOD,
+            step=0.01,
+            initial_value=0.0,
+            hint="time within the iteration",
+        )
+        self._iterations = iterations
+        self._playing = False
+        self._t = 0.0
+        self.iteration.on_update(self._iteration_changed)
+        self.time.on_update(self._time_changed)
+        self.buttons.on_click(self._clicked)
+        self._thread = threading.Thread(target=self._run, name="player", daemon=True)
+        self._thread.start()
+
+    # -- state ----------------------------------------------------------------------------
+    @property
+    def playing(self) -> bool:
+        """Whether playback runs."""
+        return self._playing
+
+    @property
+    def t(self) -> float:
+        """The playback time within the iteration [s]."""
+        return self._t
+
+    @property
+    def k(self) -> int:
+        """The iteration shown (1-based)."""
+        return int(self.iteration.value)
+
+    def play(self) -> None:
+        """Start playing."""
+        self._playing = True
+        self._wake.set()
+
+    def pause(self) -> None:
+        """Stop playing (the pose stays)."""
+        self._playing = False
+        self._on_time(self._t, False)
+
+    def set_iterations(self, n: int) -> None:
+        """Adapt the iteration slider to ``n`` iterations (the current one clamped, silently)."""
+        self._iterations = n
+        self._quiet.on = True
+        try:
+            self.iteration.max = max(n, 2)
+            if self.iteration.value > n:
+                self.iteration.value = n
+        finally:
+            self._quiet.on = False
+
+    def close(self) -> None:
+        """Stop the playback thread."""
+        self._stop.set()
+        self._wake.set()
+        if threading.current_thread() is not self._thread:
+            self._thread.join(2.0)
+
+    # -- callbacks ------------------------------------------------------------------------
+    def _is_quiet(self) -> bool:
+        return getattr(self._quiet, "on", False)
+
+    def _iteration_changed(self, _ev: Any) -> None:
+        if not self._is_quiet():
+            self._on_iteration(int(self.iteration.value))
+
+    def _time_changed(self, _ev: Any) -> None:
+        if self._is_quiet():
+            return
+        self._t = float(self.time.value)
+        self._on_time(self._t, self._playing)
+
+    def _clicked(self, _ev: Any) -> None:
+        if self.buttons.value == "Play":
+            self.play()
+        else:
+            self.pause()
+
+    # -- the playback thread ----------------------------------------------------------------
+    def _run(self) -> None:
+        frame = 1.0 / FPS
+        last_scrub = 0.0
+        while not self._stop.is_set():
+            if not self._playing:
+                self._wake.wait()
+                self._wake.clear()
+                continue
+            start = time.monotonic()
+            try:
+                self._step(frame * float(self.speed.value))
+                if start - last_scrub >= 1.0 / SCRUBBER_HZ:
+                    last_scrub = start
+                    self._quiet.on = True
+                    try:
+                        self.time.value = round(self._t, 2)
+                    finally:
+                        self._quiet.on = False
+            except Exception:
+                log.exception("playback step failed")
+            self._stop.wait(max(frame - (time.monotonic() - start), 0.002))
+
+    def _step(self, dt: float) -> None:
+        t = self._t + dt
+        if t >= PERIOD:
+            t -= PERIOD
+            if self.run_through.value and self._iterations > 1:
+                k = self.k % self._iterations + 1
+                self._t = t
+                self.iteration.value = k  # fires _iteration_changed → the dashboard re-renders
+        self._t = t
+        self._on_time(t, True)

@@ -1,0 +1,192 @@
+"""Fixtures of the dashboard tests: a warmed-up server, protocol-level clients, a headless browser.
+
+A *wire client* (:class:`WireClient`) is a websocket client speaking viser's protocol: it sends the
+first camera message (which makes the server count it as a browser tab, so the dashboard builds
+that tab's GUI and scene) and then drains what the server sends. Tests then drive the real GUI
+handles of that client's session from Python (``handle.value = ...`` fires the callbacks).
+
+The browser fixtures start Debian's Chromium through Playwright's ``executable_path`` (never a
+downloaded browser), in software WebGL.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import threading
+import time
+from collections.abc import Callable, Iterator
+from typing import Any
+
+import msgspec
+import pytest
+import viser
+import websockets
+from viser import _messages
+
+from rehab_dashboard.app import ClientSession, Dashboard, warm_up
+from rehab_dashboard.config import Config
+
+CHROMIUM = "/usr/bin/chromium"
+CHROMIUM_ARGS = [
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+    "--disable-extensions",
+    "--use-angle=swiftshader",
+    "--enable-unsafe-swiftshader",
+]
+VIEWPORT = {"width": 1280, "height": 800}
+START_SCENARIO = "paper-variable-force"
+
+
+def wait_until(predicate: Callable[[], Any], timeout: float = 10.0, step: float = 0.02) -> Any:
+    """Poll ``predicate`` until it returns something truthy; fail the test after ``timeout``."""
+    deadline = time.monotonic() + timeout
+    while True:
+        value = predicate()
+        if value:
+            return value
+        if time.monotonic() > deadline:
+            pytest.fail(f"condition not met within {timeout} s")
+        time.sleep(step)
+
+
+class WireClient:
+    """A viser client at the protocol level, on its own thread and event loop."""
+
+    def __init__(self, port: int) -> None:
+        self._url = f"ws://127.0.0.1:{port}"
+        self._stop = threading.Event()
+        self._open = threading.Event()
+        self.bytes_received = 0
+        self._thread = threading.Thread(target=lambda: asyncio.run(self._main()), daemon=True)
+        self._thread.start()
+        if not self._open.wait(10.0):
+            raise TimeoutError("wire client could not connect")
+
+    async def _main(self) -> None:
+        camera = _messages.ViewerCameraMessage(
+            wxyz=(1.0, 0.0, 0.0, 0.0),
+            position=(0.0, -2.5, 1.5),
+            fov=1.0,
+            near=0.01,
+            far=100.0,
+            image_height=600,
+            image_width=800,
+            look_at=(0.4, 0.0, 1.1),
+            up_direction=(0.0, 0.0, 1.0),
+        )
+        async with websockets.connect(
+            self._url,
+            subprotocols=[f"viser-v{viser.__version__}"],
+            max_size=None,  # type: ignore[list-item]
+        ) as ws:
+            await ws.send(msgspec.msgpack.encode(camera.as_serializable_dict()))
+            self._open.set()
+            while not self._stop.is_set():
+                try:
+                    data = await asyncio.wait_for(ws.recv(), timeout=0.1)
+                except TimeoutError:
+                    continue
+                except websockets.ConnectionClosed:
+                    return
+                self.bytes_received += len(data)
+
+    def close(self) -> None:
+        """Disconnect."""
+        self._stop.set()
+        self._thread.join(5.0)
+
+
+@pytest.fixture(scope="session")
+def start_config() -> Config:
+    """The config every dashboard in the tests starts from."""
+    return Config.from_scenario(START_SCENARIO)
+
+
+@pytest.fixture(scope="session")
+def warmed(start_config: Config) -> Config:
+    """The compiled kernels loaded once for the whole run."""
+    warm_up(start_config)
+    return start_config
+
+
+@pytest.fixture
+def dashboard(warmed: Config) -> Iterator[Dashboard]:
+    """A dashboard server on a free loopback port."""
+    d = Dashboard(warmed, port=0)
+    yield d
+    d.stop()
+
+
+@pytest.fixture
+def connect(dashboard: Dashboard) -> Iterator[Callable[[], tuple[WireClient, ClientSession]]]:
+    """``connect()`` opens a wire client and returns it with its idle session."""
+    clients: list[WireClient] = []
+
+    def _connect() -> tuple[WireClient, ClientSession]:
+        before = set(dashboard.sessions)
+        client = WireClient(dashboard.port)
+        clients.append(client)
+        new = wait_until(lambda: set(dashboard.sessions) - before, timeout=20.0)
+        session = dashboard.sessions[min(new)]
+        assert session.state.wait_idle(20.0)
+        wait_until(lambda: session.gui.shown is not None)
+        return client, session
+
+    yield _connect
+    for c in clients:
+        c.close()
+
+
+# -- the browser ---------------------------------------------------------------------------------
+@pytest.fixture(scope="session")
+def playwright_instance() -> Iterator[Any]:
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as p:
+        yield p
+
+
+@pytest.fixture(scope="session")
+def browser(playwright_instance: Any) -> Iterator[Any]:
+    """Debian's Chromium, headless, software WebGL."""
+    b = playwright_instance.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+    yield b
+    b.close()
+
+
+@pytest.fixture
+def open_page(browser: Any, dashboard: Dashboard) -> Iterator[Callable[[], tuple[Any, Any]]]:
+    """``open_page()`` opens a tab on the dashboard, waits for its GUI and plots, and returns
+    ``(page, session)``."""
+    contexts: list[Any] = []
+
+    def _open() -> tuple[Any, ClientSession]:
+        before = set(dashboard.sessions)
+        context = browser.new_context(viewport=VIEWPORT)
+        contexts.append(context)
+        page = context.new_page()
+        page.goto(dashboard.url)
+        page.get_by_role("button", name="Play", exact=True).wait_for(timeout=60000)
+        new = wait_until(lambda: set(dashboard.sessions) - before, timeout=30.0)
+        session = dashboard.sessions[min(new)]
+        assert session.state.wait_idle(20.0)
+        page.wait_for_function(PLOTS_READY, timeout=60000)
+        alert = page.get_by_role("alert")
+        if alert.count():
+            alert.get_by_role("button").first.click()
+        return page, session
+
+    yield _open
+    for c in contexts:
+        c.close()
+
+
+PLOTS_READY = """() => {
+  const plots = [...document.querySelectorAll('.js-plotly-plot')];
+  return plots.length >= 2 && plots.every(p => p.data && p.data.length > 0);
+}"""

@@ -1,0 +1,159 @@
+"""The session state of each browser tab: debounced recompute, latest edit wins, last good kept."""
+
+from __future__ import annotations
+
+import threading
+import time
+
+import pytest
+
+from rehab_dashboard.config import Config, ConfigError
+from rehab_dashboard.session import Outcome, SessionState
+from rehab_dashboard.simulation import SessionResult, run_session
+
+
+@pytest.fixture
+def state(warmed: Config):
+    s = SessionState(warmed, debounce_s=0.01)
+    assert s.wait_idle(20.0)
+    yield s
+    s.close()
+
+
+def test_first_result_is_computed_at_start(state: SessionState, warmed: Config) -> None:
+    assert state.result is not None
+    assert state.result.config == warmed
+    assert state.outcome is not None and state.outcome.status == "done"
+    assert state.outcome.message.startswith("done in")
+
+
+def test_edit_recomputes_off_the_calling_thread(state: SessionState) -> None:
+    threads: list[str] = []
+    state.on_outcome(lambda o: threads.append(threading.current_thread().name))
+    state.edit({"controller.kp": 12})
+    assert state.wait_idle(10.0)
+    assert state.result is not None and state.result.config.controller.kp == pytest.approx(12)
+    assert threads and threading.current_thread().name not in threads
+
+
+def test_bad_value_is_refused_and_changes_nothing(state: SessionState) -> None:
+    before, generation = state.config, state.generation
+    with pytest.raises(ConfigError, match=r"controller\.kd"):
+        state.edit({"controller.kd": 0.0})
+    assert state.config == before
+    assert state.generation == generation
+    assert not state.busy
+
+
+def test_an_edit_that_changes_nothing_schedules_nothing(state: SessionState) -> None:
+    generation = state.generation
+    state.edit({"controller.kp": state.config.controller.kp})
+    assert state.generation == generation
+
+
+def test_divergence_keeps_the_last_good_result(state: SessionState) -> None:
+    good = state.result
+    state.edit({"controller.kp": 5000})
+    assert state.wait_idle(10.0)
+    o = state.outcome
+    assert o is not None and o.status == "diverged" and not o.ok
+    assert "diverged at iteration" in o.message and "last good" in o.message
+    assert o.result is not None and o.result.diverged
+    assert o.shown is good and state.result is good
+    state.edit({"controller.kp": 11})  # and the session goes on
+    assert state.wait_idle(10.0)
+    assert state.outcome is not None and state.outcome.status == "done"
+
+
+def test_safety_limit_is_reported_but_shown(state: SessionState) -> None:
+    state.edit({"session.torque_limit": 1.0})
+    assert state.wait_idle(10.0)
+    o = state.outcome
+    assert o is not None and o.status == "limit" and o.ok
+    assert "safety limit exceeded" in o.message
+    assert o.shown is o.result
+
+
+def _slow(delay: float, seen: list[Config], fail_kp: float | None = None):
+    def compute(cfg: Config) -> SessionResult:
+        seen.append(cfg)
+        time.sleep(delay)
+        if fail_kp is not None and cfg.controller.kp == fail_kp:
+            raise RuntimeError("boom")
+        return run_session(cfg.with_overrides({"session.iterations": 1}))
+
+    return compute
+
+
+def test_a_failing_computation_keeps_the_last_good_result(warmed: Config) -> None:
+    s = SessionState(warmed, compute=_slow(0.0, [], fail_kp=13.0), debounce_s=0.005)
+    try:
+        assert s.wait_idle(10.0)
+        good = s.result
+        s.edit({"controller.kp": 13})
+        assert s.wait_idle(10.0)
+        assert s.outcome is not None and s.outcome.status == "error"
+        assert "RuntimeError: boom" in s.outcome.message
+        assert s.result is good and s.outcome.shown is good
+        s.edit({"controller.kp": 14})
+        assert s.wait_idle(10.0)
+        assert s.outcome.status == "done"
+    finally:
+        s.close()
+
+
+def test_rapid_edits_are_debounced_and_the_latest_wins(warmed: Config) -> None:
+    seen: list[Config] = []
+    s = SessionState(warmed, compute=_slow(0.03, seen), debounce_s=0.02, max_delay_s=0.15)
+    published: list[Outcome] = []
+    s.on_outcome(published.append)
+    try:
+        assert s.wait_idle(10.0)
+        for i in range(30):
+            s.edit({"controller.kp": 1.0 + i})
+            time.sleep(0.004)
+        assert s.wait_idle(10.0)
+        kps = [c.controller.kp for c in seen[1:]]
+        assert len(kps) < 15, f"not debounced: {len(kps)} computations for 30 edits"
+        assert kps[-1] == pytest.approx(30.0)
+        assert s.result is not None and s.result.config.controller.kp == pytest.approx(30.0)
+        generations = [o.generation for o in published]
+        assert generations == sorted(set(generations)), "a stale result was published"
+        assert published[-1].generation == s.generation and not published[-1].superseded
+    finally:
+        s.close()
+
+
+def test_edits_from_many_threads_end_at_a_consistent_state(warmed: Config) -> None:
+    s = SessionState(warmed, compute=_slow(0.002, []), debounce_s=0.005)
+    try:
+
+        def worker(offset: int) -> None:
+            for i in range(20):
+                s.edit({"controller.rho": float(offset * 100 + i)})
+
+        threads = [threading.Thread(target=worker, args=(n,)) for n in range(4)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+        assert s.wait_idle(10.0)
+        assert s.result is not None and s.result.config.controller.rho == s.config.controller.rho
+    finally:
+        s.close()
+
+
+def test_load_replaces_the_config_and_tells_listeners(state: SessionState) -> None:
+    loaded: list[Config] = []
+    state.on_config(loaded.append)
+    other = Config.from_scenario("paper-constant-force")
+    state.load(other)
+    assert loaded == [other]
+    assert state.wait_idle(10.0)
+    assert state.result is not None and state.result.config == other
+
+
+def test_close_stops_the_worker(warmed: Config) -> None:
+    s = SessionState(warmed)
+    s.close()
+    assert not s._thread.is_alive()
