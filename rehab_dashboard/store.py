@@ -221,6 +221,9 @@ class SessionStore:
             return False
         return True
 
+    def __bool__(self) -> bool:
+        return True  # an empty library is still a library (``store or default`` must not skip it)
+
     def __len__(self) -> int:
         with self._connect() as con:
             return int(con.execute("SELECT count(*) FROM sessions").fetchone()[0])

@@ -1,0 +1,246 @@
+"""The dashboard's Sessions tab: in process on a real viser server, and driven in Chromium."""
+
+from __future__ import annotations
+
+import json
+import threading
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+import viser
+from playwright.sync_api import Page, expect, sync_playwright
+
+from rehab_dashboard import gui_sessions
+from rehab_dashboard.app import Dashboard
+from rehab_dashboard.config import Config
+from rehab_dashboard.gui_sessions import NONE, SessionsTab, add_sessions_tab
+from rehab_dashboard.importer import write_recording_csv
+from rehab_dashboard.io import load_session, session_from_result
+from rehab_dashboard.session import SessionState
+from rehab_dashboard.simulation import run_session
+from rehab_dashboard.store import ENV_STORE, SessionStore, StoreError
+
+CHROMIUM_ARGS = [
+    "--no-sandbox",
+    "--use-angle=swiftshader",
+    "--enable-unsafe-swiftshader",
+    "--disable-background-networking",
+    "--no-first-run",
+]
+
+
+@pytest.fixture(autouse=True)
+def _private_default_library(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """No test may touch the user's own library."""
+    monkeypatch.setenv(ENV_STORE, str(tmp_path / "default.sqlite3"))
+
+
+# -- in process: a real server stands in for the client (same gui API, no notifications) ---------
+@pytest.fixture
+def tab(tmp_path: Path) -> Iterator[SessionsTab]:
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    state = SessionState(Config.from_scenario("paper-variable-force"))
+    gui_sessions.configure(store_path=tmp_path / "lib.sqlite3")
+    try:
+        assert state.wait_idle(30)
+        made = add_sessions_tab(server, state, server.gui.add_tab_group())  # type: ignore[arg-type]
+        yield made
+    finally:
+        gui_sessions.configure(store_path=None)
+        state.close()
+        server.stop()
+
+
+def test_save_list_load(tab: SessionsTab) -> None:
+    assert tab.pick.options == (NONE,)
+    tab.name.value = "Monday"
+    tab.note.value = "first"
+    tab.save_button.value = True  # what a click does
+    assert [e.name for e in tab.entries] == ["Monday"]
+    assert tab.entries[0].note == "first"
+    assert "Monday" in tab.table.content
+    tab.save_current()
+    assert [e.name for e in tab.entries] == ["Monday (2)", "Monday"]
+    tab.state.edit({"controller.kp": 14.0})
+    assert tab.state.wait_idle(30)
+    monday = next(e for e in tab.entries if e.name == "Monday")
+    tab.load(monday.id)
+    assert tab.state.config.controller.kp == 10.0
+    assert tab.name.value == "Monday"
+    assert tab.notifications[-1][0] == "Loaded"
+
+
+def test_rename_delete_and_refusals(tab: SessionsTab) -> None:
+    row = tab.save_current()
+    tab.new_name.value = "Tuesday"
+    tab.rename_button.value = True
+    assert [e.name for e in tab.entries] == ["Tuesday"]
+    tab.rename_button.value = True  # same name again: fine
+    tab.new_name.value = ""
+    tab.rename_button.value = True
+    assert tab.notifications[-1][0] == "Not done"
+    assert "non-empty" in tab.notifications[-1][1]
+    tab.delete(row.id)
+    assert tab.entries == [] and tab.pick.value == NONE
+    tab.load_button.value = True
+    assert "pick a saved session" in tab.notifications[-1][1]
+
+
+def test_compare_current_with_saved(tab: SessionsTab) -> None:
+    row = tab.save_current()
+    tab.state.edit({"controller.kp": 14.0, "session.iterations": 6})
+    assert tab.state.wait_idle(30)
+    cmp = tab.compare(row.id, 3)
+    keys = {c.key for c in cmp.config_changes}
+    assert keys == {"controller.kp", "session.iterations"}
+    assert cmp.iteration == 3
+    assert "controller.kp" in tab.diff.content
+    fig = tab.convergence_plot.figure
+    assert len(fig.data) == 8  # 2 runs × 2 sides × 2 metrics
+    assert len(tab.trace_plot.figure.data) == 8
+
+
+def test_uploads(tab: SessionsTab, tmp_path: Path) -> None:
+    cfg = Config.from_scenario("paper-constant-force")
+    doc = session_from_result(run_session(cfg), "from a colleague", note="see k = 8")
+    tab.upload_session("colleague.json", doc.to_json().encode())
+    assert tab.state.config == cfg
+    assert tab.name.value == "from a colleague"
+    before = tab.state.config
+    tab.upload_session("bad.json", b'{"schema_version": 7, "software_version": "7"')
+    assert tab.notifications[-1][0] == "Not done"
+    assert "bad.json" in tab.notifications[-1][1]
+    assert tab.state.config == before  # nothing lost
+    result = run_session(Config.from_scenario("recovering-patient"))
+    log = write_recording_csv(result.ilic, tmp_path / "clinic.csv")
+    row = tab.import_csv("clinic.csv", log.read_bytes())
+    assert row.kind == "recording"
+    assert "next target" in tab.notifications[-1][1]
+    tab.upload_csv_log("broken.csv", b"t,q1\n0,1\n")
+    assert "missing columns q2, F1, F2" in tab.notifications[-1][1]
+    with pytest.raises(StoreError, match="recording"):
+        tab.load(row.id)
+
+
+def test_two_tabs_saving_at_once_both_land(tmp_path: Path) -> None:
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    store = SessionStore(tmp_path / "shared.sqlite3")
+    states = [SessionState(Config.from_scenario("paper-variable-force")) for _ in range(2)]
+    try:
+        tabs = [
+            SessionsTab(server, s, store=SessionStore(store.path))  # type: ignore[arg-type]
+            for s in states
+        ]
+        barrier = threading.Barrier(2)
+
+        def save(t: SessionsTab, prefix: str) -> None:
+            barrier.wait()
+            for i in range(10):
+                t.name.value = f"{prefix} {i}"
+                t.save_current()
+
+        threads = [
+            threading.Thread(target=save, args=(t, p)) for t, p in zip(tabs, "ab", strict=True)
+        ]
+        for th in threads:
+            th.start()
+        for th in threads:
+            th.join(60)
+        assert {e.name for e in store.list()} == {f"{p} {i}" for p in "ab" for i in range(10)}
+    finally:
+        for s in states:
+            s.close()
+        server.stop()
+
+
+# -- in the browser: the real dashboard with its Sessions tab -------------------------------------
+@pytest.fixture
+def dashboard(tmp_path: Path) -> Iterator[Dashboard]:
+    gui_sessions.configure(store_path=tmp_path / "lib.sqlite3")
+    d = Dashboard(Config.from_scenario("paper-variable-force"), port=0)
+    try:
+        yield d
+    finally:
+        d.stop()
+        gui_sessions.configure(store_path=None)
+
+
+def _text_input(page: Page, label: str):  # type: ignore[no-untyped-def]
+    return page.locator("label", has_text=label).locator("xpath=following::input[1]").first
+
+
+@pytest.mark.browser
+def test_save_load_compare_in_the_browser(dashboard: Dashboard, tmp_path: Path) -> None:
+    with sync_playwright() as p:
+        browser = p.chromium.launch(executable_path="/usr/bin/chromium", args=CHROMIUM_ARGS)
+        try:
+            page = browser.new_page(viewport={"width": 1400, "height": 1000}, accept_downloads=True)
+            page.goto(dashboard.url)
+            page.get_by_role("tab", name="Sessions").click(timeout=60_000)
+            client_id = max(dashboard.server.get_clients())
+            session = dashboard.wait_for_session(client_id)
+            assert session.state.wait_idle(30)
+
+            name = _text_input(page, "Session name")
+            name.fill("last week")
+            name.press("Enter")
+            page.get_by_role("button", name="Save to library").click()
+            expect(page.locator("#rehab-library")).to_contain_text("last week", timeout=20_000)
+
+            session.state.edit({"controller.kp": 14.0})  # the therapist changes a gain
+            assert session.state.wait_idle(30)
+            name.fill("today")
+            name.press("Enter")
+            page.get_by_role("button", name="Save to library").click()
+            expect(page.locator("#rehab-library")).to_contain_text("today", timeout=20_000)
+
+            combo = page.get_by_role("combobox", name="Compare current with", exact=True)
+            combo.click()
+            page.get_by_role("option", name="#1 last week", exact=True).click()
+            page.get_by_role("button", name="Compare", exact=True).click()
+            diff = page.locator("#rehab-diff")
+            expect(diff).to_contain_text("controller.kp", timeout=20_000)
+            expect(diff).to_contain_text("14")
+            page.wait_for_function(
+                "() => [...document.querySelectorAll('.js-plotly-plot')]"
+                ".filter(e => e.data && e.data.length === 8).length >= 2",
+                timeout=30_000,
+            )
+
+            with page.expect_download(timeout=30_000) as info:
+                page.get_by_role("button", name="Download session file").click()
+            target = tmp_path / "downloaded.json"
+            info.value.save_as(target)
+            downloaded = load_session(target)
+            assert downloaded.name == "today"
+            assert downloaded.config.controller.kp == 14.0
+
+            picker = page.get_by_role("combobox", name="Saved session", exact=True)
+            picker.click()
+            page.get_by_role("option", name="#1 last week", exact=True).click()
+            page.get_by_role("button", name="Load into dashboard").click()
+            expect(page.get_by_text("is on screen")).to_be_visible(timeout=20_000)
+            assert session.state.wait_idle(30)
+            assert session.state.config.controller.kp == 10.0
+            saved = json.loads(SessionStore(gui_sessions.STORE_PATH).load(1).to_json())
+            assert saved["name"] == "last week"
+
+            other = session_from_result(
+                run_session(Config.from_scenario("paper-constant-force")), "from a colleague"
+            )
+            with page.expect_file_chooser(timeout=30_000) as chooser:
+                page.get_by_role("button", name="Open session file").click()
+            chooser.value.set_files(
+                {
+                    "name": "colleague.json",
+                    "mimeType": "application/json",
+                    "buffer": other.to_json().encode(),
+                }
+            )
+            expect(
+                page.get_by_text("'from a colleague' (paper-constant-force) is on screen")
+            ).to_be_visible(timeout=30_000)
+            assert session.state.config == other.config
+        finally:
+            browser.close()
