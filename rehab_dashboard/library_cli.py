@@ -154,7 +154,11 @@ def _cmd_show(args: argparse.Namespace) -> int:
     same = saved.reproduces(result)
     if same is not None:
         print(f"results reproduced bit for bit: {'yes' if same else 'NO'}")
-    _print_table(result, sys.stdout)
+    if saved.recording is not None:
+        print(f"recorded from {saved.recording.source}, evaluated with {saved.config.scenario}")
+        _print_recording(result)
+    else:
+        _print_table(result, sys.stdout)
     return 0
 
 
@@ -319,6 +323,23 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
 
 # -- import ----------------------------------------------------------------------------------------
+def _print_recording(result: SessionResult) -> None:
+    from .importer import RECORDED, next_target
+
+    print(
+        f"{'rep':>4} {'TTR':>7} {'F̄ [N·m]':>9} {'x_T':>7} {'x_F':>7} {'Δε':>7} "
+        f"{'ε':>7} {'A_k [N·m]':>10} {'next [N·m]':>10} {'F RMS [N·m]':>12}"
+    )
+    for m in result.runs[RECORDED].metrics:
+        nxt = m.target_amplitude * (1 + m.epsilon)
+        print(
+            f"{m.k:>4} {m.ttr:>7.4f} {m.mean_force:>9.4f} {m.x_t:>+7.3f} {m.x_f:>+7.3f} "
+            f"{m.delta_epsilon:>+7.3f} {m.epsilon:>+7.3f} {m.target_amplitude:>10.3f} "
+            f"{nxt:>10.3f} {m.force_rms:>12.4f}"
+        )
+    print(f"recommended target for the next repetition: {next_target(result):.3f} N·m")
+
+
 def _cmd_import(args: argparse.Namespace) -> int:
     from .importer import RECORDED, ImportOptions, import_csv, next_target
     from .io import save_session
@@ -341,18 +362,7 @@ def _cmd_import(args: argparse.Namespace) -> int:
         print(json.dumps(doc, ensure_ascii=False, default=lambda v: None))
     else:
         print(f"{saved.name}: {len(run.iterations)} repetitions from {args.csv}")
-        print(
-            f"{'rep':>4} {'TTR':>7} {'F̄ [N·m]':>9} {'x_T':>7} {'x_F':>7} {'Δε':>7} "
-            f"{'ε':>7} {'A_k [N·m]':>10} {'next [N·m]':>10}"
-        )
-        for m in run.metrics:
-            nxt = m.target_amplitude * (1 + m.epsilon)
-            print(
-                f"{m.k:>4} {m.ttr:>7.4f} {m.mean_force:>9.4f} {m.x_t:>+7.3f} {m.x_f:>+7.3f} "
-                f"{m.delta_epsilon:>+7.3f} {m.epsilon:>+7.3f} {m.target_amplitude:>10.3f} "
-                f"{nxt:>10.3f}"
-            )
-        print(f"recommended target for the next repetition: {next_target(result):.3f} N·m")
+        _print_recording(result)
     if args.out:
         save_session(saved, args.out)
         print(f"session file written to {args.out}", file=sys.stderr if args.json else sys.stdout)

@@ -220,6 +220,13 @@ def test_import(tmp_path: Path, store: str, capsys: pytest.CaptureFixture[str]) 
     (row,) = json.loads(out)
     assert row["kind"] == "recording" and row["note"] == "real robot"
     assert row["summary"]["recorded"]["ttr"] == result.ilic.metrics[-1].ttr
+    code, out, _ = run(capsys, "sessions", "show", "clinic 1", "--store", store)
+    assert code == 0
+    assert "recorded from clinic.csv" in out and "reproduced bit for bit: yes" in out
+    code, out, _ = run(
+        capsys, "compare", "clinic 1", "scenario:recovering-patient", "--store", store
+    )
+    assert code == 0 and "recorded vs ilic" in out
     code, out, _ = run(capsys, "import", str(log), "--json", "--no-save", "--store", store)
     doc = json.loads(out)
     assert [r["mean_force"] for r in doc["repetitions"]] == list(result.ilic.metric("mean_force"))
