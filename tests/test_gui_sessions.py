@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 import viser
-from playwright.sync_api import Page, expect, sync_playwright
+from playwright.sync_api import Browser, Page, expect
 
 from rehab_dashboard import gui_sessions
 from rehab_dashboard.app import Dashboard
@@ -20,14 +20,6 @@ from rehab_dashboard.io import load_session, session_from_result
 from rehab_dashboard.session import SessionState
 from rehab_dashboard.simulation import run_session
 from rehab_dashboard.store import ENV_STORE, SessionStore, StoreError
-
-CHROMIUM_ARGS = [
-    "--no-sandbox",
-    "--use-angle=swiftshader",
-    "--enable-unsafe-swiftshader",
-    "--disable-background-networking",
-    "--no-first-run",
-]
 
 
 @pytest.fixture(autouse=True)
@@ -156,9 +148,10 @@ def test_two_tabs_saving_at_once_both_land(tmp_path: Path) -> None:
 
 # -- in the browser: the real dashboard with its Sessions tab -------------------------------------
 @pytest.fixture
-def dashboard(tmp_path: Path) -> Iterator[Dashboard]:
+def sessions_dashboard(tmp_path: Path, warmed: Config) -> Iterator[Dashboard]:
+    """The dashboard with its installed extension tabs (the Sessions tab among them)."""
     gui_sessions.configure(store_path=tmp_path / "lib.sqlite3")
-    d = Dashboard(Config.from_scenario("paper-variable-force"), port=0)
+    d = Dashboard(warmed, port=0)
     try:
         yield d
     finally:
@@ -171,76 +164,78 @@ def _text_input(page: Page, label: str):  # type: ignore[no-untyped-def]
 
 
 @pytest.mark.browser
-def test_save_load_compare_in_the_browser(dashboard: Dashboard, tmp_path: Path) -> None:
-    with sync_playwright() as p:
-        browser = p.chromium.launch(executable_path="/usr/bin/chromium", args=CHROMIUM_ARGS)
-        try:
-            page = browser.new_page(viewport={"width": 1400, "height": 1000}, accept_downloads=True)
-            page.goto(dashboard.url)
-            page.get_by_role("tab", name="Sessions").click(timeout=60_000)
-            client_id = max(dashboard.server.get_clients())
-            session = dashboard.wait_for_session(client_id)
-            assert session.state.wait_idle(30)
+def test_save_load_compare_in_the_browser(
+    sessions_dashboard: Dashboard, browser: Browser, tmp_path: Path
+) -> None:
+    dashboard = sessions_dashboard
+    context = browser.new_context(viewport={"width": 1400, "height": 1000}, accept_downloads=True)
+    try:
+        page = context.new_page()
+        page.goto(dashboard.url)
+        page.get_by_role("tab", name="Sessions").click(timeout=60_000)
+        client_id = max(dashboard.server.get_clients())
+        session = dashboard.wait_for_session(client_id)
+        assert session.state.wait_idle(30)
 
-            name = _text_input(page, "Session name")
-            name.fill("last week")
-            name.press("Enter")
-            page.get_by_role("button", name="Save to library").click()
-            expect(page.locator("#rehab-library")).to_contain_text("last week", timeout=20_000)
+        name = _text_input(page, "Session name")
+        name.fill("last week")
+        name.press("Enter")
+        page.get_by_role("button", name="Save to library").click()
+        expect(page.locator("#rehab-library")).to_contain_text("last week", timeout=20_000)
 
-            session.state.edit({"controller.kp": 14.0})  # the therapist changes a gain
-            assert session.state.wait_idle(30)
-            name.fill("today")
-            name.press("Enter")
-            page.get_by_role("button", name="Save to library").click()
-            expect(page.locator("#rehab-library")).to_contain_text("today", timeout=20_000)
+        session.state.edit({"controller.kp": 14.0})  # the therapist changes a gain
+        assert session.state.wait_idle(30)
+        name.fill("today")
+        name.press("Enter")
+        page.get_by_role("button", name="Save to library").click()
+        expect(page.locator("#rehab-library")).to_contain_text("today", timeout=20_000)
 
-            combo = page.get_by_role("combobox", name="Compare current with", exact=True)
-            combo.click()
-            page.get_by_role("option", name="#1 last week", exact=True).click()
-            page.get_by_role("button", name="Compare", exact=True).click()
-            diff = page.locator("#rehab-diff")
-            expect(diff).to_contain_text("controller.kp", timeout=20_000)
-            expect(diff).to_contain_text("14")
-            page.wait_for_function(
-                "() => [...document.querySelectorAll('.js-plotly-plot')]"
-                ".filter(e => e.data && e.data.length === 8).length >= 2",
-                timeout=30_000,
-            )
+        combo = page.get_by_role("combobox", name="Compare current with", exact=True)
+        combo.click()
+        page.get_by_role("option", name="#1 last week", exact=True).click()
+        page.get_by_role("button", name="Compare", exact=True).click()
+        diff = page.locator("#rehab-diff")
+        expect(diff).to_contain_text("controller.kp", timeout=20_000)
+        expect(diff).to_contain_text("14")
+        page.wait_for_function(
+            "() => [...document.querySelectorAll('.js-plotly-plot')]"
+            ".filter(e => e.data && e.data.length === 8).length >= 2",
+            timeout=30_000,
+        )
 
-            with page.expect_download(timeout=30_000) as info:
-                page.get_by_role("button", name="Download session file").click()
-            target = tmp_path / "downloaded.json"
-            info.value.save_as(target)
-            downloaded = load_session(target)
-            assert downloaded.name == "today"
-            assert downloaded.config.controller.kp == 14.0
+        with page.expect_download(timeout=30_000) as info:
+            page.get_by_role("button", name="Download session file").click()
+        target = tmp_path / "downloaded.json"
+        info.value.save_as(target)
+        downloaded = load_session(target)
+        assert downloaded.name == "today"
+        assert downloaded.config.controller.kp == 14.0
 
-            picker = page.get_by_role("combobox", name="Saved session", exact=True)
-            picker.click()
-            page.get_by_role("option", name="#1 last week", exact=True).click()
-            page.get_by_role("button", name="Load into dashboard").click()
-            expect(page.get_by_text("is on screen")).to_be_visible(timeout=20_000)
-            assert session.state.wait_idle(30)
-            assert session.state.config.controller.kp == 10.0
-            saved = json.loads(SessionStore(gui_sessions.STORE_PATH).load(1).to_json())
-            assert saved["name"] == "last week"
+        picker = page.get_by_role("combobox", name="Saved session", exact=True)
+        picker.click()
+        page.get_by_role("option", name="#1 last week", exact=True).click()
+        page.get_by_role("button", name="Load into dashboard").click()
+        expect(page.get_by_text("is on screen")).to_be_visible(timeout=20_000)
+        assert session.state.wait_idle(30)
+        assert session.state.config.controller.kp == 10.0
+        saved = json.loads(SessionStore(gui_sessions.STORE_PATH).load(1).to_json())
+        assert saved["name"] == "last week"
 
-            other = session_from_result(
-                run_session(Config.from_scenario("paper-constant-force")), "from a colleague"
-            )
-            with page.expect_file_chooser(timeout=30_000) as chooser:
-                page.get_by_role("button", name="Open session file").click()
-            chooser.value.set_files(
-                {
-                    "name": "colleague.json",
-                    "mimeType": "application/json",
-                    "buffer": other.to_json().encode(),
-                }
-            )
-            expect(
-                page.get_by_text("'from a colleague' (paper-constant-force) is on screen")
-            ).to_be_visible(timeout=30_000)
-            assert session.state.config == other.config
-        finally:
-            browser.close()
+        other = session_from_result(
+            run_session(Config.from_scenario("paper-constant-force")), "from a colleague"
+        )
+        with page.expect_file_chooser(timeout=30_000) as chooser:
+            page.get_by_role("button", name="Open session file").click()
+        chooser.value.set_files(
+            {
+                "name": "colleague.json",
+                "mimeType": "application/json",
+                "buffer": other.to_json().encode(),
+            }
+        )
+        expect(
+            page.get_by_text("'from a colleague' (paper-constant-force) is on screen")
+        ).to_be_visible(timeout=30_000)
+        assert session.state.config == other.config
+    finally:
+        context.close()

@@ -1,13 +1,15 @@
-"""HTML reports: self-contained, and they render in a headless Chromium with the network off."""
+"""HTML reports: self-contained, and they render in a headless Chromium with the network off.
+
+The browser is the session-wide ``browser`` fixture of ``conftest.py`` (Debian's Chromium).
+"""
 
 from __future__ import annotations
 
 import re
-from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
-from playwright.sync_api import Browser, Page, sync_playwright
+from playwright.sync_api import Browser, Page
 from plotly.offline import get_plotlyjs
 
 from rehab_dashboard.compare import compare
@@ -24,15 +26,6 @@ from rehab_dashboard.report import (
 )
 from rehab_dashboard.simulation import SessionResult, run_session
 
-CHROMIUM_ARGS = [
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--no-first-run",
-]
-
 
 @pytest.fixture(scope="module")
 def variable() -> SessionResult:
@@ -42,14 +35,6 @@ def variable() -> SessionResult:
 @pytest.fixture(scope="module")
 def recovering() -> SessionResult:
     return run_session(Config.from_scenario("recovering-patient"))
-
-
-@pytest.fixture(scope="module")
-def browser() -> Iterator[Browser]:
-    with sync_playwright() as p:
-        b = p.chromium.launch(executable_path="/usr/bin/chromium", args=CHROMIUM_ARGS)
-        yield b
-        b.close()
 
 
 def open_offline(browser: Browser, path: Path) -> tuple[Page, list[str], list[str]]:
