@@ -7,14 +7,15 @@ The dashboard calls :func:`add_sessions_tab` for every browser tab (see
 :class:`~rehab_dashboard.session.SessionState`:
 
 * **Save this session**: name and note, *Save to library* (a taken name gets `` (2)``), *Download
-  session file*, *Download HTML report*, *Open session file* (an upload: a simulated session is
-  loaded into the dashboard, a recording goes to the library), *Import recorded CSV* (evaluated
-  and saved to the library);
+  session file*, *Download HTML report*, *Download CSV (zip)* (metrics and traces, units in the
+  headers), *Open session file* (an upload: a simulated session is loaded into the dashboard, a
+  recording goes to the library), *Import recorded CSV* (evaluated and saved to the library);
 * **Library**: a search box, the saved sessions with date, scenario and headline metrics, the one
   picked: *Load into dashboard*, *Rename*, *Delete* (asks first), *Download its file*, *Download
   its report*;
-* **Compare**: the current session against a saved one, at an iteration: the config differences,
-  the convergence curves and the force traces of that iteration overlaid.
+* **Compare**: A (the session on screen, or a saved one) against a saved B, at an iteration: the
+  config differences, the convergence curves and the force traces of that iteration overlaid;
+  *Download comparison report*.
 
 A refused file or action leaves everything as it was and says why in a notification. viser runs
 callbacks concurrently on its thread pool; one lock per tab serialises them. Every write to the
@@ -52,6 +53,8 @@ STORE_PATH: Path | None = None
 
 NONE = "(no saved session)"
 """The placeholder option of an empty library."""
+CURRENT = "current session"
+"""The option of *Compare A* meaning the session on screen."""
 MAX_ROWS = 60
 """Most sessions listed in the tab's table."""
 PLOT_CONFIG = {"displayModeBar": False, "responsive": True}
@@ -274,6 +277,7 @@ class SessionsTab:
             self.download_report = gui.add_button(
                 "Download HTML report", icon=viser.Icon.FILE_DOWNLOAD
             )
+            self.download_csv = gui.add_button("Download CSV (zip)", icon=viser.Icon.TABLE_EXPORT)
             self.upload = gui.add_upload_button(
                 "Open session file", icon=viser.Icon.UPLOAD, mime_type="application/json"
             )
@@ -292,7 +296,8 @@ class SessionsTab:
             self.get_file = gui.add_button("Download its session file", icon=viser.Icon.DOWNLOAD)
             self.get_report = gui.add_button("Download its report", icon=viser.Icon.FILE_DOWNLOAD)
         with gui.add_folder("Compare", expand_by_default=True):
-            self.compare_with = gui.add_dropdown("Compare current with", options=(NONE,))
+            self.compare_a = gui.add_dropdown("Compare A", options=(CURRENT,))
+            self.compare_with = gui.add_dropdown("Compare B", options=(NONE,))
             self.iteration = gui.add_number(
                 "Compare iteration",
                 initial_value=state.config.session.iterations,
@@ -301,6 +306,9 @@ class SessionsTab:
                 step=1,
             )
             self.compare_button = gui.add_button("Compare", icon=viser.Icon.ARROWS_DIFF)
+            self.get_comparison = gui.add_button(
+                "Download comparison report", icon=viser.Icon.FILE_DOWNLOAD
+            )
             self.diff = gui.add_html("<p id='rehab-diff' style='font-size:12px'>—</p>")
             self.convergence_plot = gui.add_plotly(
                 convergence_overlay(None), aspect=1.6, config=PLOT_CONFIG
@@ -335,6 +343,8 @@ class SessionsTab:
         self.save_button.on_click(cb(lambda: self.save_current()))
         self.download_file.on_click(cb(self.send_current_file))
         self.download_report.on_click(cb(self.send_current_report))
+        self.download_csv.on_click(cb(self.send_current_csv))
+        self.get_comparison.on_click(cb(self.send_comparison_report))
         self.upload.on_upload(
             lambda _e: self.upload_session(self.upload.value.name, self.upload.value.content)
         )
@@ -354,7 +364,13 @@ class SessionsTab:
         self.get_file.on_click(cb(lambda: self.send_saved_file(self.selected_id())))
         self.get_report.on_click(cb(lambda: self.send_saved_report(self.selected_id())))
         self.compare_button.on_click(
-            cb(lambda: self.compare(_option_id(self.compare_with.value), int(self.iteration.value)))
+            cb(
+                lambda: self.compare(
+                    _option_id(self.compare_with.value),
+                    int(self.iteration.value),
+                    a=_option_id(self.compare_a.value),
+                )
+            )
         )
 
     def _guarded(self, action: Callable[[], Any]) -> None:
@@ -419,6 +435,34 @@ class SessionsTab:
         text = session_html(self.current_result(), saved=saved)
         self._send(_safe_filename(saved.name, ".html"), text.encode("utf-8"))
 
+    def send_current_csv(self) -> None:
+        """Send the metrics and traces of the session on screen as CSV files in a zip."""
+        import tempfile
+        import zipfile
+        from io import BytesIO
+
+        from .export import write_csv_dir
+
+        saved = self.current_session()
+        buffer = BytesIO()
+        with tempfile.TemporaryDirectory() as tmp:
+            paths = write_csv_dir(self.current_result(), tmp)
+            with zipfile.ZipFile(buffer, "w", compression=zipfile.ZIP_DEFLATED) as zf:
+                for path in paths:
+                    zf.write(path, arcname=path.name)
+                zf.writestr("session.json", saved.to_json())
+        self._send(_safe_filename(saved.name, ".zip"), buffer.getvalue())
+
+    def send_comparison_report(self) -> None:
+        """Send the HTML report of the last comparison."""
+        from .report import comparison_html
+
+        if self.comparison is None:
+            raise StoreError("compare two sessions first")
+        cmp = self.comparison
+        name = _safe_filename(f"{cmp.a_label} vs {cmp.b_label}", ".html")
+        self._send(name, comparison_html(cmp).encode("utf-8"))
+
     def _send(self, filename: str, content: bytes) -> None:
         self.client.send_file_download(filename, content, save_immediately=True)
         self._notify("Download", f"{filename} ({len(content) / 1024:.0f} kB)")
@@ -478,6 +522,11 @@ class SessionsTab:
         chosen = next((o for o in options if _option_id(o) == keep), options[0])
         self.pick.options = options
         _set(self.pick, chosen)
+        first = _option_id(self.compare_a.value)
+        a_options = (CURRENT, *(o for o in options if o != NONE))
+        self.compare_a.options = a_options
+        found = [o for o in a_options if first is not None and _option_id(o) == first]
+        _set(self.compare_a, found[0] if found else CURRENT)
         other = _option_id(self.compare_with.value)
         self.compare_with.options = options
         _set(self.compare_with, next((o for o in options if _option_id(o) == other), chosen))
@@ -562,13 +611,17 @@ class SessionsTab:
         self._send(_safe_filename(saved.name, ".html"), text.encode("utf-8"))
 
     # -- compare ---------------------------------------------------------------------------------
-    def compare(self, sid: int | None, iteration: int) -> Comparison:
-        """Compare the session on screen with a saved one and draw the overlays."""
-        saved = self._saved(sid)
-        current = self.current_result()
+    def compare(self, sid: int | None, iteration: int, *, a: int | None = None) -> Comparison:
+        """Compare session A (``a``; None: the one on screen) with the saved ``sid``; draw it."""
         if iteration < 1:
             raise ValueError(f"Compare iteration: {iteration} must be 1 or more")
-        cmp = compare("current", current, saved.name, saved.result(), iteration=iteration)
+        saved = self._saved(sid)
+        if a is None:
+            a_label, a_result = "current", self.current_result()
+        else:
+            first = self._saved(a)
+            a_label, a_result = first.name, first.result()
+        cmp = compare(a_label, a_result, saved.name, saved.result(), iteration=iteration)
         self.comparison = cmp
         self.diff.content = _diff_html(cmp)
         self.convergence_plot.figure = convergence_overlay(cmp)

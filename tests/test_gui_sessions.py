@@ -91,6 +91,16 @@ def test_compare_current_with_saved(tab: SessionsTab) -> None:
     fig = tab.convergence_plot.figure
     assert len(fig.data) == 8  # 2 runs × 2 sides × 2 metrics
     assert len(tab.trace_plot.figure.data) == 8
+    tab.get_comparison.value = True  # a download: no refusal
+    assert tab.notifications[-1][0] == "Download"
+    assert tab.notifications[-1][1].startswith("current_vs_")
+    other = tab.save_current()
+    two = tab.compare(other.id, 2, a=row.id)  # two saved sessions
+    assert two.a_label == row.name and two.b_label == other.name
+    assert {c.key for c in two.config_changes} == {"controller.kp", "session.iterations"}
+    tab.download_csv.value = True
+    title, body = tab.notifications[-1]
+    assert title == "Download" and ".zip" in body
 
 
 def test_uploads(tab: SessionsTab, tmp_path: Path) -> None:
@@ -190,7 +200,7 @@ def test_save_load_compare_in_the_browser(
         page.get_by_role("button", name="Save to library").click()
         expect(page.locator("#rehab-library")).to_contain_text("today", timeout=20_000)
 
-        combo = page.get_by_role("combobox", name="Compare current with", exact=True)
+        combo = page.get_by_role("combobox", name="Compare B", exact=True)
         combo.click()
         page.get_by_role("option", name="#1 last week", exact=True).click()
         page.get_by_role("button", name="Compare", exact=True).click()
