@@ -36,11 +36,22 @@ from .reproduce import VERDICTS, Reproduction
 from .simulation import METRIC_UNITS, ControllerRun, SessionResult, Trace
 
 __all__ = [
+    "claims_table",
     "comparison_figures",
     "comparison_html",
+    "config_diff_table",
+    "config_table",
+    "convergence_figure",
+    "error_figure",
+    "force_tracking_figure",
+    "joint_figure",
+    "metrics_table",
+    "recovery_path",
     "reproduction_html",
+    "rule_table",
     "session_figures",
     "session_html",
+    "surface_figure",
     "write_html",
     "write_session_report",
 ]

@@ -248,3 +248,25 @@ def test_library_commands_do_not_load_plotly_for_simulate() -> None:
     )
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert p.returncode == 0 and p.stderr.strip() == "[]", p.stderr
+
+
+@pytest.mark.parametrize(
+    "name",
+    [
+        "rehab_dashboard.io",
+        "rehab_dashboard.store",
+        "rehab_dashboard.importer",
+        "rehab_dashboard.compare",
+        "rehab_dashboard.reproduce",
+        "rehab_dashboard.report",
+        "rehab_dashboard.library_cli",
+        "rehab_dashboard.gui_sessions",
+    ],
+)
+def test_public_names_exist(name: str) -> None:
+    import importlib
+
+    mod = importlib.import_module(name)
+    assert len(set(mod.__all__)) == len(mod.__all__)
+    for n in mod.__all__:
+        assert hasattr(mod, n), (name, n)
