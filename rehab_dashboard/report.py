@@ -290,6 +290,8 @@ def session_figures(result: SessionResult) -> list[tuple[str, go.Figure, str]]:
     out: list[tuple[str, go.Figure, str]] = []
     main = result.runs.get(name)
     label = _TITLES.get(name, name)
+    constant = result.config.exercise.target == "constant"
+    like = "As" if name == "recorded" else "Like"  # the paper's figures of its experiments
     if main is not None and main.iterations:
         by_k = {it.k: it for it in main.iterations}
         ks = [k for k in PAPER_ITERATIONS if k in by_k]
@@ -300,12 +302,14 @@ def session_figures(result: SessionResult) -> list[tuple[str, go.Figure, str]]:
                 by_k[k].trace, f"{label}: force tracking, iteration {k}", name
             )
             paper = {1: "4", 3: "5", 5: "6", 8: "7"}.get(k)
-            out.append(("force", fig, f"Paper figure {paper}." if paper else ""))
+            if constant:
+                paper = "2" if k == main.iterations[-1].k else None
+            out.append(("force", fig, f"{like} the paper's figure {paper}." if paper else ""))
         out.append(
             (
                 "force",
                 error_figure(main, f"{label}: force error of every iteration"),
-                "Paper figure 8: F_kd − F, later iterations darker.",
+                f"{like} the paper's figure 8: F_kd − F, later iterations darker.",
             )
         )
         out.append(("force", convergence_figure(result, "Convergence over the iterations"), ""))
@@ -320,7 +324,8 @@ def session_figures(result: SessionResult) -> list[tuple[str, go.Figure, str]]:
                     f"Traditional impedance control: force tracking, iteration {last.k}",
                     "impedance",
                 ),
-                "Paper figure 9 (no learning: every iteration looks alike).",
+                f"{like} the paper's figure {3 if constant else 9} (no learning: every iteration "
+                "looks alike).",
             )
         )
     if main is not None and main.iterations:
@@ -328,7 +333,9 @@ def session_figures(result: SessionResult) -> list[tuple[str, go.Figure, str]]:
             (("position", 1), ("position", 2), ("speed", 1), ("speed", 2))
         ):
             fig = joint_figure(main, joint, what, f"{label}: {what} tracking of joint {joint}")
-            out.append(("motion", fig, f"Paper figure {10 + n}: first and last iteration."))
+            out.append(
+                ("motion", fig, f"{like} the paper's figure {10 + n}: first and last iteration.")
+            )
     return out
 
 
