@@ -3,7 +3,7 @@
 The dashboard calls :func:`add_sessions_tab` for every browser tab (see
 :data:`rehab_dashboard.gui.ExtensionTab`). The tab works on the session library
 (:class:`~rehab_dashboard.store.SessionStore`; its file is :data:`STORE_PATH` when set by
-:func:`configure`, else the default) and on the client's
+:func:`configure`, else the default; it is created by the first save) and on the client's
 :class:`~rehab_dashboard.session.SessionState`:
 
 * **Save this session**: name and note, *Save to library* (a taken name gets `` (2)``), *Download
@@ -42,7 +42,7 @@ from .config import ConfigError
 from .io import SavedSession, session_from_bytes, session_from_result
 from .session import SessionState
 from .simulation import SessionResult, run_session
-from .store import SessionStore, StoredSession, StoreError
+from .store import SessionStore, StoredSession, StoreError, default_store_path
 
 __all__ = ["STORE_PATH", "SessionsTab", "add_sessions_tab", "configure", "library_html"]
 
@@ -261,12 +261,9 @@ class SessionsTab:
         self.comparison: Comparison | None = None
         self.notifications: list[tuple[str, str]] = []
         """``(title, body)`` of every notification shown (for tests and logs)."""
-        self.store: SessionStore | None
-        error = ""
-        try:
-            self.store = store if store is not None else SessionStore(STORE_PATH)
-        except StoreError as exc:
-            self.store, error = None, str(exc)
+        self.store: SessionStore | None = store
+        """The library, opened (and created) when first needed."""
+        self.store_path = store.path if store is not None else (STORE_PATH or default_store_path())
         gui = client.gui
 
         with gui.add_folder("Save this session", expand_by_default=True):
@@ -286,7 +283,7 @@ class SessionsTab:
             )
         with gui.add_folder("Library", expand_by_default=True):
             self.search = gui.add_text("Search saved", initial_value="")
-            self.table = gui.add_html(error or "")
+            self.table = gui.add_html("")
             self.pick = gui.add_dropdown("Saved session", options=(NONE,))
             self.refresh_button = gui.add_button("Refresh list", icon=viser.Icon.REFRESH)
             self.load_button = gui.add_button("Load into dashboard", icon=viser.Icon.PLAYER_PLAY)
@@ -316,21 +313,10 @@ class SessionsTab:
             self.trace_plot = gui.add_plotly(traces_overlay(None), aspect=1.6, config=PLOT_CONFIG)
 
         self._wire()
-        if self.store is None:
-            for h in (
-                self.save_button,
-                self.refresh_button,
-                self.load_button,
-                self.rename_button,
-                self.delete_button,
-                self.compare_button,
-                self.upload_csv,
-                self.get_file,
-                self.get_report,
-            ):
-                h.disabled = True
-        else:
+        try:
             self.refresh()
+        except StoreError as exc:
+            self.table.content = f"<p style='color:#b71c1c'>{html.escape(str(exc))}</p>"
 
     # -- wiring ----------------------------------------------------------------------------------
     def _wire(self) -> None:
@@ -397,7 +383,7 @@ class SessionsTab:
 
     def _need_store(self) -> SessionStore:
         if self.store is None:
-            raise StoreError("the session library could not be opened")
+            self.store = SessionStore(self.store_path)
         return self.store
 
     # -- the current session ---------------------------------------------------------------------
@@ -514,9 +500,11 @@ class SessionsTab:
     # -- the library -----------------------------------------------------------------------------
     def refresh(self, select: int | None = None) -> list[StoredSession]:
         """Read the library again and redraw its table and the two pickers."""
-        store = self._need_store()
-        self.entries = store.list(self.search.value)
-        self.table.content = library_html(self.entries, store.path)
+        if self.store is None and not self.store_path.exists():
+            self.entries = []  # nothing saved yet: no file is made until the first save
+        else:
+            self.entries = self._need_store().list(self.search.value)
+        self.table.content = library_html(self.entries, self.store_path)
         options = tuple(_option(e) for e in self.entries) or (NONE,)
         keep = select if select is not None else _option_id(self.pick.value)
         chosen = next((o for o in options if _option_id(o) == keep), options[0])

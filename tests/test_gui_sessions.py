@@ -249,3 +249,30 @@ def test_save_load_compare_in_the_browser(
         assert session.state.config == other.config
     finally:
         context.close()
+
+
+def test_library_file_is_made_by_the_first_save_and_a_broken_one_is_reported(
+    tmp_path: Path,
+) -> None:
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    state = SessionState(Config.from_scenario("paper-variable-force"))
+    path = tmp_path / "later.sqlite3"
+    broken = tmp_path / "broken.sqlite3"
+    broken.write_bytes(b"not a database, not at all" * 40)
+    try:
+        gui_sessions.configure(store_path=path)
+        tab = SessionsTab(server, state)  # type: ignore[arg-type]
+        assert not path.exists()
+        assert "No saved sessions yet" in tab.table.content
+        tab.save_button.value = True
+        assert path.exists() and [e.name for e in tab.entries] == [tab.name.value]
+        gui_sessions.configure(store_path=broken)
+        bad = SessionsTab(server, state)  # type: ignore[arg-type]
+        assert "broken.sqlite3" in bad.table.content
+        bad.save_button.value = True
+        assert bad.notifications[-1][0] == "Not done"
+        assert "broken.sqlite3" in bad.notifications[-1][1]
+    finally:
+        gui_sessions.configure(store_path=None)
+        state.close()
+        server.stop()
