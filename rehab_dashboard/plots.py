@@ -151,7 +151,6 @@ def _subplot_layout(
     for i in range(1, rows * cols + 1):
         y = layout.setdefault(f"yaxis{_axis(i)}", {})
         y["title"] = {"text": y_titles[i - 1], "font": dict(_FONT), "standoff": 2}
-        y["automargin"] = True
         if i in log_axes:
             y["type"] = "log"
             y["exponentformat"] = "power"
@@ -159,8 +158,8 @@ def _subplot_layout(
         if i > (rows - 1) * cols:
             x["title"] = {"text": x_title, "font": dict(_FONT), "standoff": 2}
     layout.update(
-        margin={"l": 10, "r": 10, "t": 40, "b": 10},
-        legend={"orientation": "h", "x": 0, "y": -0.07, "yanchor": "top", "font": _FONT},
+        margin={"l": 58, "r": 8, "t": 40, "b": 84},
+        legend={"orientation": "h", "x": 0, "y": -0.1, "yanchor": "top", "font": _FONT},
         font=_FONT,
         plot_bgcolor="white",
         hovermode="x",

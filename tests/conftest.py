@@ -101,6 +101,26 @@ class WireClient:
         self._thread.join(5.0)
 
 
+@pytest.fixture(name="wait_until")
+def wait_until_fixture() -> Callable[..., Any]:
+    """The :func:`wait_until` helper, as a fixture."""
+    return wait_until
+
+
+@pytest.fixture
+def wire_client() -> Iterator[Callable[[int], WireClient]]:
+    """``wire_client(port)`` connects a :class:`WireClient`; all are closed after the test."""
+    clients: list[WireClient] = []
+
+    def _open(port: int) -> WireClient:
+        clients.append(WireClient(port))
+        return clients[-1]
+
+    yield _open
+    for c in clients:
+        c.close()
+
+
 @pytest.fixture(scope="session")
 def start_config() -> Config:
     """The config every dashboard in the tests starts from."""
@@ -116,8 +136,8 @@ def warmed(start_config: Config) -> Config:
 
 @pytest.fixture
 def dashboard(warmed: Config) -> Iterator[Dashboard]:
-    """A dashboard server on a free loopback port."""
-    d = Dashboard(warmed, port=0)
+    """A dashboard server on a free loopback port (without extension tabs)."""
+    d = Dashboard(warmed, port=0, extensions=())
     yield d
     d.stop()
 

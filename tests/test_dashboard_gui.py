@@ -1,0 +1,210 @@
+"""The dashboard in-process: real viser GUI handles of a connected client, driven from Python.
+
+Setting ``handle.value`` fires the same callbacks a browser edit fires (see VISER.md); each test
+then waits for the session's worker and checks the plots, the scene and the status.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+
+import pytest
+
+from rehab_dashboard.app import Dashboard
+from rehab_dashboard.config import DEFAULT_RULES, Config
+from rehab_dashboard.gui_rules import cell_label
+
+
+def _figure(handle) -> dict:
+    return json.loads(handle._plotly_json_str)
+
+
+def _settle(session) -> None:
+    assert session.state.wait_idle(20.0)
+
+
+def test_gain_edit_recomputes_and_updates_plots_and_scene(connect) -> None:
+    _, s = connect()
+    g = s.gui
+    before = g.trace_plot._plotly_json_str
+    g.player.time.value = 0.3
+    q_before = g.scene.q
+    g.bindings.by_key["controller.kp"].value = 3.0
+    _settle(s)
+    assert g.shown is not None and g.shown.config.controller.kp == pytest.approx(3.0)
+    assert g.trace_plot._plotly_json_str != before
+    assert g.scene.q != q_before
+    assert "done in" in g.status_text
+
+
+def test_rule_cell_edit_changes_rules_and_surface(connect) -> None:
+    _, s = connect()
+    g = s.gui
+    g.bindings.by_key["fuzzy.enabled"].value = True
+    _settle(s)
+    surface = g.rules.surface._plotly_json_str
+    cell = next(c for c in g.rules.cells if c.label == cell_label("ZE", "ZE"))
+    cell.value = "PB"
+    _settle(s)
+    assert s.state.config.fuzzy.rules[12] == "PB"
+    assert g.shown is not None and g.shown.config.fuzzy.rules[12] == "PB"
+    assert g.rules.surface._plotly_json_str != surface
+    assert "PB" in g.rules.table.content
+    g.rules.reset.value = True  # the button's click
+    _settle(s)
+    assert s.state.config.fuzzy.rules == tuple(DEFAULT_RULES)
+    assert cell.value == "ZE"
+
+
+def test_refused_value_is_put_back_and_keeps_the_last_good_result(connect) -> None:
+    _, s = connect()
+    g = s.gui
+    good = g.shown
+    kd = g.bindings.by_key["controller.kd"]
+    kd.value = 0.0  # K_d must be > 0
+    assert kd.value == pytest.approx(0.5)
+    assert "not accepted" in g.status_text and "controller.kd" in g.status_text
+    assert "data-kind='error'" in g.status_text
+    _settle(s)
+    assert g.shown is good
+
+
+def test_diverging_gain_shows_red_status_and_keeps_the_last_good_result(connect) -> None:
+    _, s = connect()
+    g = s.gui
+    good = g.shown
+    plot = g.trace_plot._plotly_json_str
+    g.bindings.by_key["controller.kp"].value = 5000.0
+    _settle(s)
+    assert "data-kind='diverged'" in g.status_text and "diverged at iteration 1" in g.status_text
+    assert g.shown is good and g.trace_plot._plotly_json_str == plot
+    assert s.state.config.controller.kp == pytest.approx(5000.0)  # the widget keeps the edit
+    g.bindings.by_key["controller.kp"].value = 12.0
+    _settle(s)
+    assert g.shown is not good and "done in" in g.status_text
+
+
+def test_preset_loads_a_scenario_into_every_widget(connect) -> None:
+    _, s = connect()
+    g = s.gui
+    g.preset.value = "recovering-patient"
+    _settle(s)
+    b = g.bindings.by_key
+    assert b["limb.recovery"].value == pytest.approx(0.3)
+    assert not b["limb.recovery"].disabled and b["limb.rom"].disabled
+    assert b["session.iterations"].value == 12
+    assert b["fuzzy.enabled"].value is True
+    assert g.player.iteration.max == 12
+    assert g.shown is not None and g.shown.config.scenario == "recovering-patient"
+    assert len(_figure(g.convergence_plot)["data"][0]["x"]["bdata"]) > 0
+
+
+def test_iteration_slider_and_time_scrubber_move_plots_and_scene(connect) -> None:
+    _, s = connect()
+    g = s.gui
+    g.player.iteration.value = 6
+    assert _figure(g.trace_plot)["layout"]["title"]["text"].startswith("iteration k = 6")
+    shapes = _figure(g.convergence_plot)["layout"]["shapes"]
+    assert any(sh["type"] == "line" and sh["x0"] == 6 for sh in shapes)
+    trace = g.shown.ilic.iterations[5].trace
+    g.player.time.value = 0.42
+    assert g.scene.q == pytest.approx(tuple(trace.q[420]))
+    cursor = [sh for sh in _figure(g.trace_plot)["layout"]["shapes"] if sh["type"] == "line"]
+    assert cursor and cursor[0]["x0"] == pytest.approx(0.42)
+
+
+def test_play_runs_the_time_and_pause_stops_it(connect, wait_until) -> None:
+    _, s = connect()
+    g = s.gui
+    g.player.speed.value = 2.0
+    g.player.buttons.value = "Play"
+    assert g.player.playing
+    wait_until(lambda: g.player.t > 0.2, timeout=5.0)
+    q = g.scene.q
+    wait_until(lambda: g.scene.q != q, timeout=5.0)
+    g.player.buttons.value = "Pause"
+    assert not g.player.playing
+    t = g.player.t
+    time.sleep(0.3)
+    assert g.player.t == pytest.approx(t)
+
+
+def test_playback_runs_through_iterations(connect, wait_until) -> None:
+    _, s = connect()
+    g = s.gui
+    g.player.speed.value = 2.0
+    g.player.time.value = 0.9
+    g.player.buttons.value = "Play"
+    wait_until(lambda: g.player.k == 2, timeout=5.0)
+    g.player.buttons.value = "Pause"
+    assert _figure(g.trace_plot)["layout"]["title"]["text"].startswith("iteration k = 2")
+
+
+def test_show_one_controller(connect) -> None:
+    _, s = connect()
+    g = s.gui
+    g.show.value = "ILIC"
+    names = {t["name"] for t in _figure(g.trace_plot)["data"]}
+    assert "traditional" not in names and "ILIC" in names
+    assert not g.scene.other_j1.visible
+
+
+def test_link_length_resizes_the_robot(connect) -> None:
+    _, s = connect()
+    g = s.gui
+    g.bindings.by_key["robot.l1"].value = 0.7
+    _settle(s)
+    assert g.scene.links[0].dimensions[0] == pytest.approx(0.7)
+
+
+def test_two_clients_keep_separate_sessions(connect) -> None:
+    _, a = connect()
+    _, b = connect()
+    a.gui.bindings.by_key["controller.kp"].value = 20.0
+    b.gui.bindings.by_key["limb.stiffness"].value = 100
+    _settle(a)
+    _settle(b)
+    assert a.state.config.controller.kp == pytest.approx(20.0)
+    assert b.state.config.controller.kp == pytest.approx(10.0)
+    assert a.state.config.limb.stiffness == pytest.approx(30.0)
+    assert b.state.config.limb.stiffness == pytest.approx(100.0)
+    assert a.gui.bindings.by_key["controller.kp"] is not b.gui.bindings.by_key["controller.kp"]
+
+
+def test_a_new_tab_starts_from_the_server_config(connect, dashboard: Dashboard, wait_until) -> None:
+    client, a = connect()
+    a.gui.bindings.by_key["controller.kp"].value = 20.0
+    _settle(a)
+    client.close()
+    wait_until(lambda: a.client.client_id not in dashboard.sessions)
+    _, b = connect()
+    assert b.state.config == dashboard.config
+
+
+def test_one_update_stays_under_200_kb_on_the_wire(connect) -> None:
+    client, s = connect()
+    time.sleep(0.3)
+    start = client.bytes_received
+    s.gui.bindings.by_key["controller.rho"].value = 12.0
+    _settle(s)
+    time.sleep(0.3)
+    sent = client.bytes_received - start
+    assert 0 < sent < 200_000, sent
+
+
+def test_extension_tabs_get_client_state_and_tabs(warmed: Config, wire_client, wait_until) -> None:
+    calls = []
+
+    def add_tab(client, state, tabs) -> None:
+        with tabs.add_tab("Sessions"):
+            client.gui.add_markdown("saved sessions")
+        calls.append((client, state))
+
+    d = Dashboard(warmed, port=0, extensions=[add_tab])
+    try:
+        wire_client(d.port)
+        session = wait_until(lambda: next(iter(d.sessions.values()), None), timeout=20.0)
+        assert calls == [(session.client, session.state)]
+    finally:
+        d.stop()

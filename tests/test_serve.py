@@ -1,0 +1,176 @@
+"""``rehab-dashboard serve``: starts, answers HTTP, stops cleanly on SIGINT and frees its port."""
+
+from __future__ import annotations
+
+import queue
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+import urllib.request
+from pathlib import Path
+
+import pytest
+
+from rehab_dashboard.app import is_loopback
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def _port_is_free(port: int) -> bool:
+    with socket.socket() as s:
+        try:
+            s.bind(("127.0.0.1", port))
+        except OSError:
+            return False
+        return True
+
+
+class Served:
+    """``rehab-dashboard serve`` in a subprocess, its output read on threads."""
+
+    def __init__(self, *args: str) -> None:
+        self.proc = subprocess.Popen(
+            [sys.executable, "-m", "rehab_dashboard", "serve", *args],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+            cwd=ROOT,
+        )
+        self.lines: queue.Queue[str] = queue.Queue()
+        self.err: list[str] = []
+        self._threads = [
+            threading.Thread(target=self._read, args=(self.proc.stdout, True), daemon=True),
+            threading.Thread(target=self._read, args=(self.proc.stderr, False), daemon=True),
+        ]
+        for t in self._threads:
+            t.start()
+
+    def _read(self, stream, out: bool) -> None:
+        for line in stream:
+            (self.lines.put if out else self.err.append)(line)
+
+    def wait_for(self, text: str, timeout: float = 90.0) -> str:
+        deadline = time.monotonic() + timeout
+        seen = []
+        while time.monotonic() < deadline:
+            try:
+                line = self.lines.get(timeout=0.2)
+            except queue.Empty:
+                if self.proc.poll() is not None:
+                    break
+                continue
+            seen.append(line)
+            if text in line:
+                return line
+        pytest.fail(f"{text!r} not printed; stdout {seen!r}, stderr {self.err!r}")
+
+    def stop(self, sig: int = signal.SIGINT, timeout: float = 20.0) -> int:
+        self.proc.send_signal(sig)
+        return self.proc.wait(timeout)
+
+    def kill(self) -> None:
+        """Kill it if it still runs, and close its pipes."""
+        if self.proc.poll() is None:
+            self.proc.kill()
+            self.proc.wait(10)
+        for t in self._threads:
+            t.join(5.0)
+        for stream in (self.proc.stdout, self.proc.stderr):
+            if stream is not None:
+                stream.close()
+
+
+@pytest.mark.slow
+def test_serve_answers_http_and_stops_on_sigint() -> None:
+    port = _free_port()
+    served = Served("--port", str(port), "--scenario", "paper-constant-force")
+    try:
+        line = served.wait_for("serving")
+        assert f"http://127.0.0.1:{port}/" in line and "paper-constant-force" in line
+        with urllib.request.urlopen(f"http://127.0.0.1:{port}/", timeout=10) as r:
+            assert r.status == 200
+            assert b"<html" in r.read(4096).lower()
+        assert not _port_is_free(port)
+        assert served.stop(signal.SIGINT) == 0
+        served.wait_for("stopped", timeout=5.0)
+        assert _port_is_free(port), "the port is still taken after SIGINT"
+        assert not any("Traceback" in e for e in served.err)
+        assert not any("anyone" in e for e in served.err)
+    finally:
+        served.kill()
+
+
+@pytest.mark.slow
+def test_serve_on_all_interfaces_warns_and_stops_on_sigterm() -> None:
+    port = _free_port()
+    served = Served("--host", "0.0.0.0", "--port", str(port))
+    try:
+        served.wait_for("serving")
+        assert any("anyone who can reach this machine" in e for e in served.err)
+        assert served.stop(signal.SIGTERM) == 0
+        assert _port_is_free(port)
+    finally:
+        served.kill()
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--set", "controller.kp=-1"], "controller.kp"),
+        (["--scenario", "no-such"], "no-such"),
+        (["--port", "70000"], "--port"),
+    ],
+)
+def test_serve_refuses_bad_input_in_one_line(args: list[str], message: str) -> None:
+    p = subprocess.run(
+        [sys.executable, "-m", "rehab_dashboard", "serve", *args],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        cwd=ROOT,
+    )
+    assert p.returncode == 2
+    assert message in p.stderr and "Traceback" not in p.stderr
+    assert len(p.stderr.strip().splitlines()) == 1
+
+
+def test_serve_help_names_its_options() -> None:
+    p = subprocess.run(
+        [sys.executable, "-m", "rehab_dashboard", "serve", "--help"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        cwd=ROOT,
+    )
+    assert p.returncode == 0
+    for option in ("--scenario", "--config", "--set", "--host", "--port"):
+        assert option in p.stdout
+
+
+def test_simulate_does_not_load_the_dashboard() -> None:
+    code = (
+        "import sys, io, contextlib\n"
+        "from rehab_dashboard import cli\n"
+        "with contextlib.redirect_stdout(io.StringIO()):\n"
+        "    cli.main(['simulate', '--json', '--set', 'session.iterations=1'])\n"
+        "print(sorted(m for m in ('viser', 'plotly') if m in sys.modules))\n"
+    )
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.strip() == "[]"
+
+
+def test_loopback_hosts() -> None:
+    assert is_loopback("127.0.0.1") and is_loopback("localhost") and is_loopback("::1")
+    assert is_loopback("127.0.0.2")
+    assert not is_loopback("0.0.0.0") and not is_loopback("192.168.1.10")
+    assert not is_loopback("example.org")
