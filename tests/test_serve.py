@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
+import json
+import os
 import queue
+import shlex
+import shutil
 import signal
 import socket
 import subprocess
@@ -174,3 +178,84 @@ def test_loopback_hosts() -> None:
     assert is_loopback("127.0.0.2")
     assert not is_loopback("0.0.0.0") and not is_loopback("192.168.1.10")
     assert not is_loopback("example.org")
+
+
+def _dockerfile() -> list[tuple[str, str]]:
+    """The Dockerfile's instructions as (keyword, argument), continuation lines joined."""
+    text = (ROOT / "Dockerfile").read_text(encoding="utf-8").replace("\\\n", " ")
+    out = []
+    for line in text.splitlines():
+        line = line.strip()
+        if line and not line.startswith("#"):
+            keyword, _, rest = line.partition(" ")
+            out.append((keyword.upper(), rest.strip()))
+    return out
+
+
+def test_dockerfile_is_slim_non_root_and_serves_on_all_interfaces() -> None:
+    steps = _dockerfile()
+    assert steps[0] == ("FROM", "python:3.11-slim")
+    users = [arg for kw, arg in steps if kw == "USER"]
+    assert users and users[-1] not in ("root", "0")
+    assert ("EXPOSE", "8080") in steps
+    cmd = json.loads(next(arg for kw, arg in steps if kw == "CMD"))
+    assert cmd[:2] == ["rehab-dashboard", "serve"]
+    assert cmd[cmd.index("--host") + 1] == "0.0.0.0" and cmd[cmd.index("--port") + 1] == "8080"
+    assert steps.index(("USER", users[-1])) > max(
+        i for i, (kw, _) in enumerate(steps) if kw == "RUN"
+    ), "the install runs as root, the server as the user"
+
+
+@pytest.mark.slow
+def test_dockerfile_steps_install_and_start_in_a_fresh_venv(tmp_path: Path) -> None:
+    """Run the Dockerfile's COPY and RUN pip steps in a fresh venv, then its CMD's --help."""
+    src = tmp_path / "src"
+    src.mkdir()
+    venv = tmp_path / "venv"
+    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True, timeout=120)
+    bindir = venv / "bin"
+    env = {**os.environ, "PATH": f"{bindir}{os.pathsep}{os.environ['PATH']}"}
+    env.pop("VIRTUAL_ENV", None)
+    ran_pip = False
+    for keyword, arg in _dockerfile():
+        if keyword == "COPY":
+            *sources, dest = arg.split()
+            target = src / dest
+            for name in sources:
+                origin = ROOT / name
+                if origin.is_dir():
+                    shutil.copytree(origin, target, ignore=shutil.ignore_patterns("__pycache__"))
+                else:
+                    shutil.copy2(origin, target if dest.endswith("/") else src / dest)
+        elif keyword == "RUN" and arg.startswith("pip "):
+            p = subprocess.run(
+                [str(bindir / "pip"), *shlex.split(arg)[1:]],
+                cwd=src,
+                env=env,
+                capture_output=True,
+                text=True,
+                timeout=1500,
+            )
+            assert p.returncode == 0, p.stdout[-2000:] + p.stderr[-2000:]
+            ran_pip = True
+    assert ran_pip
+    cmd = json.loads(next(arg for kw, arg in _dockerfile() if kw == "CMD"))
+    p = subprocess.run(
+        [str(bindir / cmd[0]), *cmd[1:], "--help"],
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert p.returncode == 0, p.stderr
+    assert "--host" in p.stdout
+    p = subprocess.run(
+        [str(bindir / "python"), "-c", "import viser, plotly, rehab_dashboard.app"],
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert p.returncode == 0, p.stderr
