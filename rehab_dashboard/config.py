@@ -528,7 +528,11 @@ def load_config(path: str | Path) -> Config:
         raise ConfigError(f"--config: {str(p)!r} is not valid {kind}: {exc}") from None
     if not isinstance(data, dict):
         raise ConfigError(f"--config: {str(p)!r} does not hold a table of sections")
-    if isinstance(data.get("config"), dict):  # a session file
+    if "schema_version" in data or "format" in data:  # a session file: its own checks
+        from .io import load_session
+
+        return load_session(p).config
+    if isinstance(data.get("config"), dict):
         data = data["config"]
     return Config.from_mapping(data)
 

@@ -201,3 +201,20 @@ def test_simulate_does_not_load_the_ui_libraries():
     )
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert p.returncode == 0 and p.stderr.strip() == "[]", p.stderr
+
+
+def test_a_session_file_of_a_future_schema_is_refused(capsys, tmp_path):
+    path = tmp_path / "future.json"
+    path.write_text(
+        json.dumps(
+            {
+                "format": "rehab-dashboard-session",
+                "schema_version": 99,
+                "software_version": "9.0",
+                "config": {},
+            }
+        ),
+        encoding="utf-8",
+    )
+    code, out, err = run(capsys, "simulate", "--config", str(path))
+    assert code == 2 and out == "" and "schema" in err
