@@ -107,7 +107,7 @@ class Dashboard:
         host: str = "127.0.0.1",
         port: int = 8080,
         extensions: Sequence[ExtensionTab] | None = None,
-        debounce_s: float = 0.02,
+        debounce_s: float = 0.01,
     ) -> None:
         self.config = config
         self._extensions = list(extension_tabs() if extensions is None else extensions)
@@ -120,9 +120,11 @@ class Dashboard:
         gui = self.server.gui
         gui.configure_theme(show_share_button=False, control_width="large", dark_mode=False)
         gui.main_panel.dock_left()
-        gui.main_panel.set_width(400)
+        gui.main_panel.set_width(370)
         scene = self.server.scene
         scene.set_up_direction("+z")
+        # Shadow maps cost more than anything else in software WebGL (no GPU): leave them off.
+        scene.configure_default_lights(enabled=True, cast_shadow=False)
         scene.add_grid(
             "/ground",
             width=3.0,
@@ -132,8 +134,8 @@ class Dashboard:
             section_size=0.5,
             position=(0.3, 0.0, 0.0),
         )
-        self.server.initial_camera.position = (0.95, -2.5, SHOULDER_HEIGHT + 0.45)
-        self.server.initial_camera.look_at = (0.45, 0.0, SHOULDER_HEIGHT)
+        self.server.initial_camera.position = (1.1, -3.1, SHOULDER_HEIGHT + 0.6)
+        self.server.initial_camera.look_at = (0.45, 0.0, SHOULDER_HEIGHT + 0.1)
         self.server.on_client_connect(self._connect)
         self.server.on_client_disconnect(self._disconnect)
 

@@ -49,6 +49,9 @@ ExtensionTab = Callable[[viser.ClientHandle, SessionState, viser.GuiTabGroupHand
 
 Colour = Literal["red", "orange"]
 
+BUSY_AFTER_S = 0.25
+"""A recompute running longer than this shows "computing…" in the status line."""
+
 CURSOR_HZ = 2.0
 """How often the time plots' cursor follows the playback."""
 
@@ -62,7 +65,7 @@ _STATUS_STYLE = {
 
 LEGEND = (
     "**3D view.** Solid arm: robot with the patient's limb (skin; red during a spasm). "
-    "Blue glass: desired pose q_d. Orange stick: traditional control (when both are shown). "
+    "Blue wire frame: desired pose q_d. Orange stick: traditional control (when both are shown). "
     "Arcs at the joints: interaction torque F (size |F|; green on target, red too little, "
     "blue too much). Purple: hand path so far; grey: desired path."
 )
@@ -97,6 +100,7 @@ class DashboardGui:
         self._shown: SessionResult | None = None
         self._controllers: tuple[str, ...] = SHOW_CONTROLLERS["both"]
         self._closed = False
+        self._busy_timer: threading.Timer | None = None
         gui = client.gui
         config = state.config
         presets = tuple(presets) if start.scenario in presets else (start.scenario, *presets)
@@ -128,7 +132,7 @@ class DashboardGui:
         self.scene = ArmScene(client.scene, config.robot)
         self.panel = gui.add_panel()
         self.panel.dock_right()
-        self.panel.set_width(540)
+        self.panel.set_width(500)
         plots_tab = self.panel.add_tab("Plots")
         client.flush()  # the widgets show before plotly's 4.8 MB script arrives
         with plots_tab:
@@ -164,6 +168,8 @@ class DashboardGui:
         """Stop playback and detach from the session."""
         self._closed = True
         self._cursor.cancel()
+        if self._busy_timer is not None:
+            self._busy_timer.cancel()
         self.player.close()
 
     # -- edits ------------------------------------------------------------------------------
@@ -220,11 +226,22 @@ class DashboardGui:
 
     # -- results ----------------------------------------------------------------------------
     def _on_busy(self, busy: bool) -> None:
+        # Say "computing…" only when a recompute takes a while: a quick one would just send an
+        # extra message ahead of its result.
+        if self._busy_timer is not None:
+            self._busy_timer.cancel()
+            self._busy_timer = None
         if busy:
+            self._busy_timer = threading.Timer(BUSY_AFTER_S, self._show_busy)
+            self._busy_timer.daemon = True
+            self._busy_timer.start()
+
+    def _show_busy(self) -> None:
+        if self.state.busy and not self._closed:
             self.status.content = status_html("computing…", "busy")
 
     def _on_outcome(self, outcome: Outcome) -> None:
-        with self._lock:
+        with self._lock, self.client.atomic():  # plots, scene and status arrive together
             if outcome.generation <= self._rendered or self._closed:
                 return
             self._rendered = outcome.generation
@@ -241,8 +258,8 @@ class DashboardGui:
             self._render_all()
 
     def _render_all(self) -> None:
-        self._set_motion()
         self._render_traces(self.player.t)
+        self._set_motion()
         self._render_iteration_plots()
 
     def _render_traces(self, t: float | None) -> None:

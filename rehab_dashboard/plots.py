@@ -150,7 +150,7 @@ def _subplot_layout(
         ann["font"] = dict(_FONT)
     for i in range(1, rows * cols + 1):
         y = layout.setdefault(f"yaxis{_axis(i)}", {})
-        y["title"] = {"text": y_titles[i - 1], "font": dict(_FONT), "standoff": 2}
+        y["title"] = {"text": y_titles[i - 1], "font": dict(_FONT), "standoff": 0}
         if i in log_axes:
             y["type"] = "log"
             y["exponentformat"] = "power"
@@ -158,7 +158,7 @@ def _subplot_layout(
         if i > (rows - 1) * cols:
             x["title"] = {"text": x_title, "font": dict(_FONT), "standoff": 2}
     layout.update(
-        margin={"l": 58, "r": 8, "t": 40, "b": 84},
+        margin={"l": 66, "r": 8, "t": 40, "b": 84},
         legend={"orientation": "h", "x": 0, "y": -0.1, "yanchor": "top", "font": _FONT},
         font=_FONT,
         plot_bgcolor="white",
@@ -221,10 +221,10 @@ _TRACE_KEY = (
     (
         "F [N·m]",
         "F [N·m]",
-        "F_kd − F [N·m]",
-        "F_kd − F [N·m]",
-        "q_d − q [rad]",
-        "q_d − q [rad]",
+        "F_kd−F [N·m]",
+        "F_kd−F [N·m]",
+        "q_d−q [rad]",
+        "q_d−q [rad]",
         "q̇ [rad/s]",
         "q̇ [rad/s]",
     ),

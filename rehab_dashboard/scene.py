@@ -13,7 +13,7 @@ Node tree (every name below ``root``, ``/rehab`` by default)::
         upper, shoulder, cuff, strap  the upper arm capsule, its cuff and strap
         j2                            joint 2 frame at (l1, 0, 0), rotated by q2
             link, motor, fore, elbow, wrist, hand, cuff, strap
-    ghost/j1[/j2]/…                   the translucent arm at the desired pose q_d(t)
+    ghost/j1[/j2]/…                   a wire-frame arm at the desired pose q_d(t)
     other/j1[/j2]/…                   a thin stick arm of the other controller (when both are shown)
     torque                            one arc per joint: sweep ∝ |F|, colour by F_kd − F
     trail, other_trail                hand paths of this iteration up to the playback time
@@ -279,14 +279,22 @@ class ArmScene:
                 radius=r,
                 height=1.0,
                 color=GHOST_BLUE,
-                opacity=0.28,
+                opacity=0.55,
+                wireframe=True,
+                radial_segments=10,
                 wxyz=_ALONG_X,
                 cast_shadow=False,
             )
-            for f, r in (("ghost/j1", 0.055), ("ghost/j1/j2", 0.047))
+            for f, r in (("ghost/j1", 0.06), ("ghost/j1/j2", 0.052))
         ]
         self.ghost_hand = sc.add_icosphere(
-            n("ghost/j1/j2/hand"), radius=0.05, color=GHOST_BLUE, opacity=0.28, cast_shadow=False
+            n("ghost/j1/j2/hand"),
+            radius=0.055,
+            color=GHOST_BLUE,
+            opacity=0.55,
+            wireframe=True,
+            subdivisions=1,
+            cast_shadow=False,
         )
         self.other_j1 = sc.add_frame(n("other/j1"), show_axes=False, visible=False)
         self.other_j2 = sc.add_frame(n("other/j1/j2"), show_axes=False)

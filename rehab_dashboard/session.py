@@ -97,7 +97,7 @@ class SessionState:
         config: Config,
         *,
         compute: Compute | None = None,
-        debounce_s: float = 0.02,
+        debounce_s: float = 0.01,
         max_delay_s: float = 0.2,
         name: str = "session",
     ) -> None:
