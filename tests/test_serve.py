@@ -30,9 +30,13 @@ def _free_port() -> int:
 
 
 def _port_is_free(port: int) -> bool:
+    """Whether a new server can listen on ``port`` (as servers do, with SO_REUSEADDR, so
+    connections of the old one lingering in TIME_WAIT do not count)."""
     with socket.socket() as s:
+        s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         try:
             s.bind(("127.0.0.1", port))
+            s.listen()
         except OSError:
             return False
         return True
@@ -94,7 +98,8 @@ class Served:
 
 
 @pytest.mark.slow
-def test_serve_answers_http_and_stops_on_sigint() -> None:
+def test_serve_answers_http_and_stops_on_sigint(wire_client) -> None:
+    """With a client connected, SIGINT stops the server cleanly and frees the port."""
     port = _free_port()
     served = Served("--port", str(port), "--scenario", "paper-constant-force")
     try:
@@ -104,6 +109,11 @@ def test_serve_answers_http_and_stops_on_sigint() -> None:
             assert r.status == 200
             assert b"<html" in r.read(4096).lower()
         assert not _port_is_free(port)
+        client = wire_client(port)
+        deadline = time.monotonic() + 30
+        while client.bytes_received < 100_000 and time.monotonic() < deadline:
+            time.sleep(0.1)  # the dashboard of that client is built and sent
+        assert client.bytes_received >= 100_000
         assert served.stop(signal.SIGINT) == 0
         served.wait_for("stopped", timeout=5.0)
         assert _port_is_free(port), "the port is still taken after SIGINT"
