@@ -134,7 +134,7 @@ class Dashboard:
             section_size=0.5,
             position=(0.3, 0.0, 0.0),
         )
-        self.server.initial_camera.position = (1.1, -3.1, SHOULDER_HEIGHT + 0.6)
+        self.server.initial_camera.position = (1.0, -2.75, SHOULDER_HEIGHT + 0.5)
         self.server.initial_camera.look_at = (0.45, 0.0, SHOULDER_HEIGHT + 0.1)
         self.server.on_client_connect(self._connect)
         self.server.on_client_disconnect(self._disconnect)

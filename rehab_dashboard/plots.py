@@ -405,6 +405,7 @@ def surface_figure(
             "zmin": -0.5,
             "zmax": 0.5,
             "colorscale": "RdBu",
+            "reversescale": True,  # negative (cut the target) red, positive blue, as the table
             "colorbar": {"title": {"text": "Δε [–]", "side": "right"}, "thickness": 12},
             "hovertemplate": "x_F %{x:.2f}<br>x_T %{y:.2f}<br>Δε %{z:+.3f}<extra></extra>",
             "name": "Δε",
