@@ -36,6 +36,11 @@ def add_parser(subparsers: Any) -> None:
         "network interface)",
     )
     p.add_argument("--port", type=int, default=DEFAULT_PORT, help="port (default 8080)")
+    p.add_argument(
+        "--store",
+        metavar="PATH",
+        help="the session library's SQLite file (default: in the user data directory)",
+    )
     p.set_defaults(func=_cmd_serve)
 
 
@@ -44,5 +49,10 @@ def _cmd_serve(args: argparse.Namespace) -> int:
         raise ConfigError(f"--port: {args.port} is out of range; allowed: [0, 65535]")
     config = config_from_args(args, default_scenario=DEFAULT_SCENARIO)
     from .app import serve  # viser and plotly load here only
+
+    if args.store:
+        from .gui_sessions import configure
+
+        configure(store_path=args.store)
 
     return serve(config, host=args.host, port=args.port)
