@@ -211,14 +211,18 @@ def test_dockerfile_is_slim_non_root_and_serves_on_all_interfaces() -> None:
     cmd = json.loads(next(arg for kw, arg in steps if kw == "CMD"))
     assert cmd[:2] == ["rehab-dashboard", "serve"]
     assert cmd[cmd.index("--host") + 1] == "0.0.0.0" and cmd[cmd.index("--port") + 1] == "8080"
-    assert steps.index(("USER", users[-1])) > max(
-        i for i, (kw, _) in enumerate(steps) if kw == "RUN"
-    ), "the install runs as root, the server as the user"
+    user_at = steps.index(("USER", users[-1]))
+    installs = [i for i, (kw, arg) in enumerate(steps) if kw == "RUN" and arg.startswith("pip ")]
+    assert installs and user_at > max(installs), "the install runs as root, the server as the user"
 
 
 @pytest.mark.slow
 def test_dockerfile_steps_install_and_start_in_a_fresh_venv(tmp_path: Path) -> None:
-    """Run the Dockerfile's COPY and RUN pip steps in a fresh venv, then its CMD's --help."""
+    """Run the Dockerfile's COPY and RUN steps in a fresh venv, then its CMD's --help.
+
+    COPY keeps symbolic links as links, as Docker does, so the package's link to the top-level
+    assets only resolves if the Dockerfile copies them too.
+    """
     src = tmp_path / "src"
     src.mkdir()
     venv = tmp_path / "venv"
@@ -226,7 +230,7 @@ def test_dockerfile_steps_install_and_start_in_a_fresh_venv(tmp_path: Path) -> N
     bindir = venv / "bin"
     env = {**os.environ, "PATH": f"{bindir}{os.pathsep}{os.environ['PATH']}"}
     env.pop("VIRTUAL_ENV", None)
-    ran_pip = False
+    ran_pip = ran_warmup = False
     for keyword, arg in _dockerfile():
         if keyword == "COPY":
             *sources, dest = arg.split()
@@ -234,7 +238,12 @@ def test_dockerfile_steps_install_and_start_in_a_fresh_venv(tmp_path: Path) -> N
             for name in sources:
                 origin = ROOT / name
                 if origin.is_dir():
-                    shutil.copytree(origin, target, ignore=shutil.ignore_patterns("__pycache__"))
+                    shutil.copytree(
+                        origin,
+                        target,
+                        symlinks=True,
+                        ignore=shutil.ignore_patterns("__pycache__"),
+                    )
                 else:
                     shutil.copy2(origin, target if dest.endswith("/") else src / dest)
         elif keyword == "RUN" and arg.startswith("pip "):
@@ -248,7 +257,19 @@ def test_dockerfile_steps_install_and_start_in_a_fresh_venv(tmp_path: Path) -> N
             )
             assert p.returncode == 0, p.stdout[-2000:] + p.stderr[-2000:]
             ran_pip = True
-    assert ran_pip
+        elif keyword == "RUN" and arg.startswith("rehab-dashboard "):
+            p = subprocess.run(
+                [str(bindir / "rehab-dashboard"), *shlex.split(arg)[1:]],
+                cwd=tmp_path,
+                env=env,
+                capture_output=True,
+                text=True,
+                timeout=600,
+            )
+            assert p.returncode == 0, p.stdout[-2000:] + p.stderr[-2000:]
+            assert "ILIC" in p.stdout  # the scenario files were installed
+            ran_warmup = True
+    assert ran_pip and ran_warmup
     cmd = json.loads(next(arg for kw, arg in _dockerfile() if kw == "CMD"))
     p = subprocess.run(
         [str(bindir / cmd[0]), *cmd[1:], "--help"],
