@@ -122,6 +122,7 @@ class Player:
             hint="time within the iteration",
         )
         self._iterations = iterations
+        self.iteration.disabled = iterations <= 1
         self._playing = False
         self._t = 0.0
         self.iteration.on_update(self._iteration_changed)
@@ -143,8 +144,8 @@ class Player:
 
     @property
     def k(self) -> int:
-        """The iteration shown (1-based)."""
-        return int(self.iteration.value)
+        """The iteration shown (1-based, at most the number of iterations)."""
+        return max(1, min(int(self.iteration.value), self._iterations))
 
     def play(self) -> None:
         """Start playing."""
@@ -161,9 +162,10 @@ class Player:
         self._iterations = n
         self._quiet.on = True
         try:
-            self.iteration.max = max(n, 2)
+            self.iteration.max = max(n, 2)  # a slider needs min < max
             if self.iteration.value > n:
                 self.iteration.value = n
+            self.iteration.disabled = n <= 1
         finally:
             self._quiet.on = False
 
@@ -179,8 +181,18 @@ class Player:
         return getattr(self._quiet, "on", False)
 
     def _iteration_changed(self, _ev: Any) -> None:
-        if not self._is_quiet():
-            self._on_iteration(int(self.iteration.value))
+        if self._is_quiet():
+            return
+        k = int(self.iteration.value)
+        if k > self._iterations:
+            # With one iteration the slider still reaches 2 (min < max): put it back.
+            self._quiet.on = True
+            try:
+                self.iteration.value = self._iterations
+            finally:
+                self._quiet.on = False
+            k = self._iterations
+        self._on_iteration(k)
 
     def _time_changed(self, _ev: Any) -> None:
         if self._is_quiet():

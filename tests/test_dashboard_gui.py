@@ -208,3 +208,20 @@ def test_extension_tabs_get_client_state_and_tabs(warmed: Config, wire_client, w
         assert calls == [(session.client, session.state)]
     finally:
         d.stop()
+
+
+def test_one_iteration_session_keeps_the_slider_on_iteration_1(connect) -> None:
+    _, s = connect()
+    g = s.gui
+    g.bindings.by_key["session.iterations"].value = 1
+    _settle(s)
+    assert g.shown is not None and g.shown.config.session.iterations == 1
+    assert g.player.iteration.disabled
+    g.player.iteration.value = 2  # the slider's max is 2 (viser needs min < max)
+    assert g.player.iteration.value == 1 and g.player.k == 1
+    title = _figure(g.trace_plot)["layout"]["title"]["text"]
+    assert title.startswith("iteration k = 1") and "no data" not in title
+    assert g.scene.q is not None
+    g.bindings.by_key["session.iterations"].value = 5
+    _settle(s)
+    assert not g.player.iteration.disabled and g.player.iteration.max == 5
