@@ -176,6 +176,8 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     if args.show_config:
         _print_config(cfg, sys.stdout)
         return 0
+    for note in cfg.notes():
+        print(f"rehab-dashboard: note: {note}", file=sys.stderr)
     controllers = ("ilic", "impedance") if args.controller == "both" else (args.controller,)
     result = run_session(cfg, controllers)
     if args.csv:

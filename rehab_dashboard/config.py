@@ -112,6 +112,8 @@ def _allowed(meta: Mapping[str, Any], kind: type) -> str:
 
 
 def _fmt(x: float) -> str:
+    if float(x).is_integer() and abs(x) < 1e10:
+        return str(int(x))
     return f"{x:g}"
 
 
@@ -378,6 +380,25 @@ class Config:
     scenario: str = "custom"
     """The scenario this config started from (informative only)."""
 
+    def __post_init__(self) -> None:
+        """Refuse combinations of keys that cannot mean what they say."""
+        limb = self.limb
+        if limb.recovery_end is not None and limb.recovery is None:
+            raise ConfigError(
+                f"limb.recovery_end: {limb.recovery_end!r} needs limb.recovery (the level at the "
+                "first iteration); set both, or neither"
+            )
+
+    def notes(self) -> list[str]:
+        """Combinations that are allowed but probably not meant (printed by the CLI)."""
+        out = []
+        if self.limb.spasm_iteration > self.session.iterations:
+            out.append(
+                f"limb.spasm_iteration = {self.limb.spasm_iteration} is beyond "
+                f"session.iterations = {self.session.iterations}: no spasm in this session"
+            )
+        return out
+
     # -- building -------------------------------------------------------------------------
     @classmethod
     def from_flat(cls, values: Mapping[str, Any], *, scenario: str = "custom") -> Self:
@@ -518,13 +539,18 @@ def load_config(path: str | Path) -> Config:
         text = p.read_text(encoding="utf-8")
     except OSError as exc:
         raise ConfigError(f"--config: cannot read {str(p)!r}: {exc.strerror}") from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError(
+            f"--config: {str(p)!r} is not UTF-8 text (byte {exc.object[exc.start]:#04x} at "
+            f"offset {exc.start}); save it as UTF-8 TOML or JSON"
+        ) from None
     try:
         if p.suffix.lower() == ".json":
             data = json.loads(text)
         else:
             data = tomllib.loads(text)
     except (json.JSONDecodeError, tomllib.TOMLDecodeError) as exc:
-        kind = p.suffix[1:].upper() or "TOML"
+        kind = "JSON" if p.suffix.lower() == ".json" else "TOML"
         raise ConfigError(f"--config: {str(p)!r} is not valid {kind}: {exc}") from None
     if not isinstance(data, dict):
         raise ConfigError(f"--config: {str(p)!r} does not hold a table of sections")

@@ -180,3 +180,33 @@ def test_a_missing_file_is_refused(tmp_path):
 def test_unknown_scenario_lists_the_known_ones():
     with pytest.raises(ConfigError, match="paper-variable-force"):
         Config.from_scenario("nope")
+
+
+def test_combinations_that_cannot_mean_what_they_say_are_refused():
+    with pytest.raises(ConfigError, match=r"limb\.recovery_end.*needs limb\.recovery"):
+        Config().with_overrides({"limb.recovery_end": 0.5})
+    cfg = Config.from_scenario("recovering-patient")
+    assert cfg.notes() == []
+    short = cfg.with_overrides({"session.iterations": 5})
+    assert short.notes() == [
+        "limb.spasm_iteration = 8 is beyond session.iterations = 5: no spasm in this session"
+    ]
+
+
+def test_a_file_that_is_not_utf8_is_refused(tmp_path):
+    path = tmp_path / "latin.toml"
+    path.write_bytes(b"\xff\xfe[controller]\n")
+    with pytest.raises(ConfigError, match="not UTF-8"):
+        load_config(path)
+
+
+def test_any_suffix_but_json_is_read_as_toml(tmp_path):
+    path = tmp_path / "c.yaml"
+    path.write_text("controller: {kp: 3}", encoding="utf-8")
+    with pytest.raises(ConfigError, match="not valid TOML"):
+        load_config(path)
+
+
+def test_allowed_ranges_print_integers_plainly():
+    rows = {r.key: r for r in param_table(Config())}
+    assert rows["session.seed"].allowed == "[0, 4294967295]"
