@@ -144,6 +144,10 @@ def _print_table(result: Any, out: Any) -> None:
     print(f"\ncomputed in {result.elapsed_s * 1000:.0f} ms", file=out)
 
 
+def _jsonable(value: Any) -> Any:
+    return list(value) if isinstance(value, tuple) else value
+
+
 def _show(value: Any) -> str:
     if value is None:
         return "none"
@@ -174,7 +178,12 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 
     cfg = config_from_args(args, default_scenario="paper-variable-force")
     if args.show_config:
-        _print_config(cfg, sys.stdout)
+        if args.json:
+            rows = [dict(vars(r), value=_jsonable(r.value)) for r in param_table(cfg)]
+            json.dump(rows, sys.stdout, ensure_ascii=False)
+            sys.stdout.write("\n")
+        else:
+            _print_config(cfg, sys.stdout)
         return 0
     for note in cfg.notes():
         print(f"rehab-dashboard: note: {note}", file=sys.stderr)
@@ -204,6 +213,8 @@ def _json_default(o: Any) -> Any:
 
 # -- fuzzy -----------------------------------------------------------------------------------------
 def _cmd_fuzzy(args: argparse.Namespace) -> int:
+    import numpy as np
+
     from .recovery import control_surface, evaluate
 
     cfg = config_from_args(args, default_scenario=None)
@@ -213,7 +224,8 @@ def _cmd_fuzzy(args: argparse.Namespace) -> int:
         for name, v in (("x_t", xt), ("x_f", xf)):
             if not math.isfinite(v) or abs(v) > 1:
                 raise ConfigError(f"--point {name}: {v!r} is out of range; allowed: [-1, 1]")
-        value = float(evaluate(xt, xf, rules))
+        value = float(evaluate(xt, xf, rules)) + 0.0  # + 0.0: no "-0" in the output
+        value = 0.0 if abs(value) < 5e-13 else value
         if args.json:
             print(json.dumps({"x_t": xt, "x_f": xf, "delta_epsilon": value, "rules": rules}))
         else:
@@ -223,6 +235,7 @@ def _cmd_fuzzy(args: argparse.Namespace) -> int:
     if n < 2 or n > 1001:
         raise ConfigError(f"--surface: {n} is out of range; allowed: [2, 1001]")
     xs, ys, z = control_surface(n, rules)
+    z = np.where(np.abs(z) < 5e-13, 0.0, z)  # print 0, never -0.000
     if args.json:
         print(
             json.dumps(
@@ -264,8 +277,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("fuzzy", help="evaluate the fuzzy rules: a point or the control surface")
     add_config_arguments(p, default_scenario=None)
-    p.add_argument("--surface", type=int, default=11, metavar="N", help="N×N grid (default 11)")
-    p.add_argument("--point", type=float, nargs=2, metavar=("X_T", "X_F"), help="one point")
+    what = p.add_mutually_exclusive_group()
+    what.add_argument("--surface", type=int, default=11, metavar="N", help="N×N grid (default 11)")
+    what.add_argument("--point", type=float, nargs=2, metavar=("X_T", "X_F"), help="one point")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_cmd_fuzzy)
 

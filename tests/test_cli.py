@@ -218,3 +218,33 @@ def test_a_session_file_of_a_future_schema_is_refused(capsys, tmp_path):
     )
     code, out, err = run(capsys, "simulate", "--config", str(path))
     assert code == 2 and out == "" and "schema" in err
+
+
+def test_show_config_as_json(capsys):
+    code, out, _ = run(capsys, "simulate", "--show-config", "--json")
+    rows = {r["key"]: r for r in json.loads(out)}
+    assert code == 0 and rows["controller.kp"]["unit"] == "1/s²"
+    assert (
+        rows["controller.kp"]["allowed"] == "[0, 10000]" and len(rows["fuzzy.rules"]["value"]) == 25
+    )
+
+
+def test_fuzzy_prints_no_negative_zero(capsys):
+    _, out, _ = run(capsys, "fuzzy", "--point", "0", "0")
+    assert out.strip() == "Δε(0, 0) = +0.000000"
+    _, out, _ = run(capsys, "fuzzy", "--surface", "5")
+    assert "-0.000" not in out
+
+
+def test_fuzzy_point_and_surface_are_exclusive(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["fuzzy", "--surface", "3", "--point", "0", "0"])
+    assert exc.value.code == 2 and "not allowed with" in capsys.readouterr().err
+
+
+def test_a_spasm_beyond_the_session_is_noted(capsys):
+    code, _, err = run(
+        capsys, "simulate", "--scenario", "recovering-patient", "--set", "session.iterations=3",
+        "--controller", "ilic",
+    )  # fmt: skip
+    assert code == 0 and "note: limb.spasm_iteration = 8 is beyond" in err
