@@ -38,7 +38,7 @@ def test_target_rises_while_the_patient_improves_until_its_limit(recovering):
     at_limit = np.isclose(amp, 1.5 * nominal)
     assert at_limit.any(), amp
     first_limit = int(np.argmax(at_limit))
-    assert np.all(eps[1 : first_limit - 1] > 0), eps
+    assert np.all(eps[1:first_limit] > 0), eps
     assert np.all(amp[1 : first_limit + 1] >= amp[:first_limit])
     assert np.all(np.isclose(eps[first_limit:], 0.0)), eps  # held at the limit
     assert np.all(il.metric("delta_epsilon")[first_limit:] > 0)  # the rules still ask for more

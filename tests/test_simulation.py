@@ -199,3 +199,18 @@ def test_spring_stiffness_changes_the_band():
     soft = run_session(base.with_overrides({"limb.stiffness": 10}), ["ilic"]).ilic
     stiff = run_session(base.with_overrides({"limb.stiffness": 300}), ["ilic"]).ilic
     assert stiff.metric("force_band")[-1] < soft.metric("force_band")[-1]
+
+
+def test_learning_stops_when_the_error_grows_twice_in_a_row(variable):
+    """The printed law's error grows from k = 2 on; with a tolerance it never reaches, the
+    second growth in a row freezes the memory (paper section 4)."""
+    cfg = variable.with_overrides({"controller.law": "printed", "controller.stop_tol": 1e-6})
+    run = run_session(cfg, ["ilic"]).ilic
+    f = run.metric("force_rms")
+    frozen = [m.learning_frozen for m in run.metrics]
+    first = frozen.index(True)
+    assert f[first - 1] > f[first - 2] > f[first - 3]  # grown twice in a row before freezing
+    assert not any(f[i] > f[i - 1] > f[i - 2] for i in range(2, first - 1))
+    assert all(frozen[first:])
+    sig = [it.trace.sigma for it in run.iterations[first:]]
+    assert all(np.array_equal(sig[0], s) for s in sig[1:])
