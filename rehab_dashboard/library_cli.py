@@ -356,6 +356,14 @@ def _cmd_import(args: argparse.Namespace) -> int:
     )
     saved, result = import_csv(args.csv, cfg, name=args.name, note=args.note, options=options)
     run = result.runs[RECORDED]
+    if saved.recording is not None and any(r.Fkd is None for r in saved.recording.repetitions):
+        ex = cfg.exercise
+        print(
+            f"rehab-dashboard: note: the log has no Fkd1/Fkd2 columns, so the target is assumed "
+            f"to be {cfg.scenario}'s: {ex.target} {ex.amplitude:g} N·m (choose another with "
+            "--scenario, --config or --set exercise.target=... --set exercise.amplitude=...)",
+            file=sys.stderr,
+        )
     if args.json:
         rows = [m.to_dict() for m in run.metrics]
         doc = {"name": saved.name, "repetitions": rows, "next_target": next_target(result)}

@@ -270,3 +270,30 @@ def test_public_names_exist(name: str) -> None:
     assert len(set(mod.__all__)) == len(mod.__all__)
     for n in mod.__all__:
         assert hasattr(mod, n), (name, n)
+
+
+def test_import_without_targets_says_what_it_assumed(
+    tmp_path: Path, store: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    result = run_session(Config.from_scenario("paper-variable-force"))
+    full = write_recording_csv(result.ilic, tmp_path / "full.csv")
+    lines = full.read_text(encoding="utf-8").splitlines()
+    header = lines[0].split(",")
+    keep = [i for i, h in enumerate(header) if not h.startswith("Fkd")]
+    bare = tmp_path / "bare.csv"
+    bare.write_text(
+        "\n".join(",".join(row.split(",")[i] for i in keep) for row in lines) + "\n",
+        encoding="utf-8",
+    )
+    args = ["import", str(bare), "--no-save", "--json", "--store", store]
+    code, _, err = run(capsys, *args)
+    assert code == 0 and "no Fkd1/Fkd2 columns" in err and "recovering-patient's" in err
+    code, out, err = run(capsys, *args, "--scenario", "paper-variable-force")
+    assert code == 0 and "sinusoidal 1 N·m" in err
+    reps = json.loads(out)["repetitions"]
+    # the first repetition runs at the nominal target; later ones at the recommended amplitude
+    assert reps[0]["force_rms"] == pytest.approx(result.ilic.metrics[0].force_rms)
+    rms = [r["force_rms"] for r in reps]
+    assert rms == pytest.approx(list(result.ilic.metric("force_rms")), rel=0.1)
+    code, _, err = run(capsys, "import", str(full), "--no-save", "--json", "--store", store)
+    assert code == 0 and "no Fkd1" not in err
