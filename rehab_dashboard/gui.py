@@ -174,13 +174,14 @@ class DashboardGui:
 
     # -- edits ------------------------------------------------------------------------------
     def _edit(self, overrides: dict[str, Any], control: Control) -> None:
+        before = self.state.config
         try:
             config = self.state.edit(overrides)
         except ConfigError as exc:
             self._refuse(str(exc))
             self.bindings.write(control, self.state.config)
             return
-        self._config_changed(config)
+        self._config_changed(config, rules_changed=config.fuzzy.rules != before.fuzzy.rules)
 
     def _refuse(self, message: str) -> None:
         self.status.content = status_html(f"not accepted: {message}", "error")
@@ -194,19 +195,23 @@ class DashboardGui:
         except Exception:  # the client may be gone
             log.debug("notification not delivered", exc_info=True)
 
-    def _config_changed(self, config: Config) -> None:
-        """Follow an accepted config in the widgets that depend on it."""
+    def _config_changed(self, config: Config, *, rules_changed: bool) -> None:
+        """Follow an accepted config in the widgets that depend on it.
+
+        The control surface is redrawn here only when the rules changed (so a rule edit shows
+        at once); after any other edit the recompute's result redraws it."""
         spasm = self.bindings.by_key["limb.spasm_iteration"]
         spasm.max = max(config.session.iterations, int(spasm.value), 2)
-        if self.rules.rules == config.fuzzy.rules and self.rules.surface is not None:
+        if rules_changed and self.rules.surface is not None:
             with self._lock:
                 self.rules.surface.figure = surface_figure(
                     config.fuzzy.rules, self._shown, selected=self.player.k
                 )
 
     def _on_config(self, config: Config) -> None:
+        rules_changed = self.rules.rules != config.fuzzy.rules
         self.bindings.write_all(config)
-        self._config_changed(config)
+        self._config_changed(config, rules_changed=rules_changed)
 
     def _preset_changed(self, _ev: Any) -> None:
         if self.bindings.is_syncing:

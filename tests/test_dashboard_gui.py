@@ -225,3 +225,30 @@ def test_one_iteration_session_keeps_the_slider_on_iteration_1(connect) -> None:
     g.bindings.by_key["session.iterations"].value = 5
     _settle(s)
     assert not g.player.iteration.disabled and g.player.iteration.max == 5
+
+
+def test_a_gain_edit_draws_the_control_surface_once(connect, monkeypatch) -> None:
+    import rehab_dashboard.gui as gui_module
+    import rehab_dashboard.gui_rules as rules_module
+
+    _, s = connect()
+    g = s.gui
+    calls: list[str] = []
+    for module in (gui_module, rules_module):
+        real = module.surface_figure
+
+        def counted(*args, _real=real, _name=module.__name__, **kwargs):
+            calls.append(_name)
+            return _real(*args, **kwargs)
+
+        monkeypatch.setattr(module, "surface_figure", counted)
+    g.bindings.by_key["controller.kp"].value = 4.0
+    _settle(s)
+    assert len(calls) == 1, calls
+    calls.clear()
+    surface = g.rules.surface._plotly_json_str
+    cell = next(c for c in g.rules.cells if c.label == cell_label("ZE", "ZE"))
+    cell.value = "PB"
+    assert calls[:1] == ["rehab_dashboard.gui"]  # a rule edit redraws the surface at once
+    assert g.rules.surface._plotly_json_str != surface
+    _settle(s)
