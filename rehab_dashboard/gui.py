@@ -119,6 +119,11 @@ class DashboardGui:
         self.tabs = gui.add_tab_group()
         with self.tabs.add_tab("Patient"):
             self.preset = build_patient_tab(gui, self.bindings, config, presets=presets)
+            self.reset_preset = gui.add_button(
+                "Reset to preset",
+                hint="load the selected preset again (undoes every edit)",
+                order=self.preset.order + 0.5,
+            )
         with self.tabs.add_tab("Controller"):
             self.show = build_controller_tab(gui, self.bindings, config)
         with self.tabs.add_tab("Fuzzy rules") as rules_tab:
@@ -144,6 +149,7 @@ class DashboardGui:
         self._cursor = Throttle(self._render_traces, 1.0 / CURSOR_HZ)
 
         self.preset.on_update(self._preset_changed)
+        self.reset_preset.on_click(self._reset_to_preset)
         self.show.on_update(self._show_changed)
         self.rules.reset.on_click(self._reset_rules)
         state.on_outcome(self._on_outcome)
@@ -211,14 +217,22 @@ class DashboardGui:
     def _on_config(self, config: Config) -> None:
         rules_changed = self.rules.rules != config.fuzzy.rules
         self.bindings.write_all(config)
+        if config.scenario in self._presets:
+            with self.bindings.syncing():  # show where it came from; no reload
+                self.preset.value = config.scenario
         self._config_changed(config, rules_changed=rules_changed)
+
+    def _preset_config(self) -> Config:
+        name = str(self.preset.value)
+        return Config.from_scenario(name) if name in SCENARIOS else self._start
 
     def _preset_changed(self, _ev: Any) -> None:
         if self.bindings.is_syncing:
             return
-        name = str(self.preset.value)
-        config = Config.from_scenario(name) if name in SCENARIOS else self._start
-        self.state.load(config)
+        self.state.load(self._preset_config())
+
+    def _reset_to_preset(self, _ev: Any) -> None:
+        self.state.load(self._preset_config())
 
     def _reset_rules(self, _ev: Any) -> None:
         self.rules.show_defaults()

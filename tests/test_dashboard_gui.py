@@ -227,6 +227,38 @@ def test_one_iteration_session_keeps_the_slider_on_iteration_1(connect) -> None:
     assert not g.player.iteration.disabled and g.player.iteration.max == 5
 
 
+def test_reset_to_preset_undoes_edits_of_the_selected_scenario(connect) -> None:
+    _, s = connect()
+    g = s.gui
+    kp = g.bindings.by_key["controller.kp"]
+    start = kp.value
+    assert g.preset.value == "paper-variable-force"
+    kp.value = 3.0
+    _settle(s)
+    g.preset.value = "paper-variable-force"  # picking the same preset changes nothing ...
+    assert kp.value == pytest.approx(3.0)
+    assert g.reset_preset.order > g.preset.order  # ... the button next to it reloads it
+    g.reset_preset.value = True  # the button's click
+    _settle(s)
+    assert kp.value == pytest.approx(start)
+    assert s.state.config == Config.from_scenario("paper-variable-force")
+    assert g.shown is not None and g.shown.config == s.state.config
+
+
+def test_a_loaded_session_shows_its_scenario_in_the_preset_dropdown(connect) -> None:
+    _, s = connect()
+    g = s.gui
+    loads = []
+    s.state.on_config(loads.append)
+    config = Config.from_scenario("paper-constant-force").with_overrides({"controller.kp": 7.0})
+    s.state.load(config)  # as the Sessions tab does
+    _settle(s)
+    assert g.preset.value == "paper-constant-force"
+    assert loads == [config]  # showing it loaded nothing more
+    assert s.state.config == config
+    assert g.bindings.by_key["controller.kp"].value == pytest.approx(7.0)
+
+
 def test_a_gain_edit_draws_the_control_surface_once(connect, monkeypatch) -> None:
     import rehab_dashboard.gui as gui_module
     import rehab_dashboard.gui_rules as rules_module
