@@ -18,6 +18,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 __all__ = ["BAND_START", "SETTLING_BAND", "TrialMeasures", "measure_trial", "settling"]
 
@@ -42,14 +43,6 @@ class TrialMeasures:
     chatter: float
     settling_time: float | None
     overshoot_pct: float | None
-
-
-def _rms(a: np.ndarray) -> float:
-    return math.sqrt(float(np.mean(a * a))) if a.size else math.nan
-
-
-def _max_abs(a: np.ndarray) -> float:
-    return float(np.max(np.abs(a))) if a.size else math.nan
 
 
 def settling(t: np.ndarray, f: np.ndarray, fkd: np.ndarray) -> tuple[float | None, float | None]:
@@ -82,6 +75,51 @@ def settling(t: np.ndarray, f: np.ndarray, fkd: np.ndarray) -> tuple[float | Non
     return settle, over
 
 
+@njit(cache=True)
+def _pooled(
+    t: np.ndarray,
+    q: np.ndarray,
+    qdot: np.ndarray,
+    qd: np.ndarray,
+    qd_dot: np.ndarray,
+    f: np.ndarray,
+    fkd: np.ndarray,
+    tau: np.ndarray,
+    band_start: float,
+) -> tuple[float, float, float, float, float, float, float, float, float]:
+    """The pooled sums of :func:`measure_trial` in one compiled pass over the samples."""
+    n = t.shape[0]
+    se_f = se_q = se_v = 0.0
+    max_f = band = 0.0
+    path = desired_path = abs_f = 0.0
+    peak = dtau = 0.0
+    for i in range(n):
+        path += math.hypot(qdot[i, 0], qdot[i, 1])
+        desired_path += math.hypot(qd_dot[i, 0], qd_dot[i, 1])
+        for j in range(2):
+            e = fkd[i, j] - f[i, j]
+            se_f += e * e
+            ae = abs(e)
+            max_f = max(max_f, ae)
+            if t[i] >= band_start:
+                band = max(band, ae)
+            x = qd[i, j] - q[i, j]
+            se_q += x * x
+            v = qd_dot[i, j] - qdot[i, j]
+            se_v += v * v
+            abs_f += abs(f[i, j])
+            peak = max(peak, abs(tau[i, j]))
+            if i > 0:
+                dtau += abs(tau[i, j] - tau[i - 1, j])
+    m = 2.0 * n
+    ttr = path / desired_path if desired_path > 0 else math.nan
+    chatter = dtau / (2.0 * (n - 1)) if n > 1 else 0.0
+    return (
+        math.sqrt(se_f / m), max_f, band, math.sqrt(se_q / m), math.sqrt(se_v / m), ttr,
+        abs_f / m, peak, chatter,
+    )  # fmt: skip
+
+
 def measure_trial(
     t: np.ndarray,
     q: np.ndarray,
@@ -95,22 +133,13 @@ def measure_trial(
     constant_target: bool,
 ) -> TrialMeasures:
     """The measures of one iteration from ``(n,)`` time and ``(n, 2)`` traces."""
-    fe = fkd - f
-    band = fe[t >= BAND_START]
-    path = float(np.sum(np.hypot(qdot[:, 0], qdot[:, 1])))
-    desired_path = float(np.sum(np.hypot(qd_dot[:, 0], qd_dot[:, 1])))
-    dtau = np.abs(np.diff(tau, axis=0))
-    settle, over = settling(t, f, fkd) if constant_target and t.size else (None, None)
-    return TrialMeasures(
-        force_rms=_rms(fe),
-        force_max=_max_abs(fe),
-        force_band=_max_abs(band),
-        position_rms=_rms(qd - q),
-        speed_rms=_rms(qd_dot - qdot),
-        ttr=path / desired_path if desired_path > 0 else math.nan,
-        mean_force=float(np.mean(np.abs(f))) if f.size else math.nan,
-        peak_torque=_max_abs(tau),
-        chatter=float(np.mean(dtau)) if dtau.size else 0.0,
-        settling_time=settle,
-        overshoot_pct=over,
-    )
+    if t.size == 0:
+        nan = math.nan
+        return TrialMeasures(nan, nan, nan, nan, nan, nan, nan, nan, 0.0, None, None)
+
+    def c(a: np.ndarray) -> np.ndarray:
+        return np.ascontiguousarray(a, dtype=np.float64)
+
+    pooled = _pooled(c(t), c(q), c(qdot), c(qd), c(qd_dot), c(f), c(fkd), c(tau), BAND_START)
+    settle, over = settling(t, f, fkd) if constant_target else (None, None)
+    return TrialMeasures(*pooled, settling_time=settle, overshoot_pct=over)
