@@ -165,7 +165,9 @@ _LAYOUT = {
 
 def convergence_overlay(cmp: Comparison | None) -> go.Figure:
     """Force error RMS and position error RMS per iteration, A solid, B dashed."""
-    fig = make_subplots(rows=1, cols=2, subplot_titles=("force error RMS", "position error RMS"))
+    fig = make_subplots(
+        rows=1, cols=2, subplot_titles=("torque error RMS [N·m]", "position error RMS [rad]")
+    )
     fig.update_layout(**_LAYOUT)
     if cmp is None:
         return fig

@@ -309,7 +309,7 @@ _CONVERGENCE_KEY = (
     3,
     2,
     (
-        "force error: RMS (—), band (···)",
+        "interaction torque error F_kd − F: RMS (—), band (···)",
         "position error RMS",
         "energy E_k",
         "tracking ratio TTR",
