@@ -19,6 +19,7 @@ import importlib
 import ipaddress
 import logging
 import signal
+import socket
 import sys
 import threading
 import time
@@ -29,14 +30,22 @@ from typing import TextIO
 
 import viser
 
-from .config import SCENARIOS, Config
+from .config import SCENARIOS, Config, ConfigError
 from .gui import DashboardGui, ExtensionTab
 from .plots import convergence_figure, membership_figure, surface_figure, trace_figure
 from .scene import SHOULDER_HEIGHT
 from .session import SessionState
 from .simulation import run_session
 
-__all__ = ["ClientSession", "Dashboard", "extension_tabs", "is_loopback", "serve", "warm_up"]
+__all__ = [
+    "ClientSession",
+    "Dashboard",
+    "check_host",
+    "extension_tabs",
+    "is_loopback",
+    "serve",
+    "warm_up",
+]
 
 log = logging.getLogger(__name__)
 
@@ -51,6 +60,19 @@ def is_loopback(host: str) -> bool:
         return ipaddress.ip_address(host).is_loopback
     except ValueError:
         return False
+
+
+def check_host(host: str, port: int) -> None:
+    """Raise :class:`~rehab_dashboard.config.ConfigError` when ``host`` cannot be resolved
+    (viser would otherwise search for a free port on it forever)."""
+    try:
+        socket.getaddrinfo(host, port, type=socket.SOCK_STREAM)
+    except (OSError, UnicodeError) as exc:
+        reason = getattr(exc, "strerror", None) or str(exc)
+        raise ConfigError(
+            f"--host: {host!r} cannot be resolved: {reason}; use an address of this machine, "
+            "e.g. 127.0.0.1 or 0.0.0.0"
+        ) from None
 
 
 def warm_up(config: Config) -> float:
@@ -209,6 +231,7 @@ def serve(
 ) -> int:
     """Run the dashboard until SIGINT/SIGTERM; returns the exit code (0)."""
     out = out or sys.stdout
+    check_host(host, port)
     if not is_loopback(host):
         log.warning(
             "listening on %s: anyone who can reach this machine on that network can open and "
@@ -222,9 +245,12 @@ def serve(
     def _stop(_sig: int, _frame: FrameType | None) -> None:
         stop.set()
 
-    previous = {s: signal.signal(s, _stop) for s in (signal.SIGINT, signal.SIGTERM)}
+    # Ctrl-C interrupts the start-up as usual; the handlers only take over once it serves.
     dashboard = Dashboard(config, host=host, port=port)
+    previous = {s: signal.signal(s, _stop) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
+        if port != 0 and dashboard.port != port:
+            print(f"rehab-dashboard: port {port} is in use; serving on {dashboard.port}", file=out)
         print(f"rehab-dashboard: serving {config.scenario} at {dashboard.url}", file=out)
         print("rehab-dashboard: press Ctrl-C to stop", file=out, flush=True)
         if ready is not None:

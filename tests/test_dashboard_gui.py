@@ -284,3 +284,46 @@ def test_a_gain_edit_draws_the_control_surface_once(connect, monkeypatch) -> Non
     assert calls[:1] == ["rehab_dashboard.gui"]  # a rule edit redraws the surface at once
     assert g.rules.surface._plotly_json_str != surface
     _settle(s)
+
+
+def test_serve_refuses_an_unresolvable_host_at_once(capsys) -> None:
+    import threading
+
+    from rehab_dashboard.cli import main
+
+    codes: list[int] = []
+    # On a thread, so that a hang in viser's port search fails the test instead of blocking it.
+    run = threading.Thread(
+        target=lambda: codes.append(main(["serve", "--host", "999.1.1.1", "--port", "0"])),
+        daemon=True,
+    )
+    run.start()
+    run.join(30.0)
+    assert codes == [2]
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1
+    assert err.startswith("rehab-dashboard: error: --host: '999.1.1.1' cannot be resolved: ")
+    assert "use an address of this machine, e.g. 127.0.0.1 or 0.0.0.0" in err
+
+
+def test_serve_says_when_the_port_asked_for_is_busy(warmed: Config) -> None:
+    import io
+    import signal
+    import socket
+
+    from rehab_dashboard.app import serve
+
+    out = io.StringIO()
+    served: list[int] = []
+
+    def ready(d: Dashboard) -> None:
+        served.append(d.port)
+        signal.raise_signal(signal.SIGINT)  # serve's handler stops it
+
+    with socket.socket() as busy:
+        busy.bind(("127.0.0.1", 0))
+        busy.listen()
+        port = busy.getsockname()[1]
+        assert serve(warmed, port=port, out=out, ready=ready) == 0
+    assert served and served[0] != port
+    assert f"port {port} is in use; serving on {served[0]}" in out.getvalue()
