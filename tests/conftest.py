@@ -103,7 +103,7 @@ class WireClient:
 
 @pytest.fixture(name="wait_until")
 def wait_until_fixture() -> Callable[..., Any]:
-    """The :func:`wait_until` helper, as a fixture."""
+    """The :func:`wait_until` function, as a fixture."""
     return wait_until
 
 
