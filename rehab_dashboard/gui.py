@@ -251,13 +251,17 @@ class DashboardGui:
             self._busy_timer.cancel()
             self._busy_timer = None
         if busy:
-            self._busy_timer = threading.Timer(BUSY_AFTER_S, self._show_busy)
+            shown_then = self._rendered
+            self._busy_timer = threading.Timer(BUSY_AFTER_S, self._show_busy, args=(shown_then,))
             self._busy_timer.daemon = True
             self._busy_timer.start()
 
-    def _show_busy(self) -> None:
-        if self.state.busy and not self._closed:
-            self.status.content = status_html("computing…", "busy")
+    def _show_busy(self, shown_then: int) -> None:
+        # Under the lock, and only if no result arrived since the timer started: a late timer
+        # must never cover the status of the result that ended the computation.
+        with self._lock:
+            if self.state.busy and not self._closed and self._rendered == shown_then:
+                self.status.content = status_html("computing…", "busy")
 
     def _on_outcome(self, outcome: Outcome) -> None:
         with self._lock, self.client.atomic():  # plots, scene and status arrive together

@@ -327,3 +327,17 @@ def test_serve_says_when_the_port_asked_for_is_busy(warmed: Config) -> None:
         assert serve(warmed, port=port, out=out, ready=ready) == 0
     assert served and served[0] != port
     assert f"port {port} is in use; serving on {served[0]}" in out.getvalue()
+
+
+def test_a_late_busy_timer_never_covers_the_result(connect, monkeypatch) -> None:
+    """The "computing…" timer of a finished computation must not overwrite its "done" status."""
+    _, s = connect()
+    g = s.gui
+    g.bindings.by_key["controller.kp"].value = 4.0
+    _settle(s)
+    assert "done in" in g.status_text
+    monkeypatch.setattr(type(s.state), "busy", property(lambda self: True))
+    g._show_busy(g._rendered - 1)  # the timer started before the result arrived
+    assert "done in" in g.status_text
+    g._show_busy(g._rendered)  # a computation still running after that result: say so
+    assert "computing" in g.status_text
