@@ -26,14 +26,7 @@ from .controllers import ILIC, KP
 from .controllers.ilic import ilic_torque, impedance_error
 from .controllers.impedance import impedance_torque
 from .dynamics import GRAV, I1, I2, L1, LC1, LC2, M1, M2, coriolis, gravity, mass
-from .limb import EFFORT as LB_EFFORT
-from .limb import QC1 as LB_QC1
-from .limb import QC2 as LB_QC2
-from .limb import ROM as LB_ROM
-from .limb import SPASM_GAIN as LB_SPASM_GAIN
-from .limb import SPASM_ON as LB_SPASM_ON
-from .limb import B as LB_B
-from .limb import K as LB_K
+from .limb import interaction_torque
 from .reference import CONSTANT, desired_trajectory, target_trajectory
 
 __all__ = [
@@ -111,17 +104,10 @@ def _limb_force_row(
     nominal: float,
 ) -> tuple[float, float]:
     """The limb's F (design section 4) with the time-dependent parts read from a table row."""
-    rom = limb[LB_ROM]
-    k = limb[LB_K]
-    if limb[LB_SPASM_ON] > 0.0:
-        k *= 1.0 + (limb[LB_SPASM_GAIN] - 1.0) * table[i, T_SPASM]
-    h1 = limb[LB_QC1] + rom * (table[i, T_D1] - limb[LB_QC1])
-    h2 = limb[LB_QC2] + rom * (table[i, T_D2] - limb[LB_QC2])
-    e = limb[LB_EFFORT] * nominal * table[i, T_P]
-    b = limb[LB_B]
-    return k * (h1 - q1) + b * (rom * table[i, T_DD1] - qd1) + e, k * (h2 - q2) + b * (
-        rom * table[i, T_DD2] - qd2
-    ) + e
+    return interaction_torque(
+        q1, qd1, q2, qd2, table[i, T_D1], table[i, T_D2], table[i, T_DD1], table[i, T_DD2],
+        nominal * table[i, T_P], table[i, T_SPASM], limb,
+    )  # fmt: skip
 
 
 @njit(cache=True)

@@ -22,7 +22,15 @@ from numba import njit
 from .config import LimbParams
 from .reference import desired, target
 
-__all__ = ["LimbState", "limb_array", "limb_force", "limb_state", "recovery_level", "spasm_weight"]
+__all__ = [
+    "LimbState",
+    "interaction_torque",
+    "limb_array",
+    "limb_force",
+    "limb_state",
+    "recovery_level",
+    "spasm_weight",
+]
 
 # Index of each entry of the array produced by limb_array.
 K, B, ROM, EFFORT, SPASM_ON, SPASM_T0, SPASM_D, SPASM_GAIN, QC1, QC2 = range(10)
@@ -86,6 +94,36 @@ def spasm_weight(t: float, t0: float, d: float) -> float:
 
 
 @njit(cache=True)
+def interaction_torque(
+    q1: float,
+    qd1: float,
+    q2: float,
+    qd2: float,
+    d1: float,
+    d2: float,
+    dd1: float,
+    dd2: float,
+    f0: float,
+    spasm: float,
+    limb: np.ndarray,
+) -> tuple[float, float]:
+    """F per joint [N·m] given the time-dependent inputs at one instant.
+
+    ``d``/``dd`` are q_d and q̇_d, ``f0`` the nominal target F_0d(t), ``spasm`` the raised-cosine
+    weight w(t) of the spasm window (used only when this iteration has a spasm).
+    """
+    rom = limb[ROM]
+    k = limb[K]
+    if limb[SPASM_ON] > 0.0:
+        k *= 1.0 + (limb[SPASM_GAIN] - 1.0) * spasm
+    h1 = limb[QC1] + rom * (d1 - limb[QC1])
+    h2 = limb[QC2] + rom * (d2 - limb[QC2])
+    e = limb[EFFORT] * f0
+    b = limb[B]
+    return k * (h1 - q1) + b * (rom * dd1 - qd1) + e, k * (h2 - q2) + b * (rom * dd2 - qd2) + e
+
+
+@njit(cache=True)
 def limb_force(
     t: float,
     q1: float,
@@ -98,13 +136,6 @@ def limb_force(
 ) -> tuple[float, float]:
     """F(t) = K_eff (q_h − q) + B (q̇_h − q̇) + e F_0d(t), per joint [N·m]."""
     d1, d2, dd1, dd2, _, _ = desired(t)
-    rom = limb[ROM]
-    h1 = limb[QC1] + rom * (d1 - limb[QC1])
-    h2 = limb[QC2] + rom * (d2 - limb[QC2])
-    k = limb[K]
-    if limb[SPASM_ON] > 0.0:
-        k *= 1.0 + (limb[SPASM_GAIN] - 1.0) * spasm_weight(t, limb[SPASM_T0], limb[SPASM_D])
     f0, _ = target(t, kind, nominal)
-    e = limb[EFFORT] * f0
-    b = limb[B]
-    return k * (h1 - q1) + b * (rom * dd1 - qd1) + e, k * (h2 - q2) + b * (rom * dd2 - qd2) + e
+    w = spasm_weight(t, limb[SPASM_T0], limb[SPASM_D])
+    return interaction_torque(q1, qd1, q2, qd2, d1, d2, dd1, dd2, f0, w, limb)

@@ -214,3 +214,17 @@ def test_learning_stops_when_the_error_grows_twice_in_a_row(variable):
     assert all(frozen[first:])
     sig = [it.trace.sigma for it in run.iterations[first:]]
     assert all(np.array_equal(sig[0], s) for s in sig[1:])
+
+
+def test_limb_force_matches_the_plain_formula_in_a_spasm():
+    from rehab_dashboard.limb import limb_array, limb_force, limb_state
+    from rehab_dashboard.plain import _limb
+    from rehab_dashboard.reference import target_code
+
+    cfg = Config.from_scenario("recovering-patient")
+    k = cfg.limb.spasm_iteration
+    arr = limb_array(cfg.limb, limb_state(cfg.limb, k, cfg.session.iterations))
+    for t in (0.1, 0.45, 0.5, 0.9):
+        q, qd = np.array([0.2, 0.7]), np.array([1.0, -2.0])
+        fast = limb_force(t, q[0], qd[0], q[1], qd[1], arr, target_code("constant"), 2.0)
+        assert np.allclose(fast, _limb(cfg, k, t, q, qd), atol=1e-12)
