@@ -33,7 +33,7 @@ from .config import Config, param_table
 from .io import SavedSession
 from .recovery import LABELS, control_surface, evaluate, normalise_inputs
 from .reproduce import VERDICTS, Reproduction
-from .simulation import METRIC_UNITS, ControllerRun, SessionResult, Trace
+from .simulation import METRIC_KEYS, METRIC_UNITS, ControllerRun, SessionResult, Trace
 
 __all__ = [
     "claims_table",
@@ -373,22 +373,7 @@ def _fmt(v: Any, spec: str = ".4g") -> str:
     return str(v)
 
 
-_TABLE_KEYS = (
-    "k",
-    "force_rms",
-    "force_band",
-    "position_rms",
-    "speed_rms",
-    "ttr",
-    "mean_force",
-    "epsilon",
-    "target_amplitude",
-    "energy",
-    "peak_torque",
-    "chatter",
-    "settling_time",
-    "overshoot_pct",
-)
+_TABLE_KEYS = tuple(k for k in METRIC_KEYS if k != "force_max")
 
 
 def metrics_table(run: ControllerRun) -> str:

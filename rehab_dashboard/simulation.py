@@ -275,6 +275,8 @@ class _Shared:
     qd_dot: np.ndarray
     draws: np.ndarray
     noise: np.ndarray
+    table: np.ndarray
+    """The kernel's time table (:func:`kernel.time_table`), the same for every controller."""
 
 
 def _draws(cfg: Config, samples: int) -> tuple[np.ndarray, np.ndarray]:
@@ -298,7 +300,12 @@ def run_session(cfg: Config, controllers: Iterable[str] = CONTROLLERS) -> Sessio
     t = np.arange(samples) * cfg.session.dt
     qd, qd_dot, _ = desired_trajectory(t)
     draws, noise = _draws(cfg, samples)
-    shared = _Shared(t=t, qd=qd, qd_dot=qd_dot, draws=draws, noise=noise)
+    s = cfg.session
+    table = time_table(
+        samples, s.dt, s.substeps, target_code(cfg.exercise.target), cfg.limb.spasm_start,
+        cfg.limb.spasm_duration,
+    )  # fmt: skip
+    shared = _Shared(t=t, qd=qd, qd_dot=qd_dot, draws=draws, noise=noise, table=table)
     runs = {}
     for name in controllers:
         runs[name] = _run_controller(cfg, controller_code(name), shared)
@@ -330,9 +337,6 @@ def _run_controller(cfg: Config, code: int, shared: _Shared) -> ControllerRun:
     nominal = cfg.exercise.amplitude
     x0 = np.array(cfg.exercise.initial_state, dtype=float)
     integrator = RK4 if s.integrator == "rk4" else SEMI_IMPLICIT_EULER
-    table = time_table(
-        samples, s.dt, s.substeps, kind, cfg.limb.spasm_start, cfg.limb.spasm_duration
-    )
     sigma_prev, ff_prev = np.zeros(samples), np.zeros((samples, 2))
     adapter = TargetAdapter(cfg.fuzzy, nominal) if code == ILIC and cfg.fuzzy.enabled else None
     learn = True
@@ -344,7 +348,7 @@ def _run_controller(cfg: Config, code: int, shared: _Shared) -> ControllerRun:
         out = np.empty((samples, N_COLUMNS))
         sigma_next, ff_next = np.empty(samples), np.empty((samples, 2))
         done, energy, diverged = run_trial(
-            code, robot, limb_array(cfg.limb, state), ctl, table, amplitude, nominal, x0,
+            code, robot, limb_array(cfg.limb, state), ctl, shared.table, amplitude, nominal, x0,
             s.dt, integrator, s.substeps, cfg.sensing.filter_tau, cfg.disturbance.amplitude,
             shared.draws[k - 1], shared.noise[k - 1], sigma_prev, ff_prev, learn,
             out, sigma_next, ff_next,
