@@ -16,6 +16,13 @@ run their loops in Python). A mutant is
 *killed* when the tests fail (or it does not import, or it runs past the time limit), and
 *survives* when they pass. The script prints the score and every survivor with its source line.
 
+The sample is stable under edits: a mutant is in it by a hash of its file's name, its line's text
+and the fault (the ``--sample`` smallest hashes), not by its line number or by other files. Every
+outcome is appended to ``--log`` (``.mutation/results.jsonl``); a later run takes a logged outcome
+for as long as the mutated file is unchanged (a survivor only while the tests are unchanged too,
+a timeout never) and runs the rest, so a run that was stopped continues, and after an edit only
+the mutants of the edited files run again. ``--fresh`` runs them all.
+
 Docstrings, strings, type annotations and ``__all__`` are not mutated. It is not part of CI: a run
 of 200 mutants takes tens of minutes on two cores.
 """
@@ -24,6 +31,8 @@ from __future__ import annotations
 
 import argparse
 import ast
+import hashlib
+import json
 import os
 import queue
 import random
@@ -106,6 +115,26 @@ class Mutant:
     @property
     def where(self) -> str:
         return f"{self.path.relative_to(ROOT)}:{self.line}"
+
+    @property
+    def ident(self) -> str:
+        """``path:index``, the name ``--only`` takes."""
+        return f"{self.path.relative_to(ROOT)}:{self.index}"
+
+    def key(self, seed: int) -> str:
+        """The mutant's place in the sample: a hash of its file, its line's text and the fault.
+
+        It does not depend on the line number or on any other file, so an edit elsewhere moves
+        a mutant neither into nor out of the sample (the same fault on two equal lines of a file
+        is told apart by how many came before it).
+        """
+        text = _source(self.path).splitlines()[self.line - 1].strip()
+        rel = self.path.relative_to(ROOT).as_posix()
+        same = sum(
+            1 for m in _candidates_of(self.path)[: self.index]
+            if m.what == self.what and _source(m.path).splitlines()[m.line - 1].strip() == text
+        )  # fmt: skip
+        return hashlib.sha256(f"{seed}|{rel}|{text}|{self.what}|{same}".encode()).hexdigest()
 
 
 class _Mutator(ast.NodeTransformer):
@@ -216,15 +245,47 @@ def _source(path: Path) -> str:
     return (SNAPSHOT / path.relative_to(ROOT)).read_text(encoding="utf-8")
 
 
+_BY_FILE: dict[Path, list[Mutant]] = {}
+
+
+def _candidates_of(path: Path) -> list[Mutant]:
+    if path not in _BY_FILE:
+        m = _Mutator()
+        m.visit(ast.parse(_source(path)))
+        _BY_FILE[path] = [Mutant(path, i, line, what) for i, (line, what) in enumerate(m.found)]
+    return _BY_FILE[path]
+
+
 def candidates() -> Iterator[Mutant]:
     """Every candidate mutant of the core, in a stable order."""
     for path in sorted(
         ROOT / f.relative_to(SNAPSHOT) for f in (SNAPSHOT / CORE.relative_to(ROOT)).rglob("*.py")
     ):
-        m = _Mutator()
-        m.visit(ast.parse(_source(path)))
-        for i, (line, what) in enumerate(m.found):
-            yield Mutant(path, i, line, what)
+        yield from _candidates_of(path)
+
+
+def _digest(paths: list[Path]) -> str:
+    h = hashlib.sha256()
+    for f in paths:
+        h.update(f.relative_to(SNAPSHOT).as_posix().encode())
+        h.update(f.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def _tests_digest() -> str:
+    """The tests and pytest's settings: a survivor is run again when these change."""
+    return _digest([*sorted((SNAPSHOT / "tests").rglob("*.py")), SNAPSHOT / "pyproject.toml"])
+
+
+def _read_log(path: Path) -> dict[str, dict[str, object]]:
+    """The outcomes logged so far, the last one of each mutant (by its key)."""
+    out: dict[str, dict[str, object]] = {}
+    if path.exists():
+        for line in path.read_text(encoding="utf-8").splitlines():
+            if line.strip():
+                row = json.loads(line)
+                out[row["key"]] = row
+    return out
 
 
 def mutated_source(mutant: Mutant) -> str:
@@ -391,6 +452,9 @@ def main() -> None:
     ap.add_argument("--only", nargs="*", default=[], help="run these (path:index) instead")
     ap.add_argument("--list", action="store_true", help="list the sample and stop")
     ap.add_argument("--no-jit", action="store_true", help="run with NUMBA_DISABLE_JIT=1")
+    ap.add_argument("--log", type=Path, default=ROOT / ".mutation" / "results.jsonl",
+                    help="outcomes are appended here, one JSON line per mutant")  # fmt: skip
+    ap.add_argument("--fresh", action="store_true", help="run every mutant, even if logged")
     args = ap.parse_args()
 
     global SNAPSHOT
@@ -398,32 +462,55 @@ def main() -> None:
     SNAPSHOT = Path(snapshot.name)
     _copy_tree(ROOT, SNAPSHOT)
     every = list(candidates())
+    keys = {m: m.key(args.seed) for m in every}
     if args.only:
         wanted = set(args.only)
-        sample = [m for m in every if f"{m.path.relative_to(ROOT)}:{m.index}" in wanted]
+        sample = [m for m in every if m.ident in wanted]
     elif args.sample and args.sample < len(every):
-        sample = random.Random(args.seed).sample(every, args.sample)
+        sample = sorted(sorted(every, key=keys.__getitem__)[: args.sample],
+                        key=lambda m: (str(m.path), m.index))  # fmt: skip
+        random.Random(args.seed).shuffle(sample)  # the run order: not one module at a time
     else:
         sample = every
-    print(f"{len(every)} candidate mutants in rehab_dashboard/core; running {len(sample)}"
+    print(f"{len(every)} candidate mutants in rehab_dashboard/core; sample of {len(sample)}"
           f" (seed {args.seed})")  # fmt: skip
     if args.list:
         for m in sample:
-            print(f"  {m.path.relative_to(ROOT)}:{m.index}  line {m.line}: {m.what}")
+            print(f"  {m.ident}  line {m.line}: {m.what}")
         return
+    # A logged outcome stands while the mutated file is unchanged: a killed mutant for good (the
+    # tests only grow), a survivor only while the tests are unchanged too; a timeout runs again.
+    tests_sha = _tests_digest()
+    logged = {} if args.fresh else _read_log(args.log)
+    outcome: dict[Mutant, str] = {}
+    for m in sample:
+        row = logged.get(keys[m])
+        if (
+            row
+            and row["file"] == _digest([SNAPSHOT / m.path.relative_to(ROOT)])
+            and (
+                row["status"] == "killed"
+                or (row["status"] == "survived" and row["tests"] == tests_sha)
+            )
+        ):
+            outcome[m] = str(row["status"])
+    todo = [m for m in sample if m not in outcome]
+    print(f"{len(outcome)} taken from {args.log} (unchanged since logged); running {len(todo)}")
+    args.log.parent.mkdir(parents=True, exist_ok=True)
     for m in sample:
         compile(mutated_source(m), str(m.path), "exec")  # every mutant is valid Python
     base_dir = tempfile.TemporaryDirectory(prefix="rehab-mutation-")
-    workers = [Worker(Path(base_dir.name), i, not args.no_jit) for i in range(args.jobs)]
-    with ThreadPoolExecutor(max_workers=args.jobs) as pool:
-        base = max(t for _, t in pool.map(lambda w: w.run(None, 3600), workers))
-    timeout = max(60.0, 4 * base)
-    print(f"unmutated: the tests pass in {base:.0f} s; time limit per mutant {timeout:.0f} s")
+    jobs = args.jobs if todo else 0
+    workers = [Worker(Path(base_dir.name), i, not args.no_jit) for i in range(jobs)]
+    timeout = 0.0
+    if todo:
+        with ThreadPoolExecutor(max_workers=args.jobs) as pool:
+            base = max(t for _, t in pool.map(lambda w: w.run(None, 3600), workers))
+        timeout = max(60.0, 4 * base)
+        print(f"unmutated: the tests pass in {base:.0f} s; time limit per mutant {timeout:.0f} s")
     free: queue.Queue[Worker] = queue.Queue()
     for w in workers:
         free.put(w)
-
-    outcome: dict[Mutant, str] = {}
 
     def one(m: Mutant) -> None:
         worker = free.get()
@@ -432,13 +519,17 @@ def main() -> None:
         finally:
             free.put(worker)
         outcome[m] = status
+        row = {"key": keys[m], "file": _digest([SNAPSHOT / m.path.relative_to(ROOT)]),
+               "tests": tests_sha, "status": status, "seconds": round(took, 1),
+               "mutant": m.ident, "line": m.line, "what": m.what}  # fmt: skip
+        with args.log.open("a", encoding="utf-8") as log:
+            log.write(json.dumps(row) + "\n")
         line = _source(m.path).splitlines()[m.line - 1].strip()
         print(f"[{len(outcome):3d}/{len(sample)}] {status:8s} {took:5.0f} s"
-              f"  {m.path.relative_to(ROOT)}:{m.index}  line {m.line}: {m.what}   | {line}",
-              flush=True)  # fmt: skip
+              f"  {m.ident}  line {m.line}: {m.what}   | {line}", flush=True)  # fmt: skip
 
-    with ThreadPoolExecutor(max_workers=args.jobs) as pool:
-        list(pool.map(one, sample))
+    with ThreadPoolExecutor(max_workers=max(1, args.jobs)) as pool:
+        list(pool.map(one, todo))
     killed = sum(s != "survived" for s in outcome.values())
     survivors = sorted((m for m, s in outcome.items() if s == "survived"),
                        key=lambda m: (str(m.path), m.index))  # fmt: skip
@@ -446,7 +537,10 @@ def main() -> None:
     print(f"survivors ({len(survivors)}):")
     for m in survivors:
         line = _source(m.path).splitlines()[m.line - 1].strip()
-        print(f"  {m.path.relative_to(ROOT)}:{m.index}  line {m.line}: {m.what}   | {line}")
+        print(f"  {m.ident}  line {m.line}: {m.what}   | {line}")
+    timeouts = sum(s == "timeout" for s in outcome.values())
+    if timeouts:
+        print(f"{timeouts} timed out (counted as killed; a later run tries them again)")
 
 
 if __name__ == "__main__":
