@@ -159,3 +159,63 @@ def test_close_stops_the_worker(warmed: Config) -> None:
     threads = s._pool.threads
     s.close()
     assert threads and not any(t.is_alive() for t in threads)
+
+
+def test_a_live_value_is_shown_but_a_roll_back_goes_to_the_value_before_typing(
+    state: SessionState,
+) -> None:
+    """Typing K_P = 5000 passes through 5, 50 and 500: each runs and is shown as it is typed,
+    but when 5000 diverges the config goes back to the gain before typing began, not to 500."""
+    before = state.result
+    assert before is not None
+    kp0 = before.config.controller.kp
+    for typed in (5, 50):
+        state.edit({"controller.kp": typed}, live=True)
+        assert state.wait_idle(10.0)
+        o = state.outcome
+        assert o is not None and o.ok and o.shown is o.result
+        assert o.shown is not None and o.shown.config.controller.kp == typed  # shown at once
+        assert state.result is before  # but not kept as the good result
+    state.edit({"controller.kp": 5000})  # the value once typing paused
+    assert state.wait_idle(10.0)
+    o = state.outcome
+    assert o is not None and o.status == "diverged"
+    assert o.rolled_back == {"controller.kp": (5000.0, kp0)}
+    assert state.config.controller.kp == kp0 and o.shown is before
+
+
+def test_a_live_value_confirmed_when_typing_pauses_becomes_the_good_result(
+    state: SessionState,
+) -> None:
+    state.edit({"controller.kp": 12}, live=True)
+    assert state.wait_idle(10.0)
+    live = state.outcome
+    assert live is not None and live.ok and state.result is not live.result
+    generation = state.generation
+    state.edit({"controller.kp": 12})  # the same value, final: nothing to compute again
+    assert state.generation == generation and not state.busy
+    assert state.result is live.result
+    state.edit({"controller.kp": 5000})  # a later divergence goes back to 12
+    assert state.wait_idle(10.0)
+    assert state.config.controller.kp == 12 and state.outcome.shown is live.result
+
+
+def test_a_live_result_finishing_after_the_next_keystroke_stays_tentative(warmed: Config) -> None:
+    """Keystrokes come faster than results: the result of "5" arrives after "50" was typed, and
+    must not become the value a later roll-back goes to."""
+    seen: list[Config] = []
+    s = SessionState(warmed, compute=_slow(0.3, seen), debounce_s=0.0, max_delay_s=0.0)
+    try:
+        assert s.wait_idle(10.0)
+        before = s.result
+        s.edit({"controller.kp": 5}, live=True)
+        while len(seen) < 2:  # "5" is computing
+            time.sleep(0.01)
+        s.edit({"controller.kp": 50}, live=True)
+        assert s.wait_idle(10.0)
+        assert [c.controller.kp for c in seen[1:]] == [5, 50]
+        assert s.result is before
+        s.edit({"controller.kp": 50})  # typing paused: 50 is final
+        assert s.result is not None and s.result.config.controller.kp == 50
+    finally:
+        s.close()

@@ -132,6 +132,8 @@ class DashboardGui(FilesMixin, PlaybackMixin):
                 on_time=self._time_changed,
             )
             gui.add_markdown(LEGEND)
+        self._typing_base: dict[int, Config] = {}
+        """The config before a control's first live keystroke, until typing pauses."""
         self.bindings = Bindings(self._edit)
         self.tabs = gui.add_tab_group()
         with self.tabs.add_tab("Patient"):
@@ -207,16 +209,31 @@ class DashboardGui(FilesMixin, PlaybackMixin):
         self.player.close()
 
     # -- edits ------------------------------------------------------------------------------
-    def _edit(self, overrides: dict[str, Any], control: Control) -> None:
+    def _edit(self, overrides: dict[str, Any], control: Control, live: bool = False) -> None:
+        """Apply a control's values; ``live`` for a keystroke tried as it is typed (see
+        :mod:`~rehab_dashboard.dashboard.gui_bindings`): it is refused silently and never
+        rewrites the field, and the config before the first keystroke is kept, so that text
+        refused when typing pauses puts back the value the person had, not a half-typed one."""
         before = self.state.config
+        if live:
+            self._typing_base.setdefault(id(control), before)
+        base = self._typing_base.get(id(control), before) if not live else before
         try:
             check_window(before.with_overrides(overrides), overrides)
-            config = self.state.edit(overrides)
+            config = self.state.edit(overrides, live=live)
         except ConfigError as exc:
+            if live:
+                return
+            self._typing_base.pop(id(control), None)
             self._refuse(refusal(str(exc), overrides))
+            if base is not before:
+                with contextlib.suppress(ConfigError):
+                    self.state.edit({key: base.get(key) for key in overrides})
             self.bindings.write(control, self.state.config)
             return
-        self.bindings.write(control, config)  # shows how the text was read ("45,5" → 45.5)
+        if not live:
+            self._typing_base.pop(id(control), None)
+            self.bindings.write(control, config)  # shows how the text was read ("45,5" → 45.5)
         self._config_changed(config, rules_changed=config.fuzzy.rules != before.fuzzy.rules)
 
     def _refuse(self, message: str) -> None:
@@ -307,7 +324,9 @@ class DashboardGui(FilesMixin, PlaybackMixin):
             self._shown = outcome.shown
             with self.client.atomic():  # status, traces and convergence arrive together
                 self.status.content = status_html(outcome.message, outcome.status)
-                if outcome.rolled_back:
+                if outcome.rolled_back and self.bindings.pending:
+                    pass  # a half-typed value: said, and put back, once typing pauses
+                elif outcome.rolled_back:
                     self.bindings.write_all(self.state.config)
                     self._notify("Edit undone: " + outcome.status, rollback_message(outcome))
                 elif outcome.status in ("diverged", "error"):

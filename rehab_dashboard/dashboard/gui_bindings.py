@@ -11,8 +11,15 @@ Numbers are typed into text fields and parsed on the server by the command line'
 input drops what it cannot read as you type (``45,5`` became 455, ``1e9`` became 19), so a text
 field is the only way to take exactly what was typed or refuse it out loud. A decimal comma, a
 scientific notation and surrounding spaces are read; anything else is refused with the command
-line's message, and the field shows the value in force again. A browser sends a text field's value
-at every keystroke, so an edit waits until typing has paused for :data:`TYPING_PAUSE_S`.
+line's message, and the field shows the value in force again.
+
+A browser sends a text field's value at every keystroke. Each keystroke is tried at once as a
+*live* edit: text that reads as an allowed value runs straight away, as a slider would, and the
+field is left as typed (rewriting "1." as "1" under the cursor would make "1.5" impossible to
+type). Text that does not read yet ("1e", "-") waits. Once typing has paused for
+:data:`TYPING_PAUSE_S` the text is read for good: the field shows how it was read ("45,5" → 45.5),
+or, for text that is refused, the refusal is said and the field and the config go back to the
+value before typing began.
 """
 
 from __future__ import annotations
@@ -61,11 +68,16 @@ class Control:
 
 
 class Bindings:
-    """The controls of one client's sidebar and the edit function they call."""
+    """The controls of one client's sidebar and the edit function they call.
+
+    ``edit(overrides, control, live)`` is called with ``live=True`` for a keystroke tried at once
+    (it should refuse nothing out loud and leave the field alone) and ``live=False`` for every
+    other change, and for typed text once typing pauses.
+    """
 
     def __init__(
         self,
-        edit: Callable[[dict[str, Any], Control], None],
+        edit: Callable[[dict[str, Any], Control, bool], None],
         *,
         typing_pause_s: float = TYPING_PAUSE_S,
     ) -> None:
@@ -133,8 +145,14 @@ class Bindings:
                 timer.daemon = True
                 self._timers[id(control)] = timer
                 timer.start()
+            self._edit(control.read(), control, True)
             return
-        self._edit(control.read(), control)
+        self._edit(control.read(), control, False)
+
+    def typing(self, control: Control) -> bool:
+        """Whether ``control`` has typed text waiting for typing to pause."""
+        with self._timer_lock:
+            return id(control) in self._timers
 
     @property
     def pending(self) -> bool:
@@ -145,14 +163,14 @@ class Bindings:
     def submit(self, control: Control) -> None:
         """Edit what ``control`` stands for now (a control whose widgets are not inputs)."""
         if not self.is_syncing:
-            self._edit(control.read(), control)
+            self._edit(control.read(), control, False)
 
     def _typed(self, control: Control) -> None:
         with self._timer_lock:
             self._timers.pop(id(control), None)
             self._applying += 1
         try:
-            self._edit(control.read(), control)
+            self._edit(control.read(), control, False)
         except Exception:  # the server survives any callback
             log.exception("typed edit failed")
         finally:

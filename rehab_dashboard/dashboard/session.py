@@ -14,6 +14,9 @@ every client in turns, or a one-thread pool of its own when it is given none. Th
 * then rolls the config back to the one of the result on screen (when no newer edit waits), so
   the fields never describe a config other than the one shown: :attr:`Outcome.rolled_back` lists
   what was put back.
+* takes *live* edits (a number as it is being typed): their results are shown but stay
+  tentative, so a later roll-back goes to the last result of a finished edit, never to a
+  half-typed value; an edit that is not live makes the config's result good (:meth:`edit`).
 
 ``max_iterations`` caps ``session.iterations`` for this client (``serve --max-iterations``): the
 config allows 1000, and one client asking for 1000 would hold a core for seconds at every edit.
@@ -139,6 +142,10 @@ class SessionState:
         self._closed = False
         self._published = 0
         self._good: SessionResult | None = None
+        self._live: set[int] = set()
+        """The generations of live edits (values still being typed), until finished."""
+        self._tentative: SessionResult | None = None
+        """The good result of the live generation, shown but not yet kept as good."""
         self._last: Outcome | None = None
         self._outcome_listeners: list[Callable[[Outcome], None]] = []
         self._busy_listeners: list[Callable[[bool], None]] = []
@@ -196,17 +203,26 @@ class SessionState:
         return listener
 
     # -- changing --------------------------------------------------------------------------
-    def edit(self, overrides: Mapping[str, Any]) -> Config:
+    def edit(self, overrides: Mapping[str, Any], *, live: bool = False) -> Config:
         """Apply ``{"group.key": value}`` and schedule a recompute; returns the new config.
 
         Raises :class:`~rehab_dashboard.core.config.ConfigError` for a bad value, changing nothing.
-        An edit that leaves the config as it was schedules nothing.
+        An edit that leaves the config as it was schedules nothing. ``live`` marks a value still
+        being typed: its result is shown but not kept as the good result to roll back to, until
+        an edit that is not live (the same value once typing pauses, or any other) finishes it.
         """
         with self._cond:
             new = self._config.with_overrides(overrides)
             if new != self._config:
                 self._check_iterations(new)
                 self._accept(new)
+                if live:
+                    self._live.add(self._generation)
+            elif not live and self._generation in self._live:
+                self._live.discard(self._generation)  # the value typed is final: its result is good
+                if self._tentative is not None and self._published == self._generation:
+                    self._good = self._tentative
+                    self._tentative = None
             return new
 
     def load(self, config: Config) -> None:
@@ -318,8 +334,13 @@ class SessionState:
                 return None
             self._published = generation
             rolled: dict[str, tuple[Any, Any]] = {}
-            if status in ("done", "limit"):
-                self._good = result
+            shown = result
+            live = generation in self._live
+            self._live = {g for g in self._live if g >= generation}
+            if status in ("done", "limit") and live:
+                self._tentative = result
+            elif status in ("done", "limit"):
+                self._good, self._tentative = result, None
             elif self._good is not None:
                 message += ": showing the last good result"
                 if self._generation == generation:  # nothing newer waits: put the config back
@@ -327,7 +348,7 @@ class SessionState:
                     self._config = self._good.config
                     self._generation += 1
                     self._published = self._generation
-            shown = self._good if self._good is not None else result
+                shown = self._good
             outcome = Outcome(
                 generation=generation,
                 config=config,
