@@ -6,9 +6,9 @@ at 1600×1000, then makes ``--edits`` edits (20 by default) of each kind:
 * a fuzzy rule cell (a click on a new label in the *Set* row) until the control surface in the
   page holds the new surface;
 * the controller gain K_P (a new value typed in its text field) until the uPlot traces in the page
-  hold the recomputed traces; a typed number is read after a pause of
-  :data:`~rehab_dashboard.dashboard.gui_bindings.TYPING_PAUSE_S`, so this figure includes that
-  pause;
+  hold the recomputed traces (a typed number that reads as an allowed value runs as it is typed;
+  :data:`~rehab_dashboard.dashboard.gui_bindings.TYPING_PAUSE_S` later the field shows how it was
+  read);
 * the iteration (typed in its slider's box, then Enter) until the uPlot traces hold the new
   iteration's.
 
@@ -26,9 +26,8 @@ baseline in the same page and run, it times plotly's ``Plotly.react`` of the for
 (22 traces on 4×2 subplots) against uPlot's ``setData`` of one trace chart, both to a drawn chart.
 
 Run with ``python benchmarks/bench_dashboard.py`` (``--json`` ends with one JSON line; ``--pause``
-sets the seconds between edits, 1 by default). Targets (issue 10): gain edit p95 ≤ 150 ms after
-the typing pause, rule edit p95 ≤ 100 ms, iteration change p95 ≤ 50 ms, page usable with drawn
-plots ≤ 4 s.
+sets the seconds between edits, 1 by default). Targets (issue 10): gain edit p95 ≤ 150 ms, rule
+edit p95 ≤ 100 ms, iteration change p95 ≤ 50 ms, page usable with drawn plots ≤ 4 s.
 """
 
 from __future__ import annotations
@@ -47,7 +46,6 @@ from playwright.sync_api import sync_playwright
 
 from rehab_dashboard.core.recovery import LABELS
 from rehab_dashboard.dashboard.app import Dashboard, warm_up
-from rehab_dashboard.dashboard.gui_bindings import TYPING_PAUSE_S
 from rehab_dashboard.library.scenarios import scenario_config
 
 CHROMIUM = "/usr/bin/chromium"
@@ -344,7 +342,7 @@ def main(argv: list[str] | None = None) -> int:
             box_kp.wait_for(timeout=30000)
             kp0 = float(box_kp.input_value())
 
-            def edit_gain(i: int) -> None:  # typed: read after the typing pause
+            def edit_gain(i: int) -> None:  # typed: runs as it is typed
                 box_kp.fill(f"{kp0 + (0.5 if i % 2 == 0 else 0.0):g}")
 
             gain_ms, gain_bytes = _edits(
@@ -361,7 +359,7 @@ def main(argv: list[str] | None = None) -> int:
 
     print(f"\nedit → new data drawn in the page, {args.edits} edits each, 1600×1000")
     rows = (
-        ("gain_edit_ms", f"typed K_P (+{TYPING_PAUSE_S:g} s)", gain_ms, gain_bytes),
+        ("gain_edit_ms", "typed K_P", gain_ms, gain_bytes),
         ("rule_edit_ms", "rule cell", rule_ms, rule_bytes),
         ("iteration_ms", "iteration slider", it_ms, it_bytes),
     )
@@ -370,7 +368,7 @@ def main(argv: list[str] | None = None) -> int:
     for key, name, ms, sizes in rows:
         s = _stats(ms)
         out[key] = s
-        allowed = TARGETS[key] + (TYPING_PAUSE_S * 1000.0 if key == "gain_edit_ms" else 0.0)
+        allowed = TARGETS[key]
         met = s["p95"] <= allowed
         ok &= met
         print(

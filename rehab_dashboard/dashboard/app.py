@@ -190,7 +190,15 @@ class Dashboard:
         scene = self.server.scene
         scene.set_up_direction("+z")
         # Shadow maps cost more than anything else in software WebGL (no GPU): leave them off.
+        # The environment map (image-based light, sampled at every pixel) is next: it more than
+        # doubles a 3D frame's time there (benchmarks/bench_dashboard.py); a sky light and an
+        # ambient light in its place give the same look.
         scene.configure_default_lights(enabled=True, cast_shadow=False)
+        scene.configure_environment_map(hdri=None)
+        scene.add_light_hemisphere(
+            "/light/sky", sky_color=(255, 255, 255), ground_color=(120, 120, 130), intensity=2.0
+        )
+        scene.add_light_ambient("/light/ambient", intensity=0.8)
         scene.add_grid(
             "/ground",
             width=3.0,

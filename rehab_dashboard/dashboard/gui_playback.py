@@ -4,8 +4,8 @@ that the *Session* folder's player steps, and the traces' cursor that follows th
 A mixin of :class:`~rehab_dashboard.dashboard.gui.DashboardGui`. While playing, every 3D frame's
 pose and the traces' cursor at its time go in one message batch
 (:data:`~rehab_dashboard.dashboard.gui_status.CURSOR_HZ`); paused, the cursor follows the time
-slider. An iteration change sends the plots (new trace data, the convergence panel's cursor) in a
-window of their own, ahead of the scene's (:meth:`PlaybackMixin._scene_next_window`).
+slider. An iteration change sends the new trace data in a message window of its own, then the
+plotly panels' cursors, then the scene (:meth:`PlaybackMixin._scene_next_window`).
 """
 
 from __future__ import annotations
@@ -84,9 +84,16 @@ class PlaybackMixin:
             )
 
     def _iteration_changed(self, k: int) -> None:
+        """The traces first, in a message window of their own; then the cursors of the plotly
+        panels (convergence, control surface) and the rule table; then the 3D view. Each plotly
+        panel takes tens of milliseconds to redraw in the page and a 3D frame on software GL a
+        tenth of a second: the new iteration's data need not wait for either."""
         with self._lock:
             with self.client.atomic():
-                self.plots.move_iteration(k, self.player.t)
+                self.plots.move_iteration(k, self.player.t, convergence=False)
+            self._scene_next_window()
+            with self.client.atomic():
+                self.plots.move_convergence()
                 self._render_rules()
             self._scene_next_window()
             self._set_motion()

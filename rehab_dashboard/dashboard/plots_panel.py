@@ -149,11 +149,18 @@ class PlotsPanel:
             self._set_traces()
             self._set_convergence()
 
-    def move_iteration(self, k: int, t: float | None) -> None:
-        """Show iteration ``k``: the traces' data change, the convergence panel's cursor moves."""
+    def move_iteration(self, k: int, t: float | None, *, convergence: bool = True) -> None:
+        """Show iteration ``k``: the traces' data change, and the convergence panel's cursor
+        moves (unless ``convergence`` is False: then :meth:`move_convergence` moves it later)."""
         with self._lock:
             self._k, self._t = k, t
             self._set_traces()
+            if convergence:
+                self._set_convergence()
+
+    def move_convergence(self) -> None:
+        """Move the convergence panel's cursor to the iteration shown."""
+        with self._lock:
             self._set_convergence()
 
     def move_time(self, t: float | None) -> None:
