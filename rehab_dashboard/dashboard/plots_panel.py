@@ -48,7 +48,7 @@ CHART_HEIGHT = 190
 
 
 CHART_CSS = (
-    f".uplot .u-legend{{font-size:{FONT_PX}px;line-height:1.3}}"
+    f".uplot .u-legend{{font-size:{FONT_PX}px;line-height:1.3;margin-top:6px}}"
     f".uplot .u-title{{font-size:{TITLE_PX}px;font-weight:600}}"
 )
 """The charts' legend and title fonts (uPlot's own are 10 px); a style element in the heading's

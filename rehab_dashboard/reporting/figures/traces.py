@@ -142,7 +142,7 @@ def trace_options(
         "title": f"{chart.title} · {JOINTS[joint - 1]}",
         "series": tuple(series),
         "axes": (
-            {**axis, "label": "t [s]", "size": 40, "labelGap": 2},
+            {**axis, "label": "t [s]", "size": 42, "labelGap": 2},
             {**axis, "label": chart.y_title, "size": 56},
         ),
         "scales": {"x": {"time": False}, "now": {"auto": False, "range": (0.0, 1.0)}},
