@@ -88,3 +88,30 @@ def test_a_spasm_gain_below_one_is_a_relaxation_and_allowed() -> None:
     goes slack during the window, which a therapist may want to simulate."""
     cfg = Config().with_overrides({"limb.spasm_gain": 0.5})
     assert cfg.limb.spasm_gain == 0.5
+
+
+def test_a_force_that_follows_a_constant_target_exactly_settles_at_once_without_overshoot() -> None:
+    """metrics.settling: F = F_kd from the first sample is inside the band throughout: settled at
+    the first sample's time and 0 % overshoot (not the first sample after it, not 1 %)."""
+    from rehab_dashboard.core.metrics import settling
+
+    t = np.arange(1000) * 1e-3
+    fkd = np.full((1000, 2), 3.0)
+    assert settling(t, fkd.copy(), fkd) == (0.0, 0.0)
+    assert settling(t + 2.0, fkd.copy(), fkd) == (2.0, 0.0)
+
+
+def test_a_controller_without_fuzzy_adaptation_reports_no_adaptation() -> None:
+    """simulation: traditional impedance control (and ILIC with the fuzzy adapter off) has no
+    adapter, so ε, x_T, x_F and Δε are 0 at every iteration and the target stays nominal."""
+    from rehab_dashboard.core.simulation import run_session
+
+    cfg = Config().with_overrides({"session.iterations": 2, "session.dt": 0.01})
+    for cfg_, name in (
+        (cfg, "impedance"),
+        (cfg.with_overrides({"fuzzy.enabled": False}), "ilic"),
+    ):
+        run = run_session(cfg_, [name]).runs[name]
+        for m in run.metrics:
+            assert (m.epsilon, m.x_t, m.x_f, m.delta_epsilon) == (0.0, 0.0, 0.0, 0.0), name
+            assert m.target_amplitude == cfg_.exercise.amplitude

@@ -60,6 +60,7 @@ TESTS = [
     "tests/test_fuzzy.py",
     "tests/test_recovering_patient.py",
     "tests/test_mutation_kills.py",
+    "tests/test_docs.py",
 ]
 """The fast core tests, the quickest to fail first (none of them uses conftest.py's fixtures)."""
 
