@@ -244,3 +244,19 @@ def test_a_file_refusal_names_the_file_not_a_flag(tmp_path):
     with pytest.raises(ConfigError) as exc:
         load_config(path)
     assert str(path) in str(exc.value) and "--config" not in str(exc.value)
+
+
+@pytest.mark.parametrize(
+    ("text", "expected"),
+    [("45,5", 45.5), (" 0,25 ", 0.25), ("1e2", 100.0), ("12", 12.0)],
+)
+def test_a_typed_number_may_use_a_decimal_comma(text: str, expected: float) -> None:
+    """The dashboard's fields and ``--set`` read what a person types: "45,5" is 45.5."""
+    cfg = Config().with_overrides({"limb.stiffness": text})
+    assert cfg.limb.stiffness == expected
+
+
+@pytest.mark.parametrize("text", ["1,000.5", "1,2,3", "1_000"])
+def test_a_comma_that_is_not_a_decimal_comma_is_refused(text: str) -> None:
+    with pytest.raises(ConfigError, match=r"limb\.stiffness: .* is not a number"):
+        Config().with_overrides({"limb.stiffness": text})

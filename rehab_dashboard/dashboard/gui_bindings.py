@@ -53,7 +53,7 @@ Handle = Any
 """A viser GUI input handle (text, dropdown, checkbox, slider)."""
 
 TYPING_PAUSE_S = 0.6
-"""How long a typed number waits for the next keystroke before it is read [s]."""
+"""How long a typed number waits for the next keystroke before it is read for good [s]."""
 
 
 @dataclass(frozen=True)
