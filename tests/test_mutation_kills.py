@@ -115,3 +115,45 @@ def test_a_controller_without_fuzzy_adaptation_reports_no_adaptation() -> None:
         for m in run.metrics:
             assert (m.epsilon, m.x_t, m.x_f, m.delta_epsilon) == (0.0, 0.0, 0.0, 0.0), name
             assert m.target_amplitude == cfg_.exercise.amplitude
+
+
+def test_every_result_record_is_frozen() -> None:
+    """results: a session's records (result, run, iteration, trace, measures) cannot be changed
+    after the fact; the dashboard, the library and the reports share them between threads."""
+    import rehab_dashboard.core.results as results
+    import rehab_dashboard.core.simulation as simulation
+
+    classes = {
+        obj
+        for module in (results, simulation)
+        for obj in vars(module).values()
+        if isinstance(obj, type)
+        and dataclasses.is_dataclass(obj)
+        and obj.__module__ in (results.__name__, simulation.__name__)
+    }
+    assert {"Iteration", "Trace", "IterationMetrics"} <= {c.__name__ for c in classes}
+    for cls in classes:
+        assert cls.__dataclass_params__.frozen, cls.__name__  # type: ignore[attr-defined]
+
+
+def test_the_rule_codes_handed_out_cannot_be_changed_by_the_caller() -> None:
+    """recovery.rule_codes is cached per table: a caller writing into the array it got would
+    change every later evaluation of that table, so the array is read-only."""
+    from rehab_dashboard.core.config import DEFAULT_RULES
+    from rehab_dashboard.core.recovery.terms import rule_codes
+
+    codes = rule_codes(tuple(DEFAULT_RULES))
+    with pytest.raises(ValueError, match="read-only"):
+        codes[0] = 4
+    assert rule_codes(tuple(DEFAULT_RULES)) is codes
+
+
+def test_a_membership_width_at_the_floor_is_allowed() -> None:
+    """config: a fuzzy term's σ may be as small as the floor, 1e-6 (the allowed range's lower end
+    is included), and no smaller."""
+    from rehab_dashboard.core.config import ConfigError
+
+    sigmas = list(Config().fuzzy.ttr_sigmas)
+    Config().with_overrides({"fuzzy.ttr_sigmas": [1e-6, *sigmas[1:]]})
+    with pytest.raises(ConfigError, match=r"fuzzy\.ttr_sigmas\[0\]"):
+        Config().with_overrides({"fuzzy.ttr_sigmas": [0.9e-6, *sigmas[1:]]})
