@@ -35,6 +35,7 @@ __all__ = [
     "forward_kinematics",
     "gravity",
     "gravity_vector",
+    "hand_motion",
     "hand_velocity",
     "mass",
     "mass_matrix",
@@ -136,15 +137,11 @@ def gravity_vector(q: np.ndarray, p: Robot) -> np.ndarray:
 def forward_kinematics(q: np.ndarray, p: Robot) -> tuple[np.ndarray, np.ndarray]:
     """Elbow and hand positions in the plane of motion, ``(..., 2)`` arrays [horizontal, up].
 
-    ``q`` may be ``(2,)`` or ``(n, 2)``.
+    ``q`` may be ``(2,)`` or ``(n, 2)`` (or any ``(..., 2)``).
 
     The links of design section 2; ``q`` [rad]; positions in m.
     """
-    q = np.asarray(q, dtype=float)
-    q1, q12 = q[..., 0], q[..., 0] + q[..., 1]
-    elbow = np.stack([p.l1 * np.cos(q1), p.l1 * np.sin(q1)], axis=-1)
-    hand = elbow + np.stack([p.l2 * np.cos(q12), p.l2 * np.sin(q12)], axis=-1)
-    return elbow, hand
+    return _positions(_link_trig(q), p)
 
 
 def hand_velocity(q: np.ndarray, qdot: np.ndarray, p: Robot) -> np.ndarray:
@@ -152,10 +149,42 @@ def hand_velocity(q: np.ndarray, qdot: np.ndarray, p: Robot) -> np.ndarray:
 
     The links of design section 2; ``q`` [rad], ``qdot`` [rad/s]; in m/s.
     """
+    return _velocity(_link_trig(q), qdot, p)
+
+
+def hand_motion(q: np.ndarray, qdot: np.ndarray, p: Robot) -> tuple[np.ndarray, np.ndarray]:
+    """(hand position, hand velocity) of ``(..., 2)`` q and q̇: :func:`forward_kinematics`'s
+    hand and :func:`hand_velocity`, the same values, from one evaluation of the links' sines
+    and cosines.
+
+    The links of design section 2; ``q`` [rad], ``qdot`` [rad/s]; in m and m/s.
+    """
+    trig = _link_trig(q)
+    return _positions(trig, p)[1], _velocity(trig, qdot, p)
+
+
+_Trig = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+
+
+def _link_trig(q: np.ndarray) -> _Trig:
+    """cos q1, sin q1, cos(q1 + q2), sin(q1 + q2) of ``(..., 2)`` q: the links' directions."""
     q = np.asarray(q, dtype=float)
-    qdot = np.asarray(qdot, dtype=float)
     q1, q12 = q[..., 0], q[..., 0] + q[..., 1]
+    return np.cos(q1), np.sin(q1), np.cos(q12), np.sin(q12)
+
+
+def _positions(trig: _Trig, p: Robot) -> tuple[np.ndarray, np.ndarray]:
+    """Elbow l1 [cos q1, sin q1] and hand, the elbow plus l2 [cos(q1+q2), sin(q1+q2)]."""
+    c1, s1, c12, s12 = trig
+    ex, ey = p.l1 * c1, p.l1 * s1
+    return np.stack([ex, ey], axis=-1), np.stack([ex + p.l2 * c12, ey + p.l2 * s12], axis=-1)
+
+
+def _velocity(trig: _Trig, qdot: np.ndarray, p: Robot) -> np.ndarray:
+    """J(q) q̇ from the links' directions."""
+    c1, s1, c12, s12 = trig
+    qdot = np.asarray(qdot, dtype=float)
     w1, w12 = qdot[..., 0], qdot[..., 0] + qdot[..., 1]
-    vx = -p.l1 * np.sin(q1) * w1 - p.l2 * np.sin(q12) * w12
-    vy = p.l1 * np.cos(q1) * w1 + p.l2 * np.cos(q12) * w12
+    vx = -p.l1 * s1 * w1 - p.l2 * s12 * w12
+    vy = p.l1 * c1 * w1 + p.l2 * c12 * w12
     return np.stack([vx, vy], axis=-1)

@@ -158,7 +158,7 @@ def empty_memory(n: int, *, zeros: bool = False) -> Memory:
     return Memory(sigma=make(n), ff=make((n, 2)))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _accel(
     table: TimeTable,
     i: int,
@@ -193,7 +193,7 @@ def _accel(
     return (m22 * r1 - m12 * r2) / det, (m11 * r2 - m12 * r1) / det
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _limb_force_row(
     table: TimeTable,
     i: int,
@@ -211,7 +211,7 @@ def _limb_force_row(
     )  # fmt: skip
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _step(
     table: TimeTable,
     i: int,

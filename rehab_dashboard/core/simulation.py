@@ -21,6 +21,7 @@ import math
 import time
 from collections.abc import Iterable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -28,7 +29,7 @@ from rehab_dashboard.core.adaptation import TargetAdapter
 from rehab_dashboard.core.config import Config
 from rehab_dashboard.core.controllers import CONTROLLERS, ControllerSpec, controller_gains
 from rehab_dashboard.core.controllers import controller_spec as _controller_spec
-from rehab_dashboard.core.dynamics import robot_array
+from rehab_dashboard.core.dynamics import Robot, robot_array
 from rehab_dashboard.core.kernel import (
     RK4,
     SEMI_IMPLICIT_EULER,
@@ -56,7 +57,7 @@ from rehab_dashboard.core.results import (
     metric_unit,
     trace_unit,
 )
-from rehab_dashboard.core.smoothness import desired_length, hand_smoothness
+from rehab_dashboard.core.smoothness import desired_length, hand_smoothness_rows
 
 __all__ = [
     "METRIC_KEYS",
@@ -149,9 +150,12 @@ def _run_controller(cfg: Config, spec: ControllerSpec, shared: _Shared) -> Contr
     memory = empty_memory(samples, zeros=True)
     adapter = TargetAdapter(cfg.fuzzy, nominal) if spec.learns and cfg.fuzzy.enabled else None
     torque_max = math.inf if cfg.robot.torque_max is None else cfg.robot.torque_max
+    # every iteration's output is one row of these, so the smoothness of all of them is measured
+    # at once after the loop (it feeds neither the adapter nor the learning stop)
+    stack = Samples(*(np.empty((s.iterations, *a.shape)) for a in empty_samples(samples)))
     learn = True
     history: list[float] = []
-    iterations: list[Iteration] = []
+    done: list[tuple[Trace, dict[str, Any]]] = []
     for k in range(1, s.iterations + 1):
         state = limb_state(cfg.limb, k, s.iterations)
         amplitude = adapter.amplitude if adapter else nominal
@@ -168,7 +172,7 @@ def _run_controller(cfg: Config, spec: ControllerSpec, shared: _Shared) -> Contr
             disturbance=float(cfg.disturbance.amplitude),
             learn=learn,
         )
-        out = empty_samples(samples)
+        out = Samples(*(a[k - 1] for a in stack))
         next_memory = empty_memory(samples)
         end = run_trial(
             trial, robot, limb_model(cfg.limb, state), gains, shared.table, x0,
@@ -176,13 +180,13 @@ def _run_controller(cfg: Config, spec: ControllerSpec, shared: _Shared) -> Contr
         )  # fmt: skip
         trace = _trace(out, shared, end.samples)
         if end.diverged:
-            return ControllerRun(spec.name, tuple(iterations), k, trace)
+            return ControllerRun(spec.name, _iterations(done, stack, shared, robot), k, trace)
         m = measure_trial(
             trace.t, trace.q, trace.qdot, trace.qd, trace.qd_dot, trace.F, trace.Fkd, trace.tau,
             trace.saturated, constant_target=kind == CONSTANT,
         )  # fmt: skip
         step = adapter.update(m.ttr, m.mean_force) if adapter else None
-        metrics = IterationMetrics(
+        measures = dict(
             k=k,
             **vars(m),
             epsilon=step.epsilon if step else 0.0,
@@ -195,17 +199,29 @@ def _run_controller(cfg: Config, spec: ControllerSpec, shared: _Shared) -> Contr
             delta_epsilon=step.delta_epsilon if step else 0.0,
             learning_frozen=not learn,
             torque_limit_exceeded=m.peak_torque > s.torque_limit,
-            **vars(
-                hand_smoothness(trace.t, trace.q, trace.qdot, trace.qd, robot, wanted=shared.wanted)
-            ),
         )
-        iterations.append(Iteration(k=k, trace=trace, metrics=metrics))
+        done.append((trace, measures))
         if spec.learns:
             if learn:
                 memory = next_memory
             history.append(m.force_rms)
             learn = learn and not _should_stop(history, cfg.controller.stop_tol)
-    return ControllerRun(spec.name, tuple(iterations), None, None)
+    return ControllerRun(spec.name, _iterations(done, stack, shared, robot), None, None)
+
+
+def _iterations(
+    done: list[tuple[Trace, dict[str, Any]]], stack: Samples, shared: _Shared, robot: Robot
+) -> tuple[Iteration, ...]:
+    """The completed iterations, their smoothness measured together (the first rows of
+    ``stack``)."""
+    n = len(done)
+    smooth = hand_smoothness_rows(
+        shared.t, stack.q[:n], stack.qdot[:n], shared.qd, robot, wanted=shared.wanted
+    )
+    return tuple(
+        Iteration(k=measures["k"], trace=trace, metrics=IterationMetrics(**measures, **vars(hs)))
+        for (trace, measures), hs in zip(done, smooth, strict=True)
+    )
 
 
 def _should_stop(history: list[float], tol: float) -> bool:

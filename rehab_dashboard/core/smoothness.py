@@ -32,6 +32,13 @@ the controllers or the fuzzy adapter.
 A periodic exercise neither starts nor ends at rest, so on it the measures compare iterations
 with one another (and patients on the same exercise) rather than with the reach values above.
 
+Every measure is computed for a stack of traces at once (``*_rows``, one row per iteration: a
+session measures all iterations of a controller in one call, :mod:`.simulation`); the functions
+of one trace (:func:`sparc`, :func:`ldlj`, :func:`path_length`, :func:`hand_smoothness`) are
+those with one row. Row by row the results are the same to the last bit: the operations are
+elementwise, or reductions along the samples of each row, in the same order (the FFT of a stack
+of rows is that of each row).
+
 Only numpy; no I/O.
 """
 
@@ -42,7 +49,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rehab_dashboard.core.dynamics import Robot, forward_kinematics, hand_velocity
+from rehab_dashboard.core.dynamics import Robot, forward_kinematics, hand_motion
 
 __all__ = [
     "SPARC_AMPLITUDE_THRESHOLD",
@@ -51,9 +58,13 @@ __all__ = [
     "HandSmoothness",
     "desired_length",
     "hand_smoothness",
+    "hand_smoothness_rows",
     "ldlj",
+    "ldlj_rows",
     "path_length",
+    "path_length_rows",
     "sparc",
+    "sparc_rows",
 ]
 
 SPARC_CUTOFF_HZ = 10.0
@@ -74,65 +85,138 @@ def sparc(
 ) -> float:
     """The spectral arc length of a speed profile sampled at ``fs`` Hz (≤ 0; NaN if undefined).
 
-    NaN when there are fewer than 2 samples, a non-finite sample, or no motion (all zero).
+    NaN when there are fewer than 2 samples, a non-finite sample, no motion (all zero), or no
+    spectral amplitude up to ``cutoff`` reaching ``threshold``. :func:`sparc_rows` of one row.
 
     Balasubramanian et al. 2015, eqs. 2–3; ``fs``, ``cutoff`` [Hz].
     """
     v = np.asarray(speed, dtype=np.float64).ravel()
-    if v.size < 2 or not np.all(np.isfinite(v)) or not np.any(v != 0.0):
-        return math.nan
-    nfft = 2 ** (math.ceil(math.log2(v.size)) + pad_level)
-    mag = np.abs(np.fft.rfft(v, nfft))
-    peak = float(mag.max())
-    if peak <= 0.0:
-        return math.nan
-    mag /= peak
-    f = np.arange(mag.size) * (fs / nfft)
+    row = sparc_rows(v[None, :], fs, cutoff=cutoff, threshold=threshold, pad_level=pad_level)
+    return float(row[0])
+
+
+def sparc_rows(
+    speed: np.ndarray,
+    fs: float,
+    *,
+    cutoff: float = SPARC_CUTOFF_HZ,
+    threshold: float = SPARC_AMPLITUDE_THRESHOLD,
+    pad_level: int = SPARC_PAD_LEVEL,
+) -> np.ndarray:
+    """:func:`sparc` of each row of ``(rows, n)`` speed profiles sampled at ``fs`` Hz, ``(rows,)``.
+
+    One FFT of the stack; the arc of each row from its own adaptive cut-off.
+
+    Balasubramanian et al. 2015, eqs. 2–3; ``fs``, ``cutoff`` [Hz].
+    """
+    v = np.asarray(speed, dtype=np.float64)
+    out = np.full(v.shape[0], math.nan)
+    if v.shape[1] < 2:
+        return out
+    good = np.flatnonzero(np.all(np.isfinite(v), axis=1) & np.any(v != 0.0, axis=1))
+    if not good.size:
+        return out
+    nfft = 2 ** (math.ceil(math.log2(v.shape[1])) + pad_level)
+    mag = np.abs(np.fft.rfft(v[good], nfft, axis=1))
+    peak = mag.max(axis=1)
+    f = np.arange(mag.shape[1]) * (fs / nfft)
     keep = f <= cutoff
-    f, mag = f[keep], mag[keep]
-    above = np.flatnonzero(mag >= threshold)
-    f, mag = f[above[0] : above[-1] + 1], mag[above[0] : above[-1] + 1]
-    if f.size < 2:
-        return 0.0
-    df = np.diff(f) / (f[-1] - f[0])
-    return -float(np.sum(np.sqrt(df * df + np.diff(mag) ** 2)))
+    f = f[keep]
+    step = np.diff(f)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        spectra = mag[:, keep] / peak[:, None]
+    for r, top, spectrum in zip(good, peak, spectra, strict=True):
+        above = np.flatnonzero(spectrum >= threshold)
+        if not top > 0.0 or not above.size:
+            continue
+        a, b = int(above[0]), int(above[-1])
+        if b == a:
+            out[r] = 0.0
+            continue
+        df = step[a:b] / (f[b] - f[a])
+        out[r] = -np.sum(np.sqrt(df * df + np.diff(spectrum[a : b + 1]) ** 2))
+    return out
+
+
+def _squares(a: np.ndarray) -> np.ndarray:
+    """Σ_j a[..., j]², the squared norm along the last axis.
+
+    For fewer than 8 components added in order, as ``np.sum(a * a, axis=-1)`` adds them (numpy
+    sums fewer than 8 terms one after the other), so the values are the same to the bit;
+    without a reduction over a short axis, which numpy runs as one tiny loop per row.
+    """
+    d = a.shape[-1]
+    if d >= 8:
+        summed: np.ndarray = np.sum(a * a, axis=-1)
+        return summed
+    total: np.ndarray = a[..., 0] * a[..., 0]
+    for j in range(1, d):
+        total += a[..., j] * a[..., j]
+    return total
 
 
 def ldlj(velocity: np.ndarray, dt: float) -> float:
     """The log dimensionless jerk of a velocity ``(n,)`` or ``(n, d)`` sampled every ``dt`` s.
 
     NaN when there are fewer than 3 samples, a non-finite sample or no motion.
+    :func:`ldlj_rows` of one row.
 
     Balasubramanian et al. 2015, eq. 5; ``dt`` [s].
     """
     v = np.asarray(velocity, dtype=np.float64)
-    if v.ndim == 1:
-        v = v[:, None]
-    n = v.shape[0]
-    if n < 3 or not np.all(np.isfinite(v)):
-        return math.nan
-    speed = np.sqrt(np.sum(v * v, axis=1))
-    v_peak = float(speed.max())
-    if v_peak <= 0.0:
-        return math.nan
-    jerk = np.gradient(np.gradient(v, dt, axis=0), dt, axis=0)
-    j2 = np.sum(jerk * jerk, axis=1)
-    integral = float(np.sum(0.5 * (j2[1:] + j2[:-1])) * dt)
+    return float(ldlj_rows(v[None], dt)[0])
+
+
+def ldlj_rows(velocity: np.ndarray, dt: float) -> np.ndarray:
+    """:func:`ldlj` of each row of ``(rows, n)`` or ``(rows, n, d)`` velocities, ``(rows,)``.
+
+    Balasubramanian et al. 2015, eq. 5; ``dt`` [s].
+    """
+    v = np.asarray(velocity, dtype=np.float64)
+    if v.ndim == 2:
+        v = v[:, :, None]
+    return _ldlj_rows(v, np.sqrt(_squares(v)), dt)
+
+
+def _ldlj_rows(v: np.ndarray, speed: np.ndarray, dt: float) -> np.ndarray:
+    """LDLJ of ``(rows, n, d)`` velocities whose ``(rows, n)`` speeds are given."""
+    rows, n = v.shape[:2]
+    out = np.full(rows, math.nan)
+    if n < 3:
+        return out
+    good = np.flatnonzero(np.all(np.isfinite(v), axis=(1, 2)))
+    if not good.size:
+        return out
+    v, speed = v[good], speed[good]
+    jerk = np.gradient(np.gradient(v, dt, axis=1), dt, axis=1)
+    j2 = _squares(jerk)
+    integrals = np.sum(0.5 * (j2[:, 1:] + j2[:, :-1]), axis=1) * dt
     duration = (n - 1) * dt
-    if integral <= 0.0:
-        return math.nan
-    return -math.log(duration**3 / v_peak**2 * integral)
+    peaks = speed.max(axis=1).tolist()
+    for r, v_peak, integral in zip(good, peaks, integrals.tolist(), strict=True):
+        if v_peak > 0.0 and integral > 0.0:
+            out[r] = -math.log(duration**3 / v_peak**2 * integral)
+    return out
 
 
 def path_length(x: np.ndarray) -> float:
-    """Σ‖x_{n+1} − x_n‖ of a path ``(n, d)``.
+    """Σ‖x_{n+1} − x_n‖ of a path ``(n, d)``; :func:`path_length_rows` of one row.
+
+    Reported beside the measures of design section 10.
+    """
+    return float(path_length_rows(np.asarray(x, dtype=np.float64)[None])[0])
+
+
+def path_length_rows(x: np.ndarray) -> np.ndarray:
+    """:func:`path_length` of each row of ``(rows, n, d)`` paths, ``(rows,)``.
 
     Reported beside the measures of design section 10.
     """
     x = np.asarray(x, dtype=np.float64)
-    if x.shape[0] < 2:
-        return 0.0
-    return float(np.sum(np.sqrt(np.sum(np.diff(x, axis=0) ** 2, axis=1))))
+    if x.shape[1] < 2:
+        return np.zeros(x.shape[0])
+    lengths: np.ndarray = np.sum(np.sqrt(_squares(np.diff(x, axis=1))), axis=1)
+    return lengths
 
 
 @dataclass(frozen=True)
@@ -167,21 +251,44 @@ def hand_smoothness(
     (exact, from the measured q̇), its path the forward kinematics of q, the desired path that of
     ``qd``. All NaN when the iteration has fewer than 3 samples or its time step is not positive.
     ``wanted`` is :func:`desired_length` of ``qd`` when the caller has it already (a session's
-    iterations share one desired path).
+    iterations share one desired path). :func:`hand_smoothness_rows` of one row.
 
     Reported beside the measures of design section 10; ``t`` [s], ``q``, ``qd`` = q_d [rad],
     ``qdot`` [rad/s].
     """
-    nan = math.nan
+    q, qdot = np.asarray(q, dtype=np.float64), np.asarray(qdot, dtype=np.float64)
+    return hand_smoothness_rows(t, q[None], qdot[None], qd, robot, wanted=wanted)[0]
+
+
+def hand_smoothness_rows(
+    t: np.ndarray,
+    q: np.ndarray,
+    qdot: np.ndarray,
+    qd: np.ndarray,
+    robot: Robot,
+    *,
+    wanted: float | None = None,
+) -> list[HandSmoothness]:
+    """:func:`hand_smoothness` of each row of ``(rows, n, 2)`` q and q̇, all at the times ``t``
+    ``(n,)`` and against the one desired path ``qd`` ``(n, 2)``.
+
+    Reported beside the measures of design section 10; ``t`` [s], ``q``, ``qd`` = q_d [rad],
+    ``qdot`` [rad/s].
+    """
+    rows = q.shape[0]
+    nan = HandSmoothness(math.nan, math.nan, math.nan)
     if t.size < 3:
-        return HandSmoothness(nan, nan, nan)
+        return [nan] * rows
     dt = float(t[1] - t[0])
     if not dt > 0.0:
-        return HandSmoothness(nan, nan, nan)
-    v = hand_velocity(q, qdot, robot)
-    speed = np.sqrt(np.sum(v * v, axis=1))
-    _, hand = forward_kinematics(q, robot)
+        return [nan] * rows
+    hand, v = hand_motion(q, qdot, robot)
+    speed = np.sqrt(_squares(v))
     if wanted is None:
         wanted = desired_length(qd, robot)
-    ratio = path_length(hand) / wanted if wanted > 0 else nan
-    return HandSmoothness(sparc=sparc(speed, 1.0 / dt), ldlj=ldlj(v, dt), path_length_ratio=ratio)
+    ratios = path_length_rows(hand) / wanted if wanted > 0 else np.full(rows, math.nan)
+    sparcs, ldljs = sparc_rows(speed, 1.0 / dt).tolist(), _ldlj_rows(v, speed, dt).tolist()
+    return [
+        HandSmoothness(sparc=s, ldlj=j, path_length_ratio=r)
+        for s, j, r in zip(sparcs, ldljs, ratios.tolist(), strict=True)
+    ]
