@@ -145,7 +145,7 @@ def _free_motion(x0: np.ndarray, seconds: float, dt: float, integrator: int) -> 
     p = robot_array(RobotParams())
     limb = Limb(*(False if f == "spasm" else 0.0 for f in Limb._fields))  # the limb applies nothing
     z2, z1 = np.zeros((3, 2)), np.zeros(3)
-    table = TimeTable(qd=z2, qd_dot=z2, qd_ddot=z2, p=z1, p_dot=z1, spasm=z1)
+    table = TimeTable(qd=z2, qd_dot=z2, qd_ddot=z2, p=z1, p_dot=z1, spasm=z1, wave=z2)
     s = tuple(float(v) for v in x0)
     energies = []
     for _ in range(round(seconds / dt)):

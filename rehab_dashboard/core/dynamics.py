@@ -32,13 +32,16 @@ __all__ = [
     "Robot",
     "coriolis",
     "coriolis_matrix",
+    "coriolis_of_sin",
     "forward_kinematics",
     "gravity",
+    "gravity_of_cos",
     "gravity_vector",
     "hand_motion",
     "hand_velocity",
     "mass",
     "mass_matrix",
+    "mass_of_cos",
     "robot_array",
 ]
 
@@ -80,7 +83,15 @@ def mass(q2: float, p: Robot) -> tuple[float, float, float]:
 
     Eq. 4, design section 2; ``q2`` [rad].
     """
-    c2 = math.cos(q2)
+    return mass_of_cos(math.cos(q2), p)
+
+
+@njit(cache=True)
+def mass_of_cos(c2: float, p: Robot) -> tuple[float, float, float]:
+    """:func:`mass` from cos q2 (when the caller has it already).
+
+    Eq. 4, design section 2.
+    """
     m11 = p.m1 * p.lc1**2 + p.m2 * (p.l1**2 + p.lc2**2 + 2 * p.l1 * p.lc2 * c2)
     m11 += p.I1 + p.I2
     m12 = p.m2 * (p.lc2**2 + p.l1 * p.lc2 * c2) + p.I2
@@ -94,7 +105,16 @@ def coriolis(q2: float, qd1: float, qd2: float, p: Robot) -> tuple[float, float,
 
     Eq. 4, design section 2; ``q2`` [rad], ``qd1``, ``qd2`` = q̇ [rad/s].
     """
-    h = p.m2 * p.l1 * p.lc2 * math.sin(q2)
+    return coriolis_of_sin(math.sin(q2), qd1, qd2, p)
+
+
+@njit(cache=True)
+def coriolis_of_sin(s2: float, qd1: float, qd2: float, p: Robot) -> tuple[float, float, float]:
+    """:func:`coriolis` from sin q2 (when the caller has it already).
+
+    Eq. 4, design section 2; ``qd1``, ``qd2`` = q̇ [rad/s].
+    """
+    h = p.m2 * p.l1 * p.lc2 * s2
     return -h * qd2, -h * (qd1 + qd2), h * qd1
 
 
@@ -104,8 +124,17 @@ def gravity(q1: float, q2: float, p: Robot) -> tuple[float, float]:
 
     Eq. 4, design section 2; ``q1``, ``q2`` [rad]; G in N·m.
     """
-    g12 = p.m2 * p.lc2 * p.g * math.cos(q1 + q2)
-    return (p.m1 * p.lc1 + p.m2 * p.l1) * p.g * math.cos(q1) + g12, g12
+    return gravity_of_cos(math.cos(q1), math.cos(q1 + q2), p)
+
+
+@njit(cache=True)
+def gravity_of_cos(c1: float, c12: float, p: Robot) -> tuple[float, float]:
+    """:func:`gravity` from cos q1 and cos(q1 + q2) (when the caller has them already).
+
+    Eq. 4, design section 2; G in N·m.
+    """
+    g12 = p.m2 * p.lc2 * p.g * c12
+    return (p.m1 * p.lc1 + p.m2 * p.l1) * p.g * c1 + g12, g12
 
 
 def mass_matrix(q: np.ndarray, p: Robot) -> np.ndarray:

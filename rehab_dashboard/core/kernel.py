@@ -37,7 +37,7 @@ from numba import njit
 from rehab_dashboard.core.controllers import ILIC, Gains
 from rehab_dashboard.core.controllers.ilic import ilic_torque, impedance_error
 from rehab_dashboard.core.controllers.impedance import impedance_torque
-from rehab_dashboard.core.dynamics import Robot, coriolis, gravity, mass
+from rehab_dashboard.core.dynamics import Robot, coriolis_of_sin, gravity_of_cos, mass_of_cos
 from rehab_dashboard.core.limb import Limb, interaction_torque, spasm_weights
 from rehab_dashboard.core.reference import CONSTANT, desired_trajectory, target_profile
 
@@ -80,6 +80,8 @@ class TimeTable(NamedTuple):
     spasm: np.ndarray
     """The spasm's raised-cosine weight w(t) (:func:`~rehab_dashboard.core.limb.spasm_weight`),
     ``(m,)`` [1]."""
+    wave: np.ndarray
+    """[sin t_n, cos t_n] at the control samples t_n = n Δt, the direction of τ_d, ``(n, 2)``."""
 
 
 class Trial(NamedTuple):
@@ -160,24 +162,21 @@ def empty_memory(n: int, *, zeros: bool = False) -> Memory:
 
 @njit(cache=True, inline="always")
 def _accel(
-    table: TimeTable,
-    i: int,
-    q1: float,
-    qd1: float,
-    q2: float,
-    qd2: float,
-    u1: float,
-    u2: float,
-    robot: Robot,
-    limb: Limb,
-    nominal: float,
-) -> tuple[float, float]:
-    """q̈ = M⁻¹ (u + F − C q̇ − G) at state [q1, q̇1, q2, q̇2] (eq. 4).
-
-    ``table[i]`` is the time table's row at the stage's time; M, C and G share one evaluation of
-    sin and cos of q1 and q2.
-    """
+    table: TimeTable, i: int, q1: float, qd1: float, q2: float, qd2: float, u1: float, u2: float,
+    robot: Robot, limb: Limb, nominal: float,
+) -> tuple[float, float]:  # fmt: skip
+    """q̈ = M⁻¹ (u + F − C q̇ − G) at [q1, q̇1, q2, q̇2] (eq. 4), table row i the stage's time."""
+    f1, f2 = _limb_force_row(table, i, q1, qd1, q2, qd2, limb, nominal)
     s1, c1, s2, c2 = math.sin(q1), math.cos(q1), math.sin(q2), math.cos(q2)
+    return _accel_at(qd1, qd2, s1, c1, s2, c2, u1 + f1, u2 + f2, robot)
+
+
+@njit(cache=True, inline="always")
+def _accel_at(
+    qd1: float, qd2: float, s1: float, c1: float, s2: float, c2: float, uf1: float, uf2: float,
+    robot: Robot,
+) -> tuple[float, float]:  # fmt: skip
+    """:func:`_accel` from sin and cos of q1 and q2 (M, C and G share them) and u + F."""
     a = robot.m2 * robot.l1 * robot.lc2
     m22 = robot.m2 * robot.lc2**2 + robot.I2
     m12 = m22 + a * c2
@@ -186,24 +185,17 @@ def _accel(
     c12_ = c1 * c2 - s1 * s2  # cos(q1 + q2)
     g2 = robot.m2 * robot.lc2 * robot.g * c12_
     g1 = (robot.m1 * robot.lc1 + robot.m2 * robot.l1) * robot.g * c1 + g2
-    f1, f2 = _limb_force_row(table, i, q1, qd1, q2, qd2, limb, nominal)
-    r1 = u1 + f1 + h * qd2 * qd1 + h * (qd1 + qd2) * qd2 - g1
-    r2 = u2 + f2 - h * qd1 * qd1 - g2
+    r1 = uf1 + h * qd2 * qd1 + h * (qd1 + qd2) * qd2 - g1
+    r2 = uf2 - h * qd1 * qd1 - g2
     det = m11 * m22 - m12 * m12
     return (m22 * r1 - m12 * r2) / det, (m11 * r2 - m12 * r1) / det
 
 
 @njit(cache=True, inline="always")
 def _limb_force_row(
-    table: TimeTable,
-    i: int,
-    q1: float,
-    qd1: float,
-    q2: float,
-    qd2: float,
-    limb: Limb,
+    table: TimeTable, i: int, q1: float, qd1: float, q2: float, qd2: float, limb: Limb,
     nominal: float,
-) -> tuple[float, float]:
+) -> tuple[float, float]:  # fmt: skip
     """The limb's F (design section 4) with the time-dependent parts read from a table row."""
     return interaction_torque(
         q1, qd1, q2, qd2, table.qd[i, 0], table.qd[i, 1], table.qd_dot[i, 0], table.qd_dot[i, 1],
@@ -213,22 +205,20 @@ def _limb_force_row(
 
 @njit(cache=True, inline="always")
 def _step(
-    table: TimeTable,
-    i: int,
-    q1: float,
-    v1: float,
-    q2: float,
-    v2: float,
-    u1: float,
-    u2: float,
-    h: float,
-    robot: Robot,
-    limb: Limb,
-    nominal: float,
-    integrator: int,
-) -> tuple[float, float, float, float]:
+    table: TimeTable, i: int, q1: float, v1: float, q2: float, v2: float, u1: float, u2: float,
+    h: float, robot: Robot, limb: Limb, nominal: float, integrator: int,
+) -> tuple[float, float, float, float]:  # fmt: skip
     """The state after h with the input u held; table rows i, i+1, i+2 are t, t+h/2, t+h."""
     a1, a2 = _accel(table, i, q1, v1, q2, v2, u1, u2, robot, limb, nominal)
+    return _step_from(table, i, q1, v1, q2, v2, a1, a2, u1, u2, h, robot, limb, nominal, integrator)
+
+
+@njit(cache=True, inline="always")
+def _step_from(
+    table: TimeTable, i: int, q1: float, v1: float, q2: float, v2: float, a1: float, a2: float,
+    u1: float, u2: float, h: float, robot: Robot, limb: Limb, nominal: float, integrator: int,
+) -> tuple[float, float, float, float]:  # fmt: skip
+    """:func:`_step` given the acceleration (a1, a2) at its start."""
     if integrator == SEMI_IMPLICIT_EULER:
         v1n, v2n = v1 + h * a1, v2 + h * a2
         return q1 + h * v1n, v1n, q2 + h * v2n, v2n
@@ -264,10 +254,12 @@ def time_table(
 
     q_d, q̇_d, q̈_d (:func:`~rehab_dashboard.core.reference.desired_trajectory`), the target
     profile p(t) and ṗ(t) (F_kd = A_k p) and the spasm's raised-cosine weight w(t)
-    (:func:`~rehab_dashboard.core.limb.spasm_weights`). They are the same at every iteration, so
-    a session builds them once and the kernel only reads them.
+    (:func:`~rehab_dashboard.core.limb.spasm_weights`), and at the control samples the direction
+    [sin t_n, cos t_n] of τ_d (design section 5). They are the same at every iteration, so a
+    session builds them once and the kernel only reads them.
     """
     t = np.arange(2 * samples * substeps + 1) * (dt / substeps / 2.0)
+    t_n = np.arange(samples) * dt
     qd, qd_dot, qd_ddot = desired_trajectory(t)
     p, p_dot = target_profile(t, "constant" if kind == CONSTANT else "sinusoidal")
     return TimeTable(
@@ -277,6 +269,7 @@ def time_table(
         p=np.ascontiguousarray(p, dtype=np.float64),
         p_dot=np.ascontiguousarray(p_dot, dtype=np.float64),
         spasm=np.ascontiguousarray(spasm_weights(t, spasm_start, spasm_duration)),
+        wave=np.stack([np.sin(t_n), np.cos(t_n)], axis=1),
     )
 
 
@@ -321,11 +314,11 @@ def run_trial(
     v1 = s2
     v2 = s4
     for n in range(n_samples):
-        t = n * dt
         i0 = 2 * n * substeps
         q1, qd1, q2, qd2 = s1, s2, s3, s4
         # -- sensing (design section 5) -----------------------------------------------------
         f1, f2 = _limb_force_row(table, i0, q1, qd1, q2, qd2, limb, nominal)
+        sn1, cs1, sn2, cs2 = math.sin(q1), math.cos(q1), math.sin(q2), math.cos(q2)
         fkd = amplitude * table.p[i0]
         fkd_dot = amplitude * table.p_dot[i0]
         if n == 0:
@@ -344,16 +337,18 @@ def run_trial(
                 v2 += alpha * ((m2 - qm_prev2) / dt - v2)
             qm_prev1, qm_prev2 = m1, m2
             mq1, mq2, mv1, mv2 = m1, m2, v1, v2
+            msn2, mcs2 = math.sin(m2), math.cos(m2)
         else:
             mq1, mq2, mv1, mv2 = q1, q2, qd1, qd2
+            msn2, mcs2 = sn2, cs2
         # -- errors (eqs. 1, 14, 15) ---------------------------------------------------------
         x1, x2 = table.qd[i0, 0] - mq1, table.qd[i0, 1] - mq2
         xd1, xd2 = table.qd_dot[i0, 0] - mv1, table.qd_dot[i0, 1] - mv2
         fe1, fe2 = fkd - f1, fkd - f2
         w1, wd1 = impedance_error(x1, xd1, fe1, fkd_dot, fdot1, gains)
         w2, wd2 = impedance_error(x2, xd2, fe2, fkd_dot, fdot2, gains)
-        m11, m12, m22 = mass(mq2, robot)
-        c11, c12, c21 = coriolis(mq2, mv1, mv2, robot)
+        m11, m12, m22 = mass_of_cos(mcs2, robot)
+        c11, c12, c21 = coriolis_of_sin(msn2, mv1, mv2, robot)
         # -- control ---------------------------------------------------------------------------
         sigma = 0.0
         if trial.controller == ILIC:
@@ -365,7 +360,8 @@ def run_trial(
             next_memory.ff[n, 0] = n1
             next_memory.ff[n, 1] = n2
         else:
-            g1, g2 = gravity(mq1, mq2, robot)
+            mcs1 = math.cos(mq1) if has_noise else cs1
+            g1, g2 = gravity_of_cos(mcs1, math.cos(mq1 + mq2), robot)
             tau1, tau2, sat1, sat2 = impedance_torque(
                 x1, x2, xd1, xd2, fe1, fe2, table.qd_ddot[i0, 0], table.qd_ddot[i0, 1], m11, m12,
                 m22, c11 * mv1 + c12 * mv2, c21 * mv1, g1, g2, f1, f2, gains, torque_max,
@@ -386,12 +382,15 @@ def run_trial(
             return TrialEnd(n, energy, True)
         # -- plant, τ and τ_d held over the step ----------------------------------------------
         dm = trial.disturbance * draws[n]
-        u1 = tau1 + dm * math.sin(t)
-        u2 = tau2 + dm * math.cos(t)
+        u1 = tau1 + dm * table.wave[n, 0]
+        u2 = tau2 + dm * table.wave[n, 1]
+        # the first stage is at the sample's state: its F and its sines and cosines are known
+        a1, a2 = _accel_at(qd1, qd2, sn1, cs1, sn2, cs2, u1 + f1, u2 + f2, robot)
         for j in range(substeps):
-            s1, s2, s3, s4 = _step(
-                table, i0 + 2 * j, s1, s2, s3, s4, u1, u2, h, robot, limb, nominal, trial.integrator
-            )
+            if j > 0:
+                a1, a2 = _accel(table, i0 + 2 * j, s1, s2, s3, s4, u1, u2, robot, limb, nominal)
+            s1, s2, s3, s4 = _step_from(table, i0 + 2 * j, s1, s2, s3, s4, a1, a2, u1, u2, h, robot,
+                                        limb, nominal, trial.integrator)  # fmt: skip
         # |x| <= limit is False for NaN, so this also catches a non-finite state
         if not (abs(s1) <= Q_LIMIT and abs(s3) <= Q_LIMIT):
             return TrialEnd(n + 1, energy, True)
