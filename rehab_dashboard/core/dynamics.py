@@ -198,8 +198,32 @@ _Trig = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
 def _link_trig(q: np.ndarray) -> _Trig:
     """cos q1, sin q1, cos(q1 + q2), sin(q1 + q2) of ``(..., 2)`` q: the links' directions."""
     q = np.asarray(q, dtype=float)
-    q1, q12 = q[..., 0], q[..., 0] + q[..., 1]
-    return np.cos(q1), np.sin(q1), np.cos(q12), np.sin(q12)
+    trig = _link_trig_rows(np.ascontiguousarray(q.reshape(-1, 2)))
+    shape = q.shape[:-1]
+    return (
+        trig[0].reshape(shape),
+        trig[1].reshape(shape),
+        trig[2].reshape(shape),
+        trig[3].reshape(shape),
+    )
+
+
+@njit(cache=True, nogil=True)
+def _link_trig_rows(q: np.ndarray) -> np.ndarray:
+    """:func:`_link_trig` of ``(m, 2)`` q as rows of a ``(4, m)`` array, in one compiled pass.
+
+    The C library's sine and cosine (the compiled code pairs them into one sincos call); on this
+    project's platforms the values are those of ``np.cos``/``np.sin`` to the bit.
+    """
+    out = np.empty((4, q.shape[0]))
+    for i in range(q.shape[0]):
+        q1 = q[i, 0]
+        q12 = q[i, 0] + q[i, 1]
+        out[0, i] = math.cos(q1)
+        out[1, i] = math.sin(q1)
+        out[2, i] = math.cos(q12)
+        out[3, i] = math.sin(q12)
+    return out
 
 
 def _positions(trig: _Trig, p: Robot) -> tuple[np.ndarray, np.ndarray]:
