@@ -10,7 +10,8 @@ CPU time still grows somewhat under load (shared caches and hyper-threads), so c
 figures taken at similar loads:
 
 - the baseline: ms per patient (both controllers, 8 iterations) in this process, one core, and
-  where one patient's CPU time goes (the compiled kernel, the measures, the rest);
+  where one patient's CPU time goes (the compiled kernel, the measures, the smoothness
+  measures, the rest);
 - ``local`` with worker processes and with threads (the kernel releases the GIL): wall time, ms
   per patient, CPU ms per patient and the wall time the CPU time gives on W idle cores;
   target ≤ 30 s for 10⁴ patients on 2 cores, i.e. ≤ ~6 ms per patient per core;
@@ -64,13 +65,15 @@ def timed(fn: Callable[[], object]) -> tuple[float, float]:
     return time.perf_counter() - t, cpu_seconds() - c
 
 
-def kernel_share(spec: object, patients: range) -> tuple[float, float]:
-    """CPU seconds per patient spent in the compiled kernel and in the measures."""
+def kernel_share(spec: object, patients: range) -> tuple[float, float, float]:
+    """CPU seconds per patient spent in the compiled kernel, in the design's measures and in the
+    smoothness measures (SPARC, LDLJ, path length ratio)."""
     from rehab_dashboard.core import simulation
     from rehab_dashboard.library.cohort import run_patients
 
-    spent = {"kernel": 0.0, "measures": 0.0}
-    names = {"kernel": "run_trial", "measures": "measure_trial"}
+    spent = {"kernel": 0.0, "measures": 0.0, "smoothness": 0.0}
+    names = {"kernel": "run_trial", "measures": "measure_trial",
+             "smoothness": "hand_smoothness_rows"}  # fmt: skip
     module = vars(simulation)  # the names the session calls, replaced by timed wrappers
     originals: dict[str, Callable[..., object]] = {k: module[v] for k, v in names.items()}
 
@@ -93,7 +96,7 @@ def kernel_share(spec: object, patients: range) -> tuple[float, float]:
     finally:
         for kind, name in names.items():
             module[name] = originals[kind]
-    return spent["kernel"] / len(patients), spent["measures"] / len(patients)
+    return tuple(spent[k] / len(patients) for k in names)  # type: ignore[return-value]
 
 
 def main() -> None:
@@ -114,7 +117,7 @@ def main() -> None:
     base = range(args.baseline)
     wall, cpu = timed(lambda: run_patients(spec, base))
     per, per_cpu = wall / args.baseline, cpu / args.baseline
-    kernel, measures = kernel_share(spec, base)
+    kernel, measures, smooth = kernel_share(spec, base)
     n, w = spec.patients, args.workers
     print(
         f"cohort of {n} patients, both controllers, 8 iterations, {w} workers, "
@@ -124,8 +127,8 @@ def main() -> None:
           f"CPU {per_cpu * 1e3:6.2f} ms  (→ {per_cpu * n / w:6.1f} s for {n} on {w} idle "
           f"cores)  [{load()}]")  # fmt: skip
     print(f"  of its CPU: kernel {kernel * 1e3:5.2f} ms ({kernel / 2 * 1e3:4.2f} ms per 8000-step "
-          f"controller run), measures {measures * 1e3:5.2f} ms, the rest "
-          f"{(per_cpu - kernel - measures) * 1e3:5.2f} ms")  # fmt: skip
+          f"controller run), measures {measures * 1e3:5.2f} ms, smoothness {smooth * 1e3:5.2f} ms, "
+          f"the rest {(per_cpu - kernel - measures - smooth) * 1e3:5.2f} ms")  # fmt: skip
 
     def run(**kw: object) -> tuple[float, float]:
         def go() -> None:
