@@ -9,7 +9,16 @@ import pytest
 
 from rehab_dashboard import Config, run_session
 from rehab_dashboard.core.dynamics import forward_kinematics, hand_velocity, robot_array
-from rehab_dashboard.core.smoothness import hand_smoothness, ldlj, path_length, sparc
+from rehab_dashboard.core.smoothness import (
+    hand_smoothness,
+    hand_smoothness_rows,
+    ldlj,
+    ldlj_rows,
+    path_length,
+    path_length_rows,
+    sparc,
+    sparc_rows,
+)
 from rehab_dashboard.library.scenarios import scenario_config
 
 # Minimum-jerk reach: Balasubramanian et al. 2015 (J. NeuroEng. Rehabil. 12:112) give
@@ -85,3 +94,34 @@ def test_sessions_report_the_measures_per_iteration() -> None:
     # a patient reaching 60 % of the range makes a shorter hand path
     weak = run_session(cfg.with_overrides({"limb.rom": 0.4, "controller.kp": 0.0}), ("ilic",))
     assert weak.ilic.metric("path_length_ratio")[-1] < result.ilic.metric("path_length_ratio")[-1]
+
+
+def test_a_stack_of_iterations_scores_each_row_as_alone_to_the_bit() -> None:
+    """The session measures all iterations of a run at once: each row's values are those of the
+    one-trace functions, whatever the other rows hold (a still or non-finite row scores NaN)."""
+    p = robot_array(Config().robot)
+    rng = np.random.default_rng(5)
+    t = np.arange(700) * 0.002
+    base = np.stack([np.sin(2 * np.pi * t), np.cos(3 * t)], axis=1)
+    q = base + 0.05 * rng.normal(size=(5, 700, 2)).cumsum(axis=1) / 30
+    qdot = np.gradient(q, t, axis=1)
+    qdot[3] = 0.0  # a row without motion
+    q[4, 10, 0] = math.nan  # a row with a non-finite sample
+    rows = hand_smoothness_rows(t, q, qdot, base, p)
+    for i, got in enumerate(rows):
+        alone = hand_smoothness(t, q[i], qdot[i], base, p)
+        for name in ("sparc", "ldlj", "path_length_ratio"):
+            a, b = getattr(got, name), getattr(alone, name)
+            assert a == b or (math.isnan(a) and math.isnan(b)), (i, name, a, b)
+    assert math.isnan(rows[3].sparc) and math.isnan(rows[3].ldlj)
+    assert math.isnan(rows[4].sparc) and not math.isnan(rows[0].sparc)
+    speeds = np.sqrt((qdot[:3] ** 2).sum(axis=2))
+    assert sparc_rows(speeds, 500.0).tolist() == [sparc(s, 500.0) for s in speeds]
+    assert ldlj_rows(qdot[:3], 0.002).tolist() == [ldlj(v, 0.002) for v in qdot[:3]]
+    assert path_length_rows(q[:3]).tolist() == [path_length(x) for x in q[:3]]
+
+
+def test_sparc_is_nan_when_no_spectral_amplitude_reaches_the_threshold() -> None:
+    """A spectrum whose peak lies above the cut-off and stays below 5 % under it is undefined."""
+    t = np.arange(1000) * 0.001
+    assert math.isnan(sparc(np.sin(2 * np.pi * 200 * t), 1000.0))

@@ -36,8 +36,7 @@ Every measure is computed for a stack of traces at once (``*_rows``, one row per
 session measures all iterations of a controller in one call, :mod:`.simulation`); the functions
 of one trace (:func:`sparc`, :func:`ldlj`, :func:`path_length`, :func:`hand_smoothness`) are
 those with one row. Row by row the results are the same to the last bit: the operations are
-elementwise, or reductions along the samples of each row, in the same order (the FFT of a stack
-of rows is that of each row).
+elementwise, or reductions along the samples of each row, in the same order.
 
 Only numpy; no I/O.
 """
@@ -105,7 +104,8 @@ def sparc_rows(
 ) -> np.ndarray:
     """:func:`sparc` of each row of ``(rows, n)`` speed profiles sampled at ``fs`` Hz, ``(rows,)``.
 
-    One FFT of the stack; the arc of each row from its own adaptive cut-off.
+    The frequency axis and its cut-off are shared; each row has its FFT (one row's spectrum at a
+    time stays in the cache) and its own adaptive cut-off.
 
     Balasubramanian et al. 2015, eqs. 2–3; ``fs``, ``cutoff`` [Hz].
     """
@@ -117,17 +117,18 @@ def sparc_rows(
     if not good.size:
         return out
     nfft = 2 ** (math.ceil(math.log2(v.shape[1])) + pad_level)
-    mag = np.abs(np.fft.rfft(v[good], nfft, axis=1))
-    peak = mag.max(axis=1)
-    f = np.arange(mag.shape[1]) * (fs / nfft)
+    f = np.arange(nfft // 2 + 1) * (fs / nfft)
     keep = f <= cutoff
     f = f[keep]
     step = np.diff(f)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        spectra = mag[:, keep] / peak[:, None]
-    for r, top, spectrum in zip(good, peak, spectra, strict=True):
+    for r in good.tolist():
+        mag = np.abs(np.fft.rfft(v[r], nfft))
+        peak = mag.max()
+        if not peak > 0.0:
+            continue
+        spectrum = mag[keep] / peak
         above = np.flatnonzero(spectrum >= threshold)
-        if not top > 0.0 or not above.size:
+        if not above.size:
             continue
         a, b = int(above[0]), int(above[-1])
         if b == a:
