@@ -99,18 +99,17 @@ def run_patients(spec: CohortSpec, patients: Sequence[int]) -> dict[str, list[An
         cfg = patient_config(spec, i)
         values = {key: _cell(cfg.get(key)) for key in spec.keys}
         result = run_session(cfg, spec.controllers)
+        n = cfg.session.iterations
         for name in spec.controllers:
-            run = result.runs[name]
-            done = {m.k: m for m in run.metrics}
-            for k in range(1, cfg.session.iterations + 1):
-                cols["patient"].append(i)
-                cols["controller"].append(name)
-                cols["k"].append(k)
-                for key in spec.keys:
-                    cols[key].append(values[key])
-                m = done.get(k)
-                for col in measures:
-                    v = blank[col] if m is None else getattr(m, col)
-                    cols[col].append(math.nan if v is None else v)
-                cols["diverged"].append(m is None)
+            done = result.runs[name].metrics  # k = 1, 2, … up to a divergence
+            lost = n - len(done)
+            cols["patient"].extend([i] * n)
+            cols["controller"].extend([name] * n)
+            cols["k"].extend(range(1, n + 1))
+            for key in spec.keys:
+                cols[key].extend([values[key]] * n)
+            for col in measures:
+                got = [getattr(m, col) for m in done]
+                cols[col].extend([math.nan if v is None else v for v in got] + [blank[col]] * lost)
+            cols["diverged"].extend([False] * len(done) + [True] * lost)
     return cols
