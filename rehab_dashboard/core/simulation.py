@@ -5,7 +5,9 @@ A session draws the disturbance d_m for every control step of every iteration on
 the same draws. Every iteration starts from the same state S(0) (the paper's resetting condition
 B2); the ILIC learning memory (σ̂, ς̂), indexed by the sample of the period, carries from one
 iteration to the next. After each ILIC iteration the fuzzy adapter may rescale the target; the
-traditional impedance controller keeps the nominal target and does not learn.
+traditional impedance controller keeps the nominal target and does not learn. The clinical
+smoothness measures (:mod:`.smoothness`), which feed neither the adapter nor the learning stop,
+are computed for all iterations of a controller at once after its last one.
 
 Example::
 
