@@ -32,12 +32,16 @@ __all__ = [
     "Robot",
     "coriolis",
     "coriolis_matrix",
+    "coriolis_of_sin",
     "forward_kinematics",
     "gravity",
+    "gravity_of_cos",
     "gravity_vector",
+    "hand_motion",
     "hand_velocity",
     "mass",
     "mass_matrix",
+    "mass_of_cos",
     "robot_array",
 ]
 
@@ -79,7 +83,15 @@ def mass(q2: float, p: Robot) -> tuple[float, float, float]:
 
     Eq. 4, design section 2; ``q2`` [rad].
     """
-    c2 = math.cos(q2)
+    return mass_of_cos(math.cos(q2), p)
+
+
+@njit(cache=True)
+def mass_of_cos(c2: float, p: Robot) -> tuple[float, float, float]:
+    """:func:`mass` from cos q2 (when the caller has it already).
+
+    Eq. 4, design section 2.
+    """
     m11 = p.m1 * p.lc1**2 + p.m2 * (p.l1**2 + p.lc2**2 + 2 * p.l1 * p.lc2 * c2)
     m11 += p.I1 + p.I2
     m12 = p.m2 * (p.lc2**2 + p.l1 * p.lc2 * c2) + p.I2
@@ -93,7 +105,16 @@ def coriolis(q2: float, qd1: float, qd2: float, p: Robot) -> tuple[float, float,
 
     Eq. 4, design section 2; ``q2`` [rad], ``qd1``, ``qd2`` = q̇ [rad/s].
     """
-    h = p.m2 * p.l1 * p.lc2 * math.sin(q2)
+    return coriolis_of_sin(math.sin(q2), qd1, qd2, p)
+
+
+@njit(cache=True)
+def coriolis_of_sin(s2: float, qd1: float, qd2: float, p: Robot) -> tuple[float, float, float]:
+    """:func:`coriolis` from sin q2 (when the caller has it already).
+
+    Eq. 4, design section 2; ``qd1``, ``qd2`` = q̇ [rad/s].
+    """
+    h = p.m2 * p.l1 * p.lc2 * s2
     return -h * qd2, -h * (qd1 + qd2), h * qd1
 
 
@@ -103,8 +124,17 @@ def gravity(q1: float, q2: float, p: Robot) -> tuple[float, float]:
 
     Eq. 4, design section 2; ``q1``, ``q2`` [rad]; G in N·m.
     """
-    g12 = p.m2 * p.lc2 * p.g * math.cos(q1 + q2)
-    return (p.m1 * p.lc1 + p.m2 * p.l1) * p.g * math.cos(q1) + g12, g12
+    return gravity_of_cos(math.cos(q1), math.cos(q1 + q2), p)
+
+
+@njit(cache=True)
+def gravity_of_cos(c1: float, c12: float, p: Robot) -> tuple[float, float]:
+    """:func:`gravity` from cos q1 and cos(q1 + q2) (when the caller has them already).
+
+    Eq. 4, design section 2; G in N·m.
+    """
+    g12 = p.m2 * p.lc2 * p.g * c12
+    return (p.m1 * p.lc1 + p.m2 * p.l1) * p.g * c1 + g12, g12
 
 
 def mass_matrix(q: np.ndarray, p: Robot) -> np.ndarray:
@@ -136,15 +166,11 @@ def gravity_vector(q: np.ndarray, p: Robot) -> np.ndarray:
 def forward_kinematics(q: np.ndarray, p: Robot) -> tuple[np.ndarray, np.ndarray]:
     """Elbow and hand positions in the plane of motion, ``(..., 2)`` arrays [horizontal, up].
 
-    ``q`` may be ``(2,)`` or ``(n, 2)``.
+    ``q`` may be ``(2,)`` or ``(n, 2)`` (or any ``(..., 2)``).
 
     The links of design section 2; ``q`` [rad]; positions in m.
     """
-    q = np.asarray(q, dtype=float)
-    q1, q12 = q[..., 0], q[..., 0] + q[..., 1]
-    elbow = np.stack([p.l1 * np.cos(q1), p.l1 * np.sin(q1)], axis=-1)
-    hand = elbow + np.stack([p.l2 * np.cos(q12), p.l2 * np.sin(q12)], axis=-1)
-    return elbow, hand
+    return _positions(_link_trig(q), p)
 
 
 def hand_velocity(q: np.ndarray, qdot: np.ndarray, p: Robot) -> np.ndarray:
@@ -152,10 +178,66 @@ def hand_velocity(q: np.ndarray, qdot: np.ndarray, p: Robot) -> np.ndarray:
 
     The links of design section 2; ``q`` [rad], ``qdot`` [rad/s]; in m/s.
     """
+    return _velocity(_link_trig(q), qdot, p)
+
+
+def hand_motion(q: np.ndarray, qdot: np.ndarray, p: Robot) -> tuple[np.ndarray, np.ndarray]:
+    """(hand position, hand velocity) of ``(..., 2)`` q and q̇: :func:`forward_kinematics`'s
+    hand and :func:`hand_velocity`, the same values, from one evaluation of the links' sines
+    and cosines.
+
+    The links of design section 2; ``q`` [rad], ``qdot`` [rad/s]; in m and m/s.
+    """
+    trig = _link_trig(q)
+    return _positions(trig, p)[1], _velocity(trig, qdot, p)
+
+
+_Trig = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+
+
+def _link_trig(q: np.ndarray) -> _Trig:
+    """cos q1, sin q1, cos(q1 + q2), sin(q1 + q2) of ``(..., 2)`` q: the links' directions."""
     q = np.asarray(q, dtype=float)
+    trig = _link_trig_rows(np.ascontiguousarray(q.reshape(-1, 2)))
+    shape = q.shape[:-1]
+    return (
+        trig[0].reshape(shape),
+        trig[1].reshape(shape),
+        trig[2].reshape(shape),
+        trig[3].reshape(shape),
+    )
+
+
+@njit(cache=True, nogil=True)
+def _link_trig_rows(q: np.ndarray) -> np.ndarray:
+    """:func:`_link_trig` of ``(m, 2)`` q as rows of a ``(4, m)`` array, in one compiled pass.
+
+    The C library's sine and cosine (the compiled code pairs them into one sincos call); on this
+    project's platforms the values are those of ``np.cos``/``np.sin`` to the bit.
+    """
+    out = np.empty((4, q.shape[0]))
+    for i in range(q.shape[0]):
+        q1 = q[i, 0]
+        q12 = q[i, 0] + q[i, 1]
+        out[0, i] = math.cos(q1)
+        out[1, i] = math.sin(q1)
+        out[2, i] = math.cos(q12)
+        out[3, i] = math.sin(q12)
+    return out
+
+
+def _positions(trig: _Trig, p: Robot) -> tuple[np.ndarray, np.ndarray]:
+    """Elbow l1 [cos q1, sin q1] and hand, the elbow plus l2 [cos(q1+q2), sin(q1+q2)]."""
+    c1, s1, c12, s12 = trig
+    ex, ey = p.l1 * c1, p.l1 * s1
+    return np.stack([ex, ey], axis=-1), np.stack([ex + p.l2 * c12, ey + p.l2 * s12], axis=-1)
+
+
+def _velocity(trig: _Trig, qdot: np.ndarray, p: Robot) -> np.ndarray:
+    """J(q) q̇ from the links' directions."""
+    c1, s1, c12, s12 = trig
     qdot = np.asarray(qdot, dtype=float)
-    q1, q12 = q[..., 0], q[..., 0] + q[..., 1]
     w1, w12 = qdot[..., 0], qdot[..., 0] + qdot[..., 1]
-    vx = -p.l1 * np.sin(q1) * w1 - p.l2 * np.sin(q12) * w12
-    vy = p.l1 * np.cos(q1) * w1 + p.l2 * np.cos(q12) * w12
+    vx = -p.l1 * s1 * w1 - p.l2 * s12 * w12
+    vy = p.l1 * c1 * w1 + p.l2 * c12 * w12
     return np.stack([vx, vy], axis=-1)
