@@ -299,10 +299,12 @@ def mutated_source(mutant: Mutant) -> str:
 
 
 def _copy_tree(src: Path, dest: Path) -> None:
-    """The package, its tests and pyproject.toml (pytest's settings), with modification times."""
-    ignore = shutil.ignore_patterns("__pycache__", "*.pyc", ".hypothesis")
-    shutil.copytree(src / "rehab_dashboard", dest / "rehab_dashboard", ignore=ignore)
-    shutil.copytree(src / "tests", dest / "tests", ignore=ignore)
+    """The package, its tests, the docs and tools they read, and pyproject.toml (pytest's
+    settings), with modification times."""
+    ignore = shutil.ignore_patterns("__pycache__", "*.pyc", ".hypothesis", ".mutation")
+    for name in ("rehab_dashboard", "tests", "docs", "tools"):
+        if (src / name).is_dir():
+            shutil.copytree(src / name, dest / name, ignore=ignore)
     shutil.copy2(src / "pyproject.toml", dest / "pyproject.toml")
 
 
