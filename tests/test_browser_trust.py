@@ -295,3 +295,36 @@ def test_library_modes_in_the_browser(browser: Any, library_server: Any, tmp_pat
     e.get_by_role("button", name="Compare", exact=True).click()
     expect(e.locator("#rehab-diff")).not_to_have_text("—", timeout=20000)
     assert json.loads(json.dumps(str(tmp_path))) not in e.content()
+
+
+def test_a_typed_gain_runs_as_it_is_typed_and_is_read_for_good_when_typing_pauses(
+    open_page,
+) -> None:
+    """Each keystroke that reads as an allowed value runs at once (the plots follow the typing);
+    the field keeps the text as typed until typing pauses, then shows how it was read."""
+    page, session = open_page()
+    bindings = session.gui.bindings
+    bindings._pause = 4.0  # a long pause, so that what happens before it can be seen
+    page.get_by_role("tab", name="Controller").click()
+    box = _field(page, "K_P [1/s²]")
+    box.fill("")
+    box.press_sequentially("12", delay=30)
+    deadline = time.monotonic() + 10.0
+    while time.monotonic() < deadline:
+        shown = session.gui.shown
+        if shown is not None and shown.config.controller.kp == 12.0:
+            break
+        time.sleep(0.02)
+    assert bindings.pending, "typing has not paused yet"
+    assert session.gui.shown.config.controller.kp == 12.0  # "12" ran, before the pause
+    assert session.state.result.config.controller.kp == 10.0  # but is not yet the good result
+    box.press_sequentially(",", delay=30)
+    time.sleep(0.5)
+    expect(box).to_have_value("12,")  # not rewritten as "12" under the cursor
+    box.press_sequentially("5", delay=30)
+    while bindings.pending:
+        time.sleep(0.05)
+    assert session.state.wait_idle(30.0)
+    expect(box).to_have_value("12.5")  # read for good: how it was read
+    assert session.gui.shown.config.controller.kp == 12.5
+    assert session.state.result is session.gui.shown
