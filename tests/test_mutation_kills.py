@@ -157,3 +157,37 @@ def test_a_membership_width_at_the_floor_is_allowed() -> None:
     Config().with_overrides({"fuzzy.ttr_sigmas": [1e-6, *sigmas[1:]]})
     with pytest.raises(ConfigError, match=r"fuzzy\.ttr_sigmas\[0\]"):
         Config().with_overrides({"fuzzy.ttr_sigmas": [0.9e-6, *sigmas[1:]]})
+
+
+def test_a_torque_exactly_at_the_limit_is_not_saturated() -> None:
+    """controllers.saturate: τ = ±limit is within the actuator's range (clipped to itself, not
+    flagged); only beyond it is τ clipped and the sample counted as saturated."""
+    from rehab_dashboard.core.controllers import saturate
+
+    assert saturate(60.0, 60.0) == (60.0, False)
+    assert saturate(-60.0, 60.0) == (-60.0, False)
+    assert saturate(-60.5, 60.0) == (-60.0, True)
+    assert saturate(60.5, 60.0) == (60.0, True)
+
+
+def test_a_spike_before_the_force_enters_the_band_is_not_overshoot() -> None:
+    """metrics._overshoot: the starting side is the first sample's. F starts 100 % below the
+    target, jumps 50 % above it and then settles 3 % below: the jump is part of the rise (it
+    comes before F first enters the band) and the overshoot is the 3 % back on the starting side
+    once F has reached the target."""
+    from rehab_dashboard.core.metrics import settling
+
+    t = np.arange(6) * 1e-3
+    d = np.array([-1.0, 0.5, -0.03, -0.03, -0.03, -0.03])
+    fkd = np.ones((6, 2))
+    settle, over = settling(t, fkd + d[:, None], fkd)
+    assert settle == pytest.approx(2e-3)
+    assert over == pytest.approx(3.0)
+
+
+def test_hand_smoothness_of_a_clock_that_does_not_move_is_undefined() -> None:
+    """smoothness.hand_smoothness: with Δt = 0 there is no speed to measure: all NaN."""
+    t, q, qdot = _wavering_reach()
+    robot = robot_array(Config().robot)
+    hs = hand_smoothness(np.zeros_like(t), q, qdot, q, robot)
+    assert math.isnan(hs.sparc) and math.isnan(hs.ldlj) and math.isnan(hs.path_length_ratio)
