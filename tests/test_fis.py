@@ -133,7 +133,7 @@ def test_imported_system_agrees_with_skfuzzy_built_from_the_file() -> None:
         sim.input["Input2"] = float(xf)
         sim.compute()
         worst = max(worst, abs(float(z) - float(sim.output["Output1"])))
-    assert worst < 1e-6, worst
+    assert worst < 1e-12, worst  # measured: about 1e-14
     default = evaluate(pts[:, 0], pts[:, 1])
     assert np.max(np.abs(ours - default)) > 0.05  # the file's terms are really used
 

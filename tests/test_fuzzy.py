@@ -24,7 +24,8 @@ from rehab_dashboard.core.recovery import (
     validate_rules,
 )
 
-AGREEMENT = 1e-6
+AGREEMENT = 1e-12
+"""How closely the evaluator must agree with skfuzzy.control (measured: 1.4e-14 on 600 points)."""
 rule_tables = st.lists(st.sampled_from(LABELS), min_size=25, max_size=25).map(tuple)
 inputs = st.floats(-1.5, 1.5, allow_nan=False)
 
