@@ -20,7 +20,7 @@ The sample is stable under edits: a mutant is in it by a hash of its file's name
 and the fault (the ``--sample`` smallest hashes), not by its line number or by other files. Every
 outcome is appended to ``--log`` (``.mutation/results.jsonl``); a later run takes a logged outcome
 for as long as the mutated file is unchanged (a survivor only while the tests are unchanged too,
-a timeout never) and runs the rest, so a run that was stopped continues, and after an edit only
+a timeout unless ``--retry-timeouts``) and runs the rest, so a run that was stopped continues, and after an edit only
 the mutants of the edited files run again. ``--fresh`` runs them all.
 
 Docstrings, strings, type annotations and ``__all__`` are not mutated. It is not part of CI: a run
@@ -458,6 +458,8 @@ def main() -> None:
     ap.add_argument("--log", type=Path, default=ROOT / ".mutation" / "results.jsonl",
                     help="outcomes are appended here, one JSON line per mutant")  # fmt: skip
     ap.add_argument("--fresh", action="store_true", help="run every mutant, even if logged")
+    ap.add_argument("--retry-timeouts", action="store_true",
+                    help="run a logged timeout again (a busy machine can cause one)")  # fmt: skip
     args = ap.parse_args()
 
     global SNAPSHOT
@@ -482,7 +484,8 @@ def main() -> None:
             print(f"  {m.ident}  line {m.line}: {m.what}")
         return
     # A logged outcome stands while the mutated file is unchanged: a killed mutant for good (the
-    # tests only grow), a survivor only while the tests are unchanged too; a timeout runs again.
+    # tests only grow), a timeout too (a hang; --retry-timeouts runs it again), a survivor only
+    # while the tests are unchanged too.
     tests_sha = _tests_digest()
     logged = {} if args.fresh else _read_log(args.log)
     outcome: dict[Mutant, str] = {}
@@ -493,6 +496,7 @@ def main() -> None:
             and row["file"] == _digest([SNAPSHOT / m.path.relative_to(ROOT)])
             and (
                 row["status"] == "killed"
+                or (row["status"] == "timeout" and not args.retry_timeouts)
                 or (row["status"] == "survived" and row["tests"] == tests_sha)
             )
         ):
@@ -543,7 +547,7 @@ def main() -> None:
         print(f"  {m.ident}  line {m.line}: {m.what}   | {line}")
     timeouts = sum(s == "timeout" for s in outcome.values())
     if timeouts:
-        print(f"{timeouts} timed out (counted as killed; a later run tries them again)")
+        print(f"{timeouts} timed out (counted as killed; --retry-timeouts runs them again)")
 
 
 if __name__ == "__main__":
