@@ -20,8 +20,8 @@ The sample is stable under edits: a mutant is in it by a hash of its file's name
 and the fault (the ``--sample`` smallest hashes), not by its line number or by other files. Every
 outcome is appended to ``--log`` (``.mutation/results.jsonl``); a later run takes a logged outcome
 for as long as the mutated file is unchanged (a survivor only while the tests are unchanged too,
-a timeout unless ``--retry-timeouts``) and runs the rest, so a run that was stopped continues, and after an edit only
-the mutants of the edited files run again. ``--fresh`` runs them all.
+a timeout unless ``--retry-timeouts``) and runs the rest, so a run that was stopped continues,
+and after an edit only the mutants of the edited files run again. ``--fresh`` runs them all.
 
 Docstrings, strings, type annotations and ``__all__`` are not mutated. It is not part of CI: a run
 of 200 mutants takes tens of minutes on two cores.
