@@ -191,3 +191,30 @@ def test_hand_smoothness_of_a_clock_that_does_not_move_is_undefined() -> None:
     robot = robot_array(Config().robot)
     hs = hand_smoothness(np.zeros_like(t), q, qdot, q, robot)
     assert math.isnan(hs.sparc) and math.isnan(hs.ldlj) and math.isnan(hs.path_length_ratio)
+
+
+def test_tracking_ratio_without_desired_motion_is_undefined() -> None:
+    """metrics.measure_trial: TTR is the path travelled over the desired path; with no desired
+    motion (q_d constant, q̇_d = 0) it is NaN, not a division by zero."""
+    from rehab_dashboard.core.metrics import measure_trial
+
+    t = np.arange(100) * 1e-3
+    q = np.stack([np.sin(t), np.cos(t)], axis=1)
+    still = np.zeros((100, 2))
+    m = measure_trial(t, q, np.cos(t)[:, None] * np.ones(2), still, still, still, still, still,
+                      constant_target=False)  # fmt: skip
+    assert math.isnan(m.ttr)
+
+
+def test_a_peak_torque_exactly_at_the_safety_limit_does_not_exceed_it() -> None:
+    """simulation: ``torque_limit_exceeded`` is |τ| > limit; a run whose peak |τ| equals the
+    limit to the last bit has not exceeded it (the limit does not change the motion)."""
+    from rehab_dashboard.core.simulation import run_session
+
+    cfg = Config().with_overrides({"session.iterations": 1, "session.dt": 0.01})
+    peak = run_session(cfg, ["impedance"]).runs["impedance"].metrics[0].peak_torque
+    at = run_session(cfg.with_overrides({"session.torque_limit": peak}), ["impedance"])
+    m = at.runs["impedance"].metrics[0]
+    assert m.peak_torque == peak and not m.torque_limit_exceeded
+    below = cfg.with_overrides({"session.torque_limit": math.nextafter(peak, 0.0)})
+    assert run_session(below, ["impedance"]).runs["impedance"].metrics[0].torque_limit_exceeded
