@@ -218,3 +218,18 @@ def test_a_peak_torque_exactly_at_the_safety_limit_does_not_exceed_it() -> None:
     assert m.peak_torque == peak and not m.torque_limit_exceeded
     below = cfg.with_overrides({"session.torque_limit": math.nextafter(peak, 0.0)})
     assert run_session(below, ["impedance"]).runs["impedance"].metrics[0].torque_limit_exceeded
+
+
+def test_smoothness_of_rows_too_short_to_measure_is_one_nan_per_row() -> None:
+    """smoothness.hand_smoothness_rows: one result per row of q, also when the rows are too
+    short to measure (fewer than 3 samples) or the desired path has no length."""
+    from rehab_dashboard.core.smoothness import hand_smoothness_rows
+
+    robot = robot_array(Config().robot)
+    q = np.zeros((4, 2, 2))
+    out = hand_smoothness_rows(np.array([0.0, 1e-3]), q, q, q[0], robot)
+    assert len(out) == 4 and all(math.isnan(h.sparc) for h in out)
+    t = np.arange(5) * 1e-3
+    q5 = np.random.default_rng(1).normal(size=(3, 5, 2))
+    still = hand_smoothness_rows(t, q5, q5, np.zeros((5, 2)), robot)  # q_d does not move
+    assert len(still) == 3 and all(math.isnan(h.path_length_ratio) for h in still)
