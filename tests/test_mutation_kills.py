@@ -233,3 +233,23 @@ def test_smoothness_of_rows_too_short_to_measure_is_one_nan_per_row() -> None:
     q5 = np.random.default_rng(1).normal(size=(3, 5, 2))
     still = hand_smoothness_rows(t, q5, q5, np.zeros((5, 2)), robot)  # q_d does not move
     assert len(still) == 3 and all(math.isnan(h.path_length_ratio) for h in still)
+
+
+def test_a_long_refused_value_is_echoed_cut_to_about_80_characters() -> None:
+    """config: a refusal echoes at most about 80 characters of what was typed (design section
+    12), ending in "…" where it was cut, and still names the key and the range."""
+    from rehab_dashboard.core.config import ConfigError
+
+    with pytest.raises(ConfigError) as err:
+        Config().with_overrides({"limb.stiffness": "x" * 500})
+    message = str(err.value)
+    assert message.startswith("limb.stiffness: 'xxx") and "…" in message
+    assert message.endswith("allowed: [0, 10000]") and len(message) < 160
+
+
+def test_a_steady_speed_has_a_spectral_arc_length() -> None:
+    """smoothness.sparc: a hand moving at a steady 1 m/s is motion (a finite SPARC, below 0);
+    only a hand that does not move at all has none (NaN)."""
+    assert -10.0 < sparc(np.ones(100), 100.0) < 0.0
+    assert -10.0 < sparc(np.full(100, 0.3), 100.0) < 0.0
+    assert math.isnan(sparc(np.zeros(100), 100.0))
