@@ -253,3 +253,16 @@ def test_a_steady_speed_has_a_spectral_arc_length() -> None:
     assert -10.0 < sparc(np.ones(100), 100.0) < 0.0
     assert -10.0 < sparc(np.full(100, 0.3), 100.0) < 0.0
     assert math.isnan(sparc(np.zeros(100), 100.0))
+
+
+def test_a_force_on_the_edge_of_the_settling_band_is_inside_it() -> None:
+    """metrics.settling: the band is |F − F_kd| ≤ 5 % of |F_kd|, its edge included. With a
+    target of 20 N·m the edge is 1 N·m to the last bit, so F = 21 N·m at the end has settled."""
+    from rehab_dashboard.core.metrics import SETTLING_BAND, settling
+
+    assert SETTLING_BAND * 20.0 == 1.0
+    t = np.arange(4) * 1e-3
+    fkd = np.full((4, 2), 20.0)
+    f = np.array([[0.0, 20.0], [25.0, 20.0], [21.0, 20.0], [21.0, 20.0]])
+    settle, _ = settling(t, f, fkd)
+    assert settle == pytest.approx(2e-3)
