@@ -266,3 +266,13 @@ def test_a_force_on_the_edge_of_the_settling_band_is_inside_it() -> None:
     f = np.array([[0.0, 20.0], [25.0, 20.0], [21.0, 20.0], [21.0, 20.0]])
     settle, _ = settling(t, f, fkd)
     assert settle == pytest.approx(2e-3)
+
+
+def test_a_one_sample_iteration_has_no_torque_chatter() -> None:
+    """metrics.measure_trial: chatter is the mean |Δτ| between samples; one sample has no step,
+    so none (an iteration that diverged at its first step is measured this way)."""
+    from rehab_dashboard.core.metrics import measure_trial
+
+    one = np.ones((1, 2))
+    m = measure_trial(np.zeros(1), one, one, one, one, one, one, 5.0 * one, constant_target=False)
+    assert m.chatter == 0.0
