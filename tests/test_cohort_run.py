@@ -48,11 +48,12 @@ n = {n}
 seed = 4
 [set]
 "session.iterations" = 2
-"session.substeps" = 25
+"session.substeps" = 100
 [vary]
 "limb.recovery" = {{ dist = "uniform", low = 0.2, high = 1.0 }}
 """
-"""Patients of ~0.1 s each (25 integrator sub-steps), so that a run can be stopped mid-way."""
+"""Patients of a few tenths of a second each (100 integrator sub-steps), so that a run can be
+stopped mid-way even on a busy machine."""
 
 
 def quiet(**kw):

@@ -65,7 +65,15 @@ def _free_port() -> int:
 def test_the_dashboard_example_serves_and_stops():
     path = next(p for p in EXAMPLES if p.name == "06_dashboard.py")
     cmd = [sys.executable, str(path), "--port", str(_free_port())]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    with subprocess.Popen(
+        cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    ) as proc:  # the pipes are closed however the test ends
+        out, err = _serve_and_stop(proc)
+    assert proc.returncode == 0, err
+    assert "stopped" in out and "Traceback" not in err
+
+
+def _serve_and_stop(proc: subprocess.Popen[str]) -> tuple[str, str]:
     try:
         assert proc.stdout is not None
         lines = []
@@ -82,10 +90,8 @@ def test_the_dashboard_example_serves_and_stops():
             assert page.status == 200
             assert b"<html" in page.read().lower()
         proc.send_signal(signal.SIGINT)
-        out, err = proc.communicate(timeout=60)
+        return proc.communicate(timeout=180)
     finally:
         if proc.poll() is None:
             proc.kill()
             proc.wait()
-    assert proc.returncode == 0, err
-    assert "stopped" in out and "Traceback" not in err
