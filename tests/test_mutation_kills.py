@@ -276,3 +276,13 @@ def test_a_one_sample_iteration_has_no_torque_chatter() -> None:
     one = np.ones((1, 2))
     m = measure_trial(np.zeros(1), one, one, one, one, one, one, 5.0 * one, constant_target=False)
     assert m.chatter == 0.0
+
+
+def test_a_long_unknown_key_is_named_cut_to_about_80_characters() -> None:
+    """config.cut: a key named in a refusal is cut to about 80 characters, ending in "…"."""
+    from rehab_dashboard.core.config import ConfigError
+
+    with pytest.raises(ConfigError) as err:
+        Config().with_overrides({"limb." + "k" * 300: 1.0})
+    message = str(err.value)
+    assert "limb.kkk" in message and "…" in message and len(message) < 300
