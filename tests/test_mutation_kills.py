@@ -286,3 +286,17 @@ def test_a_long_unknown_key_is_named_cut_to_about_80_characters() -> None:
         Config().with_overrides({"limb." + "k" * 300: 1.0})
     message = str(err.value)
     assert "limb.kkk" in message and "…" in message and len(message) < 300
+
+
+def test_the_force_band_starts_with_the_sample_at_its_start_time() -> None:
+    """metrics.measure_trial: the force band is max |F_kd − F| over t ≥ BAND_START, the sample
+    at exactly BAND_START included."""
+    from rehab_dashboard.core.metrics import BAND_START, measure_trial
+
+    t = np.array([0.0, 0.05, BAND_START, 0.15, 0.2])
+    f = np.zeros((5, 2))
+    fkd = np.zeros((5, 2))
+    fkd[1, 0], fkd[2, 0], fkd[3, 0] = 9.0, 0.7, 0.2  # 9 before the band, 0.7 at its start
+    one = np.ones((5, 2))
+    m = measure_trial(t, one, one, one, one, f, fkd, one, constant_target=False)
+    assert m.force_band == pytest.approx(0.7)
