@@ -104,7 +104,15 @@ def _start_cli(spec: Path, out: Path, *extra: str) -> subprocess.Popen[str]:
          "--chunk", "1", *extra],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env(),
         start_new_session=True,  # its own process group, as a terminal's job
+        preexec_fn=_default_sigint,
     )  # fmt: skip
+
+
+def _default_sigint() -> None:
+    """Ctrl-C as a terminal gives it: a SIGINT ignored in the test process (a library may set
+    that) would be inherited, and Python keeps an inherited SIG_IGN instead of raising
+    KeyboardInterrupt."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 def _chunks(out: Path) -> int:

@@ -66,7 +66,11 @@ def test_the_dashboard_example_serves_and_stops():
     path = next(p for p in EXAMPLES if p.name == "06_dashboard.py")
     cmd = [sys.executable, str(path), "--port", str(_free_port())]
     with subprocess.Popen(
-        cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+        cmd,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),  # as from a terminal
     ) as proc:  # the pipes are closed however the test ends
         out, err = _serve_and_stop(proc)
     assert proc.returncode == 0, err
