@@ -149,11 +149,6 @@ class Bindings:
             return
         self._edit(control.read(), control, False)
 
-    def typing(self, control: Control) -> bool:
-        """Whether ``control`` has typed text waiting for typing to pause."""
-        with self._timer_lock:
-            return id(control) in self._timers
-
     @property
     def pending(self) -> bool:
         """Whether a typed edit waits for typing to pause (or is being applied)."""
