@@ -123,15 +123,12 @@ SURFACE_SIG = (
     + """)(); if (!p) return null;
   return JSON.stringify(p.data[0].z); }"""
 )
-PLOTS_READY = (
-    """() => { const ups = ("""
-    + UPLOTS
-    + """)();
-  const conv = [...document.querySelectorAll('.js-plotly-plot')]
-    .filter(p => p.data && p.data.length > 0 && p.querySelector('.main-svg'));
-  return ups.length >= 4 && ups.every(u => u.chart.data && u.chart.data[0].length > 2)
-    && conv.length >= 1; }"""
-)
+PLOTS_READY = """() => {
+  const ups = Object.values((window.__viserTestpoints || {}).uplots || {});
+  const drawn = ups.filter(u => u.chart.data && u.chart.data[0].length > 2
+    && u.chart.data.slice(1).some(s => s.some(v => Number.isFinite(v))));
+  return ups.length >= 14 && drawn.length >= 14;
+}"""
 
 
 class Wire:

@@ -221,8 +221,8 @@ def open_page(browser: Any, dashboard: Dashboard) -> Iterator[Callable[[], tuple
 
 PLOTS_READY = """() => {
   const ups = Object.values((window.__viserTestpoints || {}).uplots || {});
-  const plots = [...document.querySelectorAll('.js-plotly-plot')];
-  return ups.length >= 4 && ups.every(u => u.chart.data && u.chart.data[0].length > 2)
-    && plots.length >= 1 && plots.every(p => p.data && p.data.length > 0);
+  const drawn = ups.filter(u => u.chart.data && u.chart.data[0].length > 2
+    && u.chart.data.slice(1).some(s => s.some(v => Number.isFinite(v))));
+  return ups.length >= 14 && drawn.length >= 14;
 }"""
-"""The Plots panel is drawn: its four uPlot trace charts and the plotly convergence panel."""
+"""The Plots panel is drawn: its four trace charts and ten convergence charts (uPlot), with data."""

@@ -17,12 +17,22 @@ from rehab_dashboard.core.recovery import LABELS
 pytestmark = pytest.mark.browser
 
 TRACE_DATA = """() => {
-  const ups = Object.values((window.__viserTestpoints || {}).uplots || {});
+  const ups = Object.values((window.__viserTestpoints || {}).uplots || {})
+    .filter(u => u.chart.root.textContent.includes('· joint'));
   const head = document.getElementById('rehab-trace-heading');
   if (!head || ups.length < 4) return null;
   return JSON.stringify([head.textContent, ups.map(u => Array.from(u.chart.data.slice(1),
     a => Array.from(a)))]);
 }"""
+
+CONVERGENCE_CURSOR = """() => {
+  const ups = Object.values((window.__viserTestpoints || {}).uplots || {})
+    .filter(u => !u.chart.root.textContent.includes('· joint'));
+  return JSON.stringify(ups.map(u => { const d = u.chart.data, now = d[d.length - 1];
+    return [Array.from(d[0]).filter((x, i) => Number.isFinite(now[i])),
+            d.slice(1, -1).some(s => s.some(v => Number.isFinite(v)))]; }));
+}"""
+"""Per convergence chart: the k of the cursor's two samples, and whether it has data."""
 
 SURFACE_DATA = """() => {
   const p = [...document.querySelectorAll('.js-plotly-plot')]
@@ -74,6 +84,8 @@ def test_page_shows_controls_plots_and_a_3d_arm(open_page) -> None:
     trace = json.loads(page.evaluate(TRACE_DATA))
     assert trace[0].startswith("iteration k = 1") and len(trace[1]) == 4  # four uPlot charts
     assert [len(series) for series in trace[1]] == [5, 3, 3, 4]  # F, τ, q_d − q, q̇ (+ cursor)
+    convergence = json.loads(page.evaluate(CONVERGENCE_CURSOR))
+    assert len(convergence) == 10 and all(c == [[1, 1], True] for c in convergence)
     img = _canvas(page)
     assert _non_blank(img) > 0.02, "the 3D view looks blank"
     page.screenshot(path="/tmp/rehab-dashboard-page.png")
@@ -120,6 +132,10 @@ def test_iteration_step_and_play_move_the_plots_and_the_arm(open_page) -> None:
     after = _changed(page, TRACE_DATA, before)
     assert json.loads(after)[0].startswith("iteration k = 2")
     assert session.gui.player.k == 2
+    page.wait_for_function(  # the convergence charts' cursor follows, their data stay
+        "() => (" + CONVERGENCE_CURSOR + ")() === JSON.stringify(Array(10).fill([[2, 2], true]))",
+        timeout=20000,
+    )
     still = _canvas(page)
     page.get_by_role("button", name="Play", exact=True).click()
     deadline = time.monotonic() + 15.0

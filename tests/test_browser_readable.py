@@ -32,10 +32,11 @@ SIZES = ((1280, 800), (1600, 1000))
 MIN_FONT_PX = 11.0
 PLOTS_READY = """() => {
   const ups = Object.values((window.__viserTestpoints || {}).uplots || {});
-  const plots = [...document.querySelectorAll('.js-plotly-plot')];
-  return ups.length >= 4 && ups.every(u => u.chart.data && u.chart.data[0].length > 2)
-    && plots.length >= 1 && plots.every(p => p.data && p.data.length > 0);
+  const drawn = ups.filter(u => u.chart.data && u.chart.data[0].length > 2
+    && u.chart.data.slice(1).some(s => s.some(v => Number.isFinite(v))));
+  return ups.length >= 14 && drawn.length >= 14;
 }"""
+"""The Plots panel is drawn: four trace charts and ten convergence charts (uPlot), with data."""
 
 TEXT_BOXES = """(root) => {
   const visible = (el) => {
@@ -123,8 +124,11 @@ def _texts(page: Any) -> list[list[dict[str, Any]]]:
 
 
 def _check(page: Any, where: str) -> None:
+    """No two text boxes overlap in either panel, and none is under the minimum size. (uPlot
+    draws its ticks on the canvas: a view of the convergence charts holds only their titles and
+    axis titles, hence fewer text boxes required of the plots panel.)"""
     for name, boxes in zip(("sidebar", "plots"), _texts(page), strict=True):
-        assert len(boxes) > 10, (where, name)
+        assert len(boxes) > (10 if name == "sidebar" else 4), (where, name)
         bad = overlaps(boxes)
         assert not bad, f"{where}, {name}: overlapping text {bad[:6]}"
         small = sorted({(b["text"], b["px"]) for b in boxes if b["plot"] and b["px"] < MIN_FONT_PX})
@@ -186,8 +190,6 @@ def test_no_text_overlaps_in_any_panel(browser, sessions_dashboard, size, wait_u
         # The Plots panel, top and bottom; the toolbar and the uPlot zoom.
         _check(page, f"{tag} top")
         page.screenshot(path=str(SHOTS / f"plots-top-{tag}.png"))
-        png = page.locator(".modebar-btn[data-title='Download plot as a PNG']")
-        assert png.count() >= 1
         _scroll_panels(page, 0.55)
         _check(page, f"{tag} middle")
         page.screenshot(path=str(SHOTS / f"plots-middle-{tag}.png"))
@@ -218,6 +220,8 @@ def test_no_text_overlaps_in_any_panel(browser, sessions_dashboard, size, wait_u
             timeout=30000,
         )
         page.wait_for_timeout(600)
+        png = page.locator(".modebar-btn[data-title='Download plot as a PNG']")
+        assert png.count() >= 2  # the control surface and the membership functions
         _check(page, f"{tag} rules")
         page.screenshot(path=str(SHOTS / f"rules-{tag}.png"))
         _scroll_panels(page, 1.0)

@@ -6,7 +6,6 @@ then waits for the session's worker and checks the plots, the scene and the stat
 
 from __future__ import annotations
 
-import json
 import time
 
 import numpy as np
@@ -16,10 +15,6 @@ from rehab_dashboard.core.config import DEFAULT_RULES, Config
 from rehab_dashboard.dashboard.app import Dashboard
 from rehab_dashboard.dashboard.gui_rules import cell_option
 from rehab_dashboard.library.scenarios import scenario_config
-
-
-def _figure(handle) -> dict:
-    return json.loads(handle._plotly_json_str)
 
 
 def _trace_data(g) -> list:
@@ -119,22 +114,27 @@ def test_preset_loads_a_scenario_into_every_widget(connect) -> None:
     assert b["fuzzy.enabled"].value is True
     assert g.player.iteration.max == 12
     assert g.shown is not None and g.shown.config.scenario == "recovering-patient"
-    assert len(_figure(g.plots.convergence)["data"][0]["x"]["bdata"]) > 0
+    k, ilic_ttr = g.plots.convergence[4].data[0], g.plots.convergence[4].data[1]
+    assert np.isfinite(ilic_ttr).sum() >= 12  # a point per iteration (and the cursor's two)
+    assert np.nanmax(k) == 12
 
 
 def test_iteration_slider_and_time_scrubber_move_plots_and_scene(connect) -> None:
     _, s = connect()
     g = s.gui
-    before = _figure(g.plots.convergence)
+    rms = g.plots.convergence[1]
+    before = rms.data
     g.player.iteration.value = 6
     assert g.plots.heading_text.startswith("iteration k = 6")
     assert "iteration k = 6" in g.plots.heading.content
-    after = _figure(g.plots.convergence)
-    shapes = after["layout"]["shapes"]
-    assert any(sh["type"] == "line" and sh["x0"] == 6 for sh in shapes)
-    # the cursor moved, not the data: same traces, same data revision
-    assert after["data"] == before["data"]
-    assert after["layout"]["datarevision"] == before["layout"]["datarevision"]
+    # the convergence charts' cursor moved to k = 6, the measures did not change
+    after = rms.data
+    drawn = np.isfinite(after[-1])
+    assert drawn.sum() == 2 and np.all(after[0][drawn] == 6)
+    measures = [np.unique(np.stack([d[0], y]), axis=1) for d in (before, after) for y in d[1:-1]]
+    half = len(measures) // 2
+    for b, a in zip(measures[:half], measures[half:], strict=True):
+        assert np.array_equal(b, a, equal_nan=True)
     trace = g.shown.ilic.iterations[5].trace
     f_chart = g.plots.charts["F"].data
     assert np.nanmax(f_chart[1]) == pytest.approx(trace.F[:, 0].max())

@@ -5,6 +5,7 @@ data alone), the control surface and the membership functions."""
 from __future__ import annotations
 
 import json
+import types
 
 import numpy as np
 import pytest
@@ -13,6 +14,12 @@ from rehab_dashboard.core.config import Config
 from rehab_dashboard.core.simulation import SessionResult, run_session
 from rehab_dashboard.library.scenarios import scenario_config
 from rehab_dashboard.reporting import figures as plots
+from rehab_dashboard.reporting.figures.convergence import (
+    CONVERGENCE_CHARTS,
+    convergence_data,
+    convergence_extras,
+    convergence_options,
+)
 from rehab_dashboard.reporting.numbers import fmt, fmt_diff
 from rehab_dashboard.reporting.style import COLOURS, FONT_PX, metric_label
 
@@ -160,6 +167,100 @@ def test_moving_the_cursor_keeps_the_data_and_its_revision(recovering: SessionRe
     assert other["layout"]["datarevision"] != a["layout"]["datarevision"]
 
 
+def _conv(result, panel: int, selected: int | None = None, controllers=BOTH):
+    chart = next(c for c in CONVERGENCE_CHARTS if c.panel == panel)
+    extras = convergence_extras(result)
+    opts = convergence_options(chart, controllers, extras)
+    data = convergence_data(result, chart, controllers, selected=selected, extras=extras)
+    return chart, opts, data
+
+
+def test_convergence_charts_match_the_figure_panels_and_their_options() -> None:
+    titles = [c.title for c in CONVERGENCE_CHARTS]
+    assert len(titles) == 10 and "force error RMS; band ···" in titles
+    for chart in CONVERGENCE_CHARTS:
+        opts = convergence_options(chart, BOTH)
+        assert "[" in opts["axes"][1]["label"] and opts["axes"][0]["label"] == "iteration k [–]"
+        assert opts["legend"]["show"] is False  # one legend above the charts
+        labels = [s["label"] for s in opts["series"]]
+        assert labels[1] == "ILIC" and labels[-1] == "k shown"
+        assert ("traditional" in labels) == (chart.panel != 6)  # ε: ILIC's own
+        assert (opts["scales"].get("y", {}).get("distr") == 3) == (chart.panel in (1, 2, 3))
+    eps = next(c for c in CONVERGENCE_CHARTS if c.panel == 6)
+    assert [s["label"] for s in convergence_options(eps, BOTH)["series"]][1:-1] == ["ILIC"]
+
+
+@pytest.mark.parametrize("panel", range(1, 11))
+def test_convergence_data_are_the_measures_with_a_cursor_at_k(
+    recovering: SessionResult, panel: int
+) -> None:
+    chart, opts, data = _conv(recovering, panel, selected=5)
+    assert len(data) == len(opts["series"]) and len({len(a) for a in data}) == 1
+    x, now = data[0], data[-1]
+    assert np.all(np.diff(x) >= 0)
+    drawn = np.isfinite(now)
+    assert drawn.sum() == 2 and np.all(x[drawn] == 5) and set(now[drawn]) == {0.0, 1.0}
+    metric, _ = chart.metrics[0]
+    expected = recovering.ilic.metric(metric) * (100.0 if metric == "saturation" else 1.0)
+    on_k = np.isin(x, np.arange(1, 13)) & ~drawn
+    assert np.allclose(data[1][on_k], expected, equal_nan=True)
+
+
+def test_convergence_cursor_moves_without_changing_the_measures(recovering) -> None:
+    _, _, a = _conv(recovering, 1, selected=2)
+    _, _, b = _conv(recovering, 1, selected=9)
+    assert not np.array_equal(a[-1], b[-1], equal_nan=True)
+    for ya, yb in zip(a[1:-1], b[1:-1], strict=True):
+        keep_a, keep_b = np.isfinite(a[-1]), np.isfinite(b[-1])
+        assert np.array_equal(ya[~keep_a], yb[~keep_b], equal_nan=True)
+
+
+def test_convergence_shades_the_spasm_iteration(recovering: SessionResult) -> None:
+    assert convergence_extras(recovering).spasm == 8
+    _, opts, data = _conv(recovering, 2)
+    band = data[[s["label"] for s in opts["series"]].index("spasm")]
+    x = data[0]
+    assert np.all(band[(x > 7.5) & (x < 8.5)] == 1.0) and np.all(band[(x < 7.5) | (x > 8.5)] == 0)
+    assert {tuple(band[x == 7.5]), tuple(band[x == 8.5])} == {(0.0, 1.0), (1.0, 0.0)}
+
+
+def test_convergence_peak_torque_has_both_limits(recovering: SessionResult) -> None:
+    cfg = recovering.config.with_overrides({"robot.torque_max": 40.0, "session.iterations": 3})
+    result = run_session(cfg)
+    _, opts, data = _conv(result, 9)
+    labels = [s["label"] for s in opts["series"]]
+    assert np.allclose(data[1], result.ilic.metric("peak_torque"))
+    safety = data[labels.index("safety flag (session.torque_limit)")]
+    actuator = data[labels.index("actuator limit (robot.torque_max)")]
+    assert np.all(safety == result.config.session.torque_limit) and np.all(actuator == 40.0)
+    _, opts, _ = _conv(recovering, 9)
+    assert "actuator limit (robot.torque_max)" not in [s["label"] for s in opts["series"]]
+
+
+def test_convergence_log_charts_leave_out_values_that_a_log_axis_cannot_draw(recovering) -> None:
+    class Run:
+        iterations = (1, 2, 3)
+
+        @staticmethod
+        def metric(name):
+            return np.array([1e-3, 0.0, -1.0])
+
+    result = types.SimpleNamespace(
+        config=recovering.config.with_overrides({"session.iterations": 3}),
+        runs={"ilic": Run(), "impedance": Run()},
+    )
+    chart = CONVERGENCE_CHARTS[0]
+    data = convergence_data(result, chart, BOTH, extras=plots.convergence.Extras())  # type: ignore[arg-type]
+    assert data[1][0] == 1e-3 and np.isnan(data[1][1:]).all()
+
+
+def test_convergence_without_a_result_draws_nothing() -> None:
+    for chart in CONVERGENCE_CHARTS:
+        data = convergence_data(None, chart, BOTH)
+        assert len(data) == len(convergence_options(chart, BOTH)["series"])
+        assert all(np.isnan(a).all() for a in data[1:] if chart.panel != 9)
+
+
 def test_surface_shows_the_numbered_path(recovering: SessionResult) -> None:
     fig = plots.surface_figure(recovering.config.fuzzy.rules, recovering, selected=4)
     heat, path, ring = fig.data
@@ -206,11 +307,13 @@ def test_one_update_fits_the_budget(recovering: SessionResult) -> None:
         for chart in plots.CHARTS
         for a in plots.trace_data(recovering, 8, chart, BOTH, 1, cursor=0.5)
     )
-    figures = [
-        plots.convergence_figure(recovering, selected=8),
-        plots.surface_figure(recovering.config.fuzzy.rules, recovering, selected=8),
-    ]
-    total = traces + sum(plots.figure_bytes(f) for f in figures)
+    convergence = sum(
+        a.astype(np.float64).nbytes
+        for chart in CONVERGENCE_CHARTS
+        for a in convergence_data(recovering, chart, BOTH, selected=8)
+    )
+    figures = [plots.surface_figure(recovering.config.fuzzy.rules, recovering, selected=8)]
+    total = traces + convergence + sum(plots.figure_bytes(f) for f in figures)
     assert total < UPDATE_BUDGET, f"{total} bytes"
 
 

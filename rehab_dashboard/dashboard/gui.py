@@ -169,7 +169,6 @@ class DashboardGui(FilesMixin, PlaybackMixin):
             self.summary = gui.add_html(summary_html(None, 1, self._controllers))
         self.plots = PlotsPanel(client, plots_tab, controllers=self._controllers)
         client.flush()  # the widgets show before plotly's 4.8 MB script arrives
-        self.plots.add_convergence()
         self.rules.add_plots(gui, rules_tab, config)
         self.cursor_interval = 1.0 / CURSOR_HZ
         """Seconds between two cursor updates while playing."""
@@ -339,6 +338,9 @@ class DashboardGui(FilesMixin, PlaybackMixin):
                 self._render_plots()
             self._scene_next_window()
             with self.client.atomic():
+                self._render_surface()
+            self._scene_next_window()
+            with self.client.atomic():
                 if shown is not None:
                     self.scene.set_robot(shown.config.robot)
                 self._set_motion()
@@ -346,6 +348,9 @@ class DashboardGui(FilesMixin, PlaybackMixin):
     def _render_all(self) -> None:
         with self.client.atomic():
             self._render_plots()
+        self._scene_next_window()
+        with self.client.atomic():
+            self._render_surface()
         self._scene_next_window()
         self._set_motion()
 
@@ -363,7 +368,14 @@ class DashboardGui(FilesMixin, PlaybackMixin):
         return scenario_config(name) if name in SCENARIOS else self._start
 
     def _render_rules(self) -> None:
+        """The rule table and the summary card (the control surface: :meth:`_render_surface`)."""
         k = self.player.k
         cfg = self.state.config
-        self.rules.render(cfg.fuzzy.rules, self._shown, k, cfg.fuzzy)
+        self.rules.render(cfg.fuzzy.rules, self._shown, k, cfg.fuzzy, surface=False)
         self.summary.content = summary_html(self._shown, k, self._controllers)
+
+    def _render_surface(self) -> None:
+        """The control surface with the session's path (a plotly figure: sent after the
+        traces, which need not wait for the page to redraw it)."""
+        cfg = self.state.config
+        self.rules.render_surface(cfg.fuzzy.rules, self._shown, self.player.k, cfg.fuzzy)

@@ -4,8 +4,8 @@ that the *Session* folder's player steps, and the traces' cursor that follows th
 A mixin of :class:`~rehab_dashboard.dashboard.gui.DashboardGui`. While playing, every 3D frame's
 pose and the traces' cursor at its time go in one message batch
 (:data:`~rehab_dashboard.dashboard.gui_status.CURSOR_HZ`); paused, the cursor follows the time
-slider. An iteration change sends the new trace data in a message window of its own, then the
-plotly panels' cursors, then the scene (:meth:`PlaybackMixin._scene_next_window`).
+slider. An iteration change sends the new trace and convergence data in a message window of its
+own, then the control surface (plotly), then the scene (:meth:`PlaybackMixin._scene_next_window`).
 """
 
 from __future__ import annotations
@@ -48,6 +48,9 @@ class PlaybackMixin:
     def _render_rules(self) -> None:
         raise NotImplementedError
 
+    def _render_surface(self) -> None:
+        raise NotImplementedError
+
     def _scene_next_window(self) -> None:
         """Send what is on the GUI now and let the scene follow in the next message window.
 
@@ -84,17 +87,17 @@ class PlaybackMixin:
             )
 
     def _iteration_changed(self, k: int) -> None:
-        """The traces first, in a message window of their own; then the cursors of the plotly
-        panels (convergence, control surface) and the rule table; then the 3D view. Each plotly
-        panel takes tens of milliseconds to redraw in the page and a 3D frame on software GL a
-        tenth of a second: the new iteration's data need not wait for either."""
+        """The traces, the convergence charts' cursor, the rule table and the summary first, in
+        a message window of their own; then the control surface (plotly: tens of milliseconds
+        to redraw in the page); then the 3D view (a frame on software GL takes a tenth of a
+        second). The new iteration's data need not wait for either."""
         with self._lock:
             with self.client.atomic():
-                self.plots.move_iteration(k, self.player.t, convergence=False)
+                self.plots.move_iteration(k, self.player.t)
+                self._render_rules()
             self._scene_next_window()
             with self.client.atomic():
-                self.plots.move_convergence()
-                self._render_rules()
+                self._render_surface()
             self._scene_next_window()
             self._set_motion()
 

@@ -221,9 +221,12 @@ class RuleEditor:
         result: SessionResult | None,
         selected: int | None,
         terms: Any = None,
+        *,
+        surface: bool = True,
     ) -> None:
-        """Redraw the table (with the selected iteration's firing strengths) and the surface
-        (``terms``: the config's ``fuzzy`` group)."""
+        """Redraw the table (with the selected iteration's firing strengths) and, unless
+        ``surface`` is False, the surface (``terms``: the config's ``fuzzy`` group; see
+        :meth:`render_surface`)."""
         strengths = None
         run = result.runs.get("ilic") if result is not None else None
         fuzzy = result is not None and result.config.fuzzy.enabled
@@ -238,5 +241,17 @@ class RuleEditor:
         with self._lock:
             self._strengths = strengths
             self.table.content = rule_table_html(rules, strengths, self.selected)
+        if surface:
+            self.render_surface(rules, result, selected, terms)
+
+    def render_surface(
+        self,
+        rules: Sequence[str],
+        result: SessionResult | None,
+        selected: int | None,
+        terms: Any = None,
+    ) -> None:
+        """Redraw the control surface with the session's path (a plotly figure: the page takes
+        tens of milliseconds to redraw it, so the dashboard sends it after the traces)."""
         if self.surface is not None:
             self.surface.figure = surface_figure(rules, result, selected=selected, terms=terms)

@@ -1,14 +1,16 @@
-"""The *Plots* panel of one client: the per-sample traces of the selected iteration as uPlot
-charts, and the convergence panel over the iterations as plotly.
+"""The *Plots* panel of one client: the per-sample traces of the selected iteration and the
+convergence panel over the iterations, all as uPlot charts.
 
 * The traces (:mod:`rehab_dashboard.reporting.figures.traces`) are four uPlot charts for the
   joint chosen in *Joint shown*: F with F_kd, τ, q_d − q and q̇ with q̇_d. A new result, a new
   iteration or a new cursor time sends only the charts' data (the chart options stay, so the
   page keeps each chart and its zoom; drag to zoom, double-click to reset). uPlot draws on a
   canvas in a few milliseconds, where plotly needed 50 ms for the same traces.
-* The convergence panel (:func:`~rehab_dashboard.reporting.figures.convergence_figure`) carries a
-  ``datarevision`` that changes only with its data: an iteration change moves its cursor, and
-  ``Plotly.react`` in the page redraws the shapes, not the traces.
+* The convergence panel (:mod:`rehab_dashboard.reporting.figures.convergence`) is ten small
+  uPlot charts, one per measure against k; an iteration change sends their data with the cursor
+  moved (a few hundred numbers) and the page redraws them in about a millisecond each. (The
+  reports keep the plotly figure of the same panels; in the page, ``Plotly.react`` of it took
+  80–150 ms of the main thread per redraw in software rendering.)
 * *Download traces (CSV)* sends every sample of the iteration on screen, both controllers.
 
 The traces and the convergence panel are updated together from one result (:meth:`show`, called
@@ -29,22 +31,38 @@ from rehab_dashboard.core.simulation import SessionResult
 from rehab_dashboard.reporting.figures import (
     CHARTS,
     JOINTS,
-    PLOT_CONFIG,
-    convergence_figure,
     iteration_csv,
     missing_controllers,
     trace_data,
     trace_heading,
     trace_options,
 )
-from rehab_dashboard.reporting.style import FONT_PX, TITLE_PX
+from rehab_dashboard.reporting.figures.convergence import (
+    CONVERGENCE_CHARTS,
+    Extras,
+    convergence_data,
+    convergence_extras,
+    convergence_options,
+)
+from rehab_dashboard.reporting.style import COLOURS, FONT_PX, TITLE_PX, colour, run_name
 
-__all__ = ["CHART_CSS", "CHART_HEIGHT", "PlotsPanel", "heading_html"]
+__all__ = [
+    "CHART_CSS",
+    "CHART_HEIGHT",
+    "CONVERGENCE_HEIGHT",
+    "PlotsPanel",
+    "convergence_heading_html",
+    "heading_html",
+]
 
 log = logging.getLogger(__name__)
 
 CHART_HEIGHT = 190
 """Height of each trace chart [px] (title, plot, axis and legend)."""
+
+CONVERGENCE_HEIGHT = 150
+"""Height of each chart of the convergence panel [px] (title, plot and axis; no legend: one
+line above the charts says what the lines are)."""
 
 
 CHART_CSS = (
@@ -60,6 +78,21 @@ def heading_html(text: str) -> str:
     return (
         f"<style>{CHART_CSS}</style><div id='rehab-trace-heading' style='font-size:{TITLE_PX}px;"
         f"font-weight:600;padding:2px 0'>{html.escape(text)}</div>"
+    )
+
+
+def convergence_heading_html(controllers: Sequence[str]) -> str:
+    """The title and the shared legend of the convergence charts."""
+    swatches = " ".join(
+        f"<span style='color:{colour(name)};font-weight:600'>━ {html.escape(run_name(name))}</span>"
+        for name in controllers
+    )
+    return (
+        f"<div id='rehab-convergence-heading' style='font-size:{FONT_PX}px;padding:8px 0 2px'>"
+        f"<div style='font-size:{TITLE_PX}px;font-weight:600'>convergence over the iterations"
+        f"</div>{swatches} · a title's second measure dashed ·"
+        f" <span style='color:{COLOURS['cursor']}'>┆ iteration shown</span>"
+        " · shaded: the spasm iteration · drag to zoom, double-click to reset</div>"
     )
 
 
@@ -105,17 +138,24 @@ class PlotsPanel:
                 icon=viser.Icon.DOWNLOAD,
                 hint="every sample of the iteration on screen, both controllers",
             )
-        self.convergence: viser.GuiPlotlyHandle | None = None
+            self._extras = Extras()
+            self.convergence_heading = gui.add_html(convergence_heading_html(self._controllers))
+            self.convergence: dict[int, viser.GuiUplotHandle] = {}
+            for conv in CONVERGENCE_CHARTS:
+                copts = convergence_options(conv, self._controllers, self._extras)
+                self.convergence[conv.panel] = gui.add_uplot(
+                    convergence_data(None, conv, self._controllers, extras=self._extras),
+                    copts["series"],
+                    title=copts["title"],
+                    axes=copts["axes"],
+                    scales=copts["scales"],
+                    cursor=copts["cursor"],
+                    legend=copts["legend"],
+                    height=CONVERGENCE_HEIGHT,
+                    padding=(4, 12, 0, 0),
+                )
         self.joint.on_update(self._joint_changed)
         self.download.on_click(self._send_csv)
-
-    def add_convergence(self) -> None:
-        """Add the convergence panel (plotly: its 4.8 MB script follows the first plotly figure,
-        so the dashboard adds it after the other widgets are on their way)."""
-        with self._lock, self._tab:
-            self.convergence = self.client.gui.add_plotly(
-                self._convergence(), aspect=1.9, config=PLOT_CONFIG
-            )
 
     # -- reading (tests) ------------------------------------------------------------------
     @property
@@ -149,18 +189,12 @@ class PlotsPanel:
             self._set_traces()
             self._set_convergence()
 
-    def move_iteration(self, k: int, t: float | None, *, convergence: bool = True) -> None:
-        """Show iteration ``k``: the traces' data change, and the convergence panel's cursor
-        moves (unless ``convergence`` is False: then :meth:`move_convergence` moves it later)."""
+    def move_iteration(self, k: int, t: float | None) -> None:
+        """Show iteration ``k``: the traces' data change, and the convergence charts' cursor
+        moves."""
         with self._lock:
             self._k, self._t = k, t
             self._set_traces()
-            if convergence:
-                self._set_convergence()
-
-    def move_convergence(self) -> None:
-        """Move the convergence panel's cursor to the iteration shown."""
-        with self._lock:
             self._set_convergence()
 
     def move_time(self, t: float | None) -> None:
@@ -201,12 +235,23 @@ class PlotsPanel:
         if heading:
             self.heading.content = heading_html(self.heading_text)
 
-    def _convergence(self) -> Any:
-        return convergence_figure(self._result, controllers=self._controllers, selected=self._k)
-
     def _set_convergence(self) -> None:
-        if self.convergence is not None:
-            self.convergence.figure = self._convergence()
+        """The convergence charts' data (the cursor at the iteration shown); their options too
+        when the controllers shown or the session's extras (spasm, actuator limit) change."""
+        extras = convergence_extras(self._result)
+        rebuild = extras != self._extras or len(self.convergence[1].series) != len(
+            convergence_options(CONVERGENCE_CHARTS[0], self._controllers, extras)["series"]
+        )
+        if rebuild:
+            self.convergence_heading.content = convergence_heading_html(self._controllers)
+        self._extras = extras
+        for conv in CONVERGENCE_CHARTS:
+            handle = self.convergence[conv.panel]
+            handle.data = convergence_data(
+                self._result, conv, self._controllers, selected=self._k, extras=extras
+            )
+            if rebuild:
+                handle.series = convergence_options(conv, self._controllers, extras)["series"]
 
     def _joint_changed(self, _ev: Any) -> None:
         try:

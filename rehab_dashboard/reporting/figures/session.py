@@ -47,6 +47,10 @@ from rehab_dashboard.reporting.style import COLOURS, LABEL_COLOURS, colour, run_
 
 __all__ = [
     "CONVERGENCE_PANELS",
+    "LOG_PANELS",
+    "PANEL_SERIES",
+    "PANEL_TITLES",
+    "PANEL_Y_TITLES",
     "SURFACE_POINTS",
     "convergence_figure",
     "convergence_revision",
@@ -57,7 +61,7 @@ __all__ = [
 SURFACE_POINTS = 41
 """Grid points per axis of the control surface."""
 
-_TITLES = (
+PANEL_TITLES = (
     "force error RMS; band ···",
     "position error RMS",
     "energy E_k (eq. 3)",
@@ -69,7 +73,8 @@ _TITLES = (
     "peak |τ|; limits - -",
     "time at actuator limit",
 )
-_Y_TITLES = (
+"""The title of each panel of the convergence panel (plotly here, uPlot in the dashboard)."""
+PANEL_Y_TITLES = (
     "F_kd − F [N·m]",
     "q_d − q [rad]",
     "E_k [mixed]",
@@ -81,11 +86,13 @@ _Y_TITLES = (
     "|τ| [N·m]",
     "samples [%]",
 )
-_LOG = (1, 2, 3)
+"""The y axis title (with the unit) of each panel."""
+LOG_PANELS = (1, 2, 3)
+"""The panels with a log y axis."""
 CONVERGENCE_PANELS = range(1, 11)
 """The subplots of the convergence panel."""
 
-_SERIES = (
+PANEL_SERIES: tuple[tuple[int, str, str], ...] = (
     (1, "force_rms", "solid"),
     (1, "force_band", "dot"),
     (2, "position_rms", "solid"),
@@ -100,6 +107,7 @@ _SERIES = (
     (9, "peak_torque", "solid"),
     (10, "saturation", "solid"),
 )
+"""``(panel, metric, dash)`` of every measure drawn against k, per controller (ε for ILIC only)."""
 
 
 def convergence_revision(result: SessionResult | None, controllers: Sequence[str]) -> str:
@@ -115,7 +123,7 @@ def convergence_figure(
 ) -> go.Figure:
     """The measures of every iteration against k, with a cursor at iteration ``selected``."""
     layout = subplot_layout(
-        5, 2, _TITLES, _Y_TITLES, "iteration k [–]", _LOG, vertical_spacing=0.06
+        5, 2, PANEL_TITLES, PANEL_Y_TITLES, "iteration k [–]", LOG_PANELS, vertical_spacing=0.06
     )
     data: list[dict[str, Any]] = []
     n = result.config.session.iterations if result else 1
@@ -125,7 +133,7 @@ def convergence_figure(
             continue
         label, col = run_name(name), colour(name)
         k = run.metric("k").astype(np.float32)
-        for axis, metric, dash in _SERIES:
+        for axis, metric, dash in PANEL_SERIES:
             if metric == "epsilon" and name != "ilic":
                 continue
             y = run.metric(metric)
