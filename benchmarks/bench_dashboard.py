@@ -293,7 +293,7 @@ def main(argv: list[str] | None = None) -> int:
 
     config = scenario_config(args.scenario)
     print(f"warm-up {warm_up(config):.1f} s")
-    dashboard = Dashboard(config, port=0, extensions=())
+    dashboard = Dashboard(config, port=0)  # with the Sessions and Cohort tabs, as served
     try:
         with sync_playwright() as p:
             browser = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)

@@ -61,6 +61,7 @@ def test_open_a_cohort_and_a_patient(tab: CohortTab, tmp_path: Path) -> None:
     tab.open_button.value = True  # what a click does
     assert tab.notifications[-1][0] == "Cohort opened", tab.notifications
     assert "ward 3" in tab.info.content and "12 patients" in tab.info.content
+    tab.add_plots()  # what the dashboard does once the page has drawn its first result
     assert len(tab.outcome_plot.figure.data) == 4  # 2 controllers × 2 outcomes
     assert len(tab.ttr_plot.figure.data) >= 2
     assert tab.patients.content.count("<tr data-patient=") == 12

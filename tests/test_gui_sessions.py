@@ -89,6 +89,8 @@ def test_compare_current_with_saved(tab: SessionsTab) -> None:
     assert keys == {"controller.kp", "session.iterations"}
     assert cmp.iteration == 3
     assert "controller.kp" in tab.diff.content
+    assert tab.convergence_plot is None  # the dashboard adds the plotly figures later ...
+    tab.add_plots()  # ... and they show the comparison made before
     fig = tab.convergence_plot.figure
     assert len(fig.data) == 8  # 2 runs × 2 sides × 2 metrics
     assert len(tab.trace_plot.figure.data) == 8

@@ -73,8 +73,17 @@ __all__ = [
 
 log = logging.getLogger(__name__)
 
-ExtensionTab = Callable[[viser.ClientHandle, SessionState, viser.GuiTabGroupHandle], None]
-"""``add_tab(client, state, tabs)``: adds a tab to the sidebar's tab group (e.g. *Sessions*)."""
+ExtensionTab = Callable[[viser.ClientHandle, SessionState, viser.GuiTabGroupHandle], object]
+"""``add_tab(client, state, tabs)``: adds a tab to the sidebar's tab group (e.g. *Sessions*).
+If what it returns has an ``add_plots()`` method, that is called once the page has drawn its
+first result (the place for plotly figures: see :data:`PLOTLY_AFTER_S`)."""
+
+PLOTLY_AFTER_S = 5.0
+"""The plotly figures (control surface, membership functions, extension tabs) are added after
+the first result is drawn, or this many seconds after the page connected if that is sooner.
+The first plotly figure brings plotly's 4.8 MB script, which the page takes about a second to
+receive and run; the page's controls and its uPlot charts need not wait for it, and a hidden
+tab's figure is drawn only when the tab is opened."""
 
 Colour = Literal["red", "orange"]
 
@@ -150,11 +159,18 @@ class DashboardGui(FilesMixin, PlaybackMixin):
             self.show = build_controller_tab(gui, self.bindings, config)
         with self.tabs.add_tab("Fuzzy rules") as rules_tab:
             self.rules = RuleEditor(gui, self.bindings, config)
+        self._later: list[Callable[[], object]] = []
+        """What adds the plotly figures (see :data:`PLOTLY_AFTER_S`)."""
+        self._later_done = False
         for add_tab in extensions:
             try:
-                add_tab(client, state, self.tabs)
+                made = add_tab(client, state, self.tabs)
             except Exception:
                 log.exception("extension tab failed")
+                continue
+            add_plots = getattr(made, "add_plots", None)
+            if callable(add_plots):
+                self._later.append(add_plots)
 
         self.scene = ArmScene(client.scene, config.robot)
         self._urdf_uploads: dict[str, bytes] = {}
@@ -168,8 +184,10 @@ class DashboardGui(FilesMixin, PlaybackMixin):
         with plots_tab:
             self.summary = gui.add_html(summary_html(None, 1, self._controllers))
         self.plots = PlotsPanel(client, plots_tab, controllers=self._controllers)
-        client.flush()  # the widgets show before plotly's 4.8 MB script arrives
-        self.rules.add_plots(gui, rules_tab, config)
+        self._later.insert(0, lambda: self._add_rule_plots(rules_tab))
+        self._later_timer = threading.Timer(PLOTLY_AFTER_S, self._add_later_plots)
+        self._later_timer.daemon = True
+        self._later_timer.start()
         self.cursor_interval = 1.0 / CURSOR_HZ
         """Seconds between two cursor updates while playing."""
         self._cursor_sent = 0.0
@@ -202,6 +220,7 @@ class DashboardGui(FilesMixin, PlaybackMixin):
     def close(self) -> None:
         """Stop playback and detach from the session."""
         self._closed = True
+        self._later_timer.cancel()
         self.bindings.cancel()
         if self._busy_timer is not None:
             self._busy_timer.cancel()
@@ -344,6 +363,26 @@ class DashboardGui(FilesMixin, PlaybackMixin):
                 if shown is not None:
                     self.scene.set_robot(shown.config.robot)
                 self._set_motion()
+        self._add_later_plots()
+
+    def _add_rule_plots(self, tab: viser.GuiTabHandle) -> None:
+        config = self.state.config
+        self.rules.add_plots(self.client.gui, tab, config)
+        self._terms_drawn = fuzzy_terms(config.fuzzy)
+        self._render_surface()
+
+    def _add_later_plots(self) -> None:
+        """Add the plotly figures, once (see :data:`PLOTLY_AFTER_S`)."""
+        with self._lock, _closing_ok(self.client):
+            if self._later_done or self._closed:
+                return
+            self._later_done = True
+            self._later_timer.cancel()
+            for add in self._later:
+                try:
+                    add()
+                except Exception:  # the server survives any callback
+                    log.exception("adding plots failed")
 
     def _render_all(self) -> None:
         with self.client.atomic():

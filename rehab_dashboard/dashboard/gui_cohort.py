@@ -136,14 +136,17 @@ class CohortTab:
                 "<p id='rehab-cohort-info' style='font-size:12px'>The directory a "
                 "<code>rehab-dashboard cohort SPEC --out DIR</code> run wrote.</p>"
             )
-        with gui.add_folder("Population", expand_by_default=True):
-            self.outcome_plot = gui.add_plotly(_empty("outcomes"), aspect=1.5, config=PLOT_CONFIG)
-            self.fraction_plot = gui.add_plotly(
-                _empty("converged and diverged"), aspect=1.8, config=PLOT_CONFIG
-            )
-            self.ttr_plot = gui.add_plotly(
-                _empty("TTR by recovery level"), aspect=1.5, config=PLOT_CONFIG
-            )
+        self._population = gui.add_folder("Population", expand_by_default=True)
+        self.outcome_plot: viser.GuiPlotlyHandle | None = None
+        self.fraction_plot: viser.GuiPlotlyHandle | None = None
+        self.ttr_plot: viser.GuiPlotlyHandle | None = None
+        """The population's plotly figures, added by :meth:`add_plots` (after the page has drawn
+        its first result: plotly's 4.8 MB script need not hold up the page's load)."""
+        self._figures: tuple[Any, Any, Any] = (
+            _empty("outcomes"),
+            _empty("converged and diverged"),
+            _empty("TTR by recovery level"),
+        )
         with gui.add_folder("Patients", expand_by_default=True):
             self.sort = gui.add_dropdown("Sort patients by", options=tuple(SORTS))
             self.patients = gui.add_html("")
@@ -152,6 +155,16 @@ class CohortTab:
                 "Open patient in player", icon=viser.Icon.PLAYER_PLAY
             )
         self._wire()
+
+    def add_plots(self) -> None:
+        """Add the population's figures to the *Population* folder (the open cohort's, if one
+        was opened before)."""
+        with self._lock, self._population:
+            gui = self.client.gui
+            outcome, fractions, ttr = self._figures
+            self.outcome_plot = gui.add_plotly(outcome, aspect=1.5, config=PLOT_CONFIG)
+            self.fraction_plot = gui.add_plotly(fractions, aspect=1.8, config=PLOT_CONFIG)
+            self.ttr_plot = gui.add_plotly(ttr, aspect=1.5, config=PLOT_CONFIG)
 
     def _wire(self) -> None:
         def cb(action: Callable[[], Any]) -> Callable[[viser.GuiEvent], None]:
@@ -197,9 +210,12 @@ class CohortTab:
         for fig in (outcome, fractions, ttr):
             fig.update_layout(**{k: v for k, v in _SMALL.items()})
         self.spec, self.table, self.summary, self.directory = spec, table, summary, path
-        self.outcome_plot.figure = outcome
-        self.fraction_plot.figure = fractions
-        self.ttr_plot.figure = ttr
+        self._figures = (outcome, fractions, ttr)
+        for handle, fig in zip(
+            (self.outcome_plot, self.fraction_plot, self.ttr_plot), self._figures, strict=True
+        ):
+            if handle is not None:  # else add_plots draws it
+                handle.figure = fig
         vary = ", ".join(v.key for v in spec.vary) or "nothing"
         self.info.content = (
             f"<p id='rehab-cohort-info' style='font-size:12px'><b>{html.escape(spec.name)}</b>: "

@@ -215,7 +215,7 @@ class SessionsTab(FilesMixin, LibraryMixin):
             self.mode_note = gui.add_markdown(_MODE_NOTES[self.mode])
             self.get_file = gui.add_button("Download its session file", icon=viser.Icon.DOWNLOAD)
             self.get_report = gui.add_button("Download its report", icon=viser.Icon.FILE_DOWNLOAD)
-        with gui.add_folder("Compare", expand_by_default=True):
+        with gui.add_folder("Compare", expand_by_default=True) as self._compare_folder:
             self.compare_a = gui.add_dropdown("Compare A", options=(CURRENT,))
             self.compare_with = gui.add_dropdown("Compare B", options=(NONE,))
             self.iteration = gui.add_number(
@@ -230,10 +230,10 @@ class SessionsTab(FilesMixin, LibraryMixin):
                 "Download comparison report", icon=viser.Icon.FILE_DOWNLOAD
             )
             self.diff = gui.add_html("<p id='rehab-diff' style='font-size:12px'>—</p>")
-            self.convergence_plot = gui.add_plotly(
-                convergence_overlay(None), aspect=1.6, config=PLOT_CONFIG
-            )
-            self.trace_plot = gui.add_plotly(traces_overlay(None), aspect=1.6, config=PLOT_CONFIG)
+        self.convergence_plot: viser.GuiPlotlyHandle | None = None
+        self.trace_plot: viser.GuiPlotlyHandle | None = None
+        """The comparison's plotly figures, added by :meth:`add_plots` (after the page has
+        drawn its first result: plotly's 4.8 MB script need not hold up the page's load)."""
 
         self._wire()
         limit_uploads(
@@ -254,6 +254,17 @@ class SessionsTab(FilesMixin, LibraryMixin):
         state.on_outcome(lambda _o: self._follow_preset())
 
     # -- wiring ----------------------------------------------------------------------------------
+
+    def add_plots(self) -> None:
+        """Add the comparison's figures at the end of the *Compare* folder (showing the last
+        comparison, if one was made before)."""
+        with self._lock, self._compare_folder:
+            gui = self.client.gui
+            cmp = self.comparison
+            self.convergence_plot = gui.add_plotly(
+                convergence_overlay(cmp), aspect=1.6, config=PLOT_CONFIG
+            )
+            self.trace_plot = gui.add_plotly(traces_overlay(cmp), aspect=1.6, config=PLOT_CONFIG)
     def _wire(self) -> None:
         def cb(action: Callable[[], Any]) -> Callable[[viser.GuiEvent], None]:
             def run(_event: viser.GuiEvent) -> None:

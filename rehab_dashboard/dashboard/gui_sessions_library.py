@@ -147,6 +147,8 @@ class LibraryMixin:
         cmp = compare(a_label, a_result, saved.name, saved.result(), iteration=iteration)
         self.comparison = cmp
         self.diff.content = diff_html(cmp) + metric_diff_table(cmp, compact=True)
-        self.convergence_plot.figure = convergence_overlay(cmp)
-        self.trace_plot.figure = traces_overlay(cmp)
+        if self.convergence_plot is not None:  # else add_plots draws it
+            self.convergence_plot.figure = convergence_overlay(cmp)
+        if self.trace_plot is not None:
+            self.trace_plot.figure = traces_overlay(cmp)
         return cmp
