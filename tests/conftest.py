@@ -150,7 +150,7 @@ def warmed(start_config: Config) -> Config:
 @pytest.fixture
 def dashboard(warmed: Config) -> Iterator[Dashboard]:
     """A dashboard server on a free loopback port (without extension tabs)."""
-    d = Dashboard(warmed, port=0, extensions=())
+    d = Dashboard(warmed, port=0, extensions=(), plotly_after_s=0.0)  # plotly at once
     yield d
     d.stop()
 
@@ -167,7 +167,7 @@ def connect(dashboard: Dashboard) -> Iterator[Callable[[], tuple[WireClient, Cli
         new = wait_until(lambda: set(dashboard.sessions) - before, timeout=20.0)
         session = dashboard.sessions[min(new)]
         assert session.state.wait_idle(20.0)
-        wait_until(lambda: session.gui.shown is not None)
+        wait_until(lambda: session.gui.shown is not None and session.gui.plots_added)
         return client, session
 
     yield _connect

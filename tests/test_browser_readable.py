@@ -154,10 +154,11 @@ def sessions_dashboard(warmed: Config, tmp_path: Path, monkeypatch) -> Iterator[
     tabs: list[SessionsTab] = []
     lock = threading.Lock()
 
-    def add(client, state, group) -> None:  # type: ignore[no-untyped-def]
+    def add(client, state, group) -> SessionsTab:  # type: ignore[no-untyped-def]
         made = add_sessions_tab(client, state, group)
         with lock:
             tabs.append(made)
+        return made  # the dashboard calls its add_plots() after the first result
 
     d = Dashboard(warmed, port=0, extensions=[add])
     try:

@@ -415,3 +415,30 @@ def test_urdf_upload_sets_the_robot_and_draws_it(connect) -> None:
     g.open_urdf("bad.urdf", arm_urdf(types=("revolute", "prismatic")).encode())
     assert "prismatic" in g.status_text
     assert s.state.config.robot == robot
+
+
+def test_plotly_figures_follow_the_first_result_by_a_pause(warmed: Config) -> None:
+    """plotly's 4.8 MB script must not travel with the page's first result: the figures that
+    bring it come PLOTLY_AFTER_S later (the uPlot charts are drawn by then)."""
+    from conftest import WireClient, wait_until
+
+    from rehab_dashboard.dashboard.gui import PLOTLY_AFTER_S
+
+    d = Dashboard(warmed, port=0, extensions=())
+    client = WireClient(d.ws_url)
+    try:
+        session = wait_until(lambda: next(iter(d.sessions.values()), None), timeout=20.0)
+        g = wait_until(lambda: session.gui if session.gui.shown is not None else None)
+        shown_at = time.monotonic()
+        assert not g.plots_added and g.rules.surface is None
+        assert g.plots.convergence[1].data[0].size > 2  # the uPlot charts came with the result
+        wait_until(lambda: g.plots_added, timeout=PLOTLY_AFTER_S + 10.0)
+        assert time.monotonic() - shown_at >= PLOTLY_AFTER_S - 0.5
+        assert g.rules.surface is not None and g.rules.membership is not None
+        g.rules.set_cell("ZE", "ZE", "PB")  # and the figures follow edits from then on
+        before = g.rules.surface._plotly_json_str
+        g.rules.set_cell("ZE", "ZE", "NB")
+        assert g.rules.surface._plotly_json_str != before
+    finally:
+        client.close()
+        d.stop()

@@ -44,7 +44,7 @@ from rehab_dashboard.core.config import SCENARIOS, Config, ConfigError
 from rehab_dashboard.core.simulation import run_session
 from rehab_dashboard.dashboard.access import AccessPolicy, guarded_server, new_token
 from rehab_dashboard.dashboard.guards import guard_gui_updates, release_memory
-from rehab_dashboard.dashboard.gui import DashboardGui, ExtensionTab
+from rehab_dashboard.dashboard.gui import PLOTLY_AFTER_S, DashboardGui, ExtensionTab
 from rehab_dashboard.dashboard.pool import RecomputePool
 from rehab_dashboard.dashboard.scene import SHOULDER_HEIGHT
 from rehab_dashboard.dashboard.session import SessionState
@@ -163,8 +163,10 @@ class Dashboard:
         access: AccessPolicy | None = None,
         max_iterations: int | None = DEFAULT_MAX_ITERATIONS,
         workers: int | None = None,
+        plotly_after_s: float = PLOTLY_AFTER_S,
     ) -> None:
         self.config = config
+        self._plotly_after_s = plotly_after_s
         self.max_iterations = max_iterations
         self.pool = RecomputePool(workers, name="recompute")
         self.access = (
@@ -242,7 +244,13 @@ class Dashboard:
             max_iterations=self.max_iterations,
         )
         try:
-            gui = DashboardGui(client, state, start=self.config, extensions=self._extensions)
+            gui = DashboardGui(
+                client,
+                state,
+                start=self.config,
+                extensions=self._extensions,
+                plotly_after_s=self._plotly_after_s,
+            )
             guard_gui_updates(client.gui)
         except Exception:
             state.close()

@@ -78,12 +78,17 @@ ExtensionTab = Callable[[viser.ClientHandle, SessionState, viser.GuiTabGroupHand
 If what it returns has an ``add_plots()`` method, that is called once the page has drawn its
 first result (the place for plotly figures: see :data:`PLOTLY_AFTER_S`)."""
 
-PLOTLY_AFTER_S = 5.0
-"""The plotly figures (control surface, membership functions, extension tabs) are added after
-the first result is drawn, or this many seconds after the page connected if that is sooner.
-The first plotly figure brings plotly's 4.8 MB script, which the page takes about a second to
-receive and run; the page's controls and its uPlot charts need not wait for it, and a hidden
-tab's figure is drawn only when the tab is opened."""
+PLOTLY_AFTER_S = 2.0
+"""The plotly figures (control surface, membership functions, extension tabs) are added this
+many seconds after the first result was sent (or :data:`PLOTLY_LATEST_S` after the page
+connected, if no result came by then). The first plotly figure brings plotly's 4.8 MB script,
+which the page takes about a second to receive and run: sent with the first result, it held
+up the page's first drawing (benchmarks/bench_dashboard.py); the controls and the uPlot charts
+need not wait for it, and a hidden tab's figure is drawn only when the tab is opened."""
+
+PLOTLY_LATEST_S = 8.0
+"""The latest time after connecting at which the plotly figures are added (see
+:data:`PLOTLY_AFTER_S`)."""
 
 Colour = Literal["red", "orange"]
 
@@ -116,8 +121,10 @@ class DashboardGui(FilesMixin, PlaybackMixin):
         start: Config,
         presets: Sequence[str] = SCENARIOS,
         extensions: Sequence[ExtensionTab] = (),
+        plotly_after_s: float = PLOTLY_AFTER_S,
     ) -> None:
         self.client = client
+        self._plotly_after_s = plotly_after_s
         self.state = state
         self._start = start
         self._lock = threading.RLock()
@@ -161,7 +168,7 @@ class DashboardGui(FilesMixin, PlaybackMixin):
             self.rules = RuleEditor(gui, self.bindings, config)
         self._later: list[Callable[[], object]] = []
         """What adds the plotly figures (see :data:`PLOTLY_AFTER_S`)."""
-        self._later_done = False
+        self._later_started = self._later_done = False
         for add_tab in extensions:
             try:
                 made = add_tab(client, state, self.tabs)
@@ -185,9 +192,7 @@ class DashboardGui(FilesMixin, PlaybackMixin):
             self.summary = gui.add_html(summary_html(None, 1, self._controllers))
         self.plots = PlotsPanel(client, plots_tab, controllers=self._controllers)
         self._later.insert(0, lambda: self._add_rule_plots(rules_tab))
-        self._later_timer = threading.Timer(PLOTLY_AFTER_S, self._add_later_plots)
-        self._later_timer.daemon = True
-        self._later_timer.start()
+        self._later_timer = self._later_after(PLOTLY_LATEST_S)
         self.cursor_interval = 1.0 / CURSOR_HZ
         """Seconds between two cursor updates while playing."""
         self._cursor_sent = 0.0
@@ -211,6 +216,11 @@ class DashboardGui(FilesMixin, PlaybackMixin):
     def shown(self) -> SessionResult | None:
         """The result on screen."""
         return self._shown
+
+    @property
+    def plots_added(self) -> bool:
+        """Whether the plotly figures have been added (see :data:`PLOTLY_AFTER_S`)."""
+        return self._later_done
 
     @property
     def status_text(self) -> str:
@@ -363,7 +373,15 @@ class DashboardGui(FilesMixin, PlaybackMixin):
                 if shown is not None:
                     self.scene.set_robot(shown.config.robot)
                 self._set_motion()
-        self._add_later_plots()
+        if not self._later_started and self._later_timer.interval > self._plotly_after_s:
+            self._later_timer.cancel()
+            self._later_timer = self._later_after(self._plotly_after_s)
+
+    def _later_after(self, seconds: float) -> threading.Timer:
+        timer = threading.Timer(seconds, self._add_later_plots)
+        timer.daemon = True
+        timer.start()
+        return timer
 
     def _add_rule_plots(self, tab: viser.GuiTabHandle) -> None:
         config = self.state.config
@@ -374,15 +392,16 @@ class DashboardGui(FilesMixin, PlaybackMixin):
     def _add_later_plots(self) -> None:
         """Add the plotly figures, once (see :data:`PLOTLY_AFTER_S`)."""
         with self._lock, _closing_ok(self.client):
-            if self._later_done or self._closed:
+            if self._later_started or self._closed:
                 return
-            self._later_done = True
+            self._later_started = True
             self._later_timer.cancel()
             for add in self._later:
                 try:
                     add()
                 except Exception:  # the server survives any callback
                     log.exception("adding plots failed")
+            self._later_done = True
 
     def _render_all(self) -> None:
         with self.client.atomic():

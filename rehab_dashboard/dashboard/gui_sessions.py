@@ -265,6 +265,7 @@ class SessionsTab(FilesMixin, LibraryMixin):
                 convergence_overlay(cmp), aspect=1.6, config=PLOT_CONFIG
             )
             self.trace_plot = gui.add_plotly(traces_overlay(cmp), aspect=1.6, config=PLOT_CONFIG)
+
     def _wire(self) -> None:
         def cb(action: Callable[[], Any]) -> Callable[[viser.GuiEvent], None]:
             def run(_event: viser.GuiEvent) -> None:
