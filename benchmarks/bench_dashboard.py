@@ -1,7 +1,8 @@
 """Edit-to-plot latency of the dashboard in a real headless Chromium (software GL).
 
-Starts the dashboard server (default scenario), opens it in Debian's Chromium through Playwright
-at 1600×1000, then makes ``--edits`` edits (20 by default) of each kind:
+Starts the dashboard server as served (default scenario, with the Sessions and Cohort tabs), opens
+it in Debian's Chromium through Playwright at 1600×1000, then makes ``--edits`` edits (20 by
+default) of each kind:
 
 * a fuzzy rule cell (a click on a new label in the *Set* row) until the control surface in the
   page holds the new surface;
@@ -20,8 +21,10 @@ Each latency is measured in the page: from the input event (a capture listener o
 stamps ``performance.now()``) to the first animation frame at which the new data is in the chart
 and drawn (uPlot's ``draw`` hook; plotly's ``plotly_afterplot`` event). It also measures the
 websocket bytes the page received per update, page loads (navigation to usable controls and to
-drawn plots), and what the 3D view does while nothing moves: WebGL frames per second (counted as
-calls of ``clear``) and the main thread's long tasks, idle and while the iteration steps. As a
+the fourteen uPlot charts of the Plots panel drawn with data; plotly's figures, in other tabs,
+follow 2 s after the first result: ``PLOTLY_AFTER_S``), and what the 3D view does while nothing
+moves: WebGL frames per second (counted as calls of ``clear``) and the main thread's long tasks,
+idle and while the iteration steps. As a
 baseline in the same page and run, it times plotly's ``Plotly.react`` of the former trace figure
 (22 traces on 4×2 subplots) against uPlot's ``setData`` of one trace chart, both to a drawn chart.
 
