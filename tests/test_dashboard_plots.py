@@ -186,6 +186,9 @@ def test_convergence_charts_match_the_figure_panels_and_their_options() -> None:
         assert labels[1] == "ILIC" and labels[-1] == "k shown"
         assert ("traditional" in labels) == (chart.panel != 6)  # ε: ILIC's own
         assert (opts["scales"].get("y", {}).get("distr") == 3) == (chart.panel in (1, 2, 3))
+    for panel in (9, 10):  # |τ| and a share of samples start at 0, as in the plotly figure
+        zero = convergence_options(CONVERGENCE_CHARTS[panel - 1], BOTH)["scales"]["y"]["range"]
+        assert zero["min"]["soft"] == 0.0 and zero["min"]["mode"] == 1
     eps = next(c for c in CONVERGENCE_CHARTS if c.panel == 6)
     assert [s["label"] for s in convergence_options(eps, BOTH)["series"]][1:-1] == ["ILIC"]
 

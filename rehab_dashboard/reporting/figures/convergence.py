@@ -79,6 +79,7 @@ CONVERGENCE_CHARTS = tuple(
 
 _TORQUE_PANEL = 9
 _EPSILON_PANEL = 6
+_FROM_ZERO = (9, 10)
 
 
 @dataclass(frozen=True)
@@ -160,6 +161,9 @@ def convergence_options(
     if chart.panel == _EPSILON_PANEL:  # ε is 0 while nothing adapts: a range about 0, not 0–100
         soft = {"soft": -0.05, "mode": 1, "pad": 0.1}
         scales["y"] = {"range": {"min": soft, "max": {**soft, "soft": 0.05}}}
+    if chart.panel in _FROM_ZERO:  # |τ| and a share of samples: the axis starts at 0
+        zero = {"soft": 0.0, "mode": 1, "pad": 0.1}
+        scales["y"] = {"range": {"min": zero, "max": zero}}
     if chart.log:
         scales["y"] = {"distr": 3, "log": 10}
         y_axis["space"] = 48  # uPlot labels decades only unless 9 and 10 are this far apart
