@@ -422,7 +422,7 @@ def test_plotly_figures_follow_the_first_result_by_a_pause(warmed: Config) -> No
     bring it come PLOTLY_AFTER_S later (the uPlot charts are drawn by then)."""
     from conftest import WireClient, wait_until
 
-    from rehab_dashboard.dashboard.gui import PLOTLY_AFTER_S
+    from rehab_dashboard.dashboard.gui_later import PLOTLY_AFTER_S
 
     d = Dashboard(warmed, port=0, extensions=())
     client = WireClient(d.ws_url)

@@ -44,7 +44,8 @@ from rehab_dashboard.core.config import SCENARIOS, Config, ConfigError
 from rehab_dashboard.core.simulation import run_session
 from rehab_dashboard.dashboard.access import AccessPolicy, guarded_server, new_token
 from rehab_dashboard.dashboard.guards import guard_gui_updates, release_memory
-from rehab_dashboard.dashboard.gui import PLOTLY_AFTER_S, DashboardGui, ExtensionTab
+from rehab_dashboard.dashboard.gui import DashboardGui, ExtensionTab
+from rehab_dashboard.dashboard.gui_later import PLOTLY_AFTER_S
 from rehab_dashboard.dashboard.pool import RecomputePool
 from rehab_dashboard.dashboard.scene import SHOULDER_HEIGHT
 from rehab_dashboard.dashboard.session import SessionState

@@ -8,17 +8,19 @@ the heap that a closed session freed back to the system.
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import ctypes.util
 import gc
 import logging
 import math
+from collections.abc import Iterator
 from typing import Any
 
 import viser
 from viser import _messages
 
-__all__ = ["guard_gui_updates", "release_memory"]
+__all__ = ["closing_ok", "guard_gui_updates", "release_memory"]
 
 log = logging.getLogger(__name__)
 
@@ -134,3 +136,17 @@ def guard_gui_updates(gui: viser.GuiApi, label: str = "dashboard") -> None:
 
         guarded._rehab_guarded = True  # type: ignore[attr-defined]
         handlers[i] = guarded  # type: ignore[assignment]
+
+
+@contextlib.contextmanager
+def closing_ok(client: viser.ClientHandle) -> Iterator[None]:
+    """Within this block, messages queued to a client whose connection just closed are dropped
+    quietly (viser warns about them otherwise)."""
+    connection = getattr(client, "_websock_connection", None)
+    buffer = connection.get_message_buffer() if connection is not None else None
+    sanction = getattr(buffer, "sanctioned_dead_writes", None)
+    if sanction is None:
+        yield
+        return
+    with sanction():
+        yield

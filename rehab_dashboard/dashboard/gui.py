@@ -25,7 +25,7 @@ from __future__ import annotations
 import contextlib
 import logging
 import threading
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Sequence
 from typing import Any, Literal
 
 import viser
@@ -33,6 +33,7 @@ import viser
 from rehab_dashboard.core.config import SCENARIOS, Config, ConfigError
 from rehab_dashboard.core.recovery import fuzzy_terms
 from rehab_dashboard.core.simulation import SessionResult
+from rehab_dashboard.dashboard.guards import closing_ok
 from rehab_dashboard.dashboard.gui_bindings import Bindings, Control
 from rehab_dashboard.dashboard.gui_controls import (
     SHOW_CONTROLLERS,
@@ -40,6 +41,7 @@ from rehab_dashboard.dashboard.gui_controls import (
     build_patient_tab,
 )
 from rehab_dashboard.dashboard.gui_files import FilesMixin
+from rehab_dashboard.dashboard.gui_later import PLOTLY_AFTER_S, LaterPlots
 from rehab_dashboard.dashboard.gui_playback import SCENE_LAG_S, PlaybackMixin
 from rehab_dashboard.dashboard.gui_player import Player
 from rehab_dashboard.dashboard.gui_rules import RuleEditor
@@ -76,38 +78,12 @@ log = logging.getLogger(__name__)
 ExtensionTab = Callable[[viser.ClientHandle, SessionState, viser.GuiTabGroupHandle], object]
 """``add_tab(client, state, tabs)``: adds a tab to the sidebar's tab group (e.g. *Sessions*).
 If what it returns has an ``add_plots()`` method, that is called once the page has drawn its
-first result (the place for plotly figures: see :data:`PLOTLY_AFTER_S`)."""
-
-PLOTLY_AFTER_S = 2.0
-"""The plotly figures (control surface, membership functions, extension tabs) are added this
-many seconds after the first result was sent (or :data:`PLOTLY_LATEST_S` after the page
-connected, if no result came by then). The first plotly figure brings plotly's 4.8 MB script,
-which the page takes about a second to receive and run: sent with the first result, it held
-up the page's first drawing (benchmarks/bench_dashboard.py); the controls and the uPlot charts
-need not wait for it, and a hidden tab's figure is drawn only when the tab is opened."""
-
-PLOTLY_LATEST_S = 8.0
-"""The latest time after connecting at which the plotly figures are added (see
-:data:`PLOTLY_AFTER_S`)."""
+first result (the place for plotly figures: see :mod:`.gui_later`)."""
 
 Colour = Literal["red", "orange"]
 
 BUSY_AFTER_S = 0.25
 """A recompute running longer than this shows "computing…" in the status line."""
-
-
-@contextlib.contextmanager
-def _closing_ok(client: viser.ClientHandle) -> Iterator[None]:
-    """Within this block, messages queued to a client whose connection just closed are dropped
-    quietly (viser warns about them otherwise)."""
-    connection = getattr(client, "_websock_connection", None)
-    buffer = connection.get_message_buffer() if connection is not None else None
-    sanction = getattr(buffer, "sanctioned_dead_writes", None)
-    if sanction is None:
-        yield
-        return
-    with sanction():
-        yield
 
 
 class DashboardGui(FilesMixin, PlaybackMixin):
@@ -166,9 +142,13 @@ class DashboardGui(FilesMixin, PlaybackMixin):
             self.show = build_controller_tab(gui, self.bindings, config)
         with self.tabs.add_tab("Fuzzy rules") as rules_tab:
             self.rules = RuleEditor(gui, self.bindings, config)
-        self._later: list[Callable[[], object]] = []
-        """What adds the plotly figures (see :data:`PLOTLY_AFTER_S`)."""
-        self._later_started = self._later_done = False
+        self.later = LaterPlots(
+            self._lock,
+            after_s=plotly_after_s,
+            context=lambda: closing_ok(client),
+            closed=lambda: self._closed,
+        )
+        """The plotly figures, added after the first result (:mod:`.gui_later`)."""
         for add_tab in extensions:
             try:
                 made = add_tab(client, state, self.tabs)
@@ -177,7 +157,7 @@ class DashboardGui(FilesMixin, PlaybackMixin):
                 continue
             add_plots = getattr(made, "add_plots", None)
             if callable(add_plots):
-                self._later.append(add_plots)
+                self.later.adders.append(add_plots)
 
         self.scene = ArmScene(client.scene, config.robot)
         self._urdf_uploads: dict[str, bytes] = {}
@@ -191,8 +171,7 @@ class DashboardGui(FilesMixin, PlaybackMixin):
         with plots_tab:
             self.summary = gui.add_html(summary_html(None, 1, self._controllers))
         self.plots = PlotsPanel(client, plots_tab, controllers=self._controllers)
-        self._later.insert(0, lambda: self._add_rule_plots(rules_tab))
-        self._later_timer = self._later_after(PLOTLY_LATEST_S)
+        self.later.adders.insert(0, lambda: self._add_rule_plots(rules_tab))
         self.cursor_interval = 1.0 / CURSOR_HZ
         """Seconds between two cursor updates while playing."""
         self._cursor_sent = 0.0
@@ -219,8 +198,8 @@ class DashboardGui(FilesMixin, PlaybackMixin):
 
     @property
     def plots_added(self) -> bool:
-        """Whether the plotly figures have been added (see :data:`PLOTLY_AFTER_S`)."""
-        return self._later_done
+        """Whether the plotly figures have been added (:mod:`.gui_later`)."""
+        return self.later.done
 
     @property
     def status_text(self) -> str:
@@ -230,7 +209,7 @@ class DashboardGui(FilesMixin, PlaybackMixin):
     def close(self) -> None:
         """Stop playback and detach from the session."""
         self._closed = True
-        self._later_timer.cancel()
+        self.later.cancel()
         self.bindings.cancel()
         if self._busy_timer is not None:
             self._busy_timer.cancel()
@@ -338,14 +317,14 @@ class DashboardGui(FilesMixin, PlaybackMixin):
         # Under the lock, and only if no result arrived since the timer started: a late timer
         # must never cover the status of the result that ended the computation.
         # Its client may have gone before the dashboard closed this GUI, as in _on_outcome.
-        with self._lock, _closing_ok(self.client):
+        with self._lock, closing_ok(self.client):
             if self.state.busy and not self._closed and self._rendered == shown_then:
                 self.status.content = status_html("computing…", "busy")
 
     def _on_outcome(self, outcome: Outcome) -> None:
         # A result may finish while its client disconnects (before the dashboard closes this
         # GUI): writes into the closed connection are then expected, not a fault.
-        with self._lock, _closing_ok(self.client):
+        with self._lock, closing_ok(self.client):
             if outcome.generation <= self._rendered or self._closed:
                 return
             self._rendered = outcome.generation
@@ -373,35 +352,13 @@ class DashboardGui(FilesMixin, PlaybackMixin):
                 if shown is not None:
                     self.scene.set_robot(shown.config.robot)
                 self._set_motion()
-        if not self._later_started and self._later_timer.interval > self._plotly_after_s:
-            self._later_timer.cancel()
-            self._later_timer = self._later_after(self._plotly_after_s)
-
-    def _later_after(self, seconds: float) -> threading.Timer:
-        timer = threading.Timer(seconds, self._add_later_plots)
-        timer.daemon = True
-        timer.start()
-        return timer
+        self.later.result_sent()
 
     def _add_rule_plots(self, tab: viser.GuiTabHandle) -> None:
         config = self.state.config
         self.rules.add_plots(self.client.gui, tab, config)
         self._terms_drawn = fuzzy_terms(config.fuzzy)
         self._render_surface()
-
-    def _add_later_plots(self) -> None:
-        """Add the plotly figures, once (see :data:`PLOTLY_AFTER_S`)."""
-        with self._lock, _closing_ok(self.client):
-            if self._later_started or self._closed:
-                return
-            self._later_started = True
-            self._later_timer.cancel()
-            for add in self._later:
-                try:
-                    add()
-                except Exception:  # the server survives any callback
-                    log.exception("adding plots failed")
-            self._later_done = True
 
     def _render_all(self) -> None:
         with self.client.atomic():

@@ -230,10 +230,8 @@ class SessionsTab(FilesMixin, LibraryMixin):
                 "Download comparison report", icon=viser.Icon.FILE_DOWNLOAD
             )
             self.diff = gui.add_html("<p id='rehab-diff' style='font-size:12px'>—</p>")
-        self.convergence_plot: viser.GuiPlotlyHandle | None = None
+        self.convergence_plot: viser.GuiPlotlyHandle | None = None  # see add_plots
         self.trace_plot: viser.GuiPlotlyHandle | None = None
-        """The comparison's plotly figures, added by :meth:`add_plots` (after the page has
-        drawn its first result: plotly's 4.8 MB script need not hold up the page's load)."""
 
         self._wire()
         limit_uploads(
@@ -256,15 +254,12 @@ class SessionsTab(FilesMixin, LibraryMixin):
     # -- wiring ----------------------------------------------------------------------------------
 
     def add_plots(self) -> None:
-        """Add the comparison's figures at the end of the *Compare* folder (showing the last
-        comparison, if one was made before)."""
+        """Add the comparison's plotly figures at the end of the *Compare* folder, with the last
+        comparison (the dashboard calls this after its first result: :mod:`.gui_later`)."""
         with self._lock, self._compare_folder:
-            gui = self.client.gui
-            cmp = self.comparison
-            self.convergence_plot = gui.add_plotly(
-                convergence_overlay(cmp), aspect=1.6, config=PLOT_CONFIG
-            )
-            self.trace_plot = gui.add_plotly(traces_overlay(cmp), aspect=1.6, config=PLOT_CONFIG)
+            add, cmp = self.client.gui.add_plotly, self.comparison
+            self.convergence_plot = add(convergence_overlay(cmp), aspect=1.6, config=PLOT_CONFIG)
+            self.trace_plot = add(traces_overlay(cmp), aspect=1.6, config=PLOT_CONFIG)
 
     def _wire(self) -> None:
         def cb(action: Callable[[], Any]) -> Callable[[viser.GuiEvent], None]:

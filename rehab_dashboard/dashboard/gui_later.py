@@ -1,0 +1,86 @@
+"""The plotly figures of one client's dashboard, added after its first result.
+
+The first plotly figure a page receives brings plotly's 4.8 MB script, which the page takes
+about a second to receive and run (benchmarks/bench_dashboard.py). Sent with the first result,
+it held up the page's first drawing. So the plotly figures (the control surface, the membership
+functions, the Sessions and Cohort tabs' figures) are added :data:`PLOTLY_AFTER_S` after the
+first result was sent, or :data:`PLOTLY_LATEST_S` after the page connected if no result came by
+then. The controls and the uPlot charts need not wait, and a hidden tab's figure is drawn only
+when the tab is opened.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import threading
+from collections.abc import Callable
+
+__all__ = ["PLOTLY_AFTER_S", "PLOTLY_LATEST_S", "LaterPlots"]
+
+log = logging.getLogger(__name__)
+
+PLOTLY_AFTER_S = 2.0
+"""Seconds from the first result sent to the plotly figures added."""
+
+PLOTLY_LATEST_S = 8.0
+"""The latest time after connecting at which the plotly figures are added [s]."""
+
+
+class LaterPlots:
+    """Adders of plotly figures, run once (see the module docstring), under ``lock`` and within
+    ``context()`` (the dashboard's guard for a client that just left)."""
+
+    def __init__(
+        self,
+        lock: threading.RLock,
+        *,
+        after_s: float = PLOTLY_AFTER_S,
+        latest_s: float = PLOTLY_LATEST_S,
+        context: Callable[[], contextlib.AbstractContextManager[None]] = contextlib.nullcontext,
+        closed: Callable[[], bool] = lambda: False,
+    ) -> None:
+        self._lock = lock
+        self._after_s = after_s
+        self._context = context
+        self._closed = closed
+        self.adders: list[Callable[[], object]] = []
+        """What adds the figures, in order."""
+        self._started = self._done = False
+        self._timer = self._start(latest_s)
+
+    @property
+    def done(self) -> bool:
+        """Whether every figure has been added."""
+        return self._done
+
+    def result_sent(self) -> None:
+        """The page got a result: add the figures :data:`PLOTLY_AFTER_S` from now (once)."""
+        with self._lock:
+            if not self._started and self._timer.interval > self._after_s:
+                self._timer.cancel()
+                self._timer = self._start(self._after_s)
+
+    def cancel(self) -> None:
+        """Add nothing (the client left)."""
+        self._timer.cancel()
+
+    def run(self) -> None:
+        """Add the figures now, unless they were added or the client left."""
+        with self._lock, self._context():
+            if self._started or self._closed():
+                return
+            self._started = True
+            self._timer.cancel()
+            for add in self.adders:
+                try:
+                    add()
+                except Exception:  # the server survives any callback
+                    log.exception("adding plots failed")
+            self._done = True
+
+    def _start(self, seconds: float) -> threading.Timer:
+        timer = threading.Timer(seconds, self.run)
+        timer.daemon = True
+        timer.start()
+        return timer
