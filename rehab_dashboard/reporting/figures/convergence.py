@@ -30,6 +30,13 @@ from numpy.typing import NDArray
 
 from rehab_dashboard.core.limb import spasm_active
 from rehab_dashboard.core.simulation import SessionResult
+from rehab_dashboard.reporting.figures._uplot import (
+    AXIS,
+    DRAG_ZOOM,
+    NOW_SCALE,
+    cursor_series,
+    line_series,
+)
 from rehab_dashboard.reporting.figures.session import (
     CONVERGENCE_PANELS,
     LOG_PANELS,
@@ -37,7 +44,7 @@ from rehab_dashboard.reporting.figures.session import (
     PANEL_TITLES,
     PANEL_Y_TITLES,
 )
-from rehab_dashboard.reporting.style import COLOURS, FONT_PX, colour, run_name
+from rehab_dashboard.reporting.style import COLOURS, colour, run_name
 
 __all__ = [
     "CONVERGENCE_CHARTS",
@@ -48,7 +55,8 @@ __all__ = [
     "convergence_options",
 ]
 
-_FONT = f"{FONT_PX}px system-ui, sans-serif"
+_SAFETY = "safety flag (session.torque_limit)"
+_ACTUATOR = "actuator limit (robot.torque_max)"
 _DASH = {"solid": [], "dash": [6, 4], "dot": [2, 3]}
 _K_INCRS = (1, 2, 5, 10, 20, 50, 100, 200, 500, 1000, 2000, 5000)
 
@@ -126,38 +134,24 @@ def convergence_options(
                 }
             )
     if chart.panel == _TORQUE_PANEL:
-        series.append(_limit("safety flag (session.torque_limit)", COLOURS["safety"], [6, 4]))
+        safety, actuator = COLOURS["safety"], COLOURS["actuator"]
+        series.append(line_series(_SAFETY, safety, width=1.2, dash=[6, 4]))
         if extras.actuator:
-            series.append(_limit("actuator limit (robot.torque_max)", COLOURS["actuator"], [2, 3]))
+            series.append(line_series(_ACTUATOR, actuator, width=1.2, dash=[2, 3]))
     if extras.spasm is not None:
         series.append(
-            {
-                "label": "spasm",
-                "stroke": "rgba(0,0,0,0)",
-                "fill": COLOURS["spasm"],
-                "width": 0,
-                "points": {"show": False},
-                "spanGaps": False,
-                "scale": "now",
-            }
+            line_series(
+                "spasm",
+                "rgba(0,0,0,0)",
+                width=0,
+                span_gaps=False,
+                fill=COLOURS["spasm"],
+                scale="now",
+            )
         )
-    series.append(
-        {
-            "label": "k shown",
-            "stroke": COLOURS["cursor"],
-            "width": 1.5,
-            "dash": [2, 3],
-            "points": {"show": False},
-            "spanGaps": False,
-            "scale": "now",
-        }
-    )
-    axis = {"font": _FONT, "labelFont": _FONT, "labelSize": 16, "gap": 4}
-    y_axis: dict[str, Any] = {**axis, "label": chart.y_title, "size": 60}
-    scales: dict[str, Any] = {
-        "x": {"time": False},
-        "now": {"auto": False, "range": (0.0, 1.0)},
-    }
+    series.append(cursor_series("k shown"))
+    y_axis: dict[str, Any] = {**AXIS, "label": chart.y_title, "size": 60}
+    scales: dict[str, Any] = {"x": {"time": False}, "now": NOW_SCALE}
     if chart.panel == _EPSILON_PANEL:  # ε is 0 while nothing adapts: a range about 0, not 0–100
         soft = {"soft": -0.05, "mode": 1, "pad": 0.1}
         scales["y"] = {"range": {"min": soft, "max": {**soft, "soft": 0.05}}}
@@ -171,23 +165,12 @@ def convergence_options(
         "title": chart.title,
         "series": tuple(series),
         "axes": (
-            {**axis, "label": "iteration k [–]", "size": 36, "labelGap": 0, "incrs": _K_INCRS},
+            {**AXIS, "label": "iteration k [–]", "size": 36, "labelGap": 0, "incrs": _K_INCRS},
             y_axis,
         ),
         "scales": scales,
-        "cursor": {"drag": {"x": True, "y": False, "setScale": True}},
+        "cursor": DRAG_ZOOM,
         "legend": {"show": False},
-    }
-
-
-def _limit(label: str, stroke: str, dash: list[int]) -> dict[str, Any]:
-    return {
-        "label": label,
-        "stroke": stroke,
-        "width": 1.2,
-        "dash": dash,
-        "points": {"show": False},
-        "spanGaps": True,
     }
 
 

@@ -29,7 +29,14 @@ from numpy.typing import NDArray
 
 from rehab_dashboard.core.limb import spasm_active
 from rehab_dashboard.core.simulation import ControllerRun, SessionResult, Trace
-from rehab_dashboard.reporting.style import COLOURS, FONT_PX, colour, run_name
+from rehab_dashboard.reporting.figures._uplot import (
+    AXIS,
+    DRAG_ZOOM,
+    NOW_SCALE,
+    cursor_series,
+    line_series,
+)
+from rehab_dashboard.reporting.style import COLOURS, colour, run_name
 
 __all__ = [
     "CHARTS",
@@ -50,8 +57,6 @@ TRACE_POINTS = 300
 
 JOINTS = ("joint 1 (shoulder)", "joint 2 (elbow)")
 """The joints as the plots name them."""
-
-_FONT = f"{FONT_PX}px system-ui, sans-serif"
 
 
 @dataclass(frozen=True)
@@ -93,13 +98,12 @@ def _series_of(chart: str, trace: Trace, j: int) -> list[NDArray[Any]]:
 
 def _series_options(chart: str, name: str) -> list[dict[str, Any]]:
     label, col = run_name(name), colour(name)
-    solid = {"stroke": col, "width": 1.5, "points": {"show": False}, "spanGaps": True}
     if chart == "F":
         return [
-            {**solid, "label": label},
-            {**solid, "label": f"F_kd {label}", "width": 1.0, "dash": [6, 4]},
+            line_series(label, col),
+            line_series(f"F_kd {label}", col, width=1.0, dash=[6, 4]),
         ]
-    return [{**solid, "label": label}]
+    return [line_series(label, col)]
 
 
 def trace_options(
@@ -116,37 +120,17 @@ def trace_options(
             own = [{**s, "show": False} for s in own]
         series += own
     if chart.key == "speed":
-        series.append(
-            {
-                "label": "desired q̇_d",
-                "stroke": COLOURS["desired"],
-                "width": 1.0,
-                "dash": [3, 3],
-                "points": {"show": False},
-                "spanGaps": True,
-            }
-        )
-    series.append(
-        {
-            "label": "now",
-            "stroke": COLOURS["cursor"],
-            "width": 1.5,
-            "dash": [2, 3],
-            "points": {"show": False},
-            "spanGaps": False,
-            "scale": "now",  # 0 = bottom and 1 = top of the plot, whatever the data
-        }
-    )
-    axis = {"font": _FONT, "labelFont": _FONT, "labelSize": 16, "gap": 4}
+        series.append(line_series("desired q̇_d", COLOURS["desired"], width=1.0, dash=[3, 3]))
+    series.append(cursor_series("now"))
     return {
         "title": f"{chart.title} · {JOINTS[joint - 1]}",
         "series": tuple(series),
         "axes": (
-            {**axis, "label": "t [s]", "size": 42, "labelGap": 2},
-            {**axis, "label": chart.y_title, "size": 56},
+            {**AXIS, "label": "t [s]", "size": 42, "labelGap": 2},
+            {**AXIS, "label": chart.y_title, "size": 56},
         ),
-        "scales": {"x": {"time": False}, "now": {"auto": False, "range": (0.0, 1.0)}},
-        "cursor": {"drag": {"x": True, "y": False, "setScale": True}},
+        "scales": {"x": {"time": False}, "now": NOW_SCALE},
+        "cursor": DRAG_ZOOM,
         "legend": {"show": True, "live": False},
     }
 
