@@ -356,9 +356,8 @@ class DashboardGui(FilesMixin, PlaybackMixin):
 
     def _add_rule_plots(self, tab: viser.GuiTabHandle) -> None:
         config = self.state.config
-        self.rules.add_plots(self.client.gui, tab, config)
+        self.rules.add_plots(self.client.gui, tab, config, self._shown, self.player.k)
         self._terms_drawn = fuzzy_terms(config.fuzzy)
-        self._render_surface()
 
     def _render_all(self) -> None:
         with self.client.atomic():

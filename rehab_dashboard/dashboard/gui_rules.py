@@ -178,12 +178,20 @@ class RuleEditor:
         self.table.content = rule_table_html(self._rules, self._strengths, self.selected)
         self.editing.content = self._editing_text()
 
-    def add_plots(self, gui: viser.GuiApi, tab: viser.GuiTabHandle, config: Config) -> None:
-        """Add the control surface (below the reset button) and the membership functions (at
-        the end) to ``tab``; separate so the page can show the widgets before plotly loads."""
+    def add_plots(
+        self,
+        gui: viser.GuiApi,
+        tab: viser.GuiTabHandle,
+        config: Config,
+        result: SessionResult | None = None,
+        selected: int | None = None,
+    ) -> None:
+        """Add the control surface (below the reset button; with ``result``'s path and
+        iteration ``selected``) and the membership functions (at the end) to ``tab``; separate
+        so the page can show the widgets before plotly loads."""
         with tab:
             self.surface = gui.add_plotly(
-                surface_figure(config.fuzzy.rules, terms=config.fuzzy),
+                surface_figure(config.fuzzy.rules, result, selected=selected, terms=config.fuzzy),
                 aspect=1.15,
                 config=PLOT_CONFIG,
                 order=self.reset.order + 0.5,

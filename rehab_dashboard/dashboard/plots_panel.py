@@ -96,6 +96,23 @@ def convergence_heading_html(controllers: Sequence[str]) -> str:
     )
 
 
+def _add_chart(
+    gui: viser.GuiApi, data: tuple[Any, ...], opts: dict[str, Any], height: int
+) -> viser.GuiUplotHandle:
+    """A uPlot chart of ``data`` with the options of a figure builder."""
+    return gui.add_uplot(
+        data,
+        opts["series"],
+        title=opts["title"],
+        axes=opts["axes"],
+        scales=opts["scales"],
+        cursor=opts["cursor"],
+        legend=opts["legend"],
+        height=height,
+        padding=(4, 12, 0, 0),
+    )
+
+
 class PlotsPanel:
     """The widgets of the *Plots* panel (see the module docstring)."""
 
@@ -121,17 +138,11 @@ class PlotsPanel:
             self.joint = gui.add_dropdown("Joint shown", options=JOINTS, initial_value=JOINTS[0])
             self.charts: dict[str, viser.GuiUplotHandle] = {}
             for chart in CHARTS:
-                opts = trace_options(chart, self._controllers, self._joint, self._missing)
-                self.charts[chart.key] = gui.add_uplot(
+                self.charts[chart.key] = _add_chart(
+                    gui,
                     trace_data(None, 1, chart, self._controllers, self._joint),
-                    opts["series"],
-                    title=opts["title"],
-                    axes=opts["axes"],
-                    scales=opts["scales"],
-                    cursor=opts["cursor"],
-                    legend=opts["legend"],
-                    height=CHART_HEIGHT,
-                    padding=(4, 12, 0, 0),
+                    trace_options(chart, self._controllers, self._joint, self._missing),
+                    CHART_HEIGHT,
                 )
             self.download = gui.add_button(
                 "Download traces (CSV)",
@@ -142,17 +153,11 @@ class PlotsPanel:
             self.convergence_heading = gui.add_html(convergence_heading_html(self._controllers))
             self.convergence: dict[int, viser.GuiUplotHandle] = {}
             for conv in CONVERGENCE_CHARTS:
-                copts = convergence_options(conv, self._controllers, self._extras)
-                self.convergence[conv.panel] = gui.add_uplot(
+                self.convergence[conv.panel] = _add_chart(
+                    gui,
                     convergence_data(None, conv, self._controllers, extras=self._extras),
-                    copts["series"],
-                    title=copts["title"],
-                    axes=copts["axes"],
-                    scales=copts["scales"],
-                    cursor=copts["cursor"],
-                    legend=copts["legend"],
-                    height=CONVERGENCE_HEIGHT,
-                    padding=(4, 12, 0, 0),
+                    convergence_options(conv, self._controllers, self._extras),
+                    CONVERGENCE_HEIGHT,
                 )
         self.joint.on_update(self._joint_changed)
         self.download.on_click(self._send_csv)
