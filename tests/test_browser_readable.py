@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from conftest import PLOTS_READY
 
 from rehab_dashboard.core.config import Config
 from rehab_dashboard.dashboard import gui_sessions
@@ -30,14 +31,6 @@ pytestmark = pytest.mark.browser
 SHOTS = Path(os.environ.get("REHAB_SHOTS", "/tmp/shots-plots10"))
 SIZES = ((1280, 800), (1600, 1000))
 MIN_FONT_PX = 11.0
-PLOTS_READY = """() => {
-  const ups = Object.values((window.__viserTestpoints || {}).uplots || {});
-  const drawn = ups.filter(u => u.chart.data && u.chart.data[0].length > 2
-    && u.chart.data.slice(1).some(s => s.some(v => Number.isFinite(v))));
-  return ups.length >= 14 && drawn.length >= 14;
-}"""
-"""The Plots panel is drawn: four trace charts and ten convergence charts (uPlot), with data."""
-
 TEXT_BOXES = """(root) => {
   const visible = (el) => {
     for (let e = el; e && e !== document.documentElement; e = e.parentElement) {
