@@ -100,7 +100,6 @@ class DashboardGui(FilesMixin, PlaybackMixin):
         plotly_after_s: float = PLOTLY_AFTER_S,
     ) -> None:
         self.client = client
-        self._plotly_after_s = plotly_after_s
         self.state = state
         self._start = start
         self._lock = threading.RLock()
@@ -344,10 +343,7 @@ class DashboardGui(FilesMixin, PlaybackMixin):
                 if shown is not None:
                     self.player.set_iterations(shown.config.session.iterations)
                 self._render_plots()
-            self._scene_next_window()
-            with self.client.atomic():
-                self._render_surface()
-            self._scene_next_window()
+            self._surface_between_windows()
             with self.client.atomic():
                 if shown is not None:
                     self.scene.set_robot(shown.config.robot)
@@ -362,10 +358,7 @@ class DashboardGui(FilesMixin, PlaybackMixin):
     def _render_all(self) -> None:
         with self.client.atomic():
             self._render_plots()
-        self._scene_next_window()
-        with self.client.atomic():
-            self._render_surface()
-        self._scene_next_window()
+        self._surface_between_windows()
         self._set_motion()
 
     def _render_plots(self) -> None:

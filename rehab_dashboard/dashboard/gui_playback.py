@@ -60,6 +60,14 @@ class PlaybackMixin:
         self.client.flush()
         time.sleep(SCENE_LAG_S)
 
+    def _surface_between_windows(self) -> None:
+        """After the plots' window: the control surface (plotly, tens of milliseconds to redraw
+        in the page) in a window of its own, then room for the scene's."""
+        self._scene_next_window()
+        with self.client.atomic():
+            self._render_surface()
+        self._scene_next_window()
+
     def _render_traces(self, t: float | None) -> None:
         with self._lock:
             self.plots.move_time(t)
@@ -95,10 +103,7 @@ class PlaybackMixin:
             with self.client.atomic():
                 self.plots.move_iteration(k, self.player.t)
                 self._render_rules()
-            self._scene_next_window()
-            with self.client.atomic():
-                self._render_surface()
-            self._scene_next_window()
+            self._surface_between_windows()
             self._set_motion()
 
     def _time_changed(self, t: float, playing: bool) -> None:
