@@ -180,6 +180,8 @@ def test_a_diverged_run_has_rows_with_nan_measures():
         ({"vary": {"limb.damping": {"dist": "uniform", "low": 0, "hi": 1}}},
          r"^vary\.limb\.damping: unknown field 'hi'"),
         ({"vary": {"limb.damping": {"dist": "gamma"}}}, r"^vary\.limb\.damping\.dist: 'gamma'"),
+        ({"vary": {"limb.damping": {"dist": []}}},
+         r"^vary\.limb\.damping\.dist: \[\] is not known; allowed: uniform \| normal"),
         ({"vary": {"controller.law": {"dist": "uniform", "low": 0, "high": 1}}},
          r"^vary\.controller\.law: controller\.law is not numeric"),
         ({"vary": {"limb.recovery_end": {"choice": [0.5]}}}, r"^limb\.recovery_end: .*needs"),

@@ -287,7 +287,7 @@ def _parse_vary(key: str, rule: Any, base: Config) -> Vary:
             frozen = tuple(tuple(v) if isinstance(v, list) else v for v in values)
             return Vary(key=key, kind=list_kind, values=frozen, integer=integer)
     dist = rule.get("dist")
-    if dist not in _DIST_FIELDS:
+    if not isinstance(dist, str) or dist not in _DIST_FIELDS:  # a list or table: not a name
         raise ConfigError(f"{where}.dist: {echo(dist)} is not known; allowed: uniform | normal")
     allowed = _DIST_FIELDS[dist]
     for k in rule:
