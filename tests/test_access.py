@@ -8,9 +8,12 @@ to open the dashboard's WebSocket the way a hostile site would.
 from __future__ import annotations
 
 import asyncio
+import concurrent.futures
 import http.server
+import socket
 import threading
 import time
+import types
 import urllib.error
 import urllib.request
 from collections.abc import Iterator
@@ -22,7 +25,7 @@ import websockets
 from conftest import VIEWPORT
 
 from rehab_dashboard.core.config import Config
-from rehab_dashboard.dashboard.access import AccessPolicy, cookie_name
+from rehab_dashboard.dashboard.access import AccessPolicy
 from rehab_dashboard.dashboard.app import Dashboard
 
 SUBPROTOCOL = f"viser-v{viser.__version__}"
@@ -40,7 +43,10 @@ async def _handshake(url: str, headers: dict[str, str]) -> int:
 
 
 def handshake(url: str, **headers: str) -> int:
-    return asyncio.run(_handshake(url, {k.replace("_", "-"): v for k, v in headers.items()}))
+    """:func:`_handshake` on its own thread (a browser test runs Playwright's loop on this one)."""
+    given = {k.replace("_", "-"): v for k, v in headers.items()}
+    with concurrent.futures.ThreadPoolExecutor(1) as pool:
+        return pool.submit(asyncio.run, _handshake(url, given)).result(timeout=30)
 
 
 @pytest.fixture
@@ -59,12 +65,45 @@ def _status(url: str, **headers: str) -> int:
         return int(exc.code)
 
 
-def test_the_printed_url_carries_a_fresh_token(warmed: Config) -> None:
+def _raw(port: int, request: str) -> tuple[int, bytes]:
+    """The status and body of a request sent byte for byte (no client normalises its path); 0 when
+    the server closes the connection without answering."""
+    with socket.create_connection(("127.0.0.1", port), timeout=10) as sock:
+        sock.sendall(request.encode("latin-1"))
+        data = b""
+        while chunk := sock.recv(65536):
+            data += chunk
+    if not data:
+        return 0, b""  # closed without an answer
+    head, _, body = data.partition(b"\r\n\r\n")
+    return int(head.split()[1]), body
+
+
+def _get(port: int, path: str, *headers: str) -> tuple[int, bytes]:
+    lines = [f"GET {path} HTTP/1.1", f"Host: 127.0.0.1:{port}", *headers, "Connection: close"]
+    return _raw(port, "\r\n".join(lines) + "\r\n\r\n")
+
+
+def _upgrade(port: int, path: str, upgrade: str = "websocket", *headers: str) -> int:
+    return _get(
+        port,
+        path,
+        f"Upgrade: {upgrade}",
+        "Connection: Upgrade",
+        "Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==",
+        "Sec-WebSocket-Version: 13",
+        f"Sec-WebSocket-Protocol: {SUBPROTOCOL}",
+        *headers,
+    )[0]
+
+
+def test_the_printed_url_carries_a_fresh_token_in_its_path(warmed: Config) -> None:
     a = Dashboard(warmed, port=0, extensions=())
     b = Dashboard(warmed, port=0, extensions=())
     try:
         assert a.access.token and b.access.token and a.access.token != b.access.token
-        assert a.url == f"http://127.0.0.1:{a.port}/?token={a.access.token}"
+        assert a.url == f"http://127.0.0.1:{a.port}/{a.access.token}/"
+        assert a.ws_url == f"ws://127.0.0.1:{a.port}/{a.access.token}"
         assert len(a.access.token) >= 32
     finally:
         a.stop()
@@ -73,15 +112,19 @@ def test_the_printed_url_carries_a_fresh_token(warmed: Config) -> None:
 
 def test_websocket_needs_the_token(guarded: Dashboard) -> None:
     base = f"ws://127.0.0.1:{guarded.port}/"
+    token = guarded.access.token
     assert handshake(base) == 403
+    assert handshake(base + "wrong") == 403
+    assert handshake(base + token[:-1]) == 403
+    assert handshake(base + token + "x") == 403
     assert handshake(base + "?token=wrong") == 403
-    assert handshake(base + "?token=" + guarded.access.token[:-1]) == 403
     assert handshake(guarded.ws_url) == 101
-    assert handshake(base, Authorization=f"token {guarded.access.token}") == 101
-    cookie = f"{cookie_name(guarded.port)}={guarded.access.token}"
-    assert handshake(base, Cookie=cookie) == 101
-    # the cookie of another dashboard on this machine is not this one's
-    assert handshake(base, Cookie=f"{cookie_name(guarded.port + 1)}={guarded.access.token}") == 403
+    assert handshake(guarded.ws_url + "/") == 101
+    assert handshake(base + "?token=" + token) == 101
+    assert handshake(base, Authorization=f"token {token}") == 101
+    # a cookie is no way in, whatever it is called (a browser sends it to every local port)
+    for name in ("rehab_dashboard_token", f"rehab_dashboard_token_{guarded.port}", "token"):
+        assert handshake(base, Cookie=f"{name}={token}") == 403
 
 
 def test_websocket_refuses_another_origin(guarded: Dashboard) -> None:
@@ -91,9 +134,13 @@ def test_websocket_refuses_another_origin(guarded: Dashboard) -> None:
     assert handshake(url, Origin="http://evil.example") == 403
     assert handshake(url, Origin=f"http://127.0.0.1:{port + 1}") == 403
     assert handshake(url, Origin="null") == 403
-    # the token alone does not let another site's page in
-    cookie = f"{cookie_name(port)}={guarded.access.token}"
-    assert handshake(f"ws://127.0.0.1:{port}/", Origin="http://localhost:1", Cookie=cookie) == 403
+    # the token alone does not let another site's page in, nor two Origins
+    assert handshake(url, Origin="http://localhost:1") == 403
+    assert _upgrade(port, guarded.access.path, "websocket", "Origin: http://localhost:1") == 403
+    twice = (f"Origin: http://127.0.0.1:{port}", "Origin: http://evil.example")
+    assert _upgrade(port, guarded.access.path, "websocket", *twice) == 403
+    # and no request of another origin reads anything, page or not
+    assert _get(port, guarded.access.path, "Origin: http://evil.example")[0] == 403
 
 
 def test_allowed_origins_and_no_token(warmed: Config) -> None:
@@ -105,8 +152,19 @@ def test_allowed_origins_and_no_token(warmed: Config) -> None:
         assert handshake(base) == 101
         assert handshake(base, Origin="https://lab.example.org") == 101
         assert handshake(base, Origin="http://evil.example") == 403
+        assert _status(d.url) == 200
+        for path in ("//", "/./", "/index.html", "/x"):
+            assert _get(d.port, path)[0] == 404, path
     finally:
         d.stop()
+
+
+def test_no_token_beyond_this_machine_is_refused() -> None:
+    """Without a token and without the Host check a DNS-rebinding page would be same-origin."""
+    with pytest.raises(ValueError, match="must ask for a token"):
+        AccessPolicy(token=None, loopback_only=False)
+    AccessPolicy(token=None, loopback_only=True)
+    AccessPolicy(loopback_only=False)
 
 
 def test_a_rebound_host_name_is_refused(guarded: Dashboard) -> None:
@@ -116,23 +174,106 @@ def test_a_rebound_host_name_is_refused(guarded: Dashboard) -> None:
     assert _status(guarded.url, Host=f"evil.example:{port}") == 403
     assert handshake(guarded.ws_url, Host=f"evil.example:{port}") == 403
     assert _status(guarded.url.replace("127.0.0.1", "localhost")) == 200
+    # no Host, or two, is no loopback name either
+    assert _raw(port, f"GET {guarded.access.path} HTTP/1.0\r\n\r\n")[0] in (0, 400, 403)
+    two = f"Host: 127.0.0.1:{port}\r\nHost: evil.example"
+    assert _raw(port, f"GET {guarded.access.path} HTTP/1.1\r\n{two}\r\n\r\n")[0] in (0, 400, 403)
 
 
 def test_the_page_needs_the_token_and_says_how_to_get_in(guarded: Dashboard) -> None:
-    plain = f"http://127.0.0.1:{guarded.port}/"
-    try:
-        urllib.request.urlopen(plain, timeout=10)
-        pytest.fail("the page was served without the token")
-    except urllib.error.HTTPError as exc:
-        assert exc.code == 403
-        body = exc.read().decode()
-    assert "?token=" in body and "rehab-dashboard serve" in body
+    port = guarded.port
+    status, body = _get(port, "/")
+    assert status == 403
+    text = body.decode()
+    assert f"http://127.0.0.1:{port}/</code> followed by a long access code" in text
+    assert "rehab-dashboard serve" in text
     with urllib.request.urlopen(guarded.url, timeout=10) as r:
         assert r.status == 200
-        cookie = r.headers["Set-Cookie"]
-    assert cookie.startswith(f"{cookie_name(guarded.port)}={guarded.access.token};")
-    assert "HttpOnly" in cookie and "SameSite=Strict" in cookie
+        assert len(r.read()) > 500_000
+        assert r.headers["Set-Cookie"] is None
+        assert r.headers["Referrer-Policy"] == "no-referrer"
+        assert r.headers["X-Frame-Options"] == "DENY"
     assert not guarded.sessions
+
+
+# every spelling that once served the page without the token, and some more
+SPELLINGS = [
+    "/",
+    "//",
+    "/./",
+    "/./index.html",
+    "//index.html",
+    "/index.html",
+    "/index.html/",
+    "/%69ndex.html",
+    "/%2e/",
+    "/%2F",
+    "/.%2e/index.html",
+    "/index.html?x=1",
+    "/?",
+    "/favicon.ico",
+    "/assets/x.js",
+    "*",
+]
+
+
+@pytest.mark.parametrize("path", SPELLINGS)
+def test_every_spelling_of_a_path_needs_the_token(guarded: Dashboard, path: str) -> None:
+    status, body = _get(guarded.port, path)
+    assert status in (400, 403), (path, status)
+    assert len(body) < 2000, "the page was served"
+    for upgrade in ("websocket", "websocket,", "WebSocket", "websocket, h2c", " websocket"):
+        assert _upgrade(guarded.port, path, upgrade) in (400, 403), (path, upgrade)
+
+
+@pytest.mark.parametrize("rest", ["/", "//", "/./", "/index.html", "/%69ndex.html", "/x/"])
+def test_after_the_token_only_the_page_itself_is_served(guarded: Dashboard, rest: str) -> None:
+    status, body = _get(guarded.port, f"/{guarded.access.token}{rest}")
+    if rest == "/":
+        assert status == 200 and len(body) > 500_000
+    else:
+        assert status == 404 and len(body) < 2000, rest
+
+
+def test_a_token_in_the_query_is_sent_to_the_path(guarded: Dashboard) -> None:
+    """An address of the form ``/?token=`` (a non-browser client's) leads a browser to the page at
+    the token's path, where its WebSocket carries the token too."""
+    token = guarded.access.token
+    request = urllib.request.Request(f"http://127.0.0.1:{guarded.port}/?token={token}")
+    with urllib.request.urlopen(request, timeout=10) as r:
+        assert r.status == 200
+        assert r.url == guarded.url
+    assert _get(guarded.port, "/?token=wrong")[0] == 403
+    assert _get(guarded.port, f"/?token={token}&token={token}")[0] == 403
+
+
+def test_the_server_refuses_to_start_when_viser_binds_without_the_guard(
+    warmed: Config, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A viser that reached websockets' ``serve`` another way is never served unguarded."""
+    import viser.infra._infra as infra
+
+    real = websockets.asyncio.server.serve
+    bypass = types.SimpleNamespace(
+        asyncio=types.SimpleNamespace(server=types.SimpleNamespace(serve=real)),
+        datastructures=websockets.datastructures,
+        exceptions=websockets.exceptions,
+    )
+    monkeypatch.setattr(infra, "websockets", bypass)
+    with pytest.raises(RuntimeError, match="without the access check"):
+        Dashboard(warmed, port=0, extensions=())
+
+
+def test_the_server_refuses_to_start_when_its_requests_skip_the_check(
+    warmed: Config, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A viser that went through the guarded ``serve`` but no longer hands it its requests (say,
+    one that sets ``process_request`` after the call) fails the start-up probe."""
+    monkeypatch.setattr(AccessPolicy, "wrap", lambda self, inner: inner)
+    started = time.monotonic()
+    with pytest.raises(RuntimeError, match="did not pass the access check"):
+        Dashboard(warmed, port=0, extensions=())
+    assert time.monotonic() - started < 10.0
 
 
 # -- in a real browser ---------------------------------------------------------------------------
@@ -150,57 +291,80 @@ fetch("http://127.0.0.1:%(port)d/", {credentials: "include"})
 </script></body></html>"""
 
 
+class HostileSite:
+    """Another web server on this machine (another port): it serves a page that attacks the
+    dashboard from the browser, and keeps every request header the browser sent it."""
+
+    def __init__(self, dashboard_port: int) -> None:
+        page = (HOSTILE_PAGE % {"port": dashboard_port, "subprotocol": SUBPROTOCOL}).encode()
+        self.received: list[list[tuple[str, str]]] = []
+        received = self.received
+
+        class Handler(http.server.BaseHTTPRequestHandler):
+            def do_GET(self) -> None:
+                received.append([("path", self.path), *self.headers.items()])
+                self.send_response(200)
+                self.send_header("Content-Type", "text/html; charset=utf-8")
+                self.send_header("Content-Length", str(len(page)))
+                self.end_headers()
+                self.wfile.write(page)
+
+            def log_message(self, *_args: Any) -> None:
+                pass
+
+        self._server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), Handler)
+        self.port = int(self._server.server_address[1])
+        self._thread = threading.Thread(target=self._server.serve_forever, daemon=True)
+        self._thread.start()
+
+    def close(self) -> None:
+        self._server.shutdown()
+        self._server.server_close()
+
+
 @pytest.fixture
-def hostile_site(guarded: Dashboard) -> Iterator[str]:
-    """A page on another origin (``localhost`` on another port) that attacks the dashboard."""
-    page = (HOSTILE_PAGE % {"port": guarded.port, "subprotocol": SUBPROTOCOL}).encode()
-
-    class Handler(http.server.BaseHTTPRequestHandler):
-        def do_GET(self) -> None:
-            self.send_response(200)
-            self.send_header("Content-Type", "text/html; charset=utf-8")
-            self.send_header("Content-Length", str(len(page)))
-            self.end_headers()
-            self.wfile.write(page)
-
-        def log_message(self, *_args: Any) -> None:
-            pass
-
-    server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), Handler)
-    thread = threading.Thread(target=server.serve_forever, daemon=True)
-    thread.start()
-    yield f"http://localhost:{server.server_address[1]}/"
-    server.shutdown()
-    server.server_close()
+def hostile_site(guarded: Dashboard) -> Iterator[HostileSite]:
+    site = HostileSite(guarded.port)
+    yield site
+    site.close()
 
 
 @pytest.mark.browser
-def test_a_page_of_another_site_gets_nothing(
-    browser: Any, guarded: Dashboard, hostile_site: str, wait_until: Any
+def test_another_local_server_receives_nothing_that_opens_the_dashboard(
+    browser: Any, guarded: Dashboard, hostile_site: HostileSite, wait_until: Any
 ) -> None:
-    """The user has the dashboard open (so the browser holds its cookie), then visits a hostile
-    page in the same browser: its WebSocket is refused and it reads nothing."""
+    """The user has the dashboard open, then visits pages of another server on this machine (the
+    same host names, another port) in the same browser. Nothing the browser sends that server
+    holds the token, its page's WebSocket is refused, and the server itself, replaying every
+    header it received, cannot open the dashboard either."""
     context = browser.new_context(viewport=VIEWPORT)
     try:
         page = context.new_page()
         page.goto(guarded.url)
         page.get_by_role("button", name="Play", exact=True).wait_for(timeout=60000)
         wait_until(lambda: len(guarded.sessions) == 1, timeout=30.0)
-        assert any(c["name"] == cookie_name(guarded.port) for c in context.cookies())
+        assert context.cookies() == [], "the dashboard set a cookie"
 
-        hostile = context.new_page()
-        hostile.goto(hostile_site)
-        hostile.wait_for_function(
-            "window.events.includes('close') && window.events.some("
-            "e => e === 'fetch-blocked' || e.startsWith('read:'))",
-            timeout=30000,
-        )
+        for host in ("127.0.0.1", "localhost"):
+            hostile = context.new_page()
+            hostile.goto(f"http://{host}:{hostile_site.port}/from-{host}")
+            hostile.wait_for_function(
+                "window.events.includes('close') && window.events.some("
+                "e => e === 'fetch-blocked' || e.startsWith('read:'))",
+                timeout=30000,
+            )
+            events = hostile.evaluate("window.events")
+            assert "open" not in events and "message" not in events, events
+            assert not any(e.startswith("read:") for e in events), events
         time.sleep(1.0)
-        events = hostile.evaluate("window.events")
-        assert "open" not in events and "message" not in events, events
-        assert len(guarded.sessions) == 1, "the hostile page got a session of its own"
-        # what the hostile page could fetch is opaque to it (no CORS): no page text read
-        assert not any(e.startswith("read:") for e in events), events
+        assert len(guarded.sessions) == 1, "the other site's page got a session of its own"
+
+        token = guarded.access.token
+        assert len(hostile_site.received) >= 2
+        for headers in hostile_site.received:
+            assert not any(token in value for _, value in headers), headers
+            replayed = {k: v for k, v in headers if k.lower() in ("cookie", "authorization")}
+            assert handshake(f"ws://127.0.0.1:{guarded.port}/", **replayed) == 403
     finally:
         context.close()
 
@@ -220,5 +384,9 @@ def test_a_page_without_the_token_gets_no_gui(browser: Any, guarded: Dashboard) 
         page.goto(guarded.url)
         page.get_by_role("button", name="Play", exact=True).wait_for(timeout=60000)
         assert len(guarded.sessions) == 1
+        # an address with the token in its query lands on the page at the token's path
+        page.goto(f"http://127.0.0.1:{guarded.port}/?token={guarded.access.token}")
+        assert page.url == guarded.url
+        page.get_by_role("button", name="Play", exact=True).wait_for(timeout=60000)
     finally:
         context.close()

@@ -7,6 +7,7 @@ Ctrl+C (SIGINT) must stop it cleanly.
 from __future__ import annotations
 
 import ast
+import re
 import signal
 import socket
 import subprocess
@@ -89,7 +90,7 @@ def _serve_and_stop(proc: subprocess.Popen[str]) -> tuple[str, str]:
             if line.startswith("dashboard at "):
                 break
         url = lines[-1].removeprefix("dashboard at ").strip()
-        assert url.startswith("http://127.0.0.1:") and "token=" in url
+        assert re.fullmatch(r"http://127\.0\.0\.1:[0-9]+/[A-Za-z0-9_-]{32}/", url), url
         with urllib.request.urlopen(url, timeout=30) as page:
             assert page.status == 200
             assert b"<html" in page.read().lower()

@@ -108,17 +108,18 @@ def test_serve_answers_http_and_stops_on_sigint(wire_client) -> None:
         line = served.wait_for("serving")
         assert "paper-constant-force" in line
         url = re.search(r"http://\S+", line).group(0)
-        assert re.fullmatch(rf"http://127\.0\.0\.1:{port}/\?token=[A-Za-z0-9_-]{{32}}", url)
+        assert re.fullmatch(rf"http://127\.0\.0\.1:{port}/[A-Za-z0-9_-]{{32}}/", url)
         with urllib.request.urlopen(url, timeout=10) as r:
             assert r.status == 200
             assert b"<html" in r.read(4096).lower()
-            assert "HttpOnly" in r.headers["Set-Cookie"]
+            assert r.headers["Set-Cookie"] is None
+            assert r.headers["Referrer-Policy"] == "no-referrer"
         with pytest.raises(urllib.error.HTTPError) as refused:
             urllib.request.urlopen(f"http://127.0.0.1:{port}/", timeout=10)
         assert refused.value.code == 403
         assert b"access link" in refused.value.read()
         assert not _port_is_free(port)
-        client = wire_client("ws" + url.removeprefix("http"))
+        client = wire_client("ws" + url.removeprefix("http").removesuffix("/"))
         deadline = time.monotonic() + 30
         while client.bytes_received < 100_000 and time.monotonic() < deadline:
             time.sleep(0.1)  # the dashboard of that client is built and sent
@@ -138,7 +139,7 @@ def test_serve_on_all_interfaces_warns_and_stops_on_sigterm() -> None:
     served = Served("--host", "0.0.0.0", "--port", str(port))
     try:
         served.wait_for("serving")
-        assert any("anyone who can reach this machine" in e for e in served.err)
+        assert any("anyone on that network who has the printed address" in e for e in served.err)
         assert served.stop(signal.SIGTERM) == 0
         assert _port_is_free(port)
     finally:
@@ -152,8 +153,8 @@ def test_serve_takes_a_token_or_none() -> None:
     served = Served("--port", str(port), "--token", "class-room-7")
     try:
         line = served.wait_for("serving")
-        assert f"http://127.0.0.1:{port}/?token=class-room-7" in line
-        with urllib.request.urlopen(f"http://127.0.0.1:{port}/?token=class-room-7") as r:
+        assert line.rstrip().endswith(f"http://127.0.0.1:{port}/class-room-7/")
+        with urllib.request.urlopen(f"http://127.0.0.1:{port}/class-room-7/") as r:
             assert r.status == 200
         assert served.stop(signal.SIGINT) == 0
     finally:
@@ -180,6 +181,10 @@ def test_serve_takes_a_token_or_none() -> None:
         (["--token", "a b"], "--token"),
         (["--token", "short"], "--token"),
         (["--allow-origin", "evil"], "--allow-origin"),
+        (
+            ["--host", "0.0.0.0", "--no-token"],
+            "--no-token: not allowed with --host 0.0.0.0; a dashboard that listens beyond",
+        ),
         (["--max-iterations", "0"], "--max-iterations: 0 is out of range; allowed: [1, 1000]"),
         (
             ["--set", "session.iterations=101"],

@@ -1,38 +1,48 @@
-"""Who may reach the dashboard: a per-start token and a same-origin check on the WebSocket.
+"""Who may reach the dashboard: one rule for every request, deny by default.
 
 The dashboard's data (the session library, every parameter, downloads) travels only over viser's
-WebSocket. A browser lets any page open a WebSocket to ``ws://127.0.0.1:PORT`` and sends no
-CORS preflight, so without a check any site the user visits could drive the dashboard
-(cross-site WebSocket hijacking). The check is the one Jupyter makes:
+WebSocket, and its page is served on the same port. Any page the user visits may open a WebSocket
+to ``ws://127.0.0.1:PORT`` (browsers send no CORS preflight for it), and any other server on this
+machine that the browser visits receives the cookies of ``127.0.0.1``, whatever their port
+(cookies are not scoped by port). So the dashboard keeps no secret in a cookie. The check:
 
-- **A token**, random per server start (or ``--token``), printed in the URL
-  ``http://127.0.0.1:8080/?token=…``. The page request that carries it gets a cookie
-  (``HttpOnly``, ``SameSite=Strict``, named after the port), which the browser then sends with
-  the WebSocket upgrade; a non-browser client may instead put ``?token=`` on the WebSocket URL or
-  send ``Authorization: token …``. The page itself is refused without the token or the cookie,
-  with a page that says how to get in.
-- **The Origin** of a WebSocket upgrade must be the server's own (the scheme and the ``Host`` the
-  request was sent to) or one listed with ``--allow-origin``. A request without ``Origin`` does
-  not come from a web page and is judged by its token alone.
+- **A token in the path**, random per server start (or ``--token``), printed in the URL
+  ``http://127.0.0.1:8080/TOKEN/``. viser's page opens its WebSocket at the page's own path
+  (``ws://127.0.0.1:8080/TOKEN``), so the token travels only to this port, in requests the
+  browser makes to the dashboard itself; the page is sent with ``Referrer-Policy: no-referrer`` so
+  a link followed from it does not carry its address away. A client that is not a browser may
+  instead put ``?token=`` on the URL or send ``Authorization: token …``; a page asked for with
+  ``?token=`` is redirected to the path form.
+- **Every request is judged by the same rule**, whatever its path, its spelling (``//``,
+  ``/./``, ``/%69ndex.html``) or its ``Upgrade`` header: it must carry the token, and after the
+  token the only path served is ``/`` (the page, or the WebSocket). Everything else is refused
+  (403 without the token, 404 with it) before viser sees it.
+- **The Origin**, on every request that has one, must be the server's own (the scheme and the
+  ``Host`` the request was sent to) or one listed with ``--allow-origin``. A request without
+  ``Origin`` does not come from a script of a web page and is judged by its token alone.
 - **The Host**: a server that listens on loopback answers only requests addressed to a loopback
-  name, so a DNS-rebinding page (``evil.example`` resolving to 127.0.0.1) is refused too.
+  name, so a DNS-rebinding page (``evil.example`` resolving to 127.0.0.1) is refused too. A
+  server on another interface must ask for a token: :class:`AccessPolicy` refuses to be made
+  without a token and without the loopback check (``--host 0.0.0.0 --no-token``), since a
+  rebinding page would then be same-origin with the dashboard.
 
-``--no-token`` drops the token (with a warning); the Origin and Host checks stay.
-
-viser 1.1.1 offers no hook on the upgrade request. :func:`guarded_server` starts the viser
-server with its own ``process_request`` wrapped by :meth:`AccessPolicy.check`: it substitutes the
-``serve`` that viser calls for exactly the time the server takes to bind, and refuses to start
-if viser did not go through it (so the dashboard is never served unguarded).
+viser 1.1.1 offers no hook on the request. :func:`guarded_server` starts the viser server with
+its own ``process_request`` wrapped by :meth:`AccessPolicy.wrap`: it substitutes the ``serve``
+that viser calls for exactly the time the server takes to bind. It then fails closed twice: it
+refuses to start if viser did not go through the substitute, and it sends the bound port one
+probe request that only the wrapped check can answer, refusing to start if the answer does not
+come from it (so the dashboard is never served unguarded, whatever viser changed inside).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import hmac
 import html
 import http
-import http.cookies
 import ipaddress
 import secrets
+import socket
 import threading
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -47,17 +57,28 @@ from websockets.datastructures import Headers
 from websockets.http11 import Request, Response
 
 __all__ = [
+    "PROBE_HEADER",
     "AccessPolicy",
     "ProcessRequest",
-    "cookie_name",
     "guarded_server",
+    "is_loopback_name",
     "new_token",
 ]
 
 _PATCH_LOCK = threading.Lock()
-_PAGE_PATHS = ("/", "/index.html")
+PROBE_HEADER = "X-Rehab-Dashboard-Probe"
+"""The header of the start-up probe (see :func:`guarded_server`)."""
+_PROBE_TIMEOUT_S = 10.0
 
 ProcessRequest = Callable[[ServerConnection, Request], Response | None]
+
+_PAGE_HEADERS = (
+    ("Cache-Control", "no-store"),
+    ("Referrer-Policy", "no-referrer"),
+    ("X-Content-Type-Options", "nosniff"),
+    ("X-Frame-Options", "DENY"),
+    ("Content-Security-Policy", "frame-ancestors 'none'"),
+)
 
 
 def new_token() -> str:
@@ -65,23 +86,24 @@ def new_token() -> str:
     return secrets.token_urlsafe(24)
 
 
-def cookie_name(port: int) -> str:
-    """The cookie that carries the token for the server on ``port`` (cookies ignore ports)."""
-    return f"rehab_dashboard_token_{port}"
-
-
-def _is_loopback_name(hostname: str) -> bool:
-    if hostname == "localhost" or hostname.endswith(".localhost"):
+def is_loopback_name(host: str) -> bool:
+    """Whether a host name or address (``localhost``, ``127.0.0.1``, ``[::1]``) is this machine's
+    loopback: the one definition the server's binding and the Host check share."""
+    host = host.lower().strip("[]")
+    if host == "localhost" or host.endswith(".localhost"):
         return True
     try:
-        return ipaddress.ip_address(hostname.strip("[]")).is_loopback
+        return ipaddress.ip_address(host).is_loopback
     except ValueError:
         return False
 
 
 def _hostname(host_header: str) -> str:
     """The host name of a ``Host`` header value (``[::1]:8080`` → ``::1``)."""
-    return (urlsplit(f"//{host_header}").hostname or "").lower()
+    try:
+        return (urlsplit(f"//{host_header}").hostname or "").lower()
+    except ValueError:
+        return ""
 
 
 def _header(request: Request, name: str) -> str | None:
@@ -90,61 +112,88 @@ def _header(request: Request, name: str) -> str | None:
     return values[0] if len(values) == 1 else None
 
 
-def _refuse(status: http.HTTPStatus, title: str, body: str) -> Response:
+def _is_upgrade(request: Request) -> bool:
+    """Whether any spelling of the ``Upgrade`` headers asks for a WebSocket (``websocket,`` too)."""
+    return any(
+        part.strip().lower() == "websocket"
+        for value in request.headers.get_all("Upgrade")
+        for part in value.split(",")
+    )
+
+
+def _page(status: http.HTTPStatus, title: str, body: str) -> Response:
     page = (
         "<!doctype html><html><head><meta charset='utf-8'><title>Rehab dashboard</title>"
         "<style>body{font:16px system-ui,sans-serif;max-width:40em;margin:4em auto;"
         "padding:0 1em;color:#222}code{background:#eee;padding:0 .2em}</style></head>"
         f"<body><h1>{html.escape(title)}</h1><p>{body}</p></body></html>"
     ).encode()
-    headers = Headers(
-        [
-            ("Content-Type", "text/html; charset=utf-8"),
-            ("Content-Length", str(len(page))),
-            ("Cache-Control", "no-store"),
-        ]
-    )
+    headers = Headers([("Content-Type", "text/html; charset=utf-8"), *_PAGE_HEADERS])
+    headers["Content-Length"] = str(len(page))
     return Response(status.value, status.phrase, headers, page)
+
+
+def _redirect(location: str) -> Response:
+    headers = Headers([("Location", location), ("Content-Length", "0"), *_PAGE_HEADERS])
+    status = http.HTTPStatus.SEE_OTHER
+    return Response(status.value, status.phrase, headers, b"")
 
 
 @dataclass(frozen=True)
 class AccessPolicy:
     """What a request to the dashboard must show (see the module docstring).
 
-    ``token`` None means no token is asked for (``--no-token``); ``allowed_origins`` are origins
-    (``scheme://host[:port]``) besides the server's own whose pages may open the WebSocket, ``*``
-    for any; ``loopback_only`` refuses requests addressed to a non-loopback host name.
+    ``token`` None means no token is asked for (``--no-token``, loopback only); ``allowed_origins``
+    are origins (``scheme://host[:port]``) besides the server's own whose pages may use the
+    dashboard, ``*`` for any; ``loopback_only`` refuses requests addressed to a non-loopback host
+    name. Raises ValueError for no token without the loopback check (any DNS-rebinding page
+    would get in).
     """
 
     token: str | None = field(default_factory=new_token)
     allowed_origins: tuple[str, ...] = ()
     loopback_only: bool = True
+    _probe: str = field(default_factory=new_token, repr=False, compare=False)
+    _probed: threading.Event = field(default_factory=threading.Event, repr=False, compare=False)
 
-    def _token_of(self, request: Request, port: int) -> str | None:
-        query = parse_qs(urlsplit(request.path).query)
-        if query.get("token"):
-            return query["token"][0]
-        auth = _header(request, "Authorization") or ""
-        if auth.lower().startswith("token "):
-            return auth[6:].strip()
-        cookies = http.cookies.SimpleCookie()
-        for raw in request.headers.get_all("Cookie"):
-            try:
-                cookies.load(raw)
-            except http.cookies.CookieError:
-                continue
-        morsel = cookies.get(cookie_name(port))
-        return morsel.value if morsel is not None else None
+    def __post_init__(self) -> None:
+        if self.token is None and not self.loopback_only:
+            raise ValueError(
+                "a dashboard that listens beyond this machine must ask for a token "
+                "(--no-token is allowed only with a loopback --host such as 127.0.0.1)"
+            )
 
-    def token_ok(self, request: Request, port: int) -> bool:
-        """Whether the request carries the token (always, without one)."""
+    @property
+    def path(self) -> str:
+        """The page's path: ``/TOKEN/``, or ``/`` without a token."""
+        return f"/{self.token}/" if self.token is not None else "/"
+
+    def _same(self, given: str) -> bool:
+        assert self.token is not None
+        return hmac.compare_digest(given.encode(), self.token.encode())
+
+    def _split(self, request: Request) -> tuple[str | None, str, bool]:
+        """``(rest, query, by_path)``: the path after the token (None when the request does not
+        carry the token), the raw query, and whether the token came in the path."""
+        raw_path, _, query = request.path.partition("?")
         if self.token is None:
-            return True
-        given = self._token_of(request, port)
-        return given is not None and hmac.compare_digest(given.encode(), self.token.encode())
+            return raw_path, query, False
+        first, slash, rest = raw_path.removeprefix("/").partition("/")
+        if raw_path.startswith("/") and self._same(first):
+            return slash + rest or "/", query, True
+        try:
+            given = parse_qs(query, max_num_fields=16).get("token", [])
+        except ValueError:
+            given = []
+        if len(given) == 1 and self._same(given[0]):
+            return raw_path, query, False
+        auth = _header(request, "Authorization") or ""
+        if auth[:6].lower() == "token " and self._same(auth[6:].strip()):
+            return raw_path, query, False
+        return None, query, False
 
     def origin_ok(self, request: Request) -> bool:
-        """Whether a page of that origin may open the WebSocket (no Origin: not a web page)."""
+        """Whether a request's Origin (if it has one) may use the dashboard."""
         if not request.headers.get_all("Origin"):
             return True
         origin = _header(request, "Origin")
@@ -158,59 +207,74 @@ class AccessPolicy:
         host = (_header(request, "Host") or "").lower()
         return bool(host) and origin in (f"http://{host}", f"https://{host}")
 
-    def check(self, connection: ServerConnection, request: Request) -> Response | None:
-        """A refusal for a request that may not pass, else None (the request goes on)."""
-        port = int(connection.local_address[1])
-        host = _header(request, "Host") or ""
-        if self.loopback_only and not _is_loopback_name(_hostname(host)):
-            return _refuse(
+    def judge(self, request: Request, port: int) -> Response | str:
+        """The refusal (or redirect) for a request, or the path viser is to serve it at."""
+        host = _header(request, "Host")
+        if host is None or (self.loopback_only and not is_loopback_name(_hostname(host))):
+            return _page(
                 http.HTTPStatus.FORBIDDEN,
                 "Not this address",
-                "This dashboard listens on this machine only; open it at "
+                "This dashboard listens on this machine only; open the address that "
+                "<code>rehab-dashboard serve</code> printed, which begins with "
                 f"<code>http://127.0.0.1:{port}/</code>.",
             )
-        upgrade = (_header(request, "Upgrade") or "").lower() == "websocket"
-        if upgrade and not self.origin_ok(request):
-            return _refuse(
+        if not self.origin_ok(request):
+            return _page(
                 http.HTTPStatus.FORBIDDEN,
                 "Another site may not use this dashboard",
                 "The page that asked comes from another origin.",
             )
-        page = urlsplit(request.path).path in _PAGE_PATHS
-        if (upgrade or page) and not self.token_ok(request, port):
-            return _refuse(
+        rest, query, by_path = self._split(request)
+        if rest is None:
+            return _page(
                 http.HTTPStatus.FORBIDDEN,
                 "This dashboard needs its access link",
-                "Open the address that <code>rehab-dashboard serve</code> printed: it ends in "
-                "<code>?token=…</code>. The token is made anew each time the server starts "
+                "Open the address that <code>rehab-dashboard serve</code> printed: "
+                f"<code>http://127.0.0.1:{port}/</code> followed by a long access code and "
+                "<code>/</code>. The code is made anew each time the server starts "
                 "(<code>--token</code> sets one).",
             )
-        return None
-
-    def set_cookie(self, request: Request, response: Response, port: int) -> None:
-        """Give a page request that carried the token in its URL the cookie for the WebSocket."""
-        if self.token is None or urlsplit(request.path).path not in _PAGE_PATHS:
-            return
-        if parse_qs(urlsplit(request.path).query).get("token", [None])[0] != self.token:
-            return
-        response.headers["Set-Cookie"] = (
-            f"{cookie_name(port)}={self.token}; Path=/; HttpOnly; SameSite=Strict"
-        )
-        response.headers["Cache-Control"] = "no-store"
+        if rest != "/":
+            return _page(http.HTTPStatus.NOT_FOUND, "Not found", "This dashboard has one page.")
+        if self.token is not None and not by_path and not _is_upgrade(request):
+            # a page asked for with ?token=: its WebSocket would go without it
+            return _redirect(self.path)
+        return "/" + ("?" + query if query else "")
 
     def wrap(self, inner: ProcessRequest | None) -> ProcessRequest:
         """viser's ``process_request`` with this check in front of it."""
 
         def process_request(connection: ServerConnection, request: Request) -> Response | None:
-            refusal = self.check(connection, request)
-            if refusal is not None:
-                return refusal
+            if _header(request, PROBE_HEADER) == self._probe:
+                self._probed.set()
+                return Response(http.HTTPStatus.NO_CONTENT.value, "No Content", Headers(), b"")
+            verdict = self.judge(request, int(connection.local_address[1]))
+            if isinstance(verdict, Response):
+                return verdict
+            request = dataclasses.replace(request, path=verdict)
             response = inner(connection, request) if inner is not None else None
             if response is not None:
-                self.set_cookie(request, response, int(connection.local_address[1]))
+                for name, value in _PAGE_HEADERS:
+                    response.headers[name] = value
             return response
 
         return process_request
+
+    def probe(self, host: str, port: int) -> bool:
+        """Whether a request sent to ``host:port`` reaches this policy's check (start-up)."""
+        self._probed.clear()
+        address = {"0.0.0.0": "127.0.0.1", "::": "::1", "": "127.0.0.1"}.get(host, host)
+        request = (
+            f"GET / HTTP/1.1\r\nHost: {address}\r\n{PROBE_HEADER}: {self._probe}\r\n"
+            "Connection: close\r\n\r\n"
+        ).encode()
+        try:
+            with socket.create_connection((address, port), timeout=_PROBE_TIMEOUT_S) as sock:
+                sock.sendall(request)
+                sock.recv(1024)
+        except OSError:
+            return False
+        return self._probed.wait(1.0)  # set before the answer was sent, when the check ran
 
 
 @contextmanager
@@ -234,8 +298,9 @@ def _serve_guarded_by(policy: AccessPolicy) -> Iterator[list[bool]]:
 def guarded_server(policy: AccessPolicy, **kwargs: Any) -> viser.ViserServer:
     """A :class:`viser.ViserServer` (``kwargs`` as viser's) whose every request passes ``policy``.
 
-    Raises RuntimeError if viser bound its socket without the guard (a viser that no longer
-    calls ``websockets.asyncio.server.serve``): the dashboard is never served unprotected.
+    Raises RuntimeError, with the server stopped, if viser bound its socket without the guard (a
+    viser that no longer calls ``websockets.asyncio.server.serve``) or if a probe request to the
+    bound port is not answered by the guard: the dashboard is never served unprotected.
     """
     with _serve_guarded_by(policy) as used:
         server = viser.ViserServer(**kwargs)
@@ -243,5 +308,11 @@ def guarded_server(policy: AccessPolicy, **kwargs: Any) -> viser.ViserServer:
         server.stop()
         raise RuntimeError(
             "viser started its server without the access check; refusing to serve unprotected"
+        )
+    if not policy.probe(str(kwargs.get("host", "0.0.0.0")), int(server.get_port())):
+        server.stop()
+        raise RuntimeError(
+            "a request to the dashboard's port did not pass the access check; refusing to serve "
+            "unprotected"
         )
     return server

@@ -26,7 +26,6 @@ it exists, every client's sidebar gets that tab.
 from __future__ import annotations
 
 import importlib
-import ipaddress
 import logging
 import signal
 import socket
@@ -42,7 +41,12 @@ import viser
 
 from rehab_dashboard.core.config import SCENARIOS, Config, ConfigError
 from rehab_dashboard.core.simulation import run_session
-from rehab_dashboard.dashboard.access import AccessPolicy, guarded_server, new_token
+from rehab_dashboard.dashboard.access import (
+    AccessPolicy,
+    guarded_server,
+    is_loopback_name,
+    new_token,
+)
 from rehab_dashboard.dashboard.guards import guard_gui_updates, release_memory
 from rehab_dashboard.dashboard.gui import DashboardGui, ExtensionTab
 from rehab_dashboard.dashboard.gui_later import PLOTLY_AFTER_S
@@ -80,12 +84,7 @@ DEFAULT_MAX_ITERATIONS = 100
 
 def is_loopback(host: str) -> bool:
     """Whether ``host`` only accepts connections from this machine."""
-    if host == "localhost":
-        return True
-    try:
-        return ipaddress.ip_address(host).is_loopback
-    except ValueError:
-        return False
+    return is_loopback_name(host)
 
 
 def check_host(host: str, port: int) -> None:
@@ -223,17 +222,18 @@ class Dashboard:
 
     @property
     def url(self) -> str:
-        """Where a browser opens the dashboard (with the access token, when there is one)."""
+        """Where a browser opens the dashboard (``http://HOST:PORT/TOKEN/``; the token in the
+        path, see :mod:`~rehab_dashboard.dashboard.access`)."""
         host = self.host if self.host not in ("0.0.0.0", "::") else "127.0.0.1"
         if ":" in host:
             host = f"[{host}]"
-        query = f"?token={self.access.token}" if self.access.token is not None else ""
-        return f"http://{host}:{self.port}/{query}"
+        return f"http://{host}:{self.port}{self.access.path}"
 
     @property
     def ws_url(self) -> str:
-        """The WebSocket address for a client that is not a browser (token in the query)."""
-        return "ws" + self.url.removeprefix("http")
+        """The WebSocket address, as viser's page opens it (the page's path, no trailing ``/``)."""
+        url = "ws" + self.url.removeprefix("http")
+        return url.removesuffix("/") if self.access.token is not None else url
 
     def _connect(self, client: viser.ClientHandle) -> None:
         began = time.perf_counter()
@@ -322,6 +322,12 @@ def serve(
             f"session.iterations: {config.session.iterations} is out of range; allowed: "
             f"[1, {max_iterations}] (--max-iterations)"
         )
+    if no_token and not is_loopback(host):
+        raise ConfigError(
+            f"--no-token: not allowed with --host {host}; a dashboard that listens beyond this "
+            "machine must ask for its token (any page whose name resolves to this machine could "
+            "use it); allowed: --no-token with a loopback --host such as 127.0.0.1"
+        )
     access = AccessPolicy(
         token=None if no_token else (token or new_token()),
         allowed_origins=tuple(allow_origins),
@@ -329,14 +335,13 @@ def serve(
     )
     if no_token:
         log.warning(
-            "--no-token: any program on %s that can reach the port can use the dashboard and "
-            "its session library (pages of other sites are still refused)",
-            "this machine" if is_loopback(host) else "the network",
+            "--no-token: any program on this machine that can reach the port can use the "
+            "dashboard and its session library (pages of other sites are still refused)"
         )
     if not is_loopback(host):
         log.warning(
-            "listening on %s: anyone who can reach this machine on that network can open and "
-            "use the dashboard",
+            "listening on %s: anyone on that network who has the printed address (it holds "
+            "the access token) can open and use the dashboard",
             host,
         )
     seconds = warm_up(config)
