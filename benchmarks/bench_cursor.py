@@ -12,7 +12,7 @@ shows (transport and backlog).
 
 It runs twice in the same process: the baseline (the traces' cursor sent every 0.5 s, the former
 2 Hz) and the dashboard's way, with every 3D frame
-(:data:`~rehab_dashboard.dashboard.gui.CURSOR_HZ`).
+(:data:`~rehab_dashboard.dashboard.panel.sidebar.CURSOR_HZ`).
 Target: p95 cursor age ≤ 100 ms.
 
 Run with ``python benchmarks/bench_cursor.py`` (``--seconds 8``).
@@ -30,9 +30,9 @@ from typing import Any
 
 from playwright.sync_api import sync_playwright
 
+from rehab_dashboard.dashboard.panel.player import FPS
+from rehab_dashboard.dashboard.panel.sidebar import CURSOR_HZ
 from rehab_dashboard.dashboard.app import Dashboard, warm_up
-from rehab_dashboard.dashboard.gui import CURSOR_HZ
-from rehab_dashboard.dashboard.gui_player import FPS
 from rehab_dashboard.library.scenarios import scenario_config
 
 CHROMIUM = "/usr/bin/chromium"

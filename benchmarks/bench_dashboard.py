@@ -8,7 +8,7 @@ default) of each kind:
   page holds the new surface;
 * the controller gain K_P (a new value typed in its text field) until the uPlot traces in the page
   hold the recomputed traces (a typed number that reads as an allowed value runs as it is typed;
-  :data:`~rehab_dashboard.dashboard.gui_bindings.TYPING_PAUSE_S` later the field shows how it was
+  :data:`~rehab_dashboard.dashboard.panel.bindings.TYPING_PAUSE_S` later the field shows how it was
   read);
 * the iteration (typed in its slider's box, then Enter) until the uPlot traces hold the new
   iteration's.

@@ -25,7 +25,7 @@ import websockets
 from conftest import VIEWPORT
 
 from rehab_dashboard.core.config import Config
-from rehab_dashboard.dashboard.access import AccessPolicy
+from rehab_dashboard.dashboard.server.access import AccessPolicy
 from rehab_dashboard.dashboard.app import Dashboard
 
 SUBPROTOCOL = f"viser-v{viser.__version__}"

@@ -21,9 +21,9 @@ import pytest
 from conftest import PLOTS_READY
 
 from rehab_dashboard.core.config import Config
-from rehab_dashboard.dashboard import gui_sessions
 from rehab_dashboard.dashboard.app import Dashboard
-from rehab_dashboard.dashboard.gui_sessions import SessionsTab, add_sessions_tab
+from rehab_dashboard.dashboard.tabs import sessions as gui_sessions
+from rehab_dashboard.dashboard.tabs.sessions import SessionsTab, add_sessions_tab
 from rehab_dashboard.library.store import ENV_STORE
 
 pytestmark = pytest.mark.browser

@@ -20,9 +20,9 @@ from playwright.sync_api import expect
 
 from rehab_dashboard.core.config import Config
 from rehab_dashboard.core.recovery import LABELS
-from rehab_dashboard.dashboard import gui_sessions
 from rehab_dashboard.dashboard.app import Dashboard
-from rehab_dashboard.dashboard.gui_sessions import add_sessions_tab
+from rehab_dashboard.dashboard.tabs import sessions as gui_sessions
+from rehab_dashboard.dashboard.tabs.sessions import add_sessions_tab
 
 pytestmark = pytest.mark.browser
 

@@ -11,10 +11,10 @@ import viser
 from playwright.sync_api import Browser, expect
 
 from rehab_dashboard.core.config import Config
-from rehab_dashboard.dashboard import gui_sessions
 from rehab_dashboard.dashboard.app import Dashboard, extension_tabs
-from rehab_dashboard.dashboard.gui_cohort import CohortTab, add_cohort_tab
 from rehab_dashboard.dashboard.session import SessionState
+from rehab_dashboard.dashboard.tabs import sessions as gui_sessions
+from rehab_dashboard.dashboard.tabs.cohort import CohortTab, add_cohort_tab
 from rehab_dashboard.library.cohort import parse_spec, patient_config
 from rehab_dashboard.library.cohort_run import run_cohort
 from rehab_dashboard.library.scenarios import scenario_config

@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from rehab_dashboard.core.config import DEFAULT_RULES, Config
+from rehab_dashboard.dashboard.panel.rules import cell_option
 from rehab_dashboard.dashboard.app import Dashboard
-from rehab_dashboard.dashboard.gui_rules import cell_option
 from rehab_dashboard.library.scenarios import scenario_config
 
 
@@ -292,8 +292,8 @@ def test_a_loaded_session_shows_its_scenario_in_the_preset_dropdown(connect) -> 
 
 
 def test_a_gain_edit_draws_the_control_surface_once(connect, monkeypatch) -> None:
-    import rehab_dashboard.dashboard.gui as gui_module
-    import rehab_dashboard.dashboard.gui_rules as rules_module
+    import rehab_dashboard.dashboard.panel.rules as rules_module
+    import rehab_dashboard.dashboard.panel.sidebar as gui_module
 
     _, s = connect()
     g = s.gui
@@ -312,7 +312,9 @@ def test_a_gain_edit_draws_the_control_surface_once(connect, monkeypatch) -> Non
     calls.clear()
     surface = g.rules.surface._plotly_json_str
     g.rules.set_cell("ZE", "ZE", "PB")
-    assert calls[:1] == ["rehab_dashboard.dashboard.gui"]  # a rule edit redraws the surface at once
+    assert calls[:1] == [
+        "rehab_dashboard.dashboard.panel.sidebar"
+    ]  # a rule edit redraws the surface at once
     assert g.rules.surface._plotly_json_str != surface
     _settle(s)
 
@@ -422,7 +424,7 @@ def test_plotly_figures_follow_the_first_result_by_a_pause(warmed: Config) -> No
     bring it come PLOTLY_AFTER_S later (the uPlot charts are drawn by then)."""
     from conftest import WireClient, wait_until
 
-    from rehab_dashboard.dashboard.gui_later import PLOTLY_AFTER_S
+    from rehab_dashboard.dashboard.panel.later import PLOTLY_AFTER_S
 
     d = Dashboard(warmed, port=0, extensions=())
     client = WireClient(d.ws_url)

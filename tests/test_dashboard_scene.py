@@ -10,8 +10,8 @@ import viser
 
 from rehab_dashboard.core.config import Config
 from rehab_dashboard.core.simulation import run_session
-from rehab_dashboard.dashboard.scene import ArmScene
-from rehab_dashboard.dashboard.scene_geometry import (
+from rehab_dashboard.dashboard.scene.arm import ArmScene
+from rehab_dashboard.dashboard.scene.geometry import (
     ARC_MAX_SWEEP,
     SHOULDER_HEIGHT,
     error_colour,

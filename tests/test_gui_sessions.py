@@ -13,10 +13,10 @@ from playwright.sync_api import Browser, Page, expect
 
 from rehab_dashboard.core.config import Config, ConfigError
 from rehab_dashboard.core.simulation import run_session
-from rehab_dashboard.dashboard import gui_sessions
 from rehab_dashboard.dashboard.app import Dashboard
-from rehab_dashboard.dashboard.gui_sessions import NONE, SessionsTab, add_sessions_tab
 from rehab_dashboard.dashboard.session import SessionState
+from rehab_dashboard.dashboard.tabs import sessions as gui_sessions
+from rehab_dashboard.dashboard.tabs.sessions import NONE, SessionsTab, add_sessions_tab
 from rehab_dashboard.library.importer import write_recording_csv
 from rehab_dashboard.library.io import load_session, session_from_result
 from rehab_dashboard.library.scenarios import scenario_config

@@ -263,7 +263,7 @@ def test_library_commands_do_not_load_plotly_for_simulate() -> None:
         "rehab_dashboard.reporting.reproduce",
         "rehab_dashboard.reporting.report",
         "rehab_dashboard.cli.library",
-        "rehab_dashboard.dashboard.gui_sessions",
+        "rehab_dashboard.dashboard.tabs.sessions",
     ],
 )
 def test_public_names_exist(name: str) -> None:

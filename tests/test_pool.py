@@ -15,7 +15,7 @@ from conftest import WireClient, wait_until
 from rehab_dashboard.core.config import Config, ConfigError
 from rehab_dashboard.core.simulation import SessionResult, run_session
 from rehab_dashboard.dashboard.app import Dashboard
-from rehab_dashboard.dashboard.pool import RecomputePool, default_workers
+from rehab_dashboard.dashboard.server.pool import RecomputePool, default_workers
 from rehab_dashboard.dashboard.session import SessionState
 
 

@@ -334,7 +334,11 @@ def test_dockerfile_steps_install_and_start_in_a_fresh_venv(tmp_path: Path) -> N
     assert p.returncode == 0, p.stderr
     assert "--host" in p.stdout
     p = subprocess.run(
-        [str(bindir / "python"), "-c", "import viser, plotly, rehab_dashboard.dashboard.app"],
+        [
+            str(bindir / "python"),
+            "-c",
+            "import viser, plotly, rehab_dashboard.dashboard.app",
+        ],
         cwd=tmp_path,
         env=env,
         capture_output=True,

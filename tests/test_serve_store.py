@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import rehab_dashboard.dashboard.app as app
-import rehab_dashboard.dashboard.gui_sessions as gui_sessions
+import rehab_dashboard.dashboard.tabs.sessions as gui_sessions
 from rehab_dashboard.cli.main import main
 
 

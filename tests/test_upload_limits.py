@@ -13,9 +13,9 @@ import viser
 from conftest import WireClient, wait_until
 
 from rehab_dashboard.core.simulation import run_session
-from rehab_dashboard.dashboard import gui_sessions
-from rehab_dashboard.dashboard.gui_sessions import SessionsTab, add_sessions_tab
 from rehab_dashboard.dashboard.session import SessionState
+from rehab_dashboard.dashboard.tabs import sessions as gui_sessions
+from rehab_dashboard.dashboard.tabs.sessions import SessionsTab, add_sessions_tab
 from rehab_dashboard.library.io import session_from_result
 from rehab_dashboard.library.scenarios import scenario_config
 from rehab_dashboard.library.store import ENV_STORE

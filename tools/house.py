@@ -20,6 +20,7 @@ from pathlib import Path
 __all__ = [
     "LAYERS",
     "PACKAGE",
+    "ROOMS",
     "ROOT",
     "cycles",
     "house",
@@ -29,6 +30,9 @@ __all__ = [
     "main",
     "module_lines",
     "modules",
+    "room_graph",
+    "room_of",
+    "rooms",
 ]
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -36,6 +40,9 @@ ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = "rehab_dashboard"
 LAYERS = ("core", "library", "reporting", "dashboard", "cli")
 """The layers, bottom first: each may import only the layers below it."""
+ROOMS = ("server", "session", "scene", "panel", "tabs", "app")
+"""The dashboard's rooms, bottom first: its subpackages, and its two root modules, ``session``
+(one tab's state, which the rooms share) and ``app`` (the composition root)."""
 
 
 def modules(root: Path = ROOT, package: str = PACKAGE) -> dict[str, Path]:
@@ -228,6 +235,40 @@ def module_lines(root: Path = ROOT, package: str = PACKAGE) -> dict[str, int]:
     }
 
 
+def room_of(module: str, package: str = PACKAGE) -> str | None:
+    """The dashboard room a module is in (None outside the dashboard or at its root)."""
+    parts = module.split(".")
+    if len(parts) > 2 and parts[1] == "dashboard" and parts[2] in ROOMS:
+        return parts[2]
+    return None
+
+
+def room_graph(graph: Mapping[str, Iterable[str]]) -> dict[str, set[str]]:
+    """``{room: the other dashboard rooms its modules import}``."""
+    out: dict[str, set[str]] = {room: set() for room in ROOMS}
+    for module, imported in graph.items():
+        src = room_of(module)
+        if src is None:
+            continue
+        for other in imported:
+            dst = room_of(other)
+            if dst is not None and dst != src:
+                out[src].add(dst)
+    return out
+
+
+def rooms(graph: Mapping[str, Iterable[str]]) -> str:
+    """The dashboard's rooms, the composition root (``app``) first, each with the rooms it
+    imports."""
+    edges = room_graph(graph)
+    width = max(len(room) for room in ROOMS)
+    lines = []
+    for room in reversed(ROOMS):
+        used = [x for x in ROOMS if x in edges[room]]
+        lines.append(f"dashboard/{room:<{width}}  imports {', '.join(used) if used else 'nothing'}")
+    return "\n".join(lines)
+
+
 def house(graph: Mapping[str, Iterable[str]]) -> str:
     """The layers as a house, the roof (the top layers) first and the core at the bottom, each
     with the layers it imports."""
@@ -244,6 +285,8 @@ def main() -> int:
     """Print the house, then the cycles and the layer breaches if there are any."""
     graph = import_graph()
     print(house(graph))
+    print()
+    print(rooms(graph))
     status = 0
     for cycle in cycles(graph):
         print("cycle: " + " -> ".join(cycle))

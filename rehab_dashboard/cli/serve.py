@@ -170,7 +170,7 @@ def _cmd_serve(args: argparse.Namespace) -> int:
     if not (math.isfinite(warn) and 0 < warn <= 10**7):
         raise ConfigError(f"--library-warn-mb: {warn!r} is out of range; allowed: (0, 10000000] MB")
     from rehab_dashboard.dashboard.app import serve  # viser and plotly load here only
-    from rehab_dashboard.dashboard.gui_sessions import configure
+    from rehab_dashboard.dashboard.tabs.sessions import configure
 
     configure(store_path=args.store or None, library=args.library, warn_mb=warn)
 

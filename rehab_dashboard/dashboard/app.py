@@ -3,23 +3,23 @@
 :class:`Dashboard` starts a viser server (loopback unless told otherwise, share button hidden, so
 nothing reaches the internet) and builds, for every browser tab that connects, a
 :class:`~rehab_dashboard.dashboard.session.SessionState` and a
-:class:`~rehab_dashboard.dashboard.gui.DashboardGui`
+:class:`~rehab_dashboard.dashboard.panel.sidebar.DashboardGui`
 on that client's own GUI and scene; a tab that reloads or reconnects starts again from the
 config the server was started with. :func:`serve` is ``rehab-dashboard serve``: it warms the
 compiled kernels up, prints the URL and serves until SIGINT or SIGTERM, then stops the server,
 which frees the port.
 
-Recomputes of every client run on one :class:`~rehab_dashboard.dashboard.pool.RecomputePool`
+Recomputes of every client run on one :class:`~rehab_dashboard.dashboard.server.pool.RecomputePool`
 sized to the cores, in turns (no client's burst starves another's); ``max_iterations``
 (``serve --max-iterations``, default :data:`DEFAULT_MAX_ITERATIONS`) caps what one client may
 ask. A disconnecting client's session is closed: its playback thread stops and its pool entry
 goes, so it leaves no thread behind. A value of the wrong type sent over the protocol (``"abc"``
 for a number) is dropped with one line in the log instead of a traceback in viser's handler
-(see :func:`~rehab_dashboard.dashboard.guards.guard_gui_updates`).
+(see :func:`~rehab_dashboard.dashboard.server.guards.guard_gui_updates`).
 
-An optional module ``rehab_dashboard.dashboard.gui_sessions`` may provide
+An optional module ``rehab_dashboard.dashboard.tabs.sessions`` may provide
 ``add_sessions_tab(client, state, tabs)`` (see
-:data:`~rehab_dashboard.dashboard.gui.ExtensionTab`); when
+:data:`~rehab_dashboard.dashboard.panel.sidebar.ExtensionTab`); when
 it exists, every client's sidebar gets that tab.
 """
 
@@ -41,17 +41,17 @@ import viser
 
 from rehab_dashboard.core.config import SCENARIOS, Config, ConfigError
 from rehab_dashboard.core.simulation import run_session
-from rehab_dashboard.dashboard.access import (
+from rehab_dashboard.dashboard.panel.later import PLOTLY_AFTER_S
+from rehab_dashboard.dashboard.panel.sidebar import DashboardGui, ExtensionTab
+from rehab_dashboard.dashboard.scene.arm import SHOULDER_HEIGHT
+from rehab_dashboard.dashboard.server.access import (
     AccessPolicy,
     guarded_server,
     is_loopback_name,
     new_token,
 )
-from rehab_dashboard.dashboard.guards import guard_gui_updates, release_memory
-from rehab_dashboard.dashboard.gui import DashboardGui, ExtensionTab
-from rehab_dashboard.dashboard.gui_later import PLOTLY_AFTER_S
-from rehab_dashboard.dashboard.pool import RecomputePool
-from rehab_dashboard.dashboard.scene import SHOULDER_HEIGHT
+from rehab_dashboard.dashboard.server.guards import guard_gui_updates, release_memory
+from rehab_dashboard.dashboard.server.pool import RecomputePool
 from rehab_dashboard.dashboard.session import SessionState
 from rehab_dashboard.library.scenarios import scenario_config
 from rehab_dashboard.reporting.figures import (
@@ -121,10 +121,10 @@ def extension_tabs() -> list[ExtensionTab]:
     """The optional extension tabs that are installed (*Sessions*, *Cohort*)."""
     tabs: list[ExtensionTab] = []
     for module_name, attr in (
-        ("gui_sessions", "add_sessions_tab"),
-        ("gui_cohort", "add_cohort_tab"),
+        ("rehab_dashboard.dashboard.tabs.sessions", "add_sessions_tab"),
+        ("rehab_dashboard.dashboard.tabs.cohort", "add_cohort_tab"),
     ):
-        name = f"{__package__}.{module_name}"
+        name = module_name
         try:
             module = importlib.import_module(name)
         except ModuleNotFoundError as exc:
@@ -223,7 +223,7 @@ class Dashboard:
     @property
     def url(self) -> str:
         """Where a browser opens the dashboard (``http://HOST:PORT/TOKEN/``; the token in the
-        path, see :mod:`~rehab_dashboard.dashboard.access`)."""
+        path, see :mod:`~rehab_dashboard.dashboard.server.access`)."""
         host = self.host if self.host not in ("0.0.0.0", "::") else "127.0.0.1"
         if ":" in host:
             host = f"[{host}]"
@@ -312,7 +312,7 @@ def serve(
 
     ``token`` fixes the access token (default: a new random one), ``no_token`` asks for none (the
     Origin check stays), ``allow_origins`` lists other origins whose pages may connect (see
-    :mod:`rehab_dashboard.dashboard.access`), ``max_iterations`` caps ``session.iterations``
+    :mod:`rehab_dashboard.dashboard.server.access`), ``max_iterations`` caps ``session.iterations``
     per client (None: no cap beyond the config's own).
     """
     out = out or sys.stdout

@@ -3,8 +3,8 @@
 Every browser tab owns one :class:`SessionState`. The GUI calls :meth:`SessionState.edit` from
 viser's callback threads (they run concurrently); the state validates the edit at once (a bad value
 raises :class:`~rehab_dashboard.core.config.ConfigError` and changes nothing) and asks a
-:class:`~rehab_dashboard.dashboard.pool.RecomputePool` to recompute: the server's pool, shared by
-every client in turns, or a one-thread pool of its own when it is given none. The state
+:class:`~rehab_dashboard.dashboard.server.pool.RecomputePool` to recompute: the server's pool,
+shared by every client in turns, or a one-thread pool of its own when it is given none. The state
 
 * debounces: it waits until no edit has arrived for ``debounce_s`` (but never longer than
   ``max_delay_s`` after the first waiting edit, so a long slider drag still shows progress);
@@ -46,7 +46,7 @@ from typing import Any, Literal
 from rehab_dashboard.core.config import Config, ConfigError
 from rehab_dashboard.core.controllers import CONTROLLER_NAMES
 from rehab_dashboard.core.simulation import SessionResult, run_session
-from rehab_dashboard.dashboard.pool import RecomputePool
+from rehab_dashboard.dashboard.server.pool import RecomputePool
 
 __all__ = [
     "Compute",

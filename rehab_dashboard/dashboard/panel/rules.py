@@ -20,7 +20,7 @@ import viser
 from rehab_dashboard.core.config import DEFAULT_RULES, Config
 from rehab_dashboard.core.recovery import LABELS, firing_strengths
 from rehab_dashboard.core.simulation import SessionResult
-from rehab_dashboard.dashboard.gui_controls import Bindings, Control
+from rehab_dashboard.dashboard.panel.controls import Bindings, Control
 from rehab_dashboard.reporting.figures import PLOT_CONFIG, membership_figure, surface_figure
 
 __all__ = [

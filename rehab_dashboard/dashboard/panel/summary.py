@@ -19,7 +19,7 @@ from collections.abc import Sequence
 from rehab_dashboard.core.config import SCENARIOS, Config
 from rehab_dashboard.core.controllers import CONTROLLER_NAMES
 from rehab_dashboard.core.simulation import IterationMetrics, SessionResult
-from rehab_dashboard.dashboard.gui_bindings import format_value
+from rehab_dashboard.dashboard.panel.bindings import format_value
 
 __all__ = ["MEAN_ABS_SIN", "config_line", "reading", "summary_html"]
 

@@ -2,7 +2,7 @@
 last comparison's report, and a per-tab library as a library file. In: a session file (a
 simulation is loaded, a recording goes to the library) and a recorded CSV (evaluated, saved).
 
-A mixin of :class:`~rehab_dashboard.dashboard.gui_sessions.SessionsTab`. Also where a per-tab
+A mixin of :class:`~rehab_dashboard.dashboard.tabs.sessions.SessionsTab`. Also where a per-tab
 library lives: a RAM-backed folder when the system has one (``/dev/shm``), else the temporary
 folder.
 """
@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from rehab_dashboard.core.simulation import run_session
-from rehab_dashboard.dashboard.uploads import too_large
+from rehab_dashboard.dashboard.server.uploads import too_large
 from rehab_dashboard.library.io import session_from_bytes, session_from_result
 from rehab_dashboard.library.store import StoreError
 

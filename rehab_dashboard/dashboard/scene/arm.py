@@ -35,9 +35,9 @@ from numpy.typing import NDArray
 from rehab_dashboard.core.config import RobotParams
 from rehab_dashboard.core.dynamics import forward_kinematics, robot_array
 from rehab_dashboard.core.reference import desired_trajectory
-from rehab_dashboard.dashboard.scene_geometry import ALONG_X as _ALONG_X
-from rehab_dashboard.dashboard.scene_geometry import ALONG_Y as _ALONG_Y
-from rehab_dashboard.dashboard.scene_geometry import (
+from rehab_dashboard.dashboard.scene.geometry import ALONG_X as _ALONG_X
+from rehab_dashboard.dashboard.scene.geometry import ALONG_Y as _ALONG_Y
+from rehab_dashboard.dashboard.scene.geometry import (
     ARC_RADII,
     ARC_SEGMENTS,
     CUFF_BLUE,
@@ -59,8 +59,8 @@ from rehab_dashboard.dashboard.scene_geometry import (
     plane_to_world,
     torque_arc,
 )
-from rehab_dashboard.dashboard.scene_geometry import joint_wxyz as _joint_wxyz
-from rehab_dashboard.dashboard.scene_geometry import segments as _segments
+from rehab_dashboard.dashboard.scene.geometry import joint_wxyz as _joint_wxyz
+from rehab_dashboard.dashboard.scene.geometry import segments as _segments
 
 __all__ = [  # the geometry's names stay importable from here
     "ROBOT_DEPTH",
@@ -281,7 +281,7 @@ class ArmScene:
         The limb, the ghost, the other arm and the torque arcs stay as they are. The URDF's base
         frame is turned so that its shoulder axis is the scene's −y and placed so that its
         shoulder is the scene's, just behind the limb (``ROBOT_DEPTH``)."""
-        from rehab_dashboard.dashboard.scene_urdf import draw_urdf
+        from rehab_dashboard.dashboard.scene.urdf import draw_urdf
 
         if self.urdf is not None:
             self.urdf.remove()

@@ -1,7 +1,7 @@
 """The *Sessions* tab of the dashboard: save, find, load, compare, download, upload, import.
 
 The dashboard calls :func:`add_sessions_tab` for every browser tab (see
-:data:`rehab_dashboard.dashboard.gui.ExtensionTab`). The tab works on the session library
+:data:`rehab_dashboard.dashboard.panel.sidebar.ExtensionTab`). The tab works on the session library
 (:class:`~rehab_dashboard.library.store.SessionStore`; its file is :data:`STORE_PATH` when set by
 :func:`configure`, else the default; it is created by the first save) and on the client's
 :class:`~rehab_dashboard.dashboard.session.SessionState`:
@@ -46,25 +46,25 @@ from typing import Any, Literal
 import viser
 
 from rehab_dashboard.core.config import ConfigError
-from rehab_dashboard.dashboard.gui_sessions_files import (
+from rehab_dashboard.dashboard.server.uploads import (
+    UploadLimit,
+    library_warning,
+    limit_uploads,
+)
+from rehab_dashboard.dashboard.session import SessionState
+from rehab_dashboard.dashboard.tabs.sessions_files import (
     MAX_UPLOAD_BYTES,
     FilesMixin,
     memory_dir,
     set_value,
 )
-from rehab_dashboard.dashboard.gui_sessions_library import LibraryMixin
-from rehab_dashboard.dashboard.gui_sessions_view import (
+from rehab_dashboard.dashboard.tabs.sessions_library import LibraryMixin
+from rehab_dashboard.dashboard.tabs.sessions_view import (
     CURRENT,
     NONE,
     library_html,
     option,
     option_id,
-)
-from rehab_dashboard.dashboard.session import SessionState
-from rehab_dashboard.dashboard.uploads import (
-    UploadLimit,
-    library_warning,
-    limit_uploads,
 )
 from rehab_dashboard.library.compare import Comparison
 from rehab_dashboard.library.store import (

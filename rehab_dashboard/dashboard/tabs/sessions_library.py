@@ -1,7 +1,7 @@
 """The *Sessions* tab's actions on saved sessions: load, rename, delete (asking first), download
 their file or report, and compare two sessions.
 
-A mixin of :class:`~rehab_dashboard.dashboard.gui_sessions.SessionsTab`; every action that writes
+A mixin of :class:`~rehab_dashboard.dashboard.tabs.sessions.SessionsTab`; every action that writes
 goes through the tab's ``_writable``, which refuses in a read-only library.
 """
 
@@ -10,8 +10,8 @@ from __future__ import annotations
 import html
 from typing import TYPE_CHECKING, Any
 
-from rehab_dashboard.dashboard.gui_sessions_files import safe_filename
-from rehab_dashboard.dashboard.gui_sessions_view import diff_html
+from rehab_dashboard.dashboard.tabs.sessions_files import safe_filename
+from rehab_dashboard.dashboard.tabs.sessions_view import diff_html
 from rehab_dashboard.library.compare import Comparison, compare
 from rehab_dashboard.library.store import StoreError
 from rehab_dashboard.reporting.figures import convergence_overlay, traces_overlay

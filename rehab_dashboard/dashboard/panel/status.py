@@ -1,6 +1,7 @@
 """What the dashboard says: the status line, refusals and roll-backs; the playback cursor's rate.
 
-Pure functions returning text or HTML for :class:`~rehab_dashboard.dashboard.gui.DashboardGui`.
+Pure functions returning text or HTML for
+:class:`~rehab_dashboard.dashboard.panel.sidebar.DashboardGui`.
 """
 
 from __future__ import annotations
@@ -9,8 +10,8 @@ import html
 from typing import Any
 
 from rehab_dashboard.core.config import Config, ConfigError
-from rehab_dashboard.dashboard.gui_bindings import format_value
-from rehab_dashboard.dashboard.gui_player import PERIOD
+from rehab_dashboard.dashboard.panel.bindings import format_value
+from rehab_dashboard.dashboard.panel.player import PERIOD
 from rehab_dashboard.dashboard.session import Outcome
 
 __all__ = [

@@ -1,7 +1,7 @@
 """The geometry of the 3D view: the plane of motion in world coordinates, colours, torque arcs and
 the per-sample arrays one iteration plays (:class:`Motion`).
 
-Pure numpy; :mod:`rehab_dashboard.dashboard.scene` draws them with viser.
+Pure numpy; :mod:`rehab_dashboard.dashboard.scene.arm` draws them with viser.
 """
 
 from __future__ import annotations

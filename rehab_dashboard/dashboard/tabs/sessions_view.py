@@ -1,7 +1,7 @@
 """What the *Sessions* tab writes: the library table, the pickers' options, the config differences.
 
 Pure functions of library rows and comparisons (HTML strings); the tab itself is
-:mod:`rehab_dashboard.dashboard.gui_sessions`, and the comparison's figures are
+:mod:`rehab_dashboard.dashboard.tabs.sessions`, and the comparison's figures are
 :func:`~rehab_dashboard.reporting.figures.convergence_overlay` and
 :func:`~rehab_dashboard.reporting.figures.traces_overlay`. No server file path is ever part of what
 is drawn.

@@ -1,9 +1,9 @@
 """Playback in the dashboard: the 3D motion of the iteration on screen, the iteration and time
 that the *Session* folder's player steps, and the traces' cursor that follows the 3D view.
 
-A mixin of :class:`~rehab_dashboard.dashboard.gui.DashboardGui`. While playing, every 3D frame's
-pose and the traces' cursor at its time go in one message batch
-(:data:`~rehab_dashboard.dashboard.gui_status.CURSOR_HZ`); paused, the cursor follows the time
+A mixin of :class:`~rehab_dashboard.dashboard.panel.sidebar.DashboardGui`. While playing, every
+3D frame's pose and the traces' cursor at its time go in one message batch
+(:data:`~rehab_dashboard.dashboard.panel.status.CURSOR_HZ`); paused, the cursor follows the time
 slider. An iteration change sends the new trace and convergence data in a message window of its
 own, then the control surface (plotly), then the scene (:meth:`PlaybackMixin._scene_next_window`).
 """
@@ -14,7 +14,7 @@ import time
 from typing import TYPE_CHECKING
 
 from rehab_dashboard.core.limb import spasm_active
-from rehab_dashboard.dashboard.scene import motion_from_traces
+from rehab_dashboard.dashboard.scene.arm import motion_from_traces
 
 if TYPE_CHECKING:
     import threading
@@ -22,9 +22,9 @@ if TYPE_CHECKING:
     import viser
 
     from rehab_dashboard.core.simulation import SessionResult
-    from rehab_dashboard.dashboard.gui_player import Player
-    from rehab_dashboard.dashboard.plots_panel import PlotsPanel
-    from rehab_dashboard.dashboard.scene import ArmScene
+    from rehab_dashboard.dashboard.panel.player import Player
+    from rehab_dashboard.dashboard.panel.plots import PlotsPanel
+    from rehab_dashboard.dashboard.scene.arm import ArmScene
 
 __all__ = ["SCENE_LAG_S", "PlaybackMixin"]
 
@@ -120,5 +120,5 @@ class PlaybackMixin:
     def _move_cursor(self, t: float) -> None:
         """While playing: move the traces' cursor to ``t`` (their data, not their options, so
         the page keeps each chart and its zoom; see
-        :data:`~rehab_dashboard.dashboard.gui_status.CURSOR_HZ`)."""
+        :data:`~rehab_dashboard.dashboard.panel.status.CURSOR_HZ`)."""
         self.plots.move_time(t)

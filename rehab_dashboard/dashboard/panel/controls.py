@@ -1,7 +1,7 @@
 """The Patient and Controller tabs: the widgets of the config keys.
 
 Every number is a text field parsed on the server (see
-:mod:`rehab_dashboard.dashboard.gui_bindings`); its hint names the key and its allowed range,
+:mod:`rehab_dashboard.dashboard.panel.bindings`); its hint names the key and its allowed range,
 which are the config's own.
 """
 
@@ -13,7 +13,7 @@ from typing import Any
 import viser
 
 from rehab_dashboard.core.config import LAWS, SCENARIOS, Config
-from rehab_dashboard.dashboard.gui_bindings import (
+from rehab_dashboard.dashboard.panel.bindings import (
     Bindings,
     Control,
     NumberSpec,

@@ -1,8 +1,8 @@
 """The *.fis* and URDF files of the dashboard: download and open the fuzzy system, open a robot.
 
-A mixin of :class:`~rehab_dashboard.dashboard.gui.DashboardGui`: a refused file changes nothing
-and says why (the status line and a notification); the values a file brings are edits like any
-other, so they can be undone by *Reset to preset*.
+A mixin of :class:`~rehab_dashboard.dashboard.panel.sidebar.DashboardGui`: a refused file
+changes nothing and says why (the status line and a notification); the values a file brings are
+edits like any other, so they can be undone by *Reset to preset*.
 """
 
 from __future__ import annotations
@@ -17,9 +17,9 @@ if TYPE_CHECKING:
 
     import viser
 
-    from rehab_dashboard.dashboard.gui_bindings import Bindings, Control
-    from rehab_dashboard.dashboard.gui_rules import RuleEditor
-    from rehab_dashboard.dashboard.scene import ArmScene
+    from rehab_dashboard.dashboard.panel.bindings import Bindings, Control
+    from rehab_dashboard.dashboard.panel.rules import RuleEditor
+    from rehab_dashboard.dashboard.scene.arm import ArmScene
     from rehab_dashboard.dashboard.session import SessionState
 
 __all__ = ["FilesMixin"]

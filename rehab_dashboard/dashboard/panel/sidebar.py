@@ -4,9 +4,9 @@ Layout (per browser tab, built on the client's own GUI and scene, so tabs never 
 
 * the main panel: a status line, the *Session* folder (iteration, play/pause, speed, time), and
   tabs *Patient*, *Controller*, *Fuzzy rules* (and any extension tab, e.g. *Sessions*);
-* a *Plots* panel docked on the right (:class:`~rehab_dashboard.dashboard.plots_panel.PlotsPanel`):
+* a *Plots* panel docked on the right (:class:`~rehab_dashboard.dashboard.panel.plots.PlotsPanel`):
   the selected iteration over time (uPlot), and the convergence panel over the iterations;
-* the 3D view (:class:`~rehab_dashboard.dashboard.scene.ArmScene`).
+* the 3D view (:class:`~rehab_dashboard.dashboard.scene.arm.ArmScene`).
 
 Edits go to :class:`~rehab_dashboard.dashboard.session.SessionState`, which recomputes off the GUI
 thread;
@@ -17,7 +17,7 @@ allowed range. A run that diverges or fails keeps the last good result on screen
 fields back* to its config, with a notification listing what was put back: the fields always
 describe the result on screen, and a line under the status says which config that is (the preset
 and its edits). Above the plots, a summary card reads the iteration on screen
-(:mod:`rehab_dashboard.dashboard.gui_summary`).
+(:mod:`rehab_dashboard.dashboard.panel.summary`).
 """
 
 from __future__ import annotations
@@ -33,19 +33,19 @@ import viser
 from rehab_dashboard.core.config import SCENARIOS, Config, ConfigError
 from rehab_dashboard.core.recovery import fuzzy_terms
 from rehab_dashboard.core.simulation import SessionResult
-from rehab_dashboard.dashboard.guards import closing_ok
-from rehab_dashboard.dashboard.gui_bindings import Bindings, Control
-from rehab_dashboard.dashboard.gui_controls import (
+from rehab_dashboard.dashboard.panel.bindings import Bindings, Control
+from rehab_dashboard.dashboard.panel.controls import (
     SHOW_CONTROLLERS,
     build_controller_tab,
     build_patient_tab,
 )
-from rehab_dashboard.dashboard.gui_files import FilesMixin
-from rehab_dashboard.dashboard.gui_later import PLOTLY_AFTER_S, LaterPlots
-from rehab_dashboard.dashboard.gui_playback import SCENE_LAG_S, PlaybackMixin
-from rehab_dashboard.dashboard.gui_player import Player
-from rehab_dashboard.dashboard.gui_rules import RuleEditor
-from rehab_dashboard.dashboard.gui_status import (
+from rehab_dashboard.dashboard.panel.files import FilesMixin
+from rehab_dashboard.dashboard.panel.later import PLOTLY_AFTER_S, LaterPlots
+from rehab_dashboard.dashboard.panel.playback import SCENE_LAG_S, PlaybackMixin
+from rehab_dashboard.dashboard.panel.player import Player
+from rehab_dashboard.dashboard.panel.plots import PlotsPanel
+from rehab_dashboard.dashboard.panel.rules import RuleEditor
+from rehab_dashboard.dashboard.panel.status import (
     CURSOR_HZ,
     LEGEND,
     check_window,
@@ -53,9 +53,9 @@ from rehab_dashboard.dashboard.gui_status import (
     rollback_message,
     status_html,
 )
-from rehab_dashboard.dashboard.gui_summary import config_line, summary_html
-from rehab_dashboard.dashboard.plots_panel import PlotsPanel
-from rehab_dashboard.dashboard.scene import ArmScene
+from rehab_dashboard.dashboard.panel.summary import config_line, summary_html
+from rehab_dashboard.dashboard.scene.arm import ArmScene
+from rehab_dashboard.dashboard.server.guards import closing_ok
 from rehab_dashboard.dashboard.session import Outcome, SessionState
 from rehab_dashboard.library.scenarios import scenario_config
 from rehab_dashboard.reporting.figures import membership_figure, surface_figure
@@ -217,7 +217,7 @@ class DashboardGui(FilesMixin, PlaybackMixin):
     # -- edits ------------------------------------------------------------------------------
     def _edit(self, overrides: dict[str, Any], control: Control, live: bool = False) -> None:
         """Apply a control's values; ``live`` for a keystroke tried as it is typed (see
-        :mod:`~rehab_dashboard.dashboard.gui_bindings`): it is refused silently and never
+        :mod:`~rehab_dashboard.dashboard.panel.bindings`): it is refused silently and never
         rewrites the field, and the config before the first keystroke is kept, so that text
         refused when typing pauses puts back the value the person had, not a half-typed one."""
         before = self.state.config

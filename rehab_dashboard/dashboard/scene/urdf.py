@@ -9,7 +9,7 @@ from typing import Any
 
 import viser
 
-from rehab_dashboard.dashboard.scene_geometry import ROBOT_DEPTH
+from rehab_dashboard.dashboard.scene.geometry import ROBOT_DEPTH
 
 __all__ = ["draw_urdf"]
 
