@@ -30,9 +30,9 @@ from typing import Any
 
 from playwright.sync_api import sync_playwright
 
+from rehab_dashboard.dashboard.app import Dashboard, warm_up
 from rehab_dashboard.dashboard.panel.player import FPS
 from rehab_dashboard.dashboard.panel.sidebar import CURSOR_HZ
-from rehab_dashboard.dashboard.app import Dashboard, warm_up
 from rehab_dashboard.library.scenarios import scenario_config
 
 CHROMIUM = "/usr/bin/chromium"

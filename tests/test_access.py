@@ -25,8 +25,8 @@ import websockets
 from conftest import VIEWPORT
 
 from rehab_dashboard.core.config import Config
-from rehab_dashboard.dashboard.server.access import AccessPolicy
 from rehab_dashboard.dashboard.app import Dashboard
+from rehab_dashboard.dashboard.server.access import AccessPolicy
 
 SUBPROTOCOL = f"viser-v{viser.__version__}"
 

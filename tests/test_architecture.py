@@ -130,3 +130,73 @@ def test_readme_shows_the_house(graph: dict[str, set[str]]) -> None:
     readme = (ROOT / "README.md").read_text(encoding="utf-8")
     layout = readme.split("## Layout", 1)[1].split("\n## ", 1)[0]
     assert drawn in layout, "the README's Layout section should show `python tools/house.py`"
+
+
+def test_readme_shows_the_rooms(graph: dict[str, set[str]]) -> None:
+    drawn = house.rooms(graph)
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    layout = readme.split("## Layout", 1)[1].split("\n## ", 1)[0]
+    assert drawn in layout, "the README's Layout section should show the dashboard's rooms"
+
+
+def test_every_dashboard_module_is_in_a_room(graph: dict[str, set[str]]) -> None:
+    inside = [m for m in graph if m.startswith("rehab_dashboard.dashboard.")]
+    homeless = [m for m in inside if house.room_of(m) is None and not m.endswith("__init__")]
+    assert len(inside) > 20
+    assert not homeless, f"dashboard modules in no room: {homeless}"
+
+
+def test_the_rooms_import_only_rooms_below_them(graph: dict[str, set[str]]) -> None:
+    order = list(house.ROOMS)
+    edges = house.room_graph(graph)
+    upward = [
+        f"{room} imports {other}"
+        for room, imported in edges.items()
+        for other in imported
+        if order.index(other) >= order.index(room)
+    ]
+    assert not upward, "rooms importing upwards: " + "; ".join(upward)
+    assert edges["server"] == set() and edges["scene"] == set()
+    assert edges["app"] == set(order) - {"app"}
+
+
+PRIVATE_ATTRIBUTES = ("_websock_", "_incoming_handlers", "_current_file_upload_states")
+
+
+def _private_uses(path: Path) -> list[str]:
+    """viser's or websockets' private names that a module uses: imports of ``viser._*``,
+    ``viser.infra`` or ``websockets``, and attributes of viser's internals."""
+    import ast
+
+    found = []
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        names: list[str] = []
+        if isinstance(node, ast.Import):
+            names = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            names = [node.module] + [f"{node.module}.{a.name}" for a in node.names]
+        for name in names:
+            parts = name.split(".")
+            if parts[0] == "websockets" or (
+                parts[0] == "viser" and any(p.startswith("_") or p == "infra" for p in parts[1:])
+            ):
+                found.append(f"l.{node.lineno}: {name}")
+        if isinstance(node, ast.Attribute) and node.attr.startswith(PRIVATE_ATTRIBUTES):
+            found.append(f"l.{node.lineno}: .{node.attr}")
+        if isinstance(node, ast.Constant) and isinstance(node.value, str):
+            if node.value.startswith(PRIVATE_ATTRIBUTES):
+                found.append(f"l.{node.lineno}: {node.value!r}")
+    return found
+
+
+def test_only_the_server_room_touches_viser_internals() -> None:
+    package = ROOT / "rehab_dashboard"
+    server = package / "dashboard" / "server"
+    breaches = {
+        str(path.relative_to(ROOT)): uses
+        for path in sorted(package.rglob("*.py"))
+        if server not in path.parents and (uses := _private_uses(path))
+    }
+    assert not breaches, f"viser's or websockets' internals outside dashboard/server/: {breaches}"
+    # and the scan sees them where they are
+    assert _private_uses(server / "guards.py") and _private_uses(server / "uploads.py")

@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from rehab_dashboard.core.config import DEFAULT_RULES, Config
-from rehab_dashboard.dashboard.panel.rules import cell_option
 from rehab_dashboard.dashboard.app import Dashboard
+from rehab_dashboard.dashboard.panel.rules import cell_option
 from rehab_dashboard.library.scenarios import scenario_config
 
 

@@ -51,6 +51,7 @@ from rehab_dashboard.dashboard.server.access import (
     new_token,
 )
 from rehab_dashboard.dashboard.server.guards import guard_gui_updates, release_memory
+from rehab_dashboard.dashboard.server.internals import check_internals
 from rehab_dashboard.dashboard.server.pool import RecomputePool
 from rehab_dashboard.dashboard.session import SessionState
 from rehab_dashboard.library.scenarios import scenario_config
@@ -178,10 +179,17 @@ class Dashboard:
         self.sessions: dict[int, ClientSession] = {}
         self._connected = threading.Condition(self._lock)
         try:
+            check_internals()
             self.server = guarded_server(
                 self.access, host=host, port=port, label=TITLE, verbose=False
             )
         except BaseException:
+            self.pool.close()
+            raise
+        try:
+            check_internals(self.server)
+        except BaseException:
+            self.server.stop()
             self.pool.close()
             raise
         self.host = host

@@ -99,6 +99,8 @@ def guard_gui_updates(gui: viser.GuiApi, label: str = "dashboard") -> None:
     interface = gui._websock_interface
     handlers = interface._incoming_handlers.get(_messages.GuiUpdateMessage, [])
     inputs = gui._gui_input_handle_from_uuid
+    if not handlers:
+        raise RuntimeError("viser registered no GUI update handler to guard; refusing to serve")
     for i, inner in enumerate(list(handlers)):
         if getattr(inner, "_rehab_guarded", False):
             continue

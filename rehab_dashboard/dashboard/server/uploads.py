@@ -117,6 +117,8 @@ def limit_uploads(
         (_messages.FileTransferPart, wrap_part),
     ):
         registered = handlers.get(cls, [])
+        if not registered:
+            raise RuntimeError(f"viser registered no {cls.__name__} handler to limit")
         for i, inner in enumerate(list(registered)):
             registered[i] = wrap(inner)
 

@@ -1,0 +1,85 @@
+"""The private names of viser and websockets that the server room relies on, checked at start.
+
+viser 1.1.1 offers no public hook on the HTTP request, on a GUI update before it is cast, or on
+an upload before it is buffered; :mod:`~rehab_dashboard.dashboard.server.access`,
+:mod:`~rehab_dashboard.dashboard.server.guards` and
+:mod:`~rehab_dashboard.dashboard.server.uploads` wrap viser's internals instead. Each of those
+internals is listed here with the shape the wrappers expect, and :func:`check_internals` runs
+before the dashboard serves anything: a viser or websockets whose internals moved or changed
+stops the server at start with the name that is missing, so a limit or a check is never dropped
+silently.
+"""
+
+from __future__ import annotations
+
+import inspect
+from typing import Any
+
+import viser
+import websockets.asyncio.server
+from viser import _messages
+
+__all__ = ["MESSAGE_FIELDS", "check_internals"]
+
+MESSAGE_FIELDS: dict[str, tuple[str, ...]] = {
+    "GuiUpdateMessage": ("uuid", "updates"),
+    "FileTransferStartUpload": (
+        "source_component_uuid",
+        "transfer_uuid",
+        "filename",
+        "size_bytes",
+    ),
+    "FileTransferPart": ("source_component_uuid", "transfer_uuid", "content"),
+}
+"""The viser messages the guards read, with the fields they read."""
+
+_GUI_ATTRIBUTES = (
+    "_websock_interface",
+    "_gui_input_handle_from_uuid",
+    "_current_file_upload_states",
+)
+
+
+def _fields(cls: Any) -> set[str]:
+    names = set(getattr(cls, "__annotations__", {}))
+    for base in getattr(cls, "__mro__", ())[1:]:
+        names |= set(getattr(base, "__annotations__", {}))
+    return names
+
+
+def check_internals(server: viser.ViserServer | None = None) -> None:
+    """Raise RuntimeError naming the first internal of viser or websockets that is not as the
+    server room expects (``server``: also check a running server's GUI and handlers)."""
+    problems: list[str] = []
+    try:
+        params = inspect.signature(websockets.asyncio.server.serve).parameters
+    except (TypeError, ValueError):
+        params = {}  # type: ignore[assignment]
+    if "process_request" not in params:
+        problems.append("websockets.asyncio.server.serve(process_request=...)")
+    for name, fields in MESSAGE_FIELDS.items():
+        cls = getattr(_messages, name, None)
+        if cls is None:
+            problems.append(f"viser._messages.{name}")
+            continue
+        missing = [f for f in fields if f not in _fields(cls)]
+        if missing:
+            problems.append(f"viser._messages.{name}.{missing[0]}")
+    if server is not None:
+        gui = server.gui
+        for attribute in _GUI_ATTRIBUTES:
+            if not hasattr(gui, attribute):
+                problems.append(f"viser.GuiApi.{attribute}")
+        handlers = getattr(getattr(gui, "_websock_interface", None), "_incoming_handlers", None)
+        if not isinstance(handlers, dict):
+            problems.append("viser's _websock_interface._incoming_handlers")
+        else:
+            for name in MESSAGE_FIELDS:
+                cls = getattr(_messages, name, None)
+                if cls is not None and not handlers.get(cls):
+                    problems.append(f"a handler of viser._messages.{name}")
+    if problems:
+        raise RuntimeError(
+            f"viser {viser.__version__} is not the one this dashboard guards (missing or changed: "
+            f"{', '.join(problems)}); refusing to serve without its limits and checks"
+        )

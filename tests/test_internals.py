@@ -1,0 +1,78 @@
+"""The server room's wrappers of viser's internals fail closed: a viser whose internals changed
+stops the dashboard at start, naming what is missing, instead of serving without a check."""
+
+from __future__ import annotations
+
+import socket
+
+import pytest
+from viser import _messages
+
+from rehab_dashboard.core.config import Config
+from rehab_dashboard.dashboard.app import Dashboard
+from rehab_dashboard.dashboard.server import internals
+from rehab_dashboard.dashboard.server.internals import check_internals
+
+
+def _bound(port: int) -> bool:
+    """Whether a server still listens on ``port`` (as a new server would bind it: reusing an
+    address whose connections are closing)."""
+    with socket.socket() as sock:
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        try:
+            sock.bind(("127.0.0.1", port))
+        except OSError:
+            return True
+    return False
+
+
+def test_the_installed_viser_has_every_internal_the_guards_use(warmed: Config) -> None:
+    check_internals()
+    d = Dashboard(warmed, port=0, extensions=())
+    try:
+        check_internals(d.server)
+    finally:
+        d.stop()
+
+
+@pytest.mark.parametrize("message", sorted(internals.MESSAGE_FIELDS))
+def test_a_message_viser_no_longer_has_is_named(
+    monkeypatch: pytest.MonkeyPatch, message: str
+) -> None:
+    monkeypatch.delattr(_messages, message)
+    with pytest.raises(RuntimeError, match=rf"missing or changed: viser\._messages\.{message}\b"):
+        check_internals()
+
+
+def test_a_renamed_field_stops_the_start(warmed: Config, monkeypatch: pytest.MonkeyPatch) -> None:
+    fields = dict(internals.MESSAGE_FIELDS)
+    fields["FileTransferStartUpload"] = (*fields["FileTransferStartUpload"], "declared_size")
+    monkeypatch.setattr(internals, "MESSAGE_FIELDS", fields)
+    with pytest.raises(RuntimeError, match=r"FileTransferStartUpload\.declared_size"):
+        Dashboard(warmed, port=0, extensions=())
+
+
+def test_a_handler_viser_no_longer_registers_stops_the_start_and_frees_the_port(
+    warmed: Config, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import viser.infra._infra as infra
+
+    real = infra.WebsockMessageHandler.register_handler
+    ports: list[int] = []
+
+    def register(self, message_cls, callback):  # type: ignore[no-untyped-def]
+        if message_cls is not _messages.FileTransferPart:
+            real(self, message_cls, callback)
+
+    monkeypatch.setattr(infra.WebsockMessageHandler, "register_handler", register)
+    real_check = internals.check_internals
+
+    def check(server=None):  # type: ignore[no-untyped-def]
+        if server is not None:
+            ports.append(int(server.get_port()))
+        real_check(server)
+
+    monkeypatch.setattr("rehab_dashboard.dashboard.app.check_internals", check)
+    with pytest.raises(RuntimeError, match=r"a handler of viser\._messages\.FileTransferPart"):
+        Dashboard(warmed, port=0, extensions=())
+    assert ports and not _bound(ports[0]), "the refused server still holds its port"
