@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import tomllib
@@ -260,3 +261,40 @@ def test_a_typed_number_may_use_a_decimal_comma(text: str, expected: float) -> N
 def test_a_comma_that_is_not_a_decimal_comma_is_refused(text: str) -> None:
     with pytest.raises(ConfigError, match=r"limb\.stiffness: .* is not a number"):
         Config().with_overrides({"limb.stiffness": text})
+
+
+def _list_keys() -> list[tuple[str, dataclasses.Field]]:
+    from rehab_dashboard.core.config.model import GROUPS
+
+    return [
+        (f"{group}.{f.name}", f)
+        for group, cls in GROUPS.items()
+        for f in dataclasses.fields(cls)
+        if isinstance(f.default, tuple) and f.name != "rules"
+    ]
+
+
+@pytest.mark.parametrize(("key", "f"), _list_keys(), ids=lambda x: x if isinstance(x, str) else "")
+def test_a_list_keys_allowed_range_is_the_one_it_checks(key: str, f: dataclasses.Field) -> None:
+    """The range printed for a list key (tables, messages) is its metadata's, and the check
+    refuses exactly outside it: just past either bound is refused naming the item, the bound
+    itself is accepted."""
+    lo, hi, n = f.metadata["lo"], f.metadata["hi"], len(f.default)
+    row = next(r for r in param_table(Config()) if r.key == key)
+    assert lo is not None and hi is not None
+    assert row.allowed == f"{n} numbers in [{lo:g}, {hi:g}]"
+    base = list(f.default)
+    for bound, past in ((lo, lo - abs(lo) * 1e-9 - 1e-12), (hi, hi + abs(hi) * 1e-9 + 1e-12)):
+        values = list(base)
+        values[n - 1] = bound
+        Config().with_overrides({key: values})
+        values[n - 1] = past
+        with pytest.raises(ConfigError) as refused:
+            Config().with_overrides({key: values})
+        assert str(refused.value).startswith(f"{key}[{n - 1}]: ")
+        assert str(refused.value).endswith(f"is out of range; allowed: [{lo:g}, {hi:g}]")
+
+
+def test_the_rule_tables_allowed_text_comes_from_its_labels() -> None:
+    row = next(r for r in param_table(Config()) if r.key == "fuzzy.rules")
+    assert row.allowed == "25 of NB NS ZE PS PB"

@@ -8,12 +8,15 @@ from __future__ import annotations
 import argparse
 import math
 import re
-import socket
 from typing import Any
 
 from rehab_dashboard.cli.common import add_config_arguments, config_from_args
 from rehab_dashboard.core.config import ConfigError
-from rehab_dashboard.core.config.fields import cut, echo
+from rehab_dashboard.dashboard.server.address import (
+    DEFAULT_MAX_ITERATIONS,
+    MAX_ITERATIONS,
+    check_host,
+)
 
 __all__ = [
     "DEFAULT_MAX_ITERATIONS",
@@ -26,10 +29,6 @@ __all__ = [
 
 DEFAULT_SCENARIO = "paper-variable-force"
 DEFAULT_PORT = 8080
-DEFAULT_MAX_ITERATIONS = 100
-"""The default of ``--max-iterations`` (the dashboard's own default is the same)."""
-MAX_ITERATIONS = 1000
-"""The config's own upper bound of ``session.iterations``."""
 _TOKEN = re.compile(r"[A-Za-z0-9._~-]{8,256}")
 _ORIGIN = re.compile(
     r"https?://[A-Za-z0-9.-]{1,253}(:[0-9]{1,5})?|https?://\[[0-9A-Fa-f:.]{2,45}\](:[0-9]{1,5})?"
@@ -120,39 +119,6 @@ def _check_access_arguments(args: argparse.Namespace) -> None:
                 f"--allow-origin: {shown!r} is not an origin; allowed: scheme://host[:port] "
                 "(e.g. https://lab.example.org) or *"
             )
-
-
-def check_host(host: str) -> None:
-    """Refuse an address that is not this machine's (the server could never listen on it).
-
-    The name is resolved and each address is bound, on a free port, for a moment: binding
-    succeeds exactly for this machine's own addresses (and the wildcard ones, 0.0.0.0 and ::).
-    """
-    shown = echo(host)
-    allowed = "127.0.0.1, 0.0.0.0 (every interface), ::, or an address of this machine"
-    try:
-        infos = socket.getaddrinfo(host, None, type=socket.SOCK_STREAM)
-    except (socket.gaierror, UnicodeError, ValueError) as exc:
-        reason = exc.strerror if isinstance(exc, socket.gaierror) else str(exc)
-        raise ConfigError(
-            f"--host: {shown} cannot be resolved: {cut(str(reason))}; use an address of this "
-            "machine, e.g. 127.0.0.1 or 0.0.0.0; allowed: 127.0.0.1, 0.0.0.0, :: or this "
-            "machine's own addresses"
-        ) from None
-    for family, kind, proto, _, address in infos:
-        try:
-            with socket.socket(family, kind, proto) as sock:
-                sock.bind((address[0], 0, *address[2:]))
-            return
-        except OSError:
-            continue
-    addresses = ", ".join(sorted({str(i[4][0]) for i in infos}))
-    if addresses != host:
-        shown += f" ({echo(addresses)})"
-    raise ConfigError(
-        f"--host: {shown} is not an address of this machine, so the "
-        f"dashboard cannot listen on it; allowed: {allowed}"
-    )
 
 
 def _cmd_serve(args: argparse.Namespace) -> int:

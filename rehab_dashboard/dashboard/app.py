@@ -28,7 +28,6 @@ from __future__ import annotations
 import importlib
 import logging
 import signal
-import socket
 import sys
 import threading
 import time
@@ -44,11 +43,11 @@ from rehab_dashboard.core.simulation import run_session
 from rehab_dashboard.dashboard.panel.later import PLOTLY_AFTER_S
 from rehab_dashboard.dashboard.panel.sidebar import DashboardGui, ExtensionTab
 from rehab_dashboard.dashboard.scene.arm import SHOULDER_HEIGHT
-from rehab_dashboard.dashboard.server.access import (
-    AccessPolicy,
-    guarded_server,
+from rehab_dashboard.dashboard.server.access import AccessPolicy, guarded_server, new_token
+from rehab_dashboard.dashboard.server.address import (
+    DEFAULT_MAX_ITERATIONS,
+    check_host,
     is_loopback_name,
-    new_token,
 )
 from rehab_dashboard.dashboard.server.guards import guard_gui_updates, release_memory
 from rehab_dashboard.dashboard.server.internals import check_internals
@@ -79,26 +78,10 @@ log = logging.getLogger(__name__)
 
 TITLE = "Rehab dashboard"
 
-DEFAULT_MAX_ITERATIONS = 100
-"""What one client may ask for ``session.iterations`` unless ``serve --max-iterations`` says."""
-
 
 def is_loopback(host: str) -> bool:
     """Whether ``host`` only accepts connections from this machine."""
     return is_loopback_name(host)
-
-
-def check_host(host: str, port: int) -> None:
-    """Raise :class:`~rehab_dashboard.core.config.ConfigError` when ``host`` cannot be resolved
-    (viser would otherwise search for a free port on it forever)."""
-    try:
-        socket.getaddrinfo(host, port, type=socket.SOCK_STREAM)
-    except (OSError, UnicodeError) as exc:
-        reason = getattr(exc, "strerror", None) or str(exc)
-        raise ConfigError(
-            f"--host: {host!r} cannot be resolved: {reason}; use an address of this machine, "
-            "e.g. 127.0.0.1 or 0.0.0.0"
-        ) from None
 
 
 def warm_up(config: Config) -> float:
@@ -324,7 +307,7 @@ def serve(
     per client (None: no cap beyond the config's own).
     """
     out = out or sys.stdout
-    check_host(host, port)
+    check_host(host)
     if max_iterations is not None and config.session.iterations > max_iterations:
         raise ConfigError(
             f"session.iterations: {config.session.iterations} is out of range; allowed: "

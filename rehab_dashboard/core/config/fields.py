@@ -59,6 +59,9 @@ def param(
 ) -> Any:
     """A dataclass field carrying its unit, range and description as metadata.
 
+    ``lo``/``hi`` (``lo_open``: ``lo`` excluded) bound a number, or each number of a list;
+    ``choices`` are a text's allowed values, or each label of a list of labels. The allowed text
+    of messages and tables (:func:`allowed_text`) and the checks come from these, one source.
     Design section 12.
     """
     meta = {
@@ -69,6 +72,7 @@ def param(
         "lo_open": lo_open,
         "choices": choices,
         "optional": optional,
+        "length": len(default) if isinstance(default, list | tuple) else None,
     }
     if isinstance(default, list | tuple):
         return field(default=tuple(default), metadata=meta)
@@ -86,28 +90,29 @@ class ParamInfo:
     doc: str
 
 
+def _range_text(meta: Mapping[str, Any]) -> str:
+    lo, hi = meta["lo"], meta["hi"]
+    left = "(" if meta["lo_open"] else "["
+    return (
+        f"{left}{_fmt(lo) if lo is not None else '-inf'}, {_fmt(hi) if hi is not None else 'inf'}]"
+    )
+
+
 def allowed_text(meta: Mapping[str, Any], kind: type) -> str:
-    """The allowed values of a parameter as printed in messages and tables (design section 12)."""
+    """The allowed values of a parameter as printed in messages and tables, from its metadata
+    (design section 12)."""
+    if kind is tuple:
+        n = meta["length"]
+        if meta["choices"]:
+            return f"{n} of " + " ".join(meta["choices"])
+        return f"{n} numbers in {_range_text(meta)}"
     if meta["choices"]:
         return " | ".join(meta["choices"])
     if kind is bool:
         return "true | false"
     if kind is str:
         return "a file path, or empty"
-    if kind is tuple:
-        doc = meta.get("doc", "")
-        if doc.startswith("25 labels"):
-            return "25 of " + " ".join(LABELS)
-        if doc.startswith("centres c"):
-            return "5 numbers in " + ("[-0.5, 0.5]" if "Δε" in doc else "[-1, 1]")
-        if doc.startswith("widths σ"):
-            return "5 numbers in [1e-06, 10]"
-        return "list of numbers in [-1000, 1000]"
-    lo, hi = meta["lo"], meta["hi"]
-    left = "(" if meta["lo_open"] else "["
-    text = (
-        f"{left}{_fmt(lo) if lo is not None else '-inf'}, {_fmt(hi) if hi is not None else 'inf'}]"
-    )
+    text = _range_text(meta)
     if meta["optional"]:
         text += " or none"
     return text
@@ -227,10 +232,12 @@ def _check_range(key: str, value: float, meta: Mapping[str, Any], allowed: str) 
 
 
 def _check_tuple(key: str, value: Any, f: dataclasses.Field[Any]) -> tuple[Any, ...]:
-    if f.name == "rules":
+    meta = f.metadata
+    if meta["choices"] == LABELS and meta["length"] == 25:
         return check_rules(key, value)
-    n = len(f.default)  # type: ignore[arg-type]
-    allowed = allowed_text(f.metadata, tuple)
+    n = meta["length"]
+    allowed = allowed_text(meta, tuple)
+    item = _range_text(meta)
     if isinstance(value, str) or not isinstance(value, Sequence) or len(value) != n:
         raise ConfigError(f"{key}: {echo(value)} must be a list of {n} numbers; allowed: {allowed}")
     out = []
@@ -239,8 +246,10 @@ def _check_tuple(key: str, value: Any, f: dataclasses.Field[Any]) -> tuple[Any, 
             raise ConfigError(f"{key}[{i}]: {echo(v)} is not a number; allowed: {allowed}")
         if isinstance(v, float) and not math.isfinite(v):
             raise ConfigError(f"{key}[{i}]: {echo(v)} is not a finite number; allowed: {allowed}")
-        if abs(v) > 1e3:
-            raise ConfigError(f"{key}[{i}]: {echo(v)} is out of range; allowed: [-1000, 1000]")
+        lo, hi = meta["lo"], meta["hi"]
+        too_low = lo is not None and (v <= lo if meta["lo_open"] else v < lo)
+        if too_low or (hi is not None and v > hi):
+            raise ConfigError(f"{key}[{i}]: {echo(v)} is out of range; allowed: {item}")
         out.append(float(v))
     return tuple(out)
 

@@ -10,9 +10,9 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+from rehab_dashboard.core.config.fields import LABELS
 from rehab_dashboard.core.config.fields import ParamGroup as _Group
 from rehab_dashboard.core.config.fields import param as _p
-from rehab_dashboard.core.errors import ConfigError
 
 __all__ = [
     "DEFAULT_RULES",
@@ -111,7 +111,11 @@ class ExerciseParams(_Group):
     target: str = _p("sinusoidal", "", "target profile F_0d", choices=("constant", "sinusoidal"))
     amplitude: float = _p(1.0, "N·m", "nominal target amplitude", lo=FLOOR, hi=50.0)
     initial_state: tuple[float, ...] = _p(
-        (0.0, 2 * math.pi, 1.0, 0.0), "rad, rad/s", "S(0) = [q1, q̇1, q2, q̇2] at every iteration"
+        (0.0, 2 * math.pi, 1.0, 0.0),
+        "rad, rad/s",
+        "S(0) = [q1, q̇1, q2, q̇2] at every iteration",
+        lo=-1000.0,
+        hi=1000.0,
     )
 
 
@@ -144,35 +148,26 @@ class FuzzyParams(_Group):
 
     _prefix = "fuzzy"
     enabled: bool = _p(False, "", "adapt the target amplitude between iterations")
-    rules: tuple[str, ...] = _p(tuple(DEFAULT_RULES), "", "25 labels, rows ΔTTR, columns ΔF̄")
+    rules: tuple[str, ...] = _p(tuple(DEFAULT_RULES), "", "25 labels, rows ΔTTR, columns ΔF̄",
+                                choices=LABELS)  # fmt: skip
     force_normalised: bool = _p(True, "", "use F̄ / target amplitude (else the paper's raw F̄)")
     ttr_scale: float = _p(0.05, "1", "ΔTTR giving x_T = 1", lo=FLOOR, hi=10.0)
     force_scale: float = _p(0.2, "1", "relative ΔF̄ giving x_F = 1", lo=FLOOR, hi=10.0)
     min_scale: float = _p(0.5, "1", "lowest target amplitude / nominal", lo=0.0, hi=1.0)
     max_scale: float = _p(1.5, "1", "highest target amplitude / nominal", lo=1.0, hi=10.0)
-    ttr_centres: tuple[float, ...] = _p(_IN_C, "1", "centres c of the ΔTTR terms NB → PB")
-    ttr_sigmas: tuple[float, ...] = _p(_IN_S, "1", "widths σ of the ΔTTR terms NB → PB")
-    force_centres: tuple[float, ...] = _p(_IN_C, "1", "centres c of the ΔF̄ terms NB → PB")
-    force_sigmas: tuple[float, ...] = _p(_IN_S, "1", "widths σ of the ΔF̄ terms NB → PB")
-    output_centres: tuple[float, ...] = _p(_OUT_C, "1", "centres c of the Δε terms NB → PB")
-    output_sigmas: tuple[float, ...] = _p(_OUT_S, "1", "widths σ of the Δε terms NB → PB")
+    ttr_centres: tuple[float, ...] = _p(_IN_C, "1", "centres c of the ΔTTR terms NB → PB", lo=-1.0,
+                                        hi=1.0)  # fmt: skip
+    ttr_sigmas: tuple[float, ...] = _p(_IN_S, "1", "widths σ of the ΔTTR terms NB → PB", lo=FLOOR,
+                                       hi=10.0)  # fmt: skip
+    force_centres: tuple[float, ...] = _p(_IN_C, "1", "centres c of the ΔF̄ terms NB → PB", lo=-1.0,
+                                          hi=1.0)  # fmt: skip
+    force_sigmas: tuple[float, ...] = _p(_IN_S, "1", "widths σ of the ΔF̄ terms NB → PB", lo=FLOOR,
+                                         hi=10.0)  # fmt: skip
+    output_centres: tuple[float, ...] = _p(_OUT_C, "1", "centres c of the Δε terms NB → PB",
+                                           lo=-0.5, hi=0.5)  # fmt: skip
+    output_sigmas: tuple[float, ...] = _p(_OUT_S, "1", "widths σ of the Δε terms NB → PB", lo=FLOOR,
+                                          hi=10.0)  # fmt: skip
     fis: str = _p("", "", ".fis file the terms and rules were read from (a record; see fis.py)")
-
-    def __post_init__(self) -> None:
-        """The term parameters: widths positive, centres on their variable's range."""
-        super().__post_init__()
-        for name, half in (("ttr", 1.0), ("force", 1.0), ("output", 0.5)):
-            for i, c in enumerate(getattr(self, f"{name}_centres")):
-                if abs(c) > half:
-                    raise ConfigError(
-                        f"fuzzy.{name}_centres[{i}]: {c!r} is out of range; allowed: "
-                        f"[{-half:g}, {half:g}]"
-                    )
-            for i, sd in enumerate(getattr(self, f"{name}_sigmas")):
-                if not sd >= FLOOR or sd > 10:
-                    raise ConfigError(
-                        f"fuzzy.{name}_sigmas[{i}]: {sd!r} is out of range; allowed: [1e-06, 10]"
-                    )
 
 
 @dataclass(frozen=True)

@@ -22,6 +22,7 @@ from rehab_dashboard.core.recovery import LABELS, firing_strengths
 from rehab_dashboard.core.simulation import SessionResult
 from rehab_dashboard.dashboard.panel.controls import Bindings, Control
 from rehab_dashboard.reporting.figures import PLOT_CONFIG, membership_figure, surface_figure
+from rehab_dashboard.reporting.style import LABEL_COLOURS, LABEL_TEXT
 
 __all__ = [
     "PLOT_CONFIG",
@@ -30,15 +31,6 @@ __all__ = [
     "cell_option",
     "rule_table_html",
 ]
-
-_CELL_COLOURS = {
-    "NB": "#b2182b",
-    "NS": "#ef8a62",
-    "ZE": "#d9d9d9",
-    "PS": "#67a9cf",
-    "PB": "#2166ac",
-}
-_CELL_TEXT = {"NB": "#fff", "NS": "#111", "ZE": "#111", "PS": "#111", "PB": "#fff"}
 
 
 def cell_label(row: str, col: str) -> str:
@@ -71,7 +63,7 @@ def rule_table_html(
                 border = "3px solid #ffb300"
             note = f"<div style='font-size:11px'>μ {mu:.2f}</div>" if mu > 0.05 else ""
             cells.append(
-                f"<td style='background:{_CELL_COLOURS[label]};color:{_CELL_TEXT[label]};"
+                f"<td style='background:{LABEL_COLOURS[label]};color:{LABEL_TEXT[label]};"
                 f"text-align:center;padding:3px 2px;outline:{border};outline-offset:-2px'>"
                 f"{label}{note}</td>"
             )

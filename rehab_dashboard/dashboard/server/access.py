@@ -40,7 +40,6 @@ import dataclasses
 import hmac
 import html
 import http
-import ipaddress
 import secrets
 import socket
 import threading
@@ -56,12 +55,13 @@ from websockets.asyncio.server import ServerConnection
 from websockets.datastructures import Headers
 from websockets.http11 import Request, Response
 
+from rehab_dashboard.dashboard.server.address import is_loopback_name
+
 __all__ = [
     "PROBE_HEADER",
     "AccessPolicy",
     "ProcessRequest",
     "guarded_server",
-    "is_loopback_name",
     "new_token",
 ]
 
@@ -84,18 +84,6 @@ _PAGE_HEADERS = (
 def new_token() -> str:
     """A fresh random token (32 URL-safe characters, 192 bits)."""
     return secrets.token_urlsafe(24)
-
-
-def is_loopback_name(host: str) -> bool:
-    """Whether a host name or address (``localhost``, ``127.0.0.1``, ``[::1]``) is this machine's
-    loopback: the one definition the server's binding and the Host check share."""
-    host = host.lower().strip("[]")
-    if host == "localhost" or host.endswith(".localhost"):
-        return True
-    try:
-        return ipaddress.ip_address(host).is_loopback
-    except ValueError:
-        return False
 
 
 def _hostname(host_header: str) -> str:
