@@ -94,6 +94,17 @@ def add_parser(subparsers: Any) -> None:
         "(pages of other sites are still refused)",
     )
     p.add_argument(
+        "--classroom",
+        action="store_true",
+        help="a class: print the teacher's address and the students' (another token, with a QR "
+        "code); the teacher's tab can make students follow it, hand out a session, collect "
+        "hand-ins and lock controls",
+    )
+    p.add_argument(
+        "--student-token",
+        help="with --classroom: the students' token (default: a new random one at every start)",
+    )
+    p.add_argument(
         "--allow-origin",
         action="append",
         default=[],
@@ -105,6 +116,17 @@ def add_parser(subparsers: Any) -> None:
 
 
 def _check_access_arguments(args: argparse.Namespace) -> None:
+    if args.student_token is not None and not args.classroom:
+        raise ConfigError("--student-token: only with --classroom")
+    for option, token in (("--student-token", args.student_token), ("--token", args.token)):
+        if token is not None and not _TOKEN.fullmatch(token):
+            shown = token if len(token) <= 40 else token[:40] + "…"
+            raise ConfigError(
+                f"{option}: {shown!r} is not a valid token; allowed: 8 to 256 characters of "
+                "A-Z a-z 0-9 - _ . ~"
+            )
+    if args.student_token is not None and args.student_token == args.token:
+        raise ConfigError("--student-token: the same as --token; allowed: a different token")
     token = args.token
     if token is not None and not _TOKEN.fullmatch(token):
         shown = token if len(token) <= 40 else token[:40] + "…"
@@ -139,6 +161,7 @@ def _cmd_serve(args: argparse.Namespace) -> int:
     from rehab_dashboard.dashboard.tabs.sessions import configure
 
     configure(store_path=args.store or None, library=args.library, warn_mb=warn)
+    save = _hand_in_saver(args.store or None) if args.classroom else None
 
     return serve(
         config,
@@ -148,4 +171,18 @@ def _cmd_serve(args: argparse.Namespace) -> int:
         no_token=args.no_token,
         allow_origins=args.allow_origin,
         max_iterations=args.max_iterations,
+        classroom=args.classroom,
+        student_token=args.student_token,
+        save_hand_in=save,
     )
+
+
+def _hand_in_saver(store: str | None) -> Any:
+    """Keep each hand-in in the session library (``--store``, or the default one)."""
+    from rehab_dashboard.library.session import session_from_result
+    from rehab_dashboard.library.store import SessionStore
+
+    def save(name: str, result: Any) -> object:
+        return SessionStore(store).save(session_from_result(result, name), on_conflict="rename")
+
+    return save

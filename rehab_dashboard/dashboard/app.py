@@ -25,6 +25,7 @@ it exists, every client's sidebar gets that tab.
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 import logging
 import signal
@@ -39,20 +40,29 @@ from typing import TextIO
 import viser
 
 from rehab_dashboard.core.config import SCENARIOS, Config, ConfigError
-from rehab_dashboard.core.simulation import run_session
+from rehab_dashboard.core.simulation import SessionResult, run_session
 from rehab_dashboard.dashboard.panel.later import PLOTLY_AFTER_S
 from rehab_dashboard.dashboard.panel.sidebar import DashboardGui, ExtensionTab
 from rehab_dashboard.dashboard.scene.arm import SHOULDER_HEIGHT
-from rehab_dashboard.dashboard.server.access import AccessPolicy, guarded_server, new_token
+from rehab_dashboard.dashboard.server.access import (
+    AccessPolicy,
+    Role,
+    guarded_server,
+    new_token,
+)
 from rehab_dashboard.dashboard.server.address import (
     DEFAULT_MAX_ITERATIONS,
     check_host,
     is_loopback_name,
+    lan_address,
 )
 from rehab_dashboard.dashboard.server.guards import guard_gui_updates, release_memory
-from rehab_dashboard.dashboard.server.internals import check_internals
+from rehab_dashboard.dashboard.server.internals import check_internals, upgrade_request
 from rehab_dashboard.dashboard.server.pool import RecomputePool
+from rehab_dashboard.dashboard.server.recall import Recall, TabMemory
 from rehab_dashboard.dashboard.session import SessionState
+from rehab_dashboard.dashboard.tabs.classroom import Classroom, Member
+from rehab_dashboard.dashboard.tabs.classroom_tab import ClassroomTab, qr_terminal
 from rehab_dashboard.library.scenarios import scenario_config
 from rehab_dashboard.reporting.figures import (
     CHARTS,
@@ -119,6 +129,18 @@ def extension_tabs() -> list[ExtensionTab]:
     return tabs
 
 
+def _restore(client: viser.ClientHandle, gui: DashboardGui, memory: TabMemory) -> None:
+    """Put a returning tab's iteration, time and camera back."""
+    gui.player.set_iterations(memory.config.session.iterations)
+    gui.player.iteration.value = max(1, min(memory.iteration, memory.config.session.iterations))
+    gui.player.time.value = memory.time
+    if memory.camera is not None:
+        position, look_at = memory.camera
+        with client.atomic():
+            client.camera.position = position
+            client.camera.look_at = look_at
+
+
 @dataclass
 class ClientSession:
     """What one browser tab owns."""
@@ -126,6 +148,28 @@ class ClientSession:
     client: viser.ClientHandle
     state: SessionState
     gui: DashboardGui
+    role: Role = "teacher"
+    tab: str | None = None
+    """The tab's key (its work is found again on a reload), None for a client without one."""
+    member: Member | None = None
+    """Its place in the classroom (``serve --classroom``)."""
+
+    def memory(self) -> TabMemory:
+        """What the tab has now, to be found again when it comes back."""
+        camera = None
+        with contextlib.suppress(Exception):  # a client that never sent its camera
+            cam = self.client.camera
+            camera = (tuple(map(float, cam.position)), tuple(map(float, cam.look_at)))
+        extra = {}
+        if self.member is not None:
+            extra = {"name": self.member.name, "following": self.member.following}
+        return TabMemory(
+            config=self.state.config,
+            iteration=int(self.gui.player.k),
+            time=float(self.gui.player.t),
+            camera=camera,  # type: ignore[arg-type]
+            extra=extra,
+        )
 
     def close(self) -> None:
         """Stop its playback and its worker."""
@@ -148,14 +192,22 @@ class Dashboard:
         max_iterations: int | None = DEFAULT_MAX_ITERATIONS,
         workers: int | None = None,
         plotly_after_s: float = PLOTLY_AFTER_S,
+        classroom: bool = False,
+        save_hand_in: Callable[[str, SessionResult], object] | None = None,
     ) -> None:
         self.config = config
         self._plotly_after_s = plotly_after_s
         self.max_iterations = max_iterations
         self.pool = RecomputePool(workers, name="recompute")
-        self.access = (
-            access if access is not None else AccessPolicy(loopback_only=is_loopback(host))
-        )
+        if access is None:
+            access = AccessPolicy(
+                loopback_only=is_loopback(host), student_token=new_token() if classroom else None
+            )
+        if classroom and access.student_token is None:
+            raise ValueError("a classroom needs an access policy with a student token")
+        self.access = access
+        self.recall = Recall()
+        """Each tab's work, found again when it reloads (:mod:`.server.recall`)."""
         self._extensions = list(extension_tabs() if extensions is None else extensions)
         self._debounce_s = debounce_s
         self._lock = threading.Lock()
@@ -176,6 +228,9 @@ class Dashboard:
             self.pool.close()
             raise
         self.host = host
+        self.classroom: Classroom | None = None
+        if classroom:
+            self.classroom = Classroom(student_url=str(self.student_url), save_hand_in=save_hand_in)
         gui = self.server.gui
         gui.configure_theme(show_share_button=False, control_width="large", dark_mode=False)
         gui.main_panel.dock_left()
@@ -221,6 +276,18 @@ class Dashboard:
         return f"http://{host}:{self.port}{self.access.path}"
 
     @property
+    def student_url(self) -> str | None:
+        """Where students open the dashboard (``serve --classroom``), None otherwise. With
+        ``--host 0.0.0.0`` it names this machine's address on the network."""
+        path = self.access.student_path
+        if path is None:
+            return None
+        host = lan_address() if self.host in ("0.0.0.0", "::") else self.host
+        if ":" in host:
+            host = f"[{host}]"
+        return f"http://{host}:{self.port}{path}"
+
+    @property
     def ws_url(self) -> str:
         """The WebSocket address, as viser's page opens it (the page's path, no trailing ``/``)."""
         url = "ws" + self.url.removeprefix("http")
@@ -228,13 +295,19 @@ class Dashboard:
 
     def _connect(self, client: viser.ClientHandle) -> None:
         began = time.perf_counter()
+        request = upgrade_request(self.server, client.client_id)
+        admitted = self.access.admitted(request) if request is not None else None
+        role: Role = admitted.role if admitted is not None else "teacher"
+        tab = admitted.tab if admitted is not None else None
+        memory = self.recall.get(role, tab) if tab is not None else None
         state = SessionState(
-            self.config,
+            memory.config if memory is not None else self.config,
             debounce_s=self._debounce_s,
             name=f"client-{client.client_id}",
             pool=self.pool,
             max_iterations=self.max_iterations,
         )
+        member = None
         try:
             gui = DashboardGui(
                 client,
@@ -243,23 +316,42 @@ class Dashboard:
                 extensions=self._extensions,
                 plotly_after_s=self._plotly_after_s,
             )
+            if memory is not None:
+                _restore(client, gui, memory)
+            if self.classroom is not None:
+                member = Member(client, role, state, gui)
+                if memory is not None:
+                    member.name = str(memory.extra.get("name", ""))
+                    member.following = bool(memory.extra.get("following", True))
+                ClassroomTab(self.classroom, member, gui.tabs)
+                self.classroom.join(member)
             guard_gui_updates(client.gui)
         except Exception:
+            if member is not None and self.classroom is not None:
+                self.classroom.leave_class(client.client_id)
             state.close()
             raise
         with self._lock:
-            self.sessions[client.client_id] = ClientSession(client, state, gui)
+            self.sessions[client.client_id] = ClientSession(client, state, gui, role, tab, member)
             self._connected.notify_all()
         log.info(
-            "client %d connected, dashboard built in %.0f ms",
+            "client %d (%s) connected, dashboard built in %.0f ms",
             client.client_id,
+            role,
             (time.perf_counter() - began) * 1000,
         )
 
     def _disconnect(self, client: viser.ClientHandle) -> None:
         with self._lock:
             session = self.sessions.pop(client.client_id, None)
+        if self.classroom is not None:
+            self.classroom.leave_class(client.client_id)
         if session is not None:
+            if session.tab is not None:
+                try:
+                    self.recall.put(session.role, session.tab, session.memory())
+                except Exception:
+                    log.exception("the work of client %d could not be kept", client.client_id)
             session.close()
             del session
             release_memory()
@@ -283,6 +375,8 @@ class Dashboard:
             self.sessions.clear()
         for session in sessions:
             session.close()
+        if self.classroom is not None:
+            self.classroom.close()
         self.server.stop()
         self.pool.close()
 
@@ -298,13 +392,18 @@ def serve(
     no_token: bool = False,
     allow_origins: Sequence[str] = (),
     max_iterations: int | None = DEFAULT_MAX_ITERATIONS,
+    classroom: bool = False,
+    student_token: str | None = None,
+    save_hand_in: Callable[[str, SessionResult], object] | None = None,
 ) -> int:
     """Run the dashboard until SIGINT/SIGTERM; returns the exit code (0).
 
     ``token`` fixes the access token (default: a new random one), ``no_token`` asks for none (the
     Origin check stays), ``allow_origins`` lists other origins whose pages may connect (see
     :mod:`rehab_dashboard.dashboard.server.access`), ``max_iterations`` caps ``session.iterations``
-    per client (None: no cap beyond the config's own).
+    per client (None: no cap beyond the config's own). ``classroom`` serves a teacher's address
+    and the students' (``student_token``, default a new random one), with the students' QR code
+    printed; ``save_hand_in(name, result)`` keeps each hand-in in the teacher's library.
     """
     out = out or sys.stdout
     check_host(host)
@@ -319,10 +418,16 @@ def serve(
             "machine must ask for its token (any page whose name resolves to this machine could "
             "use it); allowed: --no-token with a loopback --host such as 127.0.0.1"
         )
+    if classroom and no_token:
+        raise ConfigError(
+            "--no-token: not allowed with --classroom; the teacher's and the students' "
+            "addresses are told apart by their tokens"
+        )
     access = AccessPolicy(
         token=None if no_token else (token or new_token()),
         allowed_origins=tuple(allow_origins),
         loopback_only=is_loopback(host),
+        student_token=(student_token or new_token()) if classroom else None,
     )
     if no_token:
         log.warning(
@@ -344,13 +449,28 @@ def serve(
 
     # Ctrl-C interrupts the start-up as usual; the handlers only take over once it serves.
     dashboard = Dashboard(
-        config, host=host, port=port, access=access, max_iterations=max_iterations
+        config,
+        host=host,
+        port=port,
+        access=access,
+        max_iterations=max_iterations,
+        classroom=classroom,
+        save_hand_in=save_hand_in,
     )
     previous = {s: signal.signal(s, _stop) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
         if port != 0 and dashboard.port != port:
             print(f"rehab-dashboard: port {port} is in use; serving on {dashboard.port}", file=out)
-        print(f"rehab-dashboard: serving {config.scenario} at {dashboard.url}", file=out)
+        if dashboard.student_url is not None:
+            url = dashboard.url
+            if not is_loopback(host):
+                url = url.replace("127.0.0.1", lan_address(), 1)
+            print(f"rehab-dashboard: classroom of {config.scenario}", file=out)
+            print(f"rehab-dashboard: the teacher opens {url}", file=out)
+            print(f"rehab-dashboard: students open {dashboard.student_url}", file=out)
+            print(qr_terminal(dashboard.student_url), file=out)
+        else:
+            print(f"rehab-dashboard: serving {config.scenario} at {dashboard.url}", file=out)
         print("rehab-dashboard: press Ctrl-C to stop", file=out, flush=True)
         if ready is not None:
             ready(dashboard)

@@ -150,6 +150,9 @@ class SessionState:
         self._outcome_listeners: list[Callable[[Outcome], None]] = []
         self._busy_listeners: list[Callable[[bool], None]] = []
         self._config_listeners: list[Callable[[Config], None]] = []
+        self.permit: Callable[[Mapping[str, Any]], str | None] | None = None
+        """Asked before an edit or a load with the keys it changes: a message refuses them (a
+        classroom's lock), None lets them through."""
         self._own_pool = pool is None
         self._pool = pool if pool is not None else RecomputePool(1, name=f"{name}-worker")
         with self._cond:
@@ -215,6 +218,7 @@ class SessionState:
             new = self._config.with_overrides(overrides)
             if new != self._config:
                 self._check_iterations(new)
+                self._check_permit(self._config.diff(new))
                 self._accept(new)
                 if live:
                     self._live.add(self._generation)
@@ -232,9 +236,45 @@ class SessionState:
         than this client may (``max_iterations``), changing nothing."""
         self._check_iterations(config)
         with self._cond:
+            self._check_permit(self._config.diff(config))
             self._accept(config)
         for listener in list(self._config_listeners):
             listener(config)
+
+    def adopt(self, outcome: Outcome) -> None:
+        """Show what another session computed (a teacher's, on a follower's tab): its config and
+        result become this session's, with no recompute; a recompute waiting here is dropped."""
+        with self._cond:
+            if self._closed:
+                return
+            self._pool.cancel(self)
+            self._pending = False
+            self._config = outcome.config
+            self._generation += 1
+            self._published = self._generation
+            self._live.clear()
+            self._tentative = None
+            if outcome.shown is not None:
+                self._good = outcome.shown
+            mine = Outcome(
+                generation=self._generation,
+                config=outcome.config,
+                status=outcome.status,
+                message=outcome.message,
+                result=outcome.result,
+                shown=outcome.shown if outcome.shown is not None else self._good,
+                superseded=False,
+            )
+            self._last = mine
+            self._cond.notify_all()
+        self._notify(self._config_listeners, outcome.config)
+        self._notify(self._outcome_listeners, mine)
+
+    def _check_permit(self, changes: Mapping[str, Any]) -> None:
+        if changes and self.permit is not None:
+            message = self.permit(changes)
+            if message is not None:
+                raise ConfigError(message)
 
     def recompute(self) -> None:
         """Schedule a recompute of the current config."""

@@ -40,13 +40,14 @@ import dataclasses
 import hmac
 import html
 import http
+import re
 import secrets
 import socket
 import threading
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Literal
 from urllib.parse import parse_qs, urlsplit
 
 import viser
@@ -60,8 +61,11 @@ from rehab_dashboard.dashboard.server.address import is_loopback_name
 __all__ = [
     "PROBE_HEADER",
     "AccessPolicy",
+    "Admitted",
     "ProcessRequest",
+    "Role",
     "guarded_server",
+    "new_tab_key",
     "new_token",
 ]
 
@@ -121,26 +125,54 @@ def _page(status: http.HTTPStatus, title: str, body: str) -> Response:
     return Response(status.value, status.phrase, headers, page)
 
 
+def _not_found() -> Response:
+    return _page(http.HTTPStatus.NOT_FOUND, "Not found", "This dashboard has one page.")
+
+
 def _redirect(location: str) -> Response:
     headers = Headers([("Location", location), ("Content-Length", "0"), *_PAGE_HEADERS])
     status = http.HTTPStatus.SEE_OTHER
     return Response(status.value, status.phrase, headers, b"")
 
 
+Role = Literal["teacher", "student"]
+"""Who a request comes from: the token it carries. Without ``--classroom`` every tab is the
+teacher's (one person, all rights)."""
+
+_TAB_KEY = re.compile(r"[A-Za-z0-9_-]{16,64}")
+
+
+def new_tab_key() -> str:
+    """A fresh key for one browser tab (22 URL-safe characters)."""
+    return secrets.token_urlsafe(16)
+
+
+@dataclass(frozen=True)
+class Admitted:
+    """A request that may pass: who sent it, its tab's key (None without one) and the path viser
+    is to serve it at."""
+
+    role: Role
+    tab: str | None
+    path: str
+
+
 @dataclass(frozen=True)
 class AccessPolicy:
     """What a request to the dashboard must show (see the module docstring).
 
-    ``token`` None means no token is asked for (``--no-token``, loopback only); ``allowed_origins``
-    are origins (``scheme://host[:port]``) besides the server's own whose pages may use the
-    dashboard, ``*`` for any; ``loopback_only`` refuses requests addressed to a non-loopback host
-    name. Raises ValueError for no token without the loopback check (any DNS-rebinding page
-    would get in).
+    ``token`` None means no token is asked for (``--no-token``, loopback only);
+    ``student_token`` (``--classroom``) is a second token whose requests come from students;
+    ``allowed_origins`` are origins (``scheme://host[:port]``) besides the server's own whose
+    pages may use the dashboard, ``*`` for any; ``loopback_only`` refuses requests addressed to a
+    non-loopback host name. Raises ValueError for no token without the loopback check (any
+    DNS-rebinding page would get in), or for a student token without a teacher's.
     """
 
     token: str | None = field(default_factory=new_token)
     allowed_origins: tuple[str, ...] = ()
     loopback_only: bool = True
+    student_token: str | None = None
     _probe: str = field(default_factory=new_token, repr=False, compare=False)
     _probed: threading.Event = field(default_factory=threading.Event, repr=False, compare=False)
 
@@ -150,35 +182,48 @@ class AccessPolicy:
                 "a dashboard that listens beyond this machine must ask for a token "
                 "(--no-token is allowed only with a loopback --host such as 127.0.0.1)"
             )
+        if self.student_token is not None and (
+            self.token is None or self.student_token == self.token
+        ):
+            raise ValueError("a classroom needs a teacher's token and a different student token")
 
     @property
     def path(self) -> str:
-        """The page's path: ``/TOKEN/``, or ``/`` without a token."""
+        """The teacher's page path: ``/TOKEN/``, or ``/`` without a token."""
         return f"/{self.token}/" if self.token is not None else "/"
 
-    def _same(self, given: str) -> bool:
-        assert self.token is not None
-        return hmac.compare_digest(given.encode(), self.token.encode())
+    @property
+    def student_path(self) -> str | None:
+        """The students' page path (``/STUDENT_TOKEN/``), None outside a classroom."""
+        return f"/{self.student_token}/" if self.student_token is not None else None
 
-    def _split(self, request: Request) -> tuple[str | None, str, bool]:
-        """``(rest, query, by_path)``: the path after the token (None when the request does not
-        carry the token), the raw query, and whether the token came in the path."""
+    def _role_of_token(self, given: str) -> Role | None:
+        role: Role | None = None
+        for token, who in ((self.token, "teacher"), (self.student_token, "student")):
+            if token is not None and hmac.compare_digest(given.encode(), token.encode()):
+                role = who  # type: ignore[assignment]
+        return role
+
+    def _split(self, request: Request) -> tuple[Role | None, str, str]:
+        """``(role, rest, query)``: who the token says sent it (None without a token of this
+        server), the path after the token and the raw query."""
         raw_path, _, query = request.path.partition("?")
         if self.token is None:
-            return raw_path, query, False
+            return "teacher", raw_path, query
         first, slash, rest = raw_path.removeprefix("/").partition("/")
-        if raw_path.startswith("/") and self._same(first):
-            return slash + rest or "/", query, True
+        role = self._role_of_token(first) if raw_path.startswith("/") else None
+        if role is not None:
+            return role, slash + rest or "/", query
         try:
             given = parse_qs(query, max_num_fields=16).get("token", [])
         except ValueError:
             given = []
-        if len(given) == 1 and self._same(given[0]):
-            return raw_path, query, False
+        if len(given) == 1 and (role := self._role_of_token(given[0])) is not None:
+            return role, raw_path, query
         auth = _header(request, "Authorization") or ""
-        if auth[:6].lower() == "token " and self._same(auth[6:].strip()):
-            return raw_path, query, False
-        return None, query, False
+        if auth[:6].lower() == "token " and (role := self._role_of_token(auth[6:].strip())):
+            return role, raw_path, query
+        return None, raw_path, query
 
     def origin_ok(self, request: Request) -> bool:
         """Whether a request's Origin (if it has one) may use the dashboard."""
@@ -195,8 +240,12 @@ class AccessPolicy:
         host = (_header(request, "Host") or "").lower()
         return bool(host) and origin in (f"http://{host}", f"https://{host}")
 
-    def judge(self, request: Request, port: int) -> Response | str:
-        """The refusal (or redirect) for a request, or the path viser is to serve it at."""
+    def judge(self, request: Request, port: int) -> Response | Admitted:
+        """The refusal (or redirect) for a request, or what it is admitted as.
+
+        After the token the page is served at ``/t/KEY/`` (and its WebSocket at ``/t/KEY``),
+        KEY a tab's own: a page asked for at ``/`` is sent to a new key, so that a reload of
+        that tab (the same address) finds its work again. Nothing else is served."""
         host = _header(request, "Host")
         if host is None or (self.loopback_only and not is_loopback_name(_hostname(host))):
             return _page(
@@ -212,8 +261,8 @@ class AccessPolicy:
                 "Another site may not use this dashboard",
                 "The page that asked comes from another origin.",
             )
-        rest, query, by_path = self._split(request)
-        if rest is None:
+        role, rest, query = self._split(request)
+        if role is None:
             return _page(
                 http.HTTPStatus.FORBIDDEN,
                 "This dashboard needs its access link",
@@ -222,12 +271,32 @@ class AccessPolicy:
                 "<code>/</code>. The code is made anew each time the server starts "
                 "(<code>--token</code> sets one).",
             )
-        if rest != "/":
-            return _page(http.HTTPStatus.NOT_FOUND, "Not found", "This dashboard has one page.")
-        if self.token is not None and not by_path and not _is_upgrade(request):
-            # a page asked for with ?token=: its WebSocket would go without it
-            return _redirect(self.path)
-        return "/" + ("?" + query if query else "")
+        upgrade = _is_upgrade(request)
+        base = self.path if role == "teacher" else str(self.student_path)
+        tab: str | None = None
+        if rest.startswith("/t/"):
+            key, _, tail = rest[3:].partition("/")
+            if not _TAB_KEY.fullmatch(key) or tail or (not upgrade and not rest.endswith("/")):
+                return _not_found()
+            tab = key
+        elif rest != "/":
+            return _not_found()
+        if not upgrade and tab is None:
+            # a page without its tab's key (or asked for with ?token=): give it one
+            return _redirect(f"{base}t/{new_tab_key()}/")
+        return Admitted(role, tab, "/" + ("?" + query if query else ""))
+
+    def admitted(self, request: Request) -> Admitted | None:
+        """Who sent a request that passed, and its tab's key, judged again from the request as
+        it came (a connection's role and tab after the upgrade); None if it would be refused."""
+        role, rest, _query = self._split(request)
+        if role is None:
+            return None
+        tab = None
+        if rest.startswith("/t/"):
+            key = rest[3:].rstrip("/")
+            tab = key if _TAB_KEY.fullmatch(key) else None
+        return Admitted(role, tab, "/")
 
     def wrap(self, inner: ProcessRequest | None) -> ProcessRequest:
         """viser's ``process_request`` with this check in front of it."""
@@ -239,7 +308,7 @@ class AccessPolicy:
             verdict = self.judge(request, int(connection.local_address[1]))
             if isinstance(verdict, Response):
                 return verdict
-            request = dataclasses.replace(request, path=verdict)
+            request = dataclasses.replace(request, path=verdict.path)
             response = inner(connection, request) if inner is not None else None
             if response is not None:
                 for name, value in _PAGE_HEADERS:

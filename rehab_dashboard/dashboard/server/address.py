@@ -5,6 +5,7 @@ the server.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import ipaddress
 import socket
@@ -13,7 +14,13 @@ from rehab_dashboard.core.config import ConfigError
 from rehab_dashboard.core.config.fields import cut, echo
 from rehab_dashboard.core.config.groups import SessionParams
 
-__all__ = ["DEFAULT_MAX_ITERATIONS", "MAX_ITERATIONS", "check_host", "is_loopback_name"]
+__all__ = [
+    "DEFAULT_MAX_ITERATIONS",
+    "MAX_ITERATIONS",
+    "check_host",
+    "is_loopback_name",
+    "lan_address",
+]
 
 DEFAULT_MAX_ITERATIONS = 100
 """What one client may ask for ``session.iterations`` unless ``serve --max-iterations`` says."""
@@ -66,3 +73,12 @@ def check_host(host: str) -> None:
         f"--host: {shown} is not an address of this machine, so the "
         f"dashboard cannot listen on it; allowed: {allowed}"
     )
+
+
+def lan_address() -> str:
+    """This machine's address on its network (the one a packet to the outside would leave
+    from; no packet is sent), or 127.0.0.1 without a network."""
+    with contextlib.suppress(OSError), socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
+        sock.connect(("192.0.2.1", 9))  # TEST-NET-1: routing only
+        return str(sock.getsockname()[0])
+    return "127.0.0.1"

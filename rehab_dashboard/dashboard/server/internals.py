@@ -18,8 +18,9 @@ from typing import Any
 import viser
 import websockets.asyncio.server
 from viser import _messages
+from websockets.http11 import Request
 
-__all__ = ["MESSAGE_FIELDS", "check_internals"]
+__all__ = ["MESSAGE_FIELDS", "check_internals", "upgrade_request"]
 
 MESSAGE_FIELDS: dict[str, tuple[str, ...]] = {
     "GuiUpdateMessage": ("uuid", "updates"),
@@ -66,6 +67,9 @@ def check_internals(server: viser.ViserServer | None = None) -> None:
         if missing:
             problems.append(f"viser._messages.{name}.{missing[0]}")
     if server is not None:
+        live = getattr(getattr(server, "_websock_server", None), "_live_connections", None)
+        if not isinstance(live, dict):
+            problems.append("viser's _websock_server._live_connections")
         gui = server.gui
         for attribute in _GUI_ATTRIBUTES:
             if not hasattr(gui, attribute):
@@ -83,3 +87,12 @@ def check_internals(server: viser.ViserServer | None = None) -> None:
             f"viser {viser.__version__} is not the one this dashboard guards (missing or changed: "
             f"{', '.join(problems)}); refusing to serve without its limits and checks"
         )
+
+
+def upgrade_request(server: viser.ViserServer, client_id: int) -> Request | None:
+    """The WebSocket upgrade request a connected client came with (its path holds its token and
+    its tab's key), None when that client is gone. viser keeps each client's connection in
+    ``_websock_server._live_connections`` (checked by :func:`check_internals`)."""
+    connection = server._websock_server._live_connections.get(client_id)
+    request = getattr(connection, "request", None)
+    return request if isinstance(request, Request) else None
