@@ -10,6 +10,7 @@ from __future__ import annotations
 import asyncio
 import concurrent.futures
 import http.server
+import re
 import socket
 import threading
 import time
@@ -23,6 +24,7 @@ import pytest
 import viser
 import websockets
 from conftest import VIEWPORT
+from websockets.http11 import Request
 
 from rehab_dashboard.core.config import Config
 from rehab_dashboard.dashboard.app import Dashboard
@@ -226,13 +228,59 @@ def test_every_spelling_of_a_path_needs_the_token(guarded: Dashboard, path: str)
         assert _upgrade(guarded.port, path, upgrade) in (400, 403), (path, upgrade)
 
 
-@pytest.mark.parametrize("rest", ["/", "//", "/./", "/index.html", "/%69ndex.html", "/x/"])
+@pytest.mark.parametrize(
+    "rest", ["//", "/./", "/index.html", "/%69ndex.html", "/x/", "/t/", "/t/short/"]
+)
 def test_after_the_token_only_the_page_itself_is_served(guarded: Dashboard, rest: str) -> None:
     status, body = _get(guarded.port, f"/{guarded.access.token}{rest}")
-    if rest == "/":
+    assert status == 404 and len(body) < 2000, rest
+
+
+def test_the_page_is_served_at_a_tab_of_its_own(guarded: Dashboard) -> None:
+    """The page at the token's path is sent to an address of a new tab (``/TOKEN/t/KEY/``), so
+    that a reload of that tab asks for the same address; each visit gets another key."""
+    token = guarded.access.token
+    locations = []
+    for _ in range(2):
+        with socket.create_connection(("127.0.0.1", guarded.port), timeout=10) as sock:
+            sock.sendall(
+                f"GET /{token}/ HTTP/1.1\r\nHost: 127.0.0.1:{guarded.port}\r\n"
+                "Connection: close\r\n\r\n".encode()
+            )
+            head = sock.recv(65536).decode("latin-1")
+        assert head.startswith("HTTP/1.1 303")
+        location = next(
+            line.split(":", 1)[1].strip()
+            for line in head.split("\r\n")
+            if line.lower().startswith("location:")
+        )
+        assert re.fullmatch(rf"/{re.escape(token)}/t/[A-Za-z0-9_-]{{22}}/", location), location
+        locations.append(location)
+        status, body = _get(guarded.port, location)
         assert status == 200 and len(body) > 500_000
-    else:
-        assert status == 404 and len(body) < 2000, rest
+        assert handshake(f"ws://127.0.0.1:{guarded.port}{location.rstrip('/')}") == 101
+    assert locations[0] != locations[1]
+    # a key of the wrong shape, or a tab path without the token, is no way in
+    assert _get(guarded.port, f"/{token}/t/{'x' * 15}/")[0] == 404
+    assert _get(guarded.port, locations[0].replace(token, "x" * len(token)))[0] == 403
+
+
+def test_a_classrooms_two_tokens_open_two_roles(warmed: Config) -> None:
+    d = Dashboard(warmed, port=0, extensions=(), classroom=True)
+    try:
+        teacher, student = d.access.token, d.access.student_token
+        assert teacher and student and teacher != student
+        assert d.student_url == f"http://127.0.0.1:{d.port}/{student}/"
+        for path, role in ((f"/{teacher}/t/{'a' * 22}", "teacher"), (f"/{student}", "student")):
+            admitted = d.access.admitted(Request(path, websockets.Headers()))
+            assert admitted is not None and admitted.role == role
+        assert d.access.admitted(Request("/nobody", websockets.Headers())) is None
+        assert handshake(d.student_url.replace("http", "ws").rstrip("/")) == 101
+        assert handshake(f"ws://127.0.0.1:{d.port}/{student[:-1]}") == 403
+    finally:
+        d.stop()
+    with pytest.raises(ValueError, match="different student token"):
+        AccessPolicy(token="same-token", student_token="same-token")
 
 
 def test_a_token_in_the_query_is_sent_to_the_path(guarded: Dashboard) -> None:
@@ -242,7 +290,7 @@ def test_a_token_in_the_query_is_sent_to_the_path(guarded: Dashboard) -> None:
     request = urllib.request.Request(f"http://127.0.0.1:{guarded.port}/?token={token}")
     with urllib.request.urlopen(request, timeout=10) as r:
         assert r.status == 200
-        assert r.url == guarded.url
+        assert r.url.startswith(guarded.url + "t/")
     assert _get(guarded.port, "/?token=wrong")[0] == 403
     assert _get(guarded.port, f"/?token={token}&token={token}")[0] == 403
 
@@ -386,7 +434,7 @@ def test_a_page_without_the_token_gets_no_gui(browser: Any, guarded: Dashboard) 
         assert len(guarded.sessions) == 1
         # an address with the token in its query lands on the page at the token's path
         page.goto(f"http://127.0.0.1:{guarded.port}/?token={guarded.access.token}")
-        assert page.url == guarded.url
+        assert page.url.startswith(guarded.url + "t/")
         page.get_by_role("button", name="Play", exact=True).wait_for(timeout=60000)
     finally:
         context.close()

@@ -50,7 +50,7 @@ FAN_OUT_THREADS = 2
 
 LOCKS: dict[str, tuple[str, ...] | None] = {
     "everything": None,
-    "the recovery level only": ("limb.recovery",),
+    "the recovery level only": ("limb.recovery", "limb.recovery_end"),
     "the patient only": ("limb.",),
     "nothing": (),
 }

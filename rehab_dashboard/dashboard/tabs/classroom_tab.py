@@ -43,12 +43,14 @@ def qr_svg_uri(url: str) -> str:
 
 
 def qr_terminal(url: str) -> str:
-    """A QR code of ``url`` drawn with block characters, two rows a line, for a terminal."""
+    """A QR code of ``url`` drawn with block characters, two rows a line, for a terminal (light
+    modules drawn, so that it scans on a dark background)."""
     qr = segno.make(url, error="m")
     rows = [[bool(v) for v in row] for row in qr.matrix_iter(scale=1, border=2)]
     if len(rows) % 2:
         rows.append([False] * len(rows[0]))
-    chars = {(True, True): " ", (True, False): "▄", (False, True): "▀", (False, False): "█"}
+    # light modules drawn, dark ones left blank: reads right on a terminal's dark background
+    chars = {(True, True): "█", (True, False): "▀", (False, True): "▄", (False, False): " "}
     return "\n".join(
         "".join(chars[(not top, not bottom)] for top, bottom in zip(a, b, strict=True))
         for a, b in zip(rows[0::2], rows[1::2], strict=True)
