@@ -256,8 +256,11 @@ def _session_of(classroom: Dashboard, page: Any) -> ClientSession:
     )
 
 
-def _field(page: Any, label: str) -> Any:
-    return page.get_by_label(label, exact=True)
+def _kp(page: Any) -> Any:
+    """The K_P field (text fields carry no id in viser 1.1.1: the input after its label)."""
+    return page.locator("label", has_text="K_P [1/s²]").first.locator(
+        "xpath=following::input[not(@type='hidden')][1]"
+    )
 
 
 @pytest.mark.browser
@@ -282,13 +285,13 @@ def test_a_teacher_drives_two_students_tabs_in_the_browser(
         # follow: the teacher shares the screen and changes the gain
         teacher_page.get_by_role("checkbox", name="Follow me", exact=True).check()
         teacher_page.get_by_role("tab", name="Controller").click()
-        kp = teacher_page.get_by_role("textbox", name=re.compile(r"^K_P"))
+        kp = _kp(teacher_page)
         kp.fill("37")
         kp.press("Enter")
         for page, s in ((students[0], ana), (students[1], ben)):
             wait_until(lambda s=s: s.state.config.controller.kp == 37.0, timeout=30.0)
             page.get_by_role("tab", name="Controller").click()
-            field = page.get_by_role("textbox", name=re.compile(r"^K_P"))
+            field = _kp(page)
             wait_until(lambda field=field: field.input_value() == "37", timeout=20.0)
             page.get_by_role("tab", name="Classroom").click()
             page.get_by_text("You follow the teacher's screen.").wait_for(timeout=20000)
@@ -306,7 +309,7 @@ def test_a_teacher_drives_two_students_tabs_in_the_browser(
         teacher_page.get_by_role("option", name="the recovery level only", exact=True).click()
         students[1].get_by_text("You may change the recovery level only.").wait_for(timeout=20000)
         students[1].get_by_role("tab", name="Controller").click()
-        assert students[1].get_by_role("textbox", name=re.compile(r"^K_P")).is_disabled()
+        assert _kp(students[1]).is_disabled()
         students[1].get_by_role("tab", name="Classroom").click()
 
         # hand out: Ben leaves, the teacher hands out a new session
@@ -372,7 +375,7 @@ def test_a_reload_loses_nothing(browser: Any, classroom: Dashboard) -> None:
         assert again.state.config.limb.recovery == 0.35
         assert again.gui.player.k == 5 and not again.member.following
         page.get_by_role("tab", name="Controller").click()
-        field = page.get_by_role("textbox", name=re.compile(r"^K_P"))
+        field = _kp(page)
         wait_until(lambda: field.input_value() == "23.5", timeout=20.0)
     finally:
         ctx.close()

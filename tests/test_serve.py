@@ -346,3 +346,61 @@ def test_dockerfile_steps_install_and_start_in_a_fresh_venv(tmp_path: Path) -> N
         timeout=300,
     )
     assert p.returncode == 0, p.stderr
+
+
+@pytest.mark.slow
+def test_serve_classroom_prints_two_addresses_and_the_students_qr_code(tmp_path) -> None:
+    """``--classroom``: the teacher's address and the students' (each with its own token), the
+    students' as a QR code too; both open the dashboard, a third token does not."""
+    port = _free_port()
+    served = Served(
+        "--port",
+        str(port),
+        "--classroom",
+        "--token",
+        "teacher-token-1",
+        "--student-token",
+        "student-token-2",
+        "--store",
+        str(tmp_path / "class.sqlite3"),
+    )
+    try:
+        teacher = served.wait_for("the teacher opens")
+        student = served.wait_for("students open")
+        assert teacher.rstrip().endswith(f"http://127.0.0.1:{port}/teacher-token-1/")
+        assert student.rstrip().endswith(f"http://127.0.0.1:{port}/student-token-2/")
+        qr = [served.lines.get(timeout=10) for _ in range(5)]
+        assert all(set(line.rstrip("\n")) <= set("█▀▄ ") and len(line) > 20 for line in qr)
+        for token in ("teacher-token-1", "student-token-2"):
+            with urllib.request.urlopen(f"http://127.0.0.1:{port}/{token}/", timeout=10) as r:
+                assert r.status == 200 and "/t/" in r.url
+        with pytest.raises(urllib.error.HTTPError) as refused:
+            urllib.request.urlopen(f"http://127.0.0.1:{port}/another-token-3/", timeout=10)
+        assert refused.value.code == 403
+        assert served.stop(signal.SIGINT) == 0
+    finally:
+        served.kill()
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--student-token", "student-1"], "--student-token: only with --classroom"),
+        (
+            ["--classroom", "--token", "same-token", "--student-token", "same-token"],
+            "--student-token: the same as --token",
+        ),
+        (["--classroom", "--no-token"], "--no-token: not allowed with --classroom"),
+    ],
+)
+def test_serve_classroom_refuses_bad_tokens_in_one_line(args: list[str], message: str) -> None:
+    p = subprocess.run(
+        [sys.executable, "-m", "rehab_dashboard", "serve", *args],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        cwd=ROOT,
+    )
+    assert p.returncode == 2, p.stderr
+    assert message in p.stderr and "Traceback" not in p.stderr
+    assert len(p.stderr.strip().splitlines()) == 1
