@@ -379,3 +379,95 @@ def test_a_reload_loses_nothing(browser: Any, classroom: Dashboard) -> None:
         wait_until(lambda: field.input_value() == "23.5", timeout=20.0)
     finally:
         ctx.close()
+
+
+# -- the library in a classroom ------------------------------------------------------------------
+@pytest.fixture
+def sessions_server(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Iterator[Any]:
+    import viser
+
+    from rehab_dashboard.library.store import ENV_STORE
+
+    monkeypatch.setenv(ENV_STORE, str(tmp_path / "default.sqlite3"))
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    states: list[Any] = []
+    yield server, states
+    from rehab_dashboard.dashboard.tabs import sessions as gui_sessions
+
+    gui_sessions.configure(store_path=None)
+    for s in states:
+        s.close()
+    server.stop()
+
+
+def _tab(sessions_server: Any, role: str, tab: str | None = None) -> Any:
+    from rehab_dashboard.dashboard.session import SessionState
+    from rehab_dashboard.dashboard.tabs.sessions import SessionsTab
+    from rehab_dashboard.library.scenarios import scenario_config
+
+    server, states = sessions_server
+    state = SessionState(scenario_config("paper-variable-force"), role=role, tab=tab)
+    states.append(state)
+    assert state.wait_idle(30)
+    return SessionsTab(server, state)  # a real server stands in for the client
+
+
+def test_in_a_shared_library_a_student_changes_only_what_their_tab_saved(
+    sessions_server: Any, tmp_path: Path
+) -> None:
+    from rehab_dashboard.dashboard.tabs import sessions as gui_sessions
+    from rehab_dashboard.library.store import StoreError
+
+    gui_sessions.configure(store_path=tmp_path / "shared.sqlite3", library="shared")
+    teacher, ana, ben = (_tab(sessions_server, r) for r in ("teacher", "student", "student"))
+    mine = teacher.save_current()
+    anas = ana.save_current()
+    with pytest.raises(StoreError, match=rf"#{mine.id} was not saved from this tab"):
+        ana.delete(mine.id)
+    with pytest.raises(StoreError, match="only the sessions their own tab saved"):
+        ben.rename(anas.id, "not mine")
+    ana.rename(anas.id, "Ana's try")
+    teacher.rename(anas.id, "Ana, checked")  # the teacher may do all
+    ben.refresh()
+    assert sorted(e.name for e in ben.entries) == sorted([mine.name, "Ana, checked"])
+    teacher.delete(anas.id)
+    assert [e.id for e in teacher.refresh()] == [mine.id]
+
+
+def test_a_per_tab_library_survives_a_reload_and_opens_again_when_downloaded(
+    sessions_server: Any, tmp_path: Path
+) -> None:
+    from rehab_dashboard.dashboard.tabs import sessions as gui_sessions
+    from rehab_dashboard.dashboard.tabs.sessions_files import snapshot
+
+    gui_sessions.configure(library="per-tab")
+    key = "p" * 22
+    first = _tab(sessions_server, "student", key)
+    saved = first.save_current()
+    again = _tab(sessions_server, "student", key)  # the same tab after a reload
+    assert [e.name for e in again.refresh()] == [saved.name]
+    assert _tab(sessions_server, "student", "q" * 22).refresh() == []  # another tab's is its own
+    assert _tab(sessions_server, "teacher", key).refresh() == []
+
+    # the downloaded library opens with --store ...
+    download = tmp_path / "downloaded.sqlite"
+    download.write_bytes(snapshot(again.store.path))
+    import subprocess
+    import sys
+
+    listed = subprocess.run(
+        [sys.executable, "-m", "rehab_dashboard", "sessions", "list", "--store", str(download)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert listed.returncode == 0, listed.stderr
+    assert saved.name in listed.stdout
+    # ... and uploaded back into a tab, beside what that tab has
+    other = _tab(sessions_server, "student", "r" * 22)
+    own = other.save_current()
+    assert other.open_library("downloaded.sqlite", download.read_bytes()) == 1
+    names = sorted(e.name for e in other.refresh())
+    assert names == sorted([own.name, saved.name if saved.name != own.name else f"{own.name} (2)"])
+    with pytest.raises(Exception, match="not a library file"):
+        other.open_library("notes.txt", b"hello")

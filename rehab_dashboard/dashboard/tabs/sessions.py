@@ -35,10 +35,7 @@ from __future__ import annotations
 
 import html
 import logging
-import shutil
-import tempfile
 import threading
-import weakref
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any, Literal
@@ -53,14 +50,16 @@ from rehab_dashboard.dashboard.server.uploads import (
 )
 from rehab_dashboard.dashboard.session import SessionState
 from rehab_dashboard.dashboard.tabs.sessions_files import (
+    MAX_LIBRARY_BYTES,
     MAX_UPLOAD_BYTES,
     FilesMixin,
-    memory_dir,
     set_value,
+    tab_library,
 )
 from rehab_dashboard.dashboard.tabs.sessions_library import LibraryMixin
 from rehab_dashboard.dashboard.tabs.sessions_view import (
     CURRENT,
+    MODE_NOTES,
     NONE,
     library_html,
     option,
@@ -123,14 +122,6 @@ def configure(
     LIBRARY_WARN_BYTES = int(warn_mb * 2**20) if warn_mb is not None else None
 
 
-_MODE_NOTES = {
-    "shared": "The library is shared by every tab of this server.",
-    "per-tab": "This tab has a library of its own; it goes when the tab closes. "
-    "*Download this library* keeps it.",
-    "read-only": "The library is read-only here: load, compare and download.",
-}
-
-
 def add_sessions_tab(
     client: viser.ClientHandle, state: SessionState, tabs: viser.GuiTabGroupHandle
 ) -> SessionsTab:
@@ -157,9 +148,7 @@ class SessionsTab(FilesMixin, LibraryMixin):
         if self.mode not in LIBRARY_MODES:
             raise ConfigError(f"library mode: {self.mode!r}; allowed: {' | '.join(LIBRARY_MODES)}")
         if self.mode == "per-tab" and store is None:
-            private = Path(tempfile.mkdtemp(prefix="rehab-tab-", dir=memory_dir()))
-            weakref.finalize(self, shutil.rmtree, private, True)
-            store = SessionStore(private / "library.sqlite")
+            store = SessionStore(tab_library(self, state))
         self._lock = threading.RLock()
         self.entries: list[StoredSession] = []
         self.comparison: Comparison | None = None
@@ -212,7 +201,13 @@ class SessionsTab(FilesMixin, LibraryMixin):
                 hint="the library file (open it with serve --store or the library commands)",
                 visible=self.mode == "per-tab",
             )
-            self.mode_note = gui.add_markdown(_MODE_NOTES[self.mode])
+            self.upload_library = gui.add_upload_button(
+                "Open a library file",
+                icon=viser.Icon.DATABASE_IMPORT,
+                hint="a downloaded library: its sessions join this tab's",
+                visible=self.mode == "per-tab",
+            )
+            self.mode_note = gui.add_markdown(MODE_NOTES[self.mode])
             self.get_file = gui.add_button("Download its session file", icon=viser.Icon.DOWNLOAD)
             self.get_report = gui.add_button("Download its report", icon=viser.Icon.FILE_DOWNLOAD)
         with gui.add_folder("Compare", expand_by_default=True) as self._compare_folder:
@@ -239,6 +234,7 @@ class SessionsTab(FilesMixin, LibraryMixin):
             [
                 (self.upload, UploadLimit(MAX_UPLOAD_BYTES, "session file")),
                 (self.upload_csv, UploadLimit(MAX_UPLOAD_BYTES, "CSV log")),
+                (self.upload_library, UploadLimit(MAX_LIBRARY_BYTES, "library file")),
             ],
             lambda message: self._notify("Not done", message, "red"),
         )
@@ -277,6 +273,8 @@ class SessionsTab(FilesMixin, LibraryMixin):
         self.upload.on_upload(
             lambda _e: self.upload_session(self.upload.value.name, self.upload.value.content)
         )
+        up = self.upload_library
+        up.on_upload(cb(lambda: self.open_library(up.value.name, up.value.content)))
         self.upload_csv.on_upload(
             lambda _e: self.upload_csv_log(
                 self.upload_csv.value.name, self.upload_csv.value.content
@@ -346,6 +344,7 @@ class SessionsTab(FilesMixin, LibraryMixin):
     def save_current(self) -> StoredSession:
         """Save the session on screen to the library (a taken name gets `` (2)``)."""
         row = self._writable("Save").save(self.current_session(), on_conflict="rename")
+        self.state.owned.add(row.id)
         self.refresh(select=row.id)
         self._notify("Saved", f"{row.name!r} is in the library (#{row.id}).")
         return row

@@ -9,15 +9,20 @@ folder.
 
 from __future__ import annotations
 
+import atexit
+import shutil
 import tempfile
+import threading
+import weakref
 from datetime import datetime
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from rehab_dashboard.core.simulation import run_session
 from rehab_dashboard.dashboard.server.uploads import too_large
+from rehab_dashboard.dashboard.session import SessionState
 from rehab_dashboard.library.io import session_from_bytes, session_from_result
-from rehab_dashboard.library.store import StoreError
+from rehab_dashboard.library.store import SessionStore, StoreError
 
 if TYPE_CHECKING:
     from collections.abc import Callable
@@ -31,12 +36,14 @@ if TYPE_CHECKING:
     from rehab_dashboard.library.store import SessionStore, StoredSession
 
 __all__ = [
+    "MAX_LIBRARY_BYTES",
     "MAX_UPLOAD_BYTES",
     "FilesMixin",
     "memory_dir",
     "safe_filename",
     "set_value",
     "snapshot",
+    "tab_library",
     "writable_dir",
 ]
 
@@ -50,6 +57,35 @@ def memory_dir() -> str | None:
     """A RAM-backed folder for per-tab libraries when the system has one."""
     shm = Path("/dev/shm")
     return str(shm) if shm.is_dir() and writable_dir(shm) else None
+
+
+_TAB_LIBRARIES: dict[tuple[str, str], Path] = {}
+"""The per-tab libraries of tabs with a key, by (role, key): kept while the server runs, so that
+a reload of the tab finds its library again (removed when the process ends)."""
+_TAB_LIBRARIES_LOCK = threading.Lock()
+
+
+def _remove_tab_libraries() -> None:
+    for path in _TAB_LIBRARIES.values():
+        shutil.rmtree(path.parent, ignore_errors=True)
+
+
+atexit.register(_remove_tab_libraries)
+
+
+def tab_library(tab: object, state: SessionState) -> Path:
+    """The file of a per-tab library: the tab key's own (found again on a reload), or one that
+    goes with the tab when it has no key."""
+    if state.tab is None:
+        private = Path(tempfile.mkdtemp(prefix="rehab-tab-", dir=memory_dir()))
+        weakref.finalize(tab, shutil.rmtree, private, True)
+        return private / "library.sqlite"
+    with _TAB_LIBRARIES_LOCK:
+        key = (state.role, state.tab)
+        if key not in _TAB_LIBRARIES:
+            private = Path(tempfile.mkdtemp(prefix="rehab-tab-", dir=memory_dir()))
+            _TAB_LIBRARIES[key] = private / "library.sqlite"
+        return _TAB_LIBRARIES[key]
 
 
 def writable_dir(path: Path) -> bool:
@@ -80,6 +116,8 @@ def set_value(handle: Any, value: Any) -> None:
 
 
 MAX_UPLOAD_BYTES = 50 * 2**20
+MAX_LIBRARY_BYTES = 200 * 2**20
+"""The largest library file the tab opens (a per-tab library downloaded before)."""
 """The largest session file or CSV log the tab takes: the command line's limit (``--max-mb``)."""
 
 
@@ -235,6 +273,29 @@ class FilesMixin:
     def _send(self, filename: str, content: bytes) -> None:
         self.client.send_file_download(filename, content, save_immediately=True)
         self._notify("Download", f"{filename} ({len(content) / 1024:.0f} kB)")
+
+    def open_library(self, filename: str, content: bytes) -> int:
+        """A downloaded library file (``per-tab``): its sessions join this tab's library (a name
+        already there gets `` (2)``); nothing of the tab's is replaced. Returns how many."""
+        if self.mode != "per-tab":
+            raise StoreError("a library file is opened into a per-tab library only")
+        if len(content) > MAX_LIBRARY_BYTES:
+            raise ValueError(too_large("library file", filename, len(content), MAX_LIBRARY_BYTES))
+        if not content.startswith(b"SQLite format 3\x00"):
+            raise StoreError(f"{filename!r} is not a library file (a SQLite database)")
+        with tempfile.TemporaryDirectory() as tmp:
+            path = Path(tmp) / "opened.sqlite"
+            path.write_bytes(content)
+            other = SessionStore(path)
+            if other.integrity_check() != "ok":
+                raise StoreError(f"{filename!r} is damaged (SQLite integrity check failed)")
+            sessions = [other.load(e.id) for e in other.list()]
+        store = self._writable("Open a library")
+        rows = [store.save(saved, on_conflict="rename") for saved in sessions]
+        self.state.owned.update(r.id for r in rows)
+        self.refresh(select=rows[-1].id if rows else None)
+        self._notify("Opened", f"{len(rows)} session(s) of {filename!r} joined this library.")
+        return len(rows)
 
     def send_library(self) -> None:
         """Send this tab's library as a library file (``per-tab``)."""

@@ -23,6 +23,7 @@ if TYPE_CHECKING:
     import viser
 
     from rehab_dashboard.core.simulation import SessionResult
+    from rehab_dashboard.dashboard.session import SessionState
     from rehab_dashboard.library.io import SavedSession
     from rehab_dashboard.library.store import SessionStore, StoredSession
 
@@ -33,6 +34,8 @@ class LibraryMixin:
     """What the tab does with a saved session (see the module docstring)."""
 
     client: viser.ClientHandle
+    state: SessionState
+    mode: str
     comparison: Comparison | None
     diff: Any
     convergence_plot: Any
@@ -43,6 +46,17 @@ class LibraryMixin:
 
     def _writable(self, what: str) -> SessionStore:
         raise NotImplementedError
+
+    def _may_change(self, what: str, sid: int) -> SessionStore:
+        """The library, when this tab may rename or delete session ``sid``: a student's tab only
+        what it saved (in a shared library), the teacher's everything."""
+        store = self._writable(what)
+        if self.state.role == "student" and self.mode == "shared" and sid not in self.state.owned:
+            raise StoreError(
+                f"{what}: #{sid} was not saved from this tab; a student may rename or delete "
+                "only the sessions their own tab saved"
+            )
+        return store
 
     def _notify(self, title: str, body: str, colour: Any = "green") -> None:
         raise NotImplementedError
@@ -87,7 +101,7 @@ class LibraryMixin:
         """Rename a saved session."""
         if sid is None:
             raise StoreError("pick a saved session first")
-        row = self._writable("Rename").rename(sid, new_name)
+        row = self._may_change("Rename", sid).rename(sid, new_name)
         self.refresh(select=row.id)
         self._notify("Renamed", f"#{row.id} is now {row.name!r}.")
         return row
@@ -96,7 +110,7 @@ class LibraryMixin:
         sid = self.selected_id()
         if sid is None:
             raise StoreError("pick a saved session first")
-        entry = self._writable("Delete").entry(sid)
+        entry = self._may_change("Delete", sid).entry(sid)
         with self.client.gui.add_modal("Delete saved session?") as modal:
             self.client.gui.add_markdown(
                 f"Delete **{html.escape(entry.name)}** (#{sid})? This cannot be undone."
@@ -115,7 +129,7 @@ class LibraryMixin:
         """Delete a saved session (no question asked: the button asks first)."""
         if sid is None:
             raise StoreError("pick a saved session first")
-        row = self._writable("Delete").delete(sid)
+        row = self._may_change("Delete", sid).delete(sid)
         self.refresh()
         self._notify("Deleted", f"{row.name!r} (#{row.id}) is gone.")
         return row

@@ -18,6 +18,7 @@ from rehab_dashboard.library.store import StoredSession
 __all__ = [
     "CURRENT",
     "MAX_ROWS",
+    "MODE_NOTES",
     "NONE",
     "diff_html",
     "library_html",
@@ -31,6 +32,15 @@ CURRENT = "current session"
 """The option of *Compare A* meaning the session on screen."""
 MAX_ROWS = 60
 """Most sessions listed in the tab's table."""
+
+
+MODE_NOTES = {
+    "shared": "The library is shared by every tab of this server.",
+    "per-tab": "This tab has a library of its own; it goes when the tab closes. "
+    "*Download this library* keeps it.",
+    "read-only": "The library is read-only here: load, compare and download.",
+}
+"""What the tab says of each library mode."""
 
 
 def option(e: StoredSession) -> str:

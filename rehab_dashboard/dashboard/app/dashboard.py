@@ -4,10 +4,11 @@
 nothing reaches the internet) and builds, for every browser tab that connects, a
 :class:`~rehab_dashboard.dashboard.session.SessionState` and a
 :class:`~rehab_dashboard.dashboard.panel.sidebar.DashboardGui`
-on that client's own GUI and scene; a tab that reloads or reconnects starts again from the
-config the server was started with. :func:`serve` is ``rehab-dashboard serve``: it warms the
-compiled kernels up, prints the URL and serves until SIGINT or SIGTERM, then stops the server,
-which frees the port.
+on that client's own GUI and scene. Each tab's page has an address of its own
+(:mod:`~rehab_dashboard.dashboard.server.access`), and a tab that reloads or reconnects finds its
+config, iteration and camera again (:mod:`~rehab_dashboard.dashboard.server.recall`); a new tab
+starts from the config the server was started with. ``serve --classroom`` adds a
+:class:`~rehab_dashboard.dashboard.tabs.classroom.Classroom` that every tab joins.
 
 Recomputes of every client run on one :class:`~rehab_dashboard.dashboard.server.pool.RecomputePool`
 sized to the cores, in turns (no client's burst starves another's); ``max_iterations``
@@ -28,18 +29,14 @@ from __future__ import annotations
 import contextlib
 import importlib
 import logging
-import signal
-import sys
 import threading
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from types import FrameType
-from typing import TextIO
 
 import viser
 
-from rehab_dashboard.core.config import SCENARIOS, Config, ConfigError
+from rehab_dashboard.core.config import SCENARIOS, Config
 from rehab_dashboard.core.simulation import SessionResult, run_session
 from rehab_dashboard.dashboard.panel.later import PLOTLY_AFTER_S
 from rehab_dashboard.dashboard.panel.sidebar import DashboardGui, ExtensionTab
@@ -62,7 +59,7 @@ from rehab_dashboard.dashboard.server.pool import RecomputePool
 from rehab_dashboard.dashboard.server.recall import Recall, TabMemory
 from rehab_dashboard.dashboard.session import SessionState
 from rehab_dashboard.dashboard.tabs.classroom import Classroom, Member
-from rehab_dashboard.dashboard.tabs.classroom_tab import ClassroomTab, qr_terminal
+from rehab_dashboard.dashboard.tabs.classroom_tab import ClassroomTab
 from rehab_dashboard.library.scenarios import scenario_config
 from rehab_dashboard.reporting.figures import (
     CHARTS,
@@ -80,7 +77,6 @@ __all__ = [
     "check_host",
     "extension_tabs",
     "is_loopback",
-    "serve",
     "warm_up",
 ]
 
@@ -160,9 +156,9 @@ class ClientSession:
         with contextlib.suppress(Exception):  # a client that never sent its camera
             cam = self.client.camera
             camera = (tuple(map(float, cam.position)), tuple(map(float, cam.look_at)))
-        extra = {}
+        extra: dict[str, object] = {"owned": sorted(self.state.owned)}
         if self.member is not None:
-            extra = {"name": self.member.name, "following": self.member.following}
+            extra |= {"name": self.member.name, "following": self.member.following}
         return TabMemory(
             config=self.state.config,
             iteration=int(self.gui.player.k),
@@ -306,7 +302,11 @@ class Dashboard:
             name=f"client-{client.client_id}",
             pool=self.pool,
             max_iterations=self.max_iterations,
+            role=role,
+            tab=tab,
         )
+        if memory is not None:
+            state.owned = set(memory.extra.get("owned", ()))
         member = None
         try:
             gui = DashboardGui(
@@ -379,106 +379,3 @@ class Dashboard:
             self.classroom.close()
         self.server.stop()
         self.pool.close()
-
-
-def serve(
-    config: Config,
-    *,
-    host: str = "127.0.0.1",
-    port: int = 8080,
-    out: TextIO | None = None,
-    ready: Callable[[Dashboard], None] | None = None,
-    token: str | None = None,
-    no_token: bool = False,
-    allow_origins: Sequence[str] = (),
-    max_iterations: int | None = DEFAULT_MAX_ITERATIONS,
-    classroom: bool = False,
-    student_token: str | None = None,
-    save_hand_in: Callable[[str, SessionResult], object] | None = None,
-) -> int:
-    """Run the dashboard until SIGINT/SIGTERM; returns the exit code (0).
-
-    ``token`` fixes the access token (default: a new random one), ``no_token`` asks for none (the
-    Origin check stays), ``allow_origins`` lists other origins whose pages may connect (see
-    :mod:`rehab_dashboard.dashboard.server.access`), ``max_iterations`` caps ``session.iterations``
-    per client (None: no cap beyond the config's own). ``classroom`` serves a teacher's address
-    and the students' (``student_token``, default a new random one), with the students' QR code
-    printed; ``save_hand_in(name, result)`` keeps each hand-in in the teacher's library.
-    """
-    out = out or sys.stdout
-    check_host(host)
-    if max_iterations is not None and config.session.iterations > max_iterations:
-        raise ConfigError(
-            f"session.iterations: {config.session.iterations} is out of range; allowed: "
-            f"[1, {max_iterations}] (--max-iterations)"
-        )
-    if no_token and not is_loopback(host):
-        raise ConfigError(
-            f"--no-token: not allowed with --host {host}; a dashboard that listens beyond this "
-            "machine must ask for its token (any page whose name resolves to this machine could "
-            "use it); allowed: --no-token with a loopback --host such as 127.0.0.1"
-        )
-    if classroom and no_token:
-        raise ConfigError(
-            "--no-token: not allowed with --classroom; the teacher's and the students' "
-            "addresses are told apart by their tokens"
-        )
-    access = AccessPolicy(
-        token=None if no_token else (token or new_token()),
-        allowed_origins=tuple(allow_origins),
-        loopback_only=is_loopback(host),
-        student_token=(student_token or new_token()) if classroom else None,
-    )
-    if no_token:
-        log.warning(
-            "--no-token: any program on this machine that can reach the port can use the "
-            "dashboard and its session library (pages of other sites are still refused)"
-        )
-    if not is_loopback(host):
-        log.warning(
-            "listening on %s: anyone on that network who has the printed address (it holds "
-            "the access token) can open and use the dashboard",
-            host,
-        )
-    seconds = warm_up(config)
-    log.info("kernels ready in %.1f s", seconds)
-    stop = threading.Event()
-
-    def _stop(_sig: int, _frame: FrameType | None) -> None:
-        stop.set()
-
-    # Ctrl-C interrupts the start-up as usual; the handlers only take over once it serves.
-    dashboard = Dashboard(
-        config,
-        host=host,
-        port=port,
-        access=access,
-        max_iterations=max_iterations,
-        classroom=classroom,
-        save_hand_in=save_hand_in,
-    )
-    previous = {s: signal.signal(s, _stop) for s in (signal.SIGINT, signal.SIGTERM)}
-    try:
-        if port != 0 and dashboard.port != port:
-            print(f"rehab-dashboard: port {port} is in use; serving on {dashboard.port}", file=out)
-        if dashboard.student_url is not None:
-            url = dashboard.url
-            if not is_loopback(host):
-                url = url.replace("127.0.0.1", lan_address(), 1)
-            print(f"rehab-dashboard: classroom of {config.scenario}", file=out)
-            print(f"rehab-dashboard: the teacher opens {url}", file=out)
-            print(f"rehab-dashboard: students open {dashboard.student_url}", file=out)
-            print(qr_terminal(dashboard.student_url), file=out)
-        else:
-            print(f"rehab-dashboard: serving {config.scenario} at {dashboard.url}", file=out)
-        print("rehab-dashboard: press Ctrl-C to stop", file=out, flush=True)
-        if ready is not None:
-            ready(dashboard)
-        while not stop.wait(0.5):
-            pass
-    finally:
-        dashboard.stop()
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
-        print("rehab-dashboard: stopped", file=out, flush=True)
-    return 0
