@@ -121,11 +121,15 @@ def test_the_camera_follows_the_teacher(classroom: Dashboard, join: Join) -> Non
     _, student = join("student")
     teacher.member.tab.follow_me.value = True
     classroom.classroom.teacher_camera(teacher.member, (0.5, -2.0, 1.5), (0.4, 0.0, 1.0))
-    wait_until(
-        lambda: tuple(round(x, 6) for x in student.client.camera.position) == (0.5, -2.0, 1.5),
-        timeout=15.0,
-    )
-    assert tuple(round(x, 6) for x in student.client.camera.look_at) == (0.4, 0.0, 1.0)
+
+    def seen() -> tuple[tuple[float, ...], tuple[float, ...]]:
+        camera = student.client.camera
+        return (
+            tuple(round(float(x), 6) for x in camera.position),
+            tuple(round(float(x), 6) for x in camera.look_at),
+        )
+
+    wait_until(lambda: seen() == ((0.5, -2.0, 1.5), (0.4, 0.0, 1.0)), timeout=15.0)
 
 
 def test_hand_out_gives_every_student_the_teachers_session(
