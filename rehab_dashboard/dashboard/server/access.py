@@ -15,8 +15,14 @@ machine that the browser visits receives the cookies of ``127.0.0.1``, whatever 
   ``?token=`` is redirected to the path form.
 - **Every request is judged by the same rule**, whatever its path, its spelling (``//``,
   ``/./``, ``/%69ndex.html``) or its ``Upgrade`` header: it must carry the token, and after the
-  token the only path served is ``/`` (the page, or the WebSocket). Everything else is refused
-  (403 without the token, 404 with it) before viser sees it.
+  token the only paths served are a tab's: the page at ``/t/KEY/`` and its WebSocket at
+  ``/t/KEY`` (KEY the tab's own, 16 to 64 URL-safe characters; a page asked for at ``/`` is
+  sent to a new one, so that a reload of that tab finds its work again,
+  :mod:`~rehab_dashboard.dashboard.server.recall`). Everything else is refused (403 without
+  the token, 404 with it) before viser sees it.
+- **Two tokens in a classroom** (``--classroom``): the teacher's and the students'. Which one a
+  request carries is its :data:`Role`; the dashboard reads it again from the connection's upgrade
+  request (:meth:`AccessPolicy.admitted`).
 - **The Origin**, on every request that has one, must be the server's own (the scheme and the
   ``Host`` the request was sent to) or one listed with ``--allow-origin``. A request without
   ``Origin`` does not come from a script of a web page and is judged by its token alone.
