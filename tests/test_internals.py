@@ -72,7 +72,7 @@ def test_a_handler_viser_no_longer_registers_stops_the_start_and_frees_the_port(
             ports.append(int(server.get_port()))
         real_check(server)
 
-    monkeypatch.setattr("rehab_dashboard.dashboard.app.check_internals", check)
+    monkeypatch.setattr("rehab_dashboard.dashboard.app.dashboard.check_internals", check)
     with pytest.raises(RuntimeError, match=r"a handler of viser\._messages\.FileTransferPart"):
         Dashboard(warmed, port=0, extensions=())
     assert ports and not _bound(ports[0]), "the refused server still holds its port"
