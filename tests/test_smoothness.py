@@ -10,6 +10,7 @@ import pytest
 from rehab_dashboard import Config, run_session
 from rehab_dashboard.core.dynamics import forward_kinematics, hand_velocity, robot_array
 from rehab_dashboard.core.smoothness import (
+    LDLJ_EDGE,
     hand_smoothness,
     hand_smoothness_rows,
     ldlj,
@@ -40,7 +41,12 @@ def test_minimum_jerk_reach_scores_the_published_values(
     t = np.arange(0, duration + 0.5 / fs, 1 / fs)
     v = _reach(t, 0.0, duration, amplitude)
     assert sparc(v, fs) == pytest.approx(SPARC_MINIMUM_JERK, abs=0.01)
-    assert ldlj(v, 1 / fs) == pytest.approx(LDLJ_MINIMUM_JERK, abs=0.03)
+    # LDLJ leaves out LDLJ_EDGE at each end: the reach with that much rest before and after it
+    rest = np.arange(0, duration + 2 * LDLJ_EDGE + 0.5 / fs, 1 / fs)
+    padded = _reach(rest, LDLJ_EDGE, duration, amplitude)
+    assert ldlj(padded, 1 / fs, cutoff=math.inf) == pytest.approx(LDLJ_MINIMUM_JERK, abs=0.03)
+    # the 10 Hz low-pass smooths the jerk's steps at the reach's start and end: a little higher
+    assert LDLJ_MINIMUM_JERK < ldlj(padded, 1 / fs) < LDLJ_MINIMUM_JERK + 0.1
 
 
 def test_two_overlapping_reaches_are_less_smooth() -> None:

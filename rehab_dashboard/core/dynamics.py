@@ -33,12 +33,15 @@ __all__ = [
     "coriolis",
     "coriolis_matrix",
     "coriolis_of_sin",
+    "elbow_hand_of_trig",
     "forward_kinematics",
     "gravity",
     "gravity_of_cos",
     "gravity_vector",
     "hand_motion",
     "hand_velocity",
+    "hand_velocity_of_trig",
+    "link_trig",
     "mass",
     "mass_matrix",
     "mass_of_cos",
@@ -166,19 +169,24 @@ def gravity_vector(q: np.ndarray, p: Robot) -> np.ndarray:
 def forward_kinematics(q: np.ndarray, p: Robot) -> tuple[np.ndarray, np.ndarray]:
     """Elbow and hand positions in the plane of motion, ``(..., 2)`` arrays [horizontal, up].
 
-    ``q`` may be ``(2,)`` or ``(n, 2)`` (or any ``(..., 2)``).
+    ``q`` may be ``(2,)`` or ``(n, 2)`` (or any ``(..., 2)``). Each sample is
+    :func:`elbow_hand_of_trig`.
 
     The links of design section 2; ``q`` [rad]; positions in m.
     """
-    return _positions(_link_trig(q), p)
+    q = np.asarray(q, dtype=float)
+    rows = _kinematics_rows(_flat(q), np.zeros((0, 2)), p)
+    return rows[0].reshape(q.shape), rows[1].reshape(q.shape)
 
 
 def hand_velocity(q: np.ndarray, qdot: np.ndarray, p: Robot) -> np.ndarray:
     """The hand's velocity J(q) q̇ in the plane, ``(..., 2)`` for ``(..., 2)`` q and q̇.
 
+    Each sample is :func:`hand_velocity_of_trig`.
+
     The links of design section 2; ``q`` [rad], ``qdot`` [rad/s]; in m/s.
     """
-    return _velocity(_link_trig(q), qdot, p)
+    return hand_motion(q, qdot, p)[1]
 
 
 def hand_motion(q: np.ndarray, qdot: np.ndarray, p: Robot) -> tuple[np.ndarray, np.ndarray]:
@@ -188,56 +196,68 @@ def hand_motion(q: np.ndarray, qdot: np.ndarray, p: Robot) -> tuple[np.ndarray, 
 
     The links of design section 2; ``q`` [rad], ``qdot`` [rad/s]; in m and m/s.
     """
-    trig = _link_trig(q)
-    return _positions(trig, p)[1], _velocity(trig, qdot, p)
-
-
-_Trig = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
-
-
-def _link_trig(q: np.ndarray) -> _Trig:
-    """cos q1, sin q1, cos(q1 + q2), sin(q1 + q2) of ``(..., 2)`` q: the links' directions."""
     q = np.asarray(q, dtype=float)
-    trig = _link_trig_rows(np.ascontiguousarray(q.reshape(-1, 2)))
-    shape = q.shape[:-1]
-    return (
-        trig[0].reshape(shape),
-        trig[1].reshape(shape),
-        trig[2].reshape(shape),
-        trig[3].reshape(shape),
-    )
+    qdot = np.broadcast_to(np.asarray(qdot, dtype=float), q.shape)
+    rows = _kinematics_rows(_flat(q), _flat(qdot), p)
+    return rows[1].reshape(q.shape), rows[2].reshape(q.shape)
 
 
-@njit(cache=True, nogil=True)
-def _link_trig_rows(q: np.ndarray) -> np.ndarray:
-    """:func:`_link_trig` of ``(m, 2)`` q as rows of a ``(4, m)`` array, in one compiled pass.
+def _flat(a: np.ndarray) -> np.ndarray:
+    return np.ascontiguousarray(a.reshape(-1, 2), dtype=np.float64)
+
+
+@njit(cache=True, inline="always")
+def link_trig(q1: float, q2: float) -> tuple[float, float, float, float]:
+    """cos q1, sin q1, cos(q1 + q2), sin(q1 + q2): the directions of the two links.
 
     The C library's sine and cosine (the compiled code pairs them into one sincos call); on this
     project's platforms the values are those of ``np.cos``/``np.sin`` to the bit.
+
+    The links of design section 2; ``q1``, ``q2`` [rad].
     """
-    out = np.empty((4, q.shape[0]))
-    for i in range(q.shape[0]):
-        q1 = q[i, 0]
-        q12 = q[i, 0] + q[i, 1]
-        out[0, i] = math.cos(q1)
-        out[1, i] = math.sin(q1)
-        out[2, i] = math.cos(q12)
-        out[3, i] = math.sin(q12)
-    return out
+    q12 = q1 + q2
+    return math.cos(q1), math.sin(q1), math.cos(q12), math.sin(q12)
 
 
-def _positions(trig: _Trig, p: Robot) -> tuple[np.ndarray, np.ndarray]:
-    """Elbow l1 [cos q1, sin q1] and hand, the elbow plus l2 [cos(q1+q2), sin(q1+q2)]."""
-    c1, s1, c12, s12 = trig
+@njit(cache=True, inline="always")
+def elbow_hand_of_trig(
+    c1: float, s1: float, c12: float, s12: float, p: Robot
+) -> tuple[float, float, float, float]:
+    """(elbow x, elbow y, hand x, hand y): the elbow l1 [cos q1, sin q1] and the hand, the elbow
+    plus l2 [cos(q1+q2), sin(q1+q2)], from :func:`link_trig`.
+
+    The forward kinematics of design section 2; positions in m.
+    """
     ex, ey = p.l1 * c1, p.l1 * s1
-    return np.stack([ex, ey], axis=-1), np.stack([ex + p.l2 * c12, ey + p.l2 * s12], axis=-1)
+    return ex, ey, ex + p.l2 * c12, ey + p.l2 * s12
 
 
-def _velocity(trig: _Trig, qdot: np.ndarray, p: Robot) -> np.ndarray:
-    """J(q) q̇ from the links' directions."""
-    c1, s1, c12, s12 = trig
-    qdot = np.asarray(qdot, dtype=float)
-    w1, w12 = qdot[..., 0], qdot[..., 0] + qdot[..., 1]
-    vx = -p.l1 * s1 * w1 - p.l2 * s12 * w12
-    vy = p.l1 * c1 * w1 + p.l2 * c12 * w12
-    return np.stack([vx, vy], axis=-1)
+@njit(cache=True, inline="always")
+def hand_velocity_of_trig(
+    c1: float, s1: float, c12: float, s12: float, qd1: float, qd2: float, p: Robot
+) -> tuple[float, float]:
+    """The hand's velocity J(q) q̇ from :func:`link_trig` and q̇.
+
+    The links of design section 2; ``qd1``, ``qd2`` = q̇ [rad/s]; in m/s.
+    """
+    w12 = qd1 + qd2
+    return -p.l1 * s1 * qd1 - p.l2 * s12 * w12, p.l1 * c1 * qd1 + p.l2 * c12 * w12
+
+
+@njit(cache=True, nogil=True)
+def _kinematics_rows(q: np.ndarray, qdot: np.ndarray, p: Robot) -> np.ndarray:
+    """Elbow, hand and (when ``qdot`` has the rows of ``q``) hand velocity of ``(m, 2)`` q, as
+    a ``(3, m, 2)`` array, in one compiled pass."""
+    m = q.shape[0]
+    out = np.zeros((3, m, 2))
+    speed = qdot.shape[0] == m
+    for i in range(m):
+        c1, s1, c12, s12 = link_trig(q[i, 0], q[i, 1])
+        out[0, i, 0], out[0, i, 1], out[1, i, 0], out[1, i, 1] = elbow_hand_of_trig(
+            c1, s1, c12, s12, p
+        )
+        if speed:
+            out[2, i, 0], out[2, i, 1] = hand_velocity_of_trig(
+                c1, s1, c12, s12, qdot[i, 0], qdot[i, 1], p
+            )
+    return out

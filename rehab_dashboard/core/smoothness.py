@@ -22,9 +22,26 @@ the controllers or the fuzzy adapter.
 
       LDLJ = −ln( (t₂ − t₁)³ / v_peak² · ∫ ‖d³x/dt³‖² dt ),
 
-  the speed-normalised form. A minimum-jerk reach scores −ln(204.8) = −5.322 exactly; less smooth
-  movements score lower (more negative). The jerk is the second derivative of the hand velocity,
-  by central differences (``numpy.gradient``), and the integral is the trapezoidal rule.
+  the speed-normalised form. A minimum-jerk reach scores −ln(204.8) = −5.322 exactly (−5.23 for 1 s
+  at 1 kHz after the low-pass below, which rounds off the steps of its jerk at the start and the
+  end); less smooth movements score lower (more negative). As movement-analysis papers do, the
+  hand's motion is low-passed before it is differentiated: the hand velocity (the derivative of the
+  hand path, J(q) q̇) is filtered by a second-order Butterworth low-pass at :data:`LDLJ_CUTOFF_HZ` =
+  10 Hz (SPARC's cut-off too) run forward and backward (zero lag, −6 dB at 10 Hz; as
+  ``scipy.signal.filtfilt`` runs it, :mod:`.smoothness_pass`); the jerk is its second derivative by
+  central differences and the integral the trapezoidal rule. The peak speed and the integral are
+  taken from t₁ = t₀ + :data:`LDLJ_EDGE` to t₂ = t_end − :data:`LDLJ_EDGE` (0.1 s), leaving out the
+  ends where the filter has data on one side only. Without the low-pass the simulated hand's jerk is
+  dominated by the disturbance, which is held over each 1 ms step, so its true jerk is a train of
+  impulses and the estimate (double central differences, plain second differences, third differences
+  of the path) decided the reading: ILIC's LDLJ over k = 1 → 8 of the variable target read "less
+  smooth" with one and "smoother" with another. Low-passed, plain second differences of the velocity
+  agree with the package's to 10⁻³ and the derivatives of the low-passed hand path to 0.06, and
+  every one gives the same k = 1 → N trend for each named scenario and controller
+  (``tests/test_smoothness_reference.py``). The authors' code differentiates the speed instead,
+  another quantity (on the exercise's circle the speed is nearly constant while the velocity turns):
+  lower by 0.8–2.1 and, on the recovering patient's ILIC, of the opposite trend. A trace sampled at
+  or below 2 × 10 Hz holds nothing above the cut-off and is not filtered.
 * **Path length ratio**: the length of the hand's path over the length of the desired path (the
   forward kinematics of q_d with the same links), both Σ‖x(t_{n+1}) − x(t_n)‖. 1 is the desired
   length; a patient who does not reach the whole circle scores below 1, a wavering one above.
@@ -35,10 +52,16 @@ with one another (and patients on the same exercise) rather than with the reach 
 Every measure is computed for a stack of traces at once (``*_rows``, one row per iteration: a
 session measures all iterations of a controller in one call, :mod:`.simulation`); the functions
 of one trace (:func:`sparc`, :func:`ldlj`, :func:`path_length`, :func:`hand_smoothness`) are
-those with one row. Row by row the results are the same to the last bit: the operations are
-elementwise, or reductions along the samples of each row, in the same order.
+those with one row. Row by row the results are the same to the last bit: each row is computed
+alone, by the same compiled code (:mod:`.smoothness_pass`).
 
-Only numpy; no I/O.
+SPARC needs the spectrum only up to its cut-off, and a speed is never negative, so its spectrum
+peaks at 0 Hz (|V(f)| ≤ V(0)): the spectrum is computed at those bins only (164 of 8 193 for a
+second at 1 kHz, :func:`~rehab_dashboard.core.smoothness_pass.pruned_spectrum`), by the full FFT
+when that is cheaper or the profile has a negative sample. The two agree to 10⁻¹², and with the
+authors' reference code (``tests/test_smoothness.py``).
+
+Only numpy and numba; no I/O.
 """
 
 from __future__ import annotations
@@ -48,9 +71,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rehab_dashboard.core.dynamics import Robot, forward_kinematics, hand_motion
+from rehab_dashboard.core.dynamics import Robot, forward_kinematics
+from rehab_dashboard.core.smoothness_pass import (
+    hand_rows,
+    ldlj_row,
+    lowpass_coefficients,
+    path_length_row,
+    pruned_spectrum,
+    spectrum_tables,
+)
 
 __all__ = [
+    "LDLJ_CUTOFF_HZ",
+    "LDLJ_EDGE",
     "SPARC_AMPLITUDE_THRESHOLD",
     "SPARC_CUTOFF_HZ",
     "SPARC_PAD_LEVEL",
@@ -72,6 +105,13 @@ SPARC_AMPLITUDE_THRESHOLD = 0.05
 """The normalised spectral amplitude below which SPARC's adaptive cut-off stops the arc."""
 SPARC_PAD_LEVEL = 4
 """Zero-padding: the FFT length is 2**SPARC_PAD_LEVEL times the next power of two."""
+LDLJ_CUTOFF_HZ = 10.0
+"""The cut-off of the zero-lag low-pass of the hand's motion before LDLJ differentiates it [Hz]."""
+LDLJ_EDGE = 0.1
+"""LDLJ leaves out this much at each end of a trace, where the low-pass sees one side only [s]."""
+_PRUNED_COST = 4.0
+"""The pruned spectrum is used while its n × bins products are at most this many times
+N log₂ N (the full FFT's order of work)."""
 
 
 def sparc(
@@ -101,32 +141,44 @@ def sparc_rows(
     cutoff: float = SPARC_CUTOFF_HZ,
     threshold: float = SPARC_AMPLITUDE_THRESHOLD,
     pad_level: int = SPARC_PAD_LEVEL,
+    pruned: bool | None = None,
 ) -> np.ndarray:
     """:func:`sparc` of each row of ``(rows, n)`` speed profiles sampled at ``fs`` Hz, ``(rows,)``.
 
-    The frequency axis and its cut-off are shared; each row has its FFT (one row's spectrum at a
-    time stays in the cache) and its own adaptive cut-off.
+    The frequency axis and its cut-off are shared; each row has its own spectrum and adaptive
+    cut-off. ``pruned`` chooses the spectrum at the bins up to ``cutoff`` only
+    (:func:`~rehab_dashboard.core.smoothness_pass.pruned_spectrum`) or the full FFT; None (the
+    default) takes the pruned one where it is cheaper, for rows without a negative sample
+    (whose spectrum peaks at 0 Hz).
 
     Balasubramanian et al. 2015, eqs. 2–3; ``fs``, ``cutoff`` [Hz].
     """
-    v = np.asarray(speed, dtype=np.float64)
+    v = np.ascontiguousarray(speed, dtype=np.float64)
     out = np.full(v.shape[0], math.nan)
-    if v.shape[1] < 2:
+    n = v.shape[1]
+    if n < 2:
         return out
     good = np.flatnonzero(np.all(np.isfinite(v), axis=1) & np.any(v != 0.0, axis=1))
     if not good.size:
         return out
-    nfft = 2 ** (math.ceil(math.log2(v.shape[1])) + pad_level)
+    nfft = 2 ** (math.ceil(math.log2(n)) + pad_level)
     f = np.arange(nfft // 2 + 1) * (fs / nfft)
-    keep = f <= cutoff
-    f = f[keep]
+    bins = int(np.count_nonzero(f <= cutoff))  # f rises, so these are the first bins
+    f = f[:bins]
     step = np.diff(f)
+    if pruned is None:
+        pruned = n * bins <= _PRUNED_COST * nfft * math.log2(nfft)
+    tables = spectrum_tables(n, nfft, bins) if pruned and bins else None
     for r in good.tolist():
-        mag = np.abs(np.fft.rfft(v[r], nfft))
-        peak = mag.max()
+        if tables is not None and v[r].min() >= 0.0:
+            mag = pruned_spectrum(v[r], tables)
+            peak = mag[0] if bins else 0.0  # |V(f)| <= V(0) for a speed that is never negative
+        else:
+            full = np.abs(np.fft.rfft(v[r], nfft))
+            mag, peak = full[:bins], full.max()
         if not peak > 0.0:
             continue
-        spectrum = mag[keep] / peak
+        spectrum = mag / peak
         above = np.flatnonzero(spectrum >= threshold)
         if not above.size:
             continue
@@ -139,65 +191,44 @@ def sparc_rows(
     return out
 
 
-def _squares(a: np.ndarray) -> np.ndarray:
-    """Σ_j a[..., j]², the squared norm along the last axis.
-
-    For fewer than 8 components added in order, as ``np.sum(a * a, axis=-1)`` adds them (numpy
-    sums fewer than 8 terms one after the other), so the values are the same to the bit;
-    without a reduction over a short axis, which numpy runs as one tiny loop per row.
-    """
-    d = a.shape[-1]
-    if d >= 8:
-        summed: np.ndarray = np.sum(a * a, axis=-1)
-        return summed
-    total: np.ndarray = a[..., 0] * a[..., 0]
-    for j in range(1, d):
-        total += a[..., j] * a[..., j]
-    return total
+def _lowpass(dt: float, cutoff: float) -> tuple[np.ndarray, bool]:
+    """The low-pass's coefficients at 1/``dt`` and whether it applies (a cut-off below the
+    Nyquist frequency)."""
+    fs = 1.0 / dt
+    if cutoff < 0.5 * fs:
+        return lowpass_coefficients(cutoff, fs), True
+    return np.zeros(5), False
 
 
-def ldlj(velocity: np.ndarray, dt: float) -> float:
+def ldlj(
+    velocity: np.ndarray, dt: float, *, cutoff: float = LDLJ_CUTOFF_HZ, edge: float = LDLJ_EDGE
+) -> float:
     """The log dimensionless jerk of a velocity ``(n,)`` or ``(n, d)`` sampled every ``dt`` s.
 
-    NaN when there are fewer than 3 samples, a non-finite sample or no motion.
+    The velocity low-passed at ``cutoff`` (zero lag), the peak speed and the jerk integral from
+    ``edge`` after the first sample to ``edge`` before the last (see the module's notes). NaN
+    when that leaves fewer than 3 samples, a sample is not finite or there is no motion.
     :func:`ldlj_rows` of one row.
 
-    Balasubramanian et al. 2015, eq. 5; ``dt`` [s].
+    Balasubramanian et al. 2015, eq. 5; ``dt``, ``edge`` [s], ``cutoff`` [Hz].
     """
     v = np.asarray(velocity, dtype=np.float64)
-    return float(ldlj_rows(v[None], dt)[0])
+    return float(ldlj_rows(v[None], dt, cutoff=cutoff, edge=edge)[0])
 
 
-def ldlj_rows(velocity: np.ndarray, dt: float) -> np.ndarray:
+def ldlj_rows(
+    velocity: np.ndarray, dt: float, *, cutoff: float = LDLJ_CUTOFF_HZ, edge: float = LDLJ_EDGE
+) -> np.ndarray:
     """:func:`ldlj` of each row of ``(rows, n)`` or ``(rows, n, d)`` velocities, ``(rows,)``.
 
-    Balasubramanian et al. 2015, eq. 5; ``dt`` [s].
+    Balasubramanian et al. 2015, eq. 5; ``dt``, ``edge`` [s], ``cutoff`` [Hz].
     """
     v = np.asarray(velocity, dtype=np.float64)
     if v.ndim == 2:
         v = v[:, :, None]
-    return _ldlj_rows(v, np.sqrt(_squares(v)), dt)
-
-
-def _ldlj_rows(v: np.ndarray, speed: np.ndarray, dt: float) -> np.ndarray:
-    """LDLJ of ``(rows, n, d)`` velocities whose ``(rows, n)`` speeds are given."""
-    rows, n = v.shape[:2]
-    out = np.full(rows, math.nan)
-    if n < 3:
-        return out
-    good = np.flatnonzero(np.all(np.isfinite(v), axis=(1, 2)))
-    if not good.size:
-        return out
-    v, speed = v[good], speed[good]
-    jerk = np.gradient(np.gradient(v, dt, axis=1), dt, axis=1)
-    j2 = _squares(jerk)
-    integrals = np.sum(0.5 * (j2[:, 1:] + j2[:, :-1]), axis=1) * dt
-    duration = (n - 1) * dt
-    peaks = speed.max(axis=1).tolist()
-    for r, v_peak, integral in zip(good, peaks, integrals.tolist(), strict=True):
-        if v_peak > 0.0 and integral > 0.0:
-            out[r] = -math.log(duration**3 / v_peak**2 * integral)
-    return out
+    c, filtered = _lowpass(dt, cutoff)
+    skip = round(edge / dt)
+    return np.array([ldlj_row(np.ascontiguousarray(row), dt, c, filtered, skip) for row in v])
 
 
 def path_length(x: np.ndarray) -> float:
@@ -214,10 +245,7 @@ def path_length_rows(x: np.ndarray) -> np.ndarray:
     Reported beside the measures of design section 10.
     """
     x = np.asarray(x, dtype=np.float64)
-    if x.shape[1] < 2:
-        return np.zeros(x.shape[0])
-    lengths: np.ndarray = np.sum(np.sqrt(_squares(np.diff(x, axis=1))), axis=1)
-    return lengths
+    return np.array([path_length_row(np.ascontiguousarray(row)) for row in x])
 
 
 @dataclass(frozen=True)
@@ -283,13 +311,16 @@ def hand_smoothness_rows(
     dt = float(t[1] - t[0])
     if not dt > 0.0:
         return [nan] * rows
-    hand, v = hand_motion(q, qdot, robot)
-    speed = np.sqrt(_squares(v))
+    c, filtered = _lowpass(dt, LDLJ_CUTOFF_HZ)
+    speed, length, ldljs = hand_rows(
+        np.ascontiguousarray(q, dtype=np.float64), np.ascontiguousarray(qdot, dtype=np.float64),
+        robot, dt, c, filtered, round(LDLJ_EDGE / dt),
+    )  # fmt: skip
     if wanted is None:
         wanted = desired_length(qd, robot)
-    ratios = path_length_rows(hand) / wanted if wanted > 0 else np.full(rows, math.nan)
-    sparcs, ldljs = sparc_rows(speed, 1.0 / dt).tolist(), _ldlj_rows(v, speed, dt).tolist()
+    ratios = length / wanted if wanted > 0 else np.full(rows, math.nan)
+    sparcs = sparc_rows(speed, 1.0 / dt).tolist()
     return [
         HandSmoothness(sparc=s, ldlj=j, path_length_ratio=r)
-        for s, j, r in zip(sparcs, ldljs, ratios.tolist(), strict=True)
+        for s, j, r in zip(sparcs, ldljs.tolist(), ratios.tolist(), strict=True)
     ]

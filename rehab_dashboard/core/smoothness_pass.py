@@ -1,0 +1,293 @@
+"""The compiled passes behind :mod:`.smoothness`: the hand's motion, LDLJ and SPARC's spectrum.
+
+* :func:`hand_rows`: one pass over each iteration's q and q̇ gives the hand's speed (for SPARC),
+  its path length and its LDLJ: the hand path and velocity from
+  :func:`~rehab_dashboard.core.dynamics.link_trig`,
+  :func:`~rehab_dashboard.core.dynamics.elbow_hand_of_trig` and
+  :func:`~rehab_dashboard.core.dynamics.hand_velocity_of_trig` (the one definition of the
+  kinematics), the velocity low-passed by :func:`zero_lag_lowpass`, then differentiated.
+* :func:`lowpass_coefficients` and :func:`zero_lag_lowpass`: a second-order Butterworth low-pass
+  (bilinear transform with pre-warping) run forward and backward, as ``scipy.signal.filtfilt``
+  runs it by default: odd extension by 3 × 3 = 9 samples at each end (fewer when the trace is
+  shorter), each pass started in the filter's steady state for its first sample. The tests pin
+  both to ``scipy.signal.butter`` and ``scipy.signal.filtfilt``.
+* :func:`pruned_spectrum`: |V(f_k)| of a zero-padded DFT at its first ``bins`` frequencies only,
+  the bins SPARC reads (those up to its 10 Hz cut-off: 164 of the 8 193 of a 16 384-point
+  transform at 1 kHz), as a direct sum in blocks of :data:`BLOCK` samples: V(f_k) = Σ_b
+  W^(k·bB) Σ_j v[bB + j] W^(k·j), W = e^(−2πi/N), every twiddle factor taken from the exact
+  angle 2π((k·m) mod N)/N. The tests pin it to numpy's FFT.
+
+Only numpy and numba; no I/O.
+"""
+
+from __future__ import annotations
+
+import math
+from functools import lru_cache
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+from rehab_dashboard.core.dynamics import (
+    Robot,
+    elbow_hand_of_trig,
+    hand_velocity_of_trig,
+    link_trig,
+)
+
+__all__ = [
+    "BLOCK",
+    "PAD",
+    "SpectrumTables",
+    "hand_rows",
+    "ldlj_row",
+    "lowpass_coefficients",
+    "path_length_row",
+    "pruned_spectrum",
+    "spectrum_tables",
+    "zero_lag_lowpass",
+]
+
+PAD = 9
+"""Samples of odd extension at each end of the zero-lag low-pass (``scipy.signal.filtfilt``'s
+default for a second-order filter, 3 × max(len(a), len(b)))."""
+BLOCK = 32
+"""Samples per block of the pruned DFT (:func:`pruned_spectrum`)."""
+
+
+@njit(cache=True)
+def lowpass_coefficients(cutoff: float, fs: float) -> np.ndarray:
+    """[b0, b1, b2, a1, a2] (a0 = 1) of the second-order Butterworth low-pass at ``cutoff`` for
+    samples at ``fs``: the bilinear transform of 1/(s² + √2 s + 1) with the cut-off pre-warped,
+    K = tan(π f_c / f_s). ``cutoff`` must be below the Nyquist frequency ``fs``/2.
+
+    The low-pass of the hand path before LDLJ (Balasubramanian et al. 2015, eq. 5,
+    :mod:`.smoothness`); ``cutoff``, ``fs`` [Hz].
+    """
+    k = math.tan(math.pi * cutoff / fs)
+    kk = k * k
+    norm = 1.0 / (1.0 + math.sqrt(2.0) * k + kk)
+    b0 = kk * norm
+    return np.array(
+        [b0, 2.0 * b0, b0, 2.0 * (kk - 1.0) * norm, (1.0 - math.sqrt(2.0) * k + kk) * norm]
+    )
+
+
+@njit(cache=True, inline="always")
+def _lfilter_pass(x: np.ndarray, y: np.ndarray, c: np.ndarray, forward: bool) -> None:
+    """y = the filter ``c`` over x (transposed direct form II), forward or from the end, started
+    in the steady state of the first sample it reads."""
+    b0, b1, b2, a1, a2 = c[0], c[1], c[2], c[3], c[4]
+    # lfilter_zi: the state that a constant input holds
+    d0, d1 = b1 - a1 * b0, b2 - a2 * b0
+    zi0 = (d0 + d1) / (1.0 + a1 + a2)
+    zi1 = d1 - a2 * zi0
+    m = x.shape[0]
+    first = x[0] if forward else x[m - 1]
+    z0, z1 = zi0 * first, zi1 * first
+    for i in range(m):
+        n = i if forward else m - 1 - i
+        xn = x[n]
+        yn = b0 * xn + z0
+        z0 = b1 * xn - a1 * yn + z1
+        z1 = b2 * xn - a2 * yn
+        y[n] = yn
+
+
+@njit(cache=True, nogil=True)
+def zero_lag_lowpass(x: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """``x`` ``(n,)`` filtered forward and backward by :func:`lowpass_coefficients`' ``c``, as
+    ``scipy.signal.filtfilt(b, a, x)`` does by default (odd extension by :data:`PAD` samples, or
+    n − 1 when shorter; each pass started in the filter's steady state). No phase lag; the
+    magnitude response is the filter's squared (−6 dB at the cut-off).
+
+    The low-pass of the hand path before LDLJ (Balasubramanian et al. 2015, eq. 5,
+    :mod:`.smoothness`).
+    """
+    n = x.shape[0]
+    pad = min(PAD, n - 1)
+    m = n + 2 * pad
+    ext = np.empty(m)
+    for i in range(pad):
+        ext[i] = 2.0 * x[0] - x[pad - i]
+        ext[pad + n + i] = 2.0 * x[n - 1] - x[n - 2 - i]
+    ext[pad : pad + n] = x
+    fwd = np.empty(m)
+    _lfilter_pass(ext, fwd, c, True)
+    back = np.empty(m)
+    _lfilter_pass(fwd, back, c, False)
+    return back[pad : pad + n].copy()
+
+
+@njit(cache=True, inline="always")
+def _gradient(x: np.ndarray, dt: float, out: np.ndarray) -> None:
+    """``numpy.gradient(x, dt)`` of ``(n,)`` x (n ≥ 2): central differences, one-sided at the
+    ends."""
+    n = x.shape[0]
+    out[0] = (x[1] - x[0]) / dt
+    for i in range(1, n - 1):
+        out[i] = (x[i + 1] - x[i - 1]) / (2.0 * dt)
+    out[n - 1] = (x[n - 1] - x[n - 2]) / dt
+
+
+@njit(cache=True, nogil=True)
+def ldlj_row(v: np.ndarray, dt: float, c: np.ndarray, filtered: bool, edge: int) -> float:
+    """LDLJ of one velocity ``(n, d)`` sampled every ``dt`` s (Balasubramanian et al. 2015, eq.
+    5): each component low-passed (:func:`zero_lag_lowpass`, when ``filtered``), the jerk its
+    second derivative by central differences, −ln((t₂ − t₁)³ / v_peak² ∫ ‖jerk‖² dt) with the
+    peak speed and the trapezoidal integral over samples ``edge`` … n − 1 − ``edge``. NaN when
+    that leaves fewer than 3 samples, a sample is not finite, or there is no motion.
+
+    The speed-normalised LDLJ of :mod:`.smoothness`; ``dt`` [s].
+    """
+    n, d = v.shape
+    lo, hi = edge, n - 1 - edge
+    if hi - lo < 2:
+        return math.nan
+    for i in range(n):
+        for j in range(d):
+            if not math.isfinite(v[i, j]):
+                return math.nan
+    smooth = np.empty((n, d))
+    column = np.empty(n)
+    acc = np.empty(n)
+    jerk = np.empty(n)
+    j2 = np.zeros(n)
+    for j in range(d):
+        column[:] = v[:, j]
+        if filtered:
+            column[:] = zero_lag_lowpass(column, c)
+        smooth[:, j] = column
+        _gradient(column, dt, acc)
+        _gradient(acc, dt, jerk)
+        for i in range(lo, hi + 1):
+            j2[i] += jerk[i] * jerk[i]
+    peak = 0.0
+    integral = 0.0
+    for i in range(lo, hi + 1):
+        s = 0.0
+        for j in range(d):
+            s += smooth[i, j] * smooth[i, j]
+        peak = max(peak, math.sqrt(s))
+        if i > lo:
+            integral += 0.5 * (j2[i] + j2[i - 1])
+    integral *= dt
+    if not (peak > 0.0 and integral > 0.0):
+        return math.nan
+    duration = (hi - lo) * dt
+    return -math.log(duration**3 / peak**2 * integral)
+
+
+class SpectrumTables(NamedTuple):
+    """The twiddle factors of :func:`pruned_spectrum` for one length, padding and bin count."""
+
+    inner_cos: np.ndarray
+    """cos(2π (k·j mod N)/N), ``(BLOCK, bins)``."""
+    inner_sin: np.ndarray
+    """−sin of the same angles."""
+    outer_cos: np.ndarray
+    """cos(2π (k·bB mod N)/N) of each block b, ``(blocks, bins)``."""
+    outer_sin: np.ndarray
+    """−sin of the same angles."""
+
+
+@lru_cache(maxsize=16)
+def spectrum_tables(n: int, nfft: int, bins: int) -> SpectrumTables:
+    """The twiddle factors of an ``nfft``-point DFT of ``n`` samples at its first ``bins``
+    frequencies (:func:`pruned_spectrum`); the angles from exact integer products mod ``nfft``.
+
+    SPARC's spectrum (Balasubramanian et al. 2015, eq. 2).
+    """
+    k = np.arange(bins, dtype=np.int64)
+    blocks = (n + BLOCK - 1) // BLOCK
+    inner = np.outer(np.arange(BLOCK, dtype=np.int64), k) % nfft
+    outer = np.outer(np.arange(blocks, dtype=np.int64) * BLOCK, k) % nfft
+    a, b = 2.0 * np.pi * inner / nfft, 2.0 * np.pi * outer / nfft
+    return SpectrumTables(
+        inner_cos=np.ascontiguousarray(np.cos(a)), inner_sin=np.ascontiguousarray(-np.sin(a)),
+        outer_cos=np.ascontiguousarray(np.cos(b)), outer_sin=np.ascontiguousarray(-np.sin(b)),
+    )  # fmt: skip
+
+
+@njit(cache=True, nogil=True)
+def pruned_spectrum(v: np.ndarray, tables: SpectrumTables) -> np.ndarray:
+    """|V(f_k)| of ``(n,)`` v zero-padded to the tables' N points, at the tables' first bins.
+
+    SPARC's spectrum (Balasubramanian et al. 2015, eq. 2), the bins below its cut-off only.
+    """
+    n = v.shape[0]
+    bins = tables.inner_cos.shape[1]
+    re = np.zeros(bins)
+    im = np.zeros(bins)
+    part_re = np.empty(bins)
+    part_im = np.empty(bins)
+    ic, ins, oc, osn = tables.inner_cos, tables.inner_sin, tables.outer_cos, tables.outer_sin
+    for b in range((n + BLOCK - 1) // BLOCK):
+        start = b * BLOCK
+        part_re[:] = 0.0
+        part_im[:] = 0.0
+        for j in range(min(BLOCK, n - start)):
+            x = v[start + j]
+            for k in range(bins):
+                part_re[k] += x * ic[j, k]
+                part_im[k] += x * ins[j, k]
+        for k in range(bins):
+            wr, wi = oc[b, k], osn[b, k]
+            re[k] += part_re[k] * wr - part_im[k] * wi
+            im[k] += part_re[k] * wi + part_im[k] * wr
+    out = np.empty(bins)
+    for k in range(bins):
+        out[k] = math.sqrt(re[k] * re[k] + im[k] * im[k])
+    return out
+
+
+@njit(cache=True, nogil=True)
+def path_length_row(x: np.ndarray) -> float:
+    """Σ‖x_{n+1} − x_n‖ of one path ``(n, d)``, the sum taken in order.
+
+    The path length of :mod:`.smoothness`, beside the measures of design section 10.
+    """
+    total = 0.0
+    for i in range(1, x.shape[0]):
+        s = 0.0
+        for j in range(x.shape[1]):
+            dx = x[i, j] - x[i - 1, j]
+            s += dx * dx
+        total += math.sqrt(s)
+    return total
+
+
+@njit(cache=True, nogil=True)
+def hand_rows(
+    q: np.ndarray,
+    qdot: np.ndarray,
+    p: Robot,
+    dt: float,
+    c: np.ndarray,
+    filtered: bool,
+    edge: int,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(speed ``(rows, n)``, path length ``(rows,)``, LDLJ ``(rows,)``) of the hand for each row
+    of ``(rows, n, 2)`` q [rad] and q̇ [rad/s], in one pass per row: the hand path and velocity
+    J(q) q̇ (design section 2), :func:`path_length_row` of the path and :func:`ldlj_row` of the
+    velocity.
+
+    The measures of :mod:`.smoothness`, beside those of design section 10; ``dt`` [s].
+    """
+    rows, n = q.shape[0], q.shape[1]
+    speed = np.empty((rows, n))
+    length = np.zeros(rows)
+    ldlj = np.full(rows, math.nan)
+    v = np.empty((n, 2))
+    hand = np.empty((n, 2))
+    for r in range(rows):
+        for i in range(n):
+            c1, s1, c12, s12 = link_trig(q[r, i, 0], q[r, i, 1])
+            _, _, hand[i, 0], hand[i, 1] = elbow_hand_of_trig(c1, s1, c12, s12, p)
+            vx, vy = hand_velocity_of_trig(c1, s1, c12, s12, qdot[r, i, 0], qdot[r, i, 1], p)
+            v[i, 0], v[i, 1] = vx, vy
+            speed[r, i] = math.sqrt(vx * vx + vy * vy)
+        length[r] = path_length_row(hand)
+        ldlj[r] = ldlj_row(v, dt, c, filtered, edge)
+    return speed, length, ldlj
