@@ -18,8 +18,9 @@ from rehab_dashboard.core.dynamics import (
     mass_matrix,
     robot_array,
 )
-from rehab_dashboard.core.kernel import RK4, SEMI_IMPLICIT_EULER, TimeTable, _step
 from rehab_dashboard.core.limb import Limb
+from rehab_dashboard.core.plant import RK4, SEMI_IMPLICIT_EULER, TimeTable
+from rehab_dashboard.core.plant import step as _step
 
 angles = st.floats(-math.pi, math.pi, allow_nan=False)
 speeds = st.floats(-20.0, 20.0, allow_nan=False)
@@ -172,3 +173,17 @@ def test_semi_implicit_euler_converges_to_rk4():
     coarse = abs(_free_motion(x0, 1.0, 1e-3, SEMI_IMPLICIT_EULER)[-1] - reference)
     fine = abs(_free_motion(x0, 1.0, 1e-4, SEMI_IMPLICIT_EULER)[-1] - reference)
     assert fine < coarse / 5, (coarse, fine)
+
+
+def test_the_rk4_stages_sines_and_cosines_are_the_c_librarys_to_a_few_ulps() -> None:
+    """plant.shifted_sincos: sin and cos at q + δ from those at q, for steps up to SHIFT_MAX
+    from series, beyond it from the C library; within 4e-16 of math.sin/math.cos(q + δ)."""
+    from rehab_dashboard.core.plant import SHIFT_MAX, shifted_sincos
+
+    rng = np.random.default_rng(4)
+    worst = 0.0
+    for q in rng.uniform(-7.0, 7.0, 300):
+        for d in (*rng.uniform(-SHIFT_MAX, SHIFT_MAX, 20), SHIFT_MAX, -SHIFT_MAX, 0.0, 0.5, -3.0):
+            s, c = shifted_sincos(math.sin(q), math.cos(q), q, d)
+            worst = max(worst, abs(s - math.sin(q + d)), abs(c - math.cos(q + d)))
+    assert worst < 1e-15

@@ -223,8 +223,9 @@ def test_limb_force_matches_the_plain_formula_in_a_spasm():
     """The kernel's F, read from its time table, against the oracle's formula."""
     from oracle import limb_now, limb_torque
 
-    from rehab_dashboard.core.kernel import _limb_force_row, time_table
+    from rehab_dashboard.core.kernel import time_table
     from rehab_dashboard.core.limb import limb_model, limb_state
+    from rehab_dashboard.core.plant import limb_force_row as _limb_force_row
     from rehab_dashboard.core.reference import target_code
 
     cfg = scenario_config("recovering-patient")

@@ -38,7 +38,15 @@ from rehab_dashboard.core.controllers import ILIC, Gains
 from rehab_dashboard.core.controllers.ilic import ilic_torque, impedance_error
 from rehab_dashboard.core.controllers.impedance import impedance_torque
 from rehab_dashboard.core.dynamics import Robot, coriolis_of_sin, gravity_of_cos, mass_of_cos
-from rehab_dashboard.core.limb import Limb, interaction_torque, spasm_weights
+from rehab_dashboard.core.limb import Limb, spasm_weights
+from rehab_dashboard.core.plant import (
+    RK4,
+    SEMI_IMPLICIT_EULER,
+    TimeTable,
+    acceleration,
+    limb_force_row,
+    step_from,
+)
 from rehab_dashboard.core.reference import CONSTANT, desired_trajectory, target_profile
 
 __all__ = [
@@ -57,31 +65,10 @@ __all__ = [
     "time_table",
 ]
 
-RK4, SEMI_IMPLICIT_EULER = 0, 1
 Q_LIMIT = 1e3
 """|q| beyond which an iteration is declared diverged [rad]."""
 QDOT_LIMIT = 1e5
 """|q̇| beyond which an iteration is declared diverged [rad/s]."""
-
-
-class TimeTable(NamedTuple):
-    """The time-dependent inputs at every half sub-step t_i = i h/2 (:func:`time_table`)."""
-
-    qd: np.ndarray
-    """Desired joint angles q_d, ``(m, 2)`` [rad]."""
-    qd_dot: np.ndarray
-    """Desired joint speeds q̇_d, ``(m, 2)`` [rad/s]."""
-    qd_ddot: np.ndarray
-    """Desired joint accelerations q̈_d, ``(m, 2)`` [rad/s²]."""
-    p: np.ndarray
-    """Target profile p(t) (F_kd = A_k p), ``(m,)`` [1]."""
-    p_dot: np.ndarray
-    """Its rate ṗ(t), ``(m,)`` [1/s]."""
-    spasm: np.ndarray
-    """The spasm's raised-cosine weight w(t) (:func:`~rehab_dashboard.core.limb.spasm_weight`),
-    ``(m,)`` [1]."""
-    wave: np.ndarray
-    """[sin t_n, cos t_n] at the control samples t_n = n Δt, the direction of τ_d, ``(n, 2)``."""
 
 
 class Trial(NamedTuple):
@@ -160,93 +147,6 @@ def empty_memory(n: int, *, zeros: bool = False) -> Memory:
     return Memory(sigma=make(n), ff=make((n, 2)))
 
 
-@njit(cache=True, inline="always")
-def _accel(
-    table: TimeTable, i: int, q1: float, qd1: float, q2: float, qd2: float, u1: float, u2: float,
-    robot: Robot, limb: Limb, nominal: float,
-) -> tuple[float, float]:  # fmt: skip
-    """q̈ = M⁻¹ (u + F − C q̇ − G) at [q1, q̇1, q2, q̇2] (eq. 4), table row i the stage's time."""
-    f1, f2 = _limb_force_row(table, i, q1, qd1, q2, qd2, limb, nominal)
-    s1, c1, s2, c2 = math.sin(q1), math.cos(q1), math.sin(q2), math.cos(q2)
-    return _accel_at(qd1, qd2, s1, c1, s2, c2, u1 + f1, u2 + f2, robot)
-
-
-@njit(cache=True, inline="always")
-def _accel_at(
-    qd1: float, qd2: float, s1: float, c1: float, s2: float, c2: float, uf1: float, uf2: float,
-    robot: Robot,
-) -> tuple[float, float]:  # fmt: skip
-    """:func:`_accel` from sin and cos of q1 and q2 (M, C and G share them) and u + F."""
-    a = robot.m2 * robot.l1 * robot.lc2
-    m22 = robot.m2 * robot.lc2**2 + robot.I2
-    m12 = m22 + a * c2
-    m11 = robot.m1 * robot.lc1**2 + robot.I1 + m22 + robot.m2 * robot.l1**2 + 2 * a * c2
-    h = a * s2
-    c12_ = c1 * c2 - s1 * s2  # cos(q1 + q2)
-    g2 = robot.m2 * robot.lc2 * robot.g * c12_
-    g1 = (robot.m1 * robot.lc1 + robot.m2 * robot.l1) * robot.g * c1 + g2
-    r1 = uf1 + h * qd2 * qd1 + h * (qd1 + qd2) * qd2 - g1
-    r2 = uf2 - h * qd1 * qd1 - g2
-    det = m11 * m22 - m12 * m12
-    return (m22 * r1 - m12 * r2) / det, (m11 * r2 - m12 * r1) / det
-
-
-@njit(cache=True, inline="always")
-def _limb_force_row(
-    table: TimeTable, i: int, q1: float, qd1: float, q2: float, qd2: float, limb: Limb,
-    nominal: float,
-) -> tuple[float, float]:  # fmt: skip
-    """The limb's F (design section 4) with the time-dependent parts read from a table row."""
-    return interaction_torque(
-        q1, qd1, q2, qd2, table.qd[i, 0], table.qd[i, 1], table.qd_dot[i, 0], table.qd_dot[i, 1],
-        nominal * table.p[i], table.spasm[i], limb,
-    )  # fmt: skip
-
-
-@njit(cache=True, inline="always")
-def _step(
-    table: TimeTable, i: int, q1: float, v1: float, q2: float, v2: float, u1: float, u2: float,
-    h: float, robot: Robot, limb: Limb, nominal: float, integrator: int,
-) -> tuple[float, float, float, float]:  # fmt: skip
-    """The state after h with the input u held; table rows i, i+1, i+2 are t, t+h/2, t+h."""
-    a1, a2 = _accel(table, i, q1, v1, q2, v2, u1, u2, robot, limb, nominal)
-    return _step_from(table, i, q1, v1, q2, v2, a1, a2, u1, u2, h, robot, limb, nominal, integrator)
-
-
-@njit(cache=True, inline="always")
-def _step_from(
-    table: TimeTable, i: int, q1: float, v1: float, q2: float, v2: float, a1: float, a2: float,
-    u1: float, u2: float, h: float, robot: Robot, limb: Limb, nominal: float, integrator: int,
-) -> tuple[float, float, float, float]:  # fmt: skip
-    """:func:`_step` given the acceleration (a1, a2) at its start."""
-    if integrator == SEMI_IMPLICIT_EULER:
-        v1n, v2n = v1 + h * a1, v2 + h * a2
-        return q1 + h * v1n, v1n, q2 + h * v2n, v2n
-    hh = 0.5 * h
-    b1, b2 = _accel(
-        table, i + 1, q1 + hh * v1, v1 + hh * a1, q2 + hh * v2, v2 + hh * a2, u1, u2, robot,
-        limb, nominal,
-    )  # fmt: skip
-    w1, w2 = v1 + hh * a1, v2 + hh * a2
-    c1, c2 = _accel(
-        table, i + 1, q1 + hh * w1, v1 + hh * b1, q2 + hh * w2, v2 + hh * b2, u1, u2, robot,
-        limb, nominal,
-    )  # fmt: skip
-    y1, y2 = v1 + hh * b1, v2 + hh * b2
-    d1, d2 = _accel(
-        table, i + 2, q1 + h * y1, v1 + h * c1, q2 + h * y2, v2 + h * c2, u1, u2, robot,
-        limb, nominal,
-    )  # fmt: skip
-    z1, z2 = v1 + h * c1, v2 + h * c2
-    h6 = h / 6.0
-    return (
-        q1 + h6 * (v1 + 2.0 * w1 + 2.0 * y1 + z1),
-        v1 + h6 * (a1 + 2.0 * b1 + 2.0 * c1 + d1),
-        q2 + h6 * (v2 + 2.0 * w2 + 2.0 * y2 + z2),
-        v2 + h6 * (a2 + 2.0 * b2 + 2.0 * c2 + d2),
-    )
-
-
 def time_table(
     samples: int, dt: float, substeps: int, kind: int, spasm_start: float, spasm_duration: float
 ) -> TimeTable:
@@ -317,7 +217,7 @@ def run_trial(
         i0 = 2 * n * substeps
         q1, qd1, q2, qd2 = s1, s2, s3, s4
         # -- sensing (design section 5) -----------------------------------------------------
-        f1, f2 = _limb_force_row(table, i0, q1, qd1, q2, qd2, limb, nominal)
+        f1, f2 = limb_force_row(table, i0, q1, qd1, q2, qd2, limb, nominal)
         sn1, cs1, sn2, cs2 = math.sin(q1), math.cos(q1), math.sin(q2), math.cos(q2)
         fkd = amplitude * table.p[i0]
         fkd_dot = amplitude * table.p_dot[i0]
@@ -385,12 +285,16 @@ def run_trial(
         u1 = tau1 + dm * table.wave[n, 0]
         u2 = tau2 + dm * table.wave[n, 1]
         # the first stage is at the sample's state: its F and its sines and cosines are known
-        a1, a2 = _accel_at(qd1, qd2, sn1, cs1, sn2, cs2, u1 + f1, u2 + f2, robot)
+        a1, a2 = acceleration(qd1, qd2, sn1, cs1, sn2, cs2, u1 + f1, u2 + f2, robot)
         for j in range(substeps):
-            if j > 0:
-                a1, a2 = _accel(table, i0 + 2 * j, s1, s2, s3, s4, u1, u2, robot, limb, nominal)
-            s1, s2, s3, s4 = _step_from(table, i0 + 2 * j, s1, s2, s3, s4, a1, a2, u1, u2, h, robot,
-                                        limb, nominal, trial.integrator)  # fmt: skip
+            if j > 0:  # a sub-step's start: its F, sines and cosines
+                sn1, cs1, sn2, cs2 = math.sin(s1), math.cos(s1), math.sin(s3), math.cos(s3)
+                g1, g2 = limb_force_row(table, i0 + 2 * j, s1, s2, s3, s4, limb, nominal)
+                a1, a2 = acceleration(s2, s4, sn1, cs1, sn2, cs2, u1 + g1, u2 + g2, robot)
+            s1, s2, s3, s4 = step_from(
+                table, i0 + 2 * j, s1, s2, s3, s4, a1, a2, sn1, cs1, sn2, cs2, u1, u2, h, robot,
+                limb, nominal, trial.integrator,
+            )  # fmt: skip
         # |x| <= limit is False for NaN, so this also catches a non-finite state
         if not (abs(s1) <= Q_LIMIT and abs(s3) <= Q_LIMIT):
             return TrialEnd(n + 1, energy, True)

@@ -1,0 +1,181 @@
+"""The plant over one control step: q̈ of eq. 4 with the limb's F, integrated by RK4 or
+semi-implicit Euler (design section 8), compiled and inlined into the kernel (:mod:`.kernel`).
+
+    M(q) q̈ + C(q, q̇) q̇ + G(q) = u + F(t, q, q̇),   u = τ + τ_d held over the step      (4)
+
+M, C and G are those of :mod:`.dynamics` (:func:`~rehab_dashboard.core.dynamics.mass_of_cos`,
+:func:`~rehab_dashboard.core.dynamics.coriolis_of_sin`,
+:func:`~rehab_dashboard.core.dynamics.gravity_of_cos`), the 2×2 solve by one reciprocal of det M.
+
+Each RK4 stage needs sin and cos of q1 and q2 at q + δ, δ = h/2·v, h/2·w or h·y from the start of
+the step, where they are known. For |δ| ≤ :data:`SHIFT_MAX` they come from the angle-addition
+formulas with sin δ and 1 − cos δ from their Taylor series, cut where the next term is below
+10⁻¹⁹ (:func:`shifted_sincos`); farther (a fast, diverging arm) from the C library. The values
+agree with ``math.sin``/``math.cos`` of the summed angle to a few units in the last place.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+from rehab_dashboard.core.dynamics import Robot, coriolis_of_sin, gravity_of_cos, mass_of_cos
+from rehab_dashboard.core.limb import Limb, interaction_torque
+
+__all__ = [
+    "RK4",
+    "SEMI_IMPLICIT_EULER",
+    "SHIFT_MAX",
+    "TimeTable",
+    "acceleration",
+    "limb_force_row",
+    "shifted_sincos",
+    "step",
+    "step_from",
+]
+
+RK4, SEMI_IMPLICIT_EULER = 0, 1
+SHIFT_MAX = 1.0 / 32.0
+"""The largest angle step [rad] whose sine and cosine :func:`shifted_sincos` takes from series."""
+
+
+class TimeTable(NamedTuple):
+    """The time-dependent inputs at every half sub-step t_i = i h/2
+    (:func:`~rehab_dashboard.core.kernel.time_table`)."""
+
+    qd: np.ndarray
+    """Desired joint angles q_d, ``(m, 2)`` [rad]."""
+    qd_dot: np.ndarray
+    """Desired joint speeds q̇_d, ``(m, 2)`` [rad/s]."""
+    qd_ddot: np.ndarray
+    """Desired joint accelerations q̈_d, ``(m, 2)`` [rad/s²]."""
+    p: np.ndarray
+    """Target profile p(t) (F_kd = A_k p), ``(m,)`` [1]."""
+    p_dot: np.ndarray
+    """Its rate ṗ(t), ``(m,)`` [1/s]."""
+    spasm: np.ndarray
+    """The spasm's raised-cosine weight w(t) (:func:`~rehab_dashboard.core.limb.spasm_weight`),
+    ``(m,)`` [1]."""
+    wave: np.ndarray
+    """[sin t_n, cos t_n] at the control samples t_n = n Δt, the direction of τ_d, ``(n, 2)``."""
+
+
+@njit(cache=True, inline="always")
+def shifted_sincos(s: float, c: float, q: float, delta: float) -> tuple[float, float]:
+    """(sin(q + δ), cos(q + δ)) for ``delta`` = δ, given s = sin q and c = cos q.
+
+    For |δ| ≤ :data:`SHIFT_MAX`: sin(q + δ) = s + (c sin δ − s (1 − cos δ)) and cos(q + δ) =
+    c − (s sin δ + c (1 − cos δ)), sin δ to δ⁷/7! and 1 − cos δ to δ⁸/8!; otherwise the C
+    library's sin and cos of q + δ.
+
+    The RK4 stages of eq. 4 (design section 8); ``q``, ``delta`` [rad].
+    """
+    d = delta
+    if abs(d) > SHIFT_MAX:
+        x = q + d
+        return math.sin(x), math.cos(x)
+    d2 = d * d
+    sd = d * (1.0 - d2 * (1.0 / 6.0) * (1.0 - d2 * (1.0 / 20.0) * (1.0 - d2 * (1.0 / 42.0))))
+    omc = d2 * 0.5 * (1.0 - d2 * (1.0 / 12.0) * (1.0 - d2 * (1.0 / 30.0)
+                                                * (1.0 - d2 * (1.0 / 56.0))))  # fmt: skip
+    return s + (c * sd - s * omc), c - (s * sd + c * omc)
+
+
+@njit(cache=True, inline="always")
+def limb_force_row(
+    table: TimeTable, i: int, q1: float, qd1: float, q2: float, qd2: float, limb: Limb,
+    nominal: float,
+) -> tuple[float, float]:  # fmt: skip
+    """The limb's F with the time-dependent parts read from row ``i`` of the time table.
+
+    Design section 4; ``q1``, ``q2`` [rad], ``qd1``, ``qd2`` [rad/s], ``nominal`` [N·m].
+    """
+    return interaction_torque(
+        q1, qd1, q2, qd2, table.qd[i, 0], table.qd[i, 1], table.qd_dot[i, 0], table.qd_dot[i, 1],
+        nominal * table.p[i], table.spasm[i], limb,
+    )  # fmt: skip
+
+
+@njit(cache=True, inline="always")
+def acceleration(
+    qd1: float, qd2: float, s1: float, c1: float, s2: float, c2: float, uf1: float, uf2: float,
+    robot: Robot,
+) -> tuple[float, float]:  # fmt: skip
+    """q̈ = M⁻¹ (u + F − C q̇ − G) from q̇, sin and cos of q1 and q2, and u + F (``uf1, uf2``).
+
+    Eq. 4; ``qd1``, ``qd2`` = q̇ [rad/s].
+    """
+    m11, m12, m22 = mass_of_cos(c2, robot)
+    c11, c12, c21 = coriolis_of_sin(s2, qd1, qd2, robot)
+    g1, g2 = gravity_of_cos(c1, c1 * c2 - s1 * s2, robot)
+    r1 = uf1 - (c11 * qd1 + c12 * qd2) - g1
+    r2 = uf2 - c21 * qd1 - g2
+    inv = 1.0 / (m11 * m22 - m12 * m12)
+    return (m22 * r1 - m12 * r2) * inv, (m11 * r2 - m12 * r1) * inv
+
+
+@njit(cache=True, inline="always")
+def _stage(
+    table: TimeTable, i: int, q1: float, d1: float, v1: float, q2: float, d2: float, v2: float,
+    s1: float, c1: float, s2: float, c2: float, u1: float, u2: float, robot: Robot, limb: Limb,
+    nominal: float,
+) -> tuple[float, float]:  # fmt: skip
+    """q̈ at [q1 + d1, v1, q2 + d2, v2], table row i, from sin and cos at q1 and q2."""
+    a1, a2 = q1 + d1, q2 + d2
+    f1, f2 = limb_force_row(table, i, a1, v1, a2, v2, limb, nominal)
+    t1, k1 = shifted_sincos(s1, c1, q1, d1)
+    t2, k2 = shifted_sincos(s2, c2, q2, d2)
+    return acceleration(v1, v2, t1, k1, t2, k2, u1 + f1, u2 + f2, robot)
+
+
+@njit(cache=True, inline="always")
+def step(
+    table: TimeTable, i: int, q1: float, v1: float, q2: float, v2: float, u1: float, u2: float,
+    h: float, robot: Robot, limb: Limb, nominal: float, integrator: int,
+) -> tuple[float, float, float, float]:  # fmt: skip
+    """The state after ``h`` with the input u held; table rows i, i+1, i+2 are t, t+h/2, t+h.
+
+    Eq. 4, design section 8; ``q1``, ``q2`` [rad], ``v1``, ``v2`` [rad/s], ``h`` [s],
+    ``nominal`` [N·m].
+    """
+    s1, c1, s2, c2 = math.sin(q1), math.cos(q1), math.sin(q2), math.cos(q2)
+    f1, f2 = limb_force_row(table, i, q1, v1, q2, v2, limb, nominal)
+    a1, a2 = acceleration(v1, v2, s1, c1, s2, c2, u1 + f1, u2 + f2, robot)
+    return step_from(table, i, q1, v1, q2, v2, a1, a2, s1, c1, s2, c2, u1, u2, h, robot, limb,
+                     nominal, integrator)  # fmt: skip
+
+
+@njit(cache=True, inline="always")
+def step_from(
+    table: TimeTable, i: int, q1: float, v1: float, q2: float, v2: float, a1: float, a2: float,
+    s1: float, c1: float, s2: float, c2: float, u1: float, u2: float, h: float, robot: Robot,
+    limb: Limb, nominal: float, integrator: int,
+) -> tuple[float, float, float, float]:  # fmt: skip
+    """:func:`step` given the acceleration (a1, a2) and sin and cos of q1 and q2 at its start.
+
+    Eq. 4, design section 8; ``q1``, ``q2`` [rad], ``v1``, ``v2`` [rad/s], ``h`` [s],
+    ``nominal`` [N·m].
+    """
+    if integrator == SEMI_IMPLICIT_EULER:
+        v1n, v2n = v1 + h * a1, v2 + h * a2
+        return q1 + h * v1n, v1n, q2 + h * v2n, v2n
+    hh = 0.5 * h
+    b1, b2 = _stage(table, i + 1, q1, hh * v1, v1 + hh * a1, q2, hh * v2, v2 + hh * a2,
+                    s1, c1, s2, c2, u1, u2, robot, limb, nominal)  # fmt: skip
+    w1, w2 = v1 + hh * a1, v2 + hh * a2
+    k1, k2 = _stage(table, i + 1, q1, hh * w1, v1 + hh * b1, q2, hh * w2, v2 + hh * b2,
+                    s1, c1, s2, c2, u1, u2, robot, limb, nominal)  # fmt: skip
+    y1, y2 = v1 + hh * b1, v2 + hh * b2
+    d1, d2 = _stage(table, i + 2, q1, h * y1, v1 + h * k1, q2, h * y2, v2 + h * k2,
+                    s1, c1, s2, c2, u1, u2, robot, limb, nominal)  # fmt: skip
+    z1, z2 = v1 + h * k1, v2 + h * k2
+    h6 = h / 6.0
+    return (
+        q1 + h6 * (v1 + 2.0 * w1 + 2.0 * y1 + z1),
+        v1 + h6 * (a1 + 2.0 * b1 + 2.0 * k1 + d1),
+        q2 + h6 * (v2 + 2.0 * w2 + 2.0 * y2 + z2),
+        v2 + h6 * (a2 + 2.0 * b2 + 2.0 * k2 + d2),
+    )
