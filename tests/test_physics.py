@@ -176,9 +176,9 @@ def test_semi_implicit_euler_converges_to_rk4():
 
 
 def test_the_rk4_stages_sines_and_cosines_are_the_c_librarys_to_a_few_ulps() -> None:
-    """plant.shifted_sincos: sin and cos at q + δ from those at q, for steps up to SHIFT_MAX
+    """dynamics.shifted_sincos: sin and cos at q + δ from those at q, for steps up to SHIFT_MAX
     from series, beyond it from the C library; within 4e-16 of math.sin/math.cos(q + δ)."""
-    from rehab_dashboard.core.plant import SHIFT_MAX, shifted_sincos
+    from rehab_dashboard.core.dynamics import SHIFT_MAX, shifted_sincos
 
     rng = np.random.default_rng(4)
     worst = 0.0

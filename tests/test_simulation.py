@@ -266,3 +266,19 @@ def test_every_result_field_declares_its_unit():
     cfg = scenario_config("paper-variable-force").with_overrides({"session.iterations": 1})
     cols = run_session(cfg, ["impedance"]).impedance.iterations[0].trace.columns()
     assert {"t [s]", "q1 [rad]", "qdot2 [rad/s]", "F1 [N·m]", f"w1 [{MIXED}]"} <= set(cols)
+
+
+def test_the_controllers_on_two_threads_give_the_serial_results_to_the_bit():
+    """run_session runs the second controller on a helper thread: the same traces and measures
+    as one after the other, whatever the other thread does."""
+    cfg = scenario_config("recovering-patient").with_overrides({"session.iterations": 3})
+    serial = run_session(cfg, parallel=False)
+    for _ in range(3):
+        both = run_session(cfg, parallel=True)
+        assert list(both.runs) == list(serial.runs)
+        for name, run in serial.runs.items():
+            other = both.runs[name]
+            assert other.metrics == run.metrics
+            for a, b in zip(run.iterations, other.iterations, strict=True):
+                assert np.array_equal(a.trace.q, b.trace.q)
+                assert np.array_equal(a.trace.tau, b.trace.tau)

@@ -29,6 +29,7 @@ from numba import njit
 from rehab_dashboard.core.config import RobotParams
 
 __all__ = [
+    "SHIFT_MAX",
     "Robot",
     "coriolis",
     "coriolis_matrix",
@@ -46,7 +47,11 @@ __all__ = [
     "mass_matrix",
     "mass_of_cos",
     "robot_array",
+    "shifted_sincos",
 ]
+
+SHIFT_MAX = 1.0 / 32.0
+"""The largest angle step [rad] whose sine and cosine :func:`shifted_sincos` takes from series."""
 
 
 class Robot(NamedTuple):
@@ -217,6 +222,28 @@ def link_trig(q1: float, q2: float) -> tuple[float, float, float, float]:
     """
     q12 = q1 + q2
     return math.cos(q1), math.sin(q1), math.cos(q12), math.sin(q12)
+
+
+@njit(cache=True, inline="always")
+def shifted_sincos(s: float, c: float, q: float, delta: float) -> tuple[float, float]:
+    """(sin(q + δ), cos(q + δ)) for ``delta`` = δ, given s = sin q and c = cos q.
+
+    For |δ| ≤ :data:`SHIFT_MAX`: sin(q + δ) = s + (c sin δ − s (1 − cos δ)) and cos(q + δ) =
+    c − (s sin δ + c (1 − cos δ)), sin δ to δ⁷/7! and 1 − cos δ to δ⁸/8!; otherwise the C
+    library's sin and cos of q + δ.
+
+    The links of design section 2 at a nearby angle (the RK4 stages of eq. 4, the hand's path);
+    ``q``, ``delta`` [rad].
+    """
+    d = delta
+    if abs(d) > SHIFT_MAX:
+        x = q + d
+        return math.sin(x), math.cos(x)
+    d2 = d * d
+    sd = d * (1.0 - d2 * (1.0 / 6.0) * (1.0 - d2 * (1.0 / 20.0) * (1.0 - d2 * (1.0 / 42.0))))
+    omc = d2 * 0.5 * (1.0 - d2 * (1.0 / 12.0) * (1.0 - d2 * (1.0 / 30.0)
+                                                * (1.0 - d2 * (1.0 / 56.0))))  # fmt: skip
+    return s + (c * sd - s * omc), c - (s * sd + c * omc)
 
 
 @njit(cache=True, inline="always")

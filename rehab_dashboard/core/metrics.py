@@ -126,8 +126,10 @@ def _pooled(
     path = desired_path = abs_f = 0.0
     peak = dtau = se_tau = 0.0
     for i in range(n):
-        path += math.hypot(qdot[i, 0], qdot[i, 1])
-        desired_path += math.hypot(qd_dot[i, 0], qd_dot[i, 1])
+        # ‖·‖ as √(x² + y²): the C library's hypot guards against an overflow that no speed
+        # below 10¹⁵⁰ rad/s reaches, at several times the cost
+        path += math.sqrt(qdot[i, 0] * qdot[i, 0] + qdot[i, 1] * qdot[i, 1])
+        desired_path += math.sqrt(qd_dot[i, 0] * qd_dot[i, 0] + qd_dot[i, 1] * qd_dot[i, 1])
         for j in range(2):
             e = fkd[i, j] - f[i, j]
             se_f += e * e

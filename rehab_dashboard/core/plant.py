@@ -8,10 +8,11 @@ M, C and G are those of :mod:`.dynamics` (:func:`~rehab_dashboard.core.dynamics.
 :func:`~rehab_dashboard.core.dynamics.gravity_of_cos`), the 2×2 solve by one reciprocal of det M.
 
 Each RK4 stage needs sin and cos of q1 and q2 at q + δ, δ = h/2·v, h/2·w or h·y from the start of
-the step, where they are known. For |δ| ≤ :data:`SHIFT_MAX` they come from the angle-addition
-formulas with sin δ and 1 − cos δ from their Taylor series, cut where the next term is below
-10⁻¹⁹ (:func:`shifted_sincos`); farther (a fast, diverging arm) from the C library. The values
-agree with ``math.sin``/``math.cos`` of the summed angle to a few units in the last place.
+the step, where they are known. For |δ| ≤ 1/32 rad they come from the angle-addition formulas
+with sin δ and 1 − cos δ from their Taylor series, cut where the next term is below 10⁻¹⁹
+(:func:`~rehab_dashboard.core.dynamics.shifted_sincos`); farther (a fast, diverging arm) from
+the C library. The values agree with ``math.sin``/``math.cos`` of the summed angle to a few
+units in the last place.
 """
 
 from __future__ import annotations
@@ -22,24 +23,26 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from rehab_dashboard.core.dynamics import Robot, coriolis_of_sin, gravity_of_cos, mass_of_cos
+from rehab_dashboard.core.dynamics import (
+    Robot,
+    coriolis_of_sin,
+    gravity_of_cos,
+    mass_of_cos,
+    shifted_sincos,
+)
 from rehab_dashboard.core.limb import Limb, interaction_torque
 
 __all__ = [
     "RK4",
     "SEMI_IMPLICIT_EULER",
-    "SHIFT_MAX",
     "TimeTable",
     "acceleration",
     "limb_force_row",
-    "shifted_sincos",
     "step",
     "step_from",
 ]
 
 RK4, SEMI_IMPLICIT_EULER = 0, 1
-SHIFT_MAX = 1.0 / 32.0
-"""The largest angle step [rad] whose sine and cosine :func:`shifted_sincos` takes from series."""
 
 
 class TimeTable(NamedTuple):
@@ -61,27 +64,6 @@ class TimeTable(NamedTuple):
     ``(m,)`` [1]."""
     wave: np.ndarray
     """[sin t_n, cos t_n] at the control samples t_n = n Δt, the direction of τ_d, ``(n, 2)``."""
-
-
-@njit(cache=True, inline="always")
-def shifted_sincos(s: float, c: float, q: float, delta: float) -> tuple[float, float]:
-    """(sin(q + δ), cos(q + δ)) for ``delta`` = δ, given s = sin q and c = cos q.
-
-    For |δ| ≤ :data:`SHIFT_MAX`: sin(q + δ) = s + (c sin δ − s (1 − cos δ)) and cos(q + δ) =
-    c − (s sin δ + c (1 − cos δ)), sin δ to δ⁷/7! and 1 − cos δ to δ⁸/8!; otherwise the C
-    library's sin and cos of q + δ.
-
-    The RK4 stages of eq. 4 (design section 8); ``q``, ``delta`` [rad].
-    """
-    d = delta
-    if abs(d) > SHIFT_MAX:
-        x = q + d
-        return math.sin(x), math.cos(x)
-    d2 = d * d
-    sd = d * (1.0 - d2 * (1.0 / 6.0) * (1.0 - d2 * (1.0 / 20.0) * (1.0 - d2 * (1.0 / 42.0))))
-    omc = d2 * 0.5 * (1.0 - d2 * (1.0 / 12.0) * (1.0 - d2 * (1.0 / 30.0)
-                                                * (1.0 - d2 * (1.0 / 56.0))))  # fmt: skip
-    return s + (c * sd - s * omc), c - (s * sd + c * omc)
 
 
 @njit(cache=True, inline="always")

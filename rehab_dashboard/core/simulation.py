@@ -20,8 +20,11 @@ Example::
 from __future__ import annotations
 
 import math
+import os
+import threading
 import time
 from collections.abc import Iterable
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import Any
 
@@ -110,8 +113,15 @@ def samples_per_iteration(cfg: Config) -> int:
     return round(PERIOD / cfg.session.dt)
 
 
-def run_session(cfg: Config, controllers: Iterable[str] = CONTROLLERS) -> SessionResult:
+def run_session(
+    cfg: Config, controllers: Iterable[str] = CONTROLLERS, *, parallel: bool = True
+) -> SessionResult:
     """Run ``cfg.session.iterations`` iterations of each controller, all on the same draws.
+
+    The controllers are independent: with ``parallel`` (and more than one core) the second runs
+    on a helper thread while the first runs on the caller's, since the compiled kernel and
+    measures release the GIL. The results are the same either way, to the bit. A caller that
+    already runs many sessions at once (a cohort) passes ``parallel=False``.
 
     Design section 8.
     """
@@ -129,10 +139,33 @@ def run_session(cfg: Config, controllers: Iterable[str] = CONTROLLERS) -> Sessio
     shared = _Shared(
         t=t, qd=qd, qd_dot=qd_dot, draws=draws, noise=noise, table=table, wanted=wanted
     )
-    runs = {}
-    for name in controllers:
-        runs[name] = _run_controller(cfg, _controller_spec(name), shared)
+    names = list(controllers)
+    specs = [_controller_spec(name) for name in names]
+    if parallel and len(names) > 1 and _CORES > 1:
+        later = [_helper().submit(_run_controller, cfg, spec, shared) for spec in specs[1:]]
+        first = _run_controller(cfg, specs[0], shared)
+        done = [first, *(f.result() for f in later)]
+    else:
+        done = [_run_controller(cfg, spec, shared) for spec in specs]
+    runs = dict(zip(names, done, strict=True))
     return SessionResult(config=cfg, runs=runs, elapsed_s=time.perf_counter() - start)
+
+
+_CORES = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+_HELPER: dict[int, ThreadPoolExecutor] = {}
+_HELPER_LOCK = threading.Lock()
+
+
+def _helper() -> ThreadPoolExecutor:
+    """The helper thread of :func:`run_session`: one per process (a forked child makes its own,
+    the parent's thread is not in it); its work never waits on anything, so callers on many
+    threads share it without a deadlock."""
+    pid = os.getpid()
+    with _HELPER_LOCK:
+        if pid not in _HELPER:
+            _HELPER.clear()
+            _HELPER[pid] = ThreadPoolExecutor(1, thread_name_prefix="rehab-session")
+        return _HELPER[pid]
 
 
 def _trace(out: Samples, shared: _Shared, n: int) -> Trace:

@@ -68,6 +68,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -77,7 +78,8 @@ from rehab_dashboard.core.smoothness_pass import (
     ldlj_row,
     lowpass_coefficients,
     path_length_row,
-    pruned_spectrum,
+    sparc_pruned_rows,
+    spectral_arc,
     spectrum_tables,
 )
 
@@ -158,37 +160,30 @@ def sparc_rows(
     n = v.shape[1]
     if n < 2:
         return out
-    good = np.flatnonzero(np.all(np.isfinite(v), axis=1) & np.any(v != 0.0, axis=1))
-    if not good.size:
-        return out
-    nfft = 2 ** (math.ceil(math.log2(n)) + pad_level)
-    f = np.arange(nfft // 2 + 1) * (fs / nfft)
-    bins = int(np.count_nonzero(f <= cutoff))  # f rises, so these are the first bins
-    f = f[:bins]
-    step = np.diff(f)
+    finite = np.isfinite(v).all(axis=1)
+    moving = (v != 0.0).any(axis=1)
+    nfft, f = _frequencies(n, float(fs), float(cutoff), int(pad_level))
+    bins = f.size
     if pruned is None:
         pruned = n * bins <= _PRUNED_COST * nfft * math.log2(nfft)
-    tables = spectrum_tables(n, nfft, bins) if pruned and bins else None
-    for r in good.tolist():
-        if tables is not None and v[r].min() >= 0.0:
-            mag = pruned_spectrum(v[r], tables)
-            peak = mag[0] if bins else 0.0  # |V(f)| <= V(0) for a speed that is never negative
-        else:
-            full = np.abs(np.fft.rfft(v[r], nfft))
-            mag, peak = full[:bins], full.max()
-        if not peak > 0.0:
-            continue
-        spectrum = mag / peak
-        above = np.flatnonzero(spectrum >= threshold)
-        if not above.size:
-            continue
-        a, b = int(above[0]), int(above[-1])
-        if b == a:
-            out[r] = 0.0
-            continue
-        df = step[a:b] / (f[b] - f[a])
-        out[r] = -np.sum(np.sqrt(df * df + np.diff(spectrum[a : b + 1]) ** 2))
+    fast = finite & moving & (v.min(axis=1) >= 0.0) if pruned and bins else np.zeros(len(v), bool)
+    if fast.any():  # |V(f)| <= V(0) for these
+        rows = np.flatnonzero(fast)
+        out[rows] = sparc_pruned_rows(v, rows, spectrum_tables(n, nfft, bins), f, threshold)
+    for r in np.flatnonzero(finite & moving & ~fast).tolist():
+        full = np.abs(np.fft.rfft(v[r], nfft))
+        out[r] = spectral_arc(full[:bins], full.max(), f, threshold)
     return out
+
+
+@lru_cache(maxsize=16)
+def _frequencies(n: int, fs: float, cutoff: float, pad_level: int) -> tuple[int, np.ndarray]:
+    """SPARC's transform length for ``n`` samples and its frequencies [Hz] up to ``cutoff``."""
+    nfft = 2 ** (math.ceil(math.log2(n)) + pad_level)
+    f = np.arange(nfft // 2 + 1) * (fs / nfft)
+    f = f[: int(np.count_nonzero(f <= cutoff))]  # f rises, so these are the first bins
+    f.flags.writeable = False
+    return nfft, f
 
 
 def _lowpass(dt: float, cutoff: float) -> tuple[np.ndarray, bool]:

@@ -34,9 +34,11 @@ from rehab_dashboard.core.dynamics import (
     elbow_hand_of_trig,
     hand_velocity_of_trig,
     link_trig,
+    shifted_sincos,
 )
 
 __all__ = [
+    "ANCHOR",
     "BLOCK",
     "PAD",
     "SpectrumTables",
@@ -45,6 +47,8 @@ __all__ = [
     "lowpass_coefficients",
     "path_length_row",
     "pruned_spectrum",
+    "sparc_pruned_rows",
+    "spectral_arc",
     "spectrum_tables",
     "zero_lag_lowpass",
 ]
@@ -54,6 +58,10 @@ PAD = 9
 default for a second-order filter, 3 × max(len(a), len(b)))."""
 BLOCK = 32
 """Samples per block of the pruned DFT (:func:`pruned_spectrum`)."""
+ANCHOR = 32
+""":func:`hand_rows` takes the links' sines and cosines from the C library at every ANCHOR-th
+sample and from the previous sample's by :func:`~rehab_dashboard.core.dynamics.shifted_sincos`
+between (a few ulps from the library's)."""
 
 
 @njit(cache=True)
@@ -225,13 +233,24 @@ def pruned_spectrum(v: np.ndarray, tables: SpectrumTables) -> np.ndarray:
     ic, ins, oc, osn = tables.inner_cos, tables.inner_sin, tables.outer_cos, tables.outer_sin
     for b in range((n + BLOCK - 1) // BLOCK):
         start = b * BLOCK
+        m = min(BLOCK, n - start)
         part_re[:] = 0.0
         part_im[:] = 0.0
-        for j in range(min(BLOCK, n - start)):
+        j = 0
+        while j + 4 <= m:  # four samples per sweep over the bins
+            x0, x1, x2, x3 = v[start + j], v[start + j + 1], v[start + j + 2], v[start + j + 3]
+            c0, c1, c2, c3 = ic[j], ic[j + 1], ic[j + 2], ic[j + 3]
+            s0, s1, s2, s3 = ins[j], ins[j + 1], ins[j + 2], ins[j + 3]
+            for k in range(bins):
+                part_re[k] += x0 * c0[k] + x1 * c1[k] + x2 * c2[k] + x3 * c3[k]
+                part_im[k] += x0 * s0[k] + x1 * s1[k] + x2 * s2[k] + x3 * s3[k]
+            j += 4
+        while j < m:
             x = v[start + j]
             for k in range(bins):
                 part_re[k] += x * ic[j, k]
                 part_im[k] += x * ins[j, k]
+            j += 1
         for k in range(bins):
             wr, wi = oc[b, k], osn[b, k]
             re[k] += part_re[k] * wr - part_im[k] * wi
@@ -239,6 +258,53 @@ def pruned_spectrum(v: np.ndarray, tables: SpectrumTables) -> np.ndarray:
     out = np.empty(bins)
     for k in range(bins):
         out[k] = math.sqrt(re[k] * re[k] + im[k] * im[k])
+    return out
+
+
+@njit(cache=True, nogil=True)
+def spectral_arc(mag: np.ndarray, peak: float, freqs: np.ndarray, threshold: float) -> float:
+    """SPARC from the magnitudes ``mag`` at the frequencies ``freqs`` [Hz] up to the cut-off and the
+    spectrum's ``peak``: the arc length of V̂ = mag/peak from the first to the last bin with
+    V̂ ≥ ``threshold``, the frequency axis scaled by that span (0 for one bin; NaN for none or
+    no peak).
+
+    Balasubramanian et al. 2015, eqs. 2–3.
+    """
+    if not peak > 0.0:
+        return math.nan
+    a = b = -1
+    for k in range(mag.shape[0]):
+        if mag[k] / peak >= threshold:
+            if a < 0:
+                a = k
+            b = k
+    if a < 0:
+        return math.nan
+    if b == a:
+        return 0.0
+    f = freqs
+    span = f[b] - f[a]
+    arc = 0.0
+    for k in range(a, b):
+        df = (f[k + 1] - f[k]) / span
+        dm = mag[k + 1] / peak - mag[k] / peak
+        arc += math.sqrt(df * df + dm * dm)
+    return -arc
+
+
+@njit(cache=True, nogil=True)
+def sparc_pruned_rows(
+    v: np.ndarray, rows: np.ndarray, tables: SpectrumTables, freqs: np.ndarray, threshold: float
+) -> np.ndarray:
+    """:func:`spectral_arc` of :func:`pruned_spectrum` of the ``rows`` of ``(m, n)`` speeds v
+    (never negative, so the peak is V(0)) at the frequencies ``freqs`` [Hz], ``(len(rows),)``.
+
+    Balasubramanian et al. 2015, eqs. 2–3.
+    """
+    out = np.empty(rows.shape[0])
+    for i in range(rows.shape[0]):
+        mag = pruned_spectrum(v[rows[i]], tables)
+        out[i] = spectral_arc(mag, mag[0], freqs, threshold)
     return out
 
 
@@ -282,8 +348,15 @@ def hand_rows(
     v = np.empty((n, 2))
     hand = np.empty((n, 2))
     for r in range(rows):
+        c1 = s1 = c12 = s12 = a1 = a12 = 0.0
         for i in range(n):
-            c1, s1, c12, s12 = link_trig(q[r, i, 0], q[r, i, 1])
+            b1, b12 = q[r, i, 0], q[r, i, 0] + q[r, i, 1]
+            if i % ANCHOR == 0:
+                c1, s1, c12, s12 = link_trig(q[r, i, 0], q[r, i, 1])
+            else:  # from the previous sample's, the angles moved by a small step
+                s1, c1 = shifted_sincos(s1, c1, a1, b1 - a1)
+                s12, c12 = shifted_sincos(s12, c12, a12, b12 - a12)
+            a1, a12 = b1, b12
             _, _, hand[i, 0], hand[i, 1] = elbow_hand_of_trig(c1, s1, c12, s12, p)
             vx, vy = hand_velocity_of_trig(c1, s1, c12, s12, qdot[r, i, 0], qdot[r, i, 1], p)
             v[i, 0], v[i, 1] = vx, vy

@@ -98,7 +98,7 @@ def run_patients(spec: CohortSpec, patients: Sequence[int]) -> dict[str, list[An
     for i in patients:
         cfg = patient_config(spec, i)
         values = {key: _cell(cfg.get(key)) for key in spec.keys}
-        result = run_session(cfg, spec.controllers)
+        result = run_session(cfg, spec.controllers, parallel=False)
         n = cfg.session.iterations
         for name in spec.controllers:
             done = result.runs[name].metrics  # k = 1, 2, … up to a divergence
