@@ -242,3 +242,30 @@ def test_normalise_inputs() -> None:
     np.testing.assert_allclose(x_f, [0.0, 1.0])
     with pytest.raises(ConfigError, match="ttr_scale"):
         normalise_inputs(0.0, 0.0, ttr_scale=0.0)
+
+
+def test_the_control_surface_is_the_same_to_the_bit_on_every_run_and_serially() -> None:
+    """The surface's points are shared among the cores in fixed chunks, each computed alone:
+    every run gives the same values, and they are those of the serial loop."""
+    from rehab_dashboard.core.recovery import OUTPUT_UNIVERSE, centroid, fuzzy_terms
+    from rehab_dashboard.core.recovery.terms import (
+        W_AREA,
+        W_MOMENT,
+        cuts,
+        input_memberships,
+        rule_codes,
+    )
+    from rehab_dashboard.core.recovery.terms import sampled_system as sampled
+
+    first = control_surface(101)[2]
+    for _ in range(3):
+        assert np.array_equal(control_surface(101)[2], first)
+    system = sampled(fuzzy_terms(None))
+    xs = np.linspace(-1.0, 1.0, 101)
+    mu_t, mu_f = input_memberships(xs, system.ttr), input_memberships(xs, system.force)
+    firing = np.minimum(mu_t[:, None, :, None], mu_f[None, :, None, :]).reshape(-1, 25)
+    c = np.ascontiguousarray(cuts(firing, rule_codes(DEFAULT_RULES)))
+    args = (c, OUTPUT_UNIVERSE, system.output, system.peak, W_AREA, W_MOMENT)
+    serial = centroid._centroids(*args)
+    assert np.array_equal(centroid._centroids_parallel(*args), serial)
+    assert np.array_equal(serial.reshape(101, 101), first)

@@ -23,8 +23,7 @@ import math
 import os
 import threading
 import time
-from collections.abc import Iterable
-from concurrent.futures import ThreadPoolExecutor
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from typing import Any
 
@@ -120,8 +119,9 @@ def run_session(
 
     The controllers are independent: with ``parallel`` (and more than one core) the second runs
     on a helper thread while the first runs on the caller's, since the compiled kernel and
-    measures release the GIL. The results are the same either way, to the bit. A caller that
-    already runs many sessions at once (a cohort) passes ``parallel=False``.
+    measures release the GIL; the helper ends with the session. The results are the same either
+    way, to the bit. A caller that already runs many sessions at once (a cohort) passes
+    ``parallel=False``.
 
     Design section 8.
     """
@@ -142,9 +142,7 @@ def run_session(
     names = list(controllers)
     specs = [_controller_spec(name) for name in names]
     if parallel and len(names) > 1 and _CORES > 1:
-        later = [_helper().submit(_run_controller, cfg, spec, shared) for spec in specs[1:]]
-        first = _run_controller(cfg, specs[0], shared)
-        done = [first, *(f.result() for f in later)]
+        done = _on_two_threads(lambda spec: _run_controller(cfg, spec, shared), specs)
     else:
         done = [_run_controller(cfg, spec, shared) for spec in specs]
     runs = dict(zip(names, done, strict=True))
@@ -152,20 +150,31 @@ def run_session(
 
 
 _CORES = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
-_HELPER: dict[int, ThreadPoolExecutor] = {}
-_HELPER_LOCK = threading.Lock()
 
 
-def _helper() -> ThreadPoolExecutor:
-    """The helper thread of :func:`run_session`: one per process (a forked child makes its own,
-    the parent's thread is not in it); its work never waits on anything, so callers on many
-    threads share it without a deadlock."""
-    pid = os.getpid()
-    with _HELPER_LOCK:
-        if pid not in _HELPER:
-            _HELPER.clear()
-            _HELPER[pid] = ThreadPoolExecutor(1, thread_name_prefix="rehab-session")
-        return _HELPER[pid]
+def _on_two_threads(run: Callable[[ControllerSpec], ControllerRun],
+                    specs: list[ControllerSpec]) -> list[ControllerRun]:  # fmt: skip
+    """``run`` of the first spec on this thread and of the others on a helper thread started for
+    them and joined before returning (so the process keeps no thread of its own: a cohort's
+    pool may still fork); an exception on the helper is raised here."""
+    later: list[ControllerRun] = []
+    failed: list[BaseException] = []
+
+    def helper() -> None:
+        try:
+            later.extend(run(spec) for spec in specs[1:])
+        except BaseException as exc:  # raised again on the caller's thread
+            failed.append(exc)
+
+    thread = threading.Thread(target=helper, name="rehab-session", daemon=True)
+    thread.start()
+    try:
+        first = run(specs[0])
+    finally:
+        thread.join()
+    if failed:
+        raise failed[0]
+    return [first, *later]
 
 
 def _trace(out: Samples, shared: _Shared, n: int) -> Trace:
