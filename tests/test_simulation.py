@@ -282,3 +282,37 @@ def test_the_controllers_on_two_threads_give_the_serial_results_to_the_bit():
             for a, b in zip(run.iterations, other.iterations, strict=True):
                 assert np.array_equal(a.trace.q, b.trace.q)
                 assert np.array_equal(a.trace.tau, b.trace.tau)
+
+
+@pytest.mark.parametrize(
+    ("name", "overrides"),
+    [
+        ("paper-constant-force", {}),
+        ("paper-variable-force", {"sensing.encoder_noise": 1e-4, "controller.stop_tol": 0.05}),
+        ("recovering-patient", {"fuzzy.enabled": False, "robot.torque_max": 40.0}),
+        ("paper-variable-force", {"session.integrator": "semi-implicit-euler",
+                                  "session.substeps": 3, "controller.law": "sliding"}),
+        ("paper-variable-force", {"controller.law": "printed", "controller.kp": 5000,
+                                  "controller.rho": 5000}),  # diverges
+    ],
+)  # fmt: skip
+def test_the_compiled_iteration_loop_gives_the_interpreters_results_to_the_bit(
+    name, overrides, monkeypatch
+):
+    """Without a fuzzy adapter a controller's iterations run in one compiled call: the same
+    measures, traces and divergence as the interpreter's loop."""
+    from rehab_dashboard.core import simulation
+
+    cfg = scenario_config(name).with_overrides({"session.iterations": 5, **overrides})
+    compiled = run_session(cfg)
+    monkeypatch.setattr(simulation, "_COMPILED_LOOP", False)
+    plain = run_session(cfg)
+    for ctl, run in plain.runs.items():
+        other = compiled.runs[ctl]
+        assert (other.diverged_at, len(other.iterations)) == (run.diverged_at, len(run.iterations))
+        for a, b in zip(run.iterations, other.iterations, strict=True):
+            assert repr(a.metrics) == repr(b.metrics)
+            for field in ("q", "qdot", "F", "tau", "w", "sigma", "saturated"):
+                assert np.array_equal(getattr(a.trace, field), getattr(b.trace, field))
+        if run.diverged:
+            assert np.array_equal(run.diverged_trace.q, other.diverged_trace.q, equal_nan=True)

@@ -18,6 +18,7 @@ All errors pool both joints. With e_F = F_kd − F, X = q_d − q over the sampl
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -28,8 +29,11 @@ __all__ = [
     "SETTLING_BAND",
     "TrialMeasures",
     "measure_trial",
+    "pooled_sums",
     "saturated_fraction",
+    "saturated_rows",
     "settling",
+    "trial_measures",
 ]
 
 BAND_START = 0.1
@@ -108,7 +112,7 @@ def _overshoot(f: np.ndarray, target: np.ndarray, scale: np.ndarray, first: int)
 
 
 @njit(cache=True, nogil=True)
-def _pooled(
+def pooled_sums(
     t: np.ndarray,
     q: np.ndarray,
     qdot: np.ndarray,
@@ -119,7 +123,13 @@ def _pooled(
     tau: np.ndarray,
     band_start: float,
 ) -> tuple[float, float, float, float, float, float, float, float, float, float]:
-    """The pooled sums of :func:`measure_trial` in one compiled pass over the samples."""
+    """The pooled measures of :func:`measure_trial` in one compiled pass over the samples:
+    force RMS, force max, force band (t ≥ ``band_start`` [s]), position RMS, speed RMS, TTR,
+    F̄, peak |τ|, RMS τ and chatter.
+
+    Design section 10; ``t`` [s], ``q``, ``qd`` = q_d [rad], ``qdot``, ``qd_dot`` [rad/s],
+    ``f``, ``fkd``, ``tau`` [N·m].
+    """
     n = t.shape[0]
     se_f = se_q = se_v = 0.0
     max_f = band = 0.0
@@ -183,12 +193,24 @@ def measure_trial(
     def c(a: np.ndarray) -> np.ndarray:
         return np.ascontiguousarray(a, dtype=np.float64)
 
-    pooled = _pooled(c(t), c(q), c(qdot), c(qd), c(qd_dot), c(f), c(fkd), c(tau), BAND_START)
+    pooled = pooled_sums(c(t), c(q), c(qdot), c(qd), c(qd_dot), c(f), c(fkd), c(tau), BAND_START)
     settle, over = settling(t, f, fkd) if constant_target else (None, None)
-    peak, rms, chatter = pooled[7:]
+    return trial_measures(pooled, saturated_fraction(saturated), settle, over)
+
+
+def trial_measures(
+    pooled: Sequence[float], saturation: float, settle: float | None, over: float | None
+) -> TrialMeasures:
+    """The :class:`TrialMeasures` of :func:`pooled_sums`' ``pooled`` values, the saturated
+    fraction and :func:`settling`'s settling time and overshoot.
+
+    Design section 10.
+    """
+    p = [float(x) for x in pooled]
     return TrialMeasures(
-        *pooled[:7], peak_torque=peak, torque_rms=rms, chatter=chatter,
-        saturation=saturated_fraction(saturated), settling_time=settle, overshoot_pct=over,
+        force_rms=p[0], force_max=p[1], force_band=p[2], position_rms=p[3], speed_rms=p[4],
+        ttr=p[5], mean_force=p[6], peak_torque=p[7], torque_rms=p[8], chatter=p[9],
+        saturation=saturation, settling_time=settle, overshoot_pct=over,
     )  # fmt: skip
 
 
@@ -200,12 +222,14 @@ def saturated_fraction(saturated: np.ndarray | None) -> float:
     if saturated is None or saturated.size == 0:
         return math.nan
     rows = np.ascontiguousarray(saturated, dtype=np.float64).reshape(len(saturated), -1)
-    return float(_saturated_rows(rows))
+    return float(saturated_rows(rows))
 
 
 @njit(cache=True, nogil=True)
-def _saturated_rows(saturated: np.ndarray) -> float:
+def saturated_rows(saturated: np.ndarray) -> float:
     """The rows of ``(n, j)`` with any entry above ½, over n; NaN if any entry is not finite.
+
+    The saturated fraction, beside the measures of design section 10.
 
     The count is a whole number, so count / n is the mean of the rows' flags to the bit.
     """

@@ -29,11 +29,12 @@ from typing import Any
 
 import numpy as np
 
-from rehab_dashboard.core.adaptation import TargetAdapter
+from rehab_dashboard.core.adaptation import AdaptationStep, TargetAdapter
 from rehab_dashboard.core.config import Config
 from rehab_dashboard.core.controllers import CONTROLLERS, ControllerSpec, controller_gains
 from rehab_dashboard.core.controllers import controller_spec as _controller_spec
 from rehab_dashboard.core.dynamics import Robot, robot_array
+from rehab_dashboard.core.iterations import POOLED, run_iterations, should_stop
 from rehab_dashboard.core.kernel import (
     RK4,
     SEMI_IMPLICIT_EULER,
@@ -45,8 +46,8 @@ from rehab_dashboard.core.kernel import (
     run_trial,
     time_table,
 )
-from rehab_dashboard.core.limb import limb_model, limb_state
-from rehab_dashboard.core.metrics import measure_trial
+from rehab_dashboard.core.limb import LimbState, limb_model, limb_state
+from rehab_dashboard.core.metrics import TrialMeasures, measure_trial, settling, trial_measures
 from rehab_dashboard.core.reference import CONSTANT, PERIOD, desired_trajectory, target_code
 from rehab_dashboard.core.results import (
     METRIC_KEYS,
@@ -193,29 +194,18 @@ def _run_controller(cfg: Config, spec: ControllerSpec, shared: _Shared) -> Contr
     x0 = np.array(cfg.exercise.initial_state, dtype=float)
     memory = empty_memory(samples, zeros=True)
     adapter = TargetAdapter(cfg.fuzzy, nominal) if spec.learns and cfg.fuzzy.enabled else None
-    torque_max = math.inf if cfg.robot.torque_max is None else cfg.robot.torque_max
     # every iteration's output is one row of these, so the smoothness of all of them is measured
     # at once after the loop (it feeds neither the adapter nor the learning stop)
     stack = Samples(*(np.empty((s.iterations, *a.shape)) for a in empty_samples(samples)))
+    if adapter is None and _COMPILED_LOOP:
+        return _run_compiled(cfg, spec, shared, stack)
     learn = True
     history: list[float] = []
     done: list[tuple[Trace, dict[str, Any]]] = []
     for k in range(1, s.iterations + 1):
         state = limb_state(cfg.limb, k, s.iterations)
         amplitude = adapter.amplitude if adapter else nominal
-        trial = Trial(
-            controller=spec.code,
-            amplitude=float(amplitude),
-            nominal=float(nominal),
-            dt=float(s.dt),
-            integrator=RK4 if s.integrator == "rk4" else SEMI_IMPLICIT_EULER,
-            substeps=int(s.substeps),
-            filter_tau=float(cfg.sensing.filter_tau),
-            filter_slope=cfg.sensing.filter_start == "slope",
-            torque_max=float(torque_max),
-            disturbance=float(cfg.disturbance.amplitude),
-            learn=learn,
-        )
+        trial = _trial(cfg, spec, amplitude, learn)
         out = Samples(*(a[k - 1] for a in stack))
         next_memory = empty_memory(samples)
         end = run_trial(
@@ -230,27 +220,97 @@ def _run_controller(cfg: Config, spec: ControllerSpec, shared: _Shared) -> Contr
             trace.saturated, constant_target=kind == CONSTANT,
         )  # fmt: skip
         step = adapter.update(m.ttr, m.mean_force) if adapter else None
-        measures = dict(
-            k=k,
-            **vars(m),
-            epsilon=step.epsilon if step else 0.0,
-            target_amplitude=amplitude,
-            energy=end.energy,
-            recovery=state.recovery,
-            spasm=state.spasm,
-            x_t=step.x_t if step else 0.0,
-            x_f=step.x_f if step else 0.0,
-            delta_epsilon=step.delta_epsilon if step else 0.0,
-            learning_frozen=not learn,
-            torque_limit_exceeded=m.peak_torque > s.torque_limit,
-        )
-        done.append((trace, measures))
+        done.append((trace, _measures(cfg, k, m, step, amplitude, end.energy, state, not learn)))
         if spec.learns:
             if learn:
                 memory = next_memory
             history.append(m.force_rms)
-            learn = learn and not _should_stop(history, cfg.controller.stop_tol)
+            stop = float(cfg.controller.stop_tol)
+            learn = learn and not should_stop(np.array(history), len(history), stop)
     return ControllerRun(spec.name, _iterations(done, stack, shared, robot), None, None)
+
+
+def _trial(cfg: Config, spec: ControllerSpec, amplitude: float, learn: bool) -> Trial:
+    """The kernel's settings of one iteration."""
+    s = cfg.session
+    return Trial(
+        controller=spec.code,
+        amplitude=float(amplitude),
+        nominal=float(cfg.exercise.amplitude),
+        dt=float(s.dt),
+        integrator=RK4 if s.integrator == "rk4" else SEMI_IMPLICIT_EULER,
+        substeps=int(s.substeps),
+        filter_tau=float(cfg.sensing.filter_tau),
+        filter_slope=cfg.sensing.filter_start == "slope",
+        torque_max=math.inf if cfg.robot.torque_max is None else float(cfg.robot.torque_max),
+        disturbance=float(cfg.disturbance.amplitude),
+        learn=learn,
+    )
+
+
+_COMPILED_LOOP = True
+"""Run a controller without a fuzzy adapter in one compiled call (:mod:`.iterations`); the
+interpreter's loop, which the adapter needs, gives the same results (the tests compare them)."""
+
+
+def _run_compiled(
+    cfg: Config, spec: ControllerSpec, shared: _Shared, stack: Samples
+) -> ControllerRun:
+    """:func:`_run_controller` without an adapter: the iterations in one compiled call."""
+    s = cfg.session
+    n = s.iterations
+    states = [limb_state(cfg.limb, k, n) for k in range(1, n + 1)]
+    base = limb_model(cfg.limb, states[0])
+    measures = np.empty((n, POOLED))
+    frozen = np.zeros(n, dtype=np.bool_)
+    robot = robot_array(cfg.robot)
+    done, lost = run_iterations(
+        _trial(cfg, spec, cfg.exercise.amplitude, True), robot, base,
+        np.array([st.rom for st in states], dtype=np.float64),
+        np.array([st.effort for st in states], dtype=np.float64),
+        np.array([st.spasm for st in states], dtype=np.bool_),
+        controller_gains(cfg.controller), shared.table,
+        np.array(cfg.exercise.initial_state, dtype=float), shared.draws, shared.noise, stack,
+        spec.learns, float(cfg.controller.stop_tol), (shared.t, shared.qd, shared.qd_dot),
+        measures, frozen,
+    )  # fmt: skip
+    constant = target_code(cfg.exercise.target) == CONSTANT
+    rows: list[tuple[Trace, dict[str, Any]]] = []
+    for k in range(done):
+        trace = _trace(Samples(*(a[k] for a in stack)), shared, shared.t.size)
+        over = settling(trace.t, trace.F, trace.Fkd) if constant else (None, None)
+        m = trial_measures(measures[k, :10].tolist(), float(measures[k, 10]), *over)
+        energy, state = float(measures[k, 11]), states[k]
+        amplitude = cfg.exercise.amplitude
+        rows.append(
+            (trace, _measures(cfg, k + 1, m, None, amplitude, energy, state, bool(frozen[k])))
+        )
+    if done < n:
+        trace = _trace(Samples(*(a[done] for a in stack)), shared, lost)
+        return ControllerRun(spec.name, _iterations(rows, stack, shared, robot), done + 1, trace)
+    return ControllerRun(spec.name, _iterations(rows, stack, shared, robot), None, None)
+
+
+def _measures(
+    cfg: Config, k: int, m: TrialMeasures, step: AdaptationStep | None, amplitude: float,
+    energy: float, state: LimbState, frozen: bool,
+) -> dict[str, Any]:  # fmt: skip
+    """The measures of iteration k (design section 10) as IterationMetrics' fields, less the
+    smoothness measures."""
+    return dict(
+        k=k,
+        **vars(m),
+        epsilon=step.epsilon if step else 0.0,
+        target_amplitude=amplitude,
+        energy=energy,
+        recovery=state.recovery,
+        spasm=state.spasm,
+        x_t=step.x_t if step else 0.0,
+        x_f=step.x_f if step else 0.0,
+        delta_epsilon=step.delta_epsilon if step else 0.0,
+        learning_frozen=frozen,
+        torque_limit_exceeded=m.peak_torque > cfg.session.torque_limit,
+    )
 
 
 def _iterations(
@@ -266,12 +326,3 @@ def _iterations(
         Iteration(k=measures["k"], trace=trace, metrics=IterationMetrics(**measures, **vars(hs)))
         for (trace, measures), hs in zip(done, smooth, strict=True)
     )
-
-
-def _should_stop(history: list[float], tol: float) -> bool:
-    """The learning stop of paper section 4: error below ``tol``, or grown twice in a row."""
-    if tol <= 0:
-        return False
-    if history[-1] < tol:
-        return True
-    return len(history) >= 3 and history[-1] > history[-2] > history[-3]

@@ -1,0 +1,106 @@
+"""The iterations of one controller in one compiled call (design sections 7, 8 and 10).
+
+A session's controller runs its N iterations one after the other: each one :func:`run_trial`
+(:mod:`.kernel`), its pooled measures (:mod:`.metrics`), the learning memory carried to the next
+and the learning stop of paper section 4 (:func:`should_stop`). Without a fuzzy adapter (the
+traditional controller, or ILIC with ``fuzzy.enabled`` off) nothing between two iterations needs
+the interpreter, so :func:`run_iterations` runs them all in compiled code; the session
+(:mod:`.simulation`) then reads their measures. The results are those of the interpreter's loop
+to the bit (``tests/test_simulation.py``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from rehab_dashboard.core.controllers import Gains
+from rehab_dashboard.core.dynamics import Robot
+from rehab_dashboard.core.kernel import Memory, Samples, Trial, run_trial
+from rehab_dashboard.core.limb import Limb
+from rehab_dashboard.core.metrics import BAND_START, pooled_sums, saturated_rows
+from rehab_dashboard.core.plant import TimeTable
+
+__all__ = ["POOLED", "run_iterations", "should_stop"]
+
+POOLED = 12
+"""Columns of :func:`run_iterations`' measures: the 10 pooled sums of
+:func:`~rehab_dashboard.core.metrics.pooled_sums`, the saturated fraction and E_k."""
+
+
+@njit(cache=True)
+def should_stop(history: np.ndarray, count: int, tol: float) -> bool:
+    """The learning stop of paper section 4 after ``count`` iterations of RMS force errors
+    ``history`` [N·m]: the last below ``tol`` [N·m], or grown twice in a row; never for
+    ``tol`` ≤ 0.
+
+    Paper section 4, design section 7.
+    """
+    if tol <= 0:
+        return False
+    last = history[count - 1]
+    if last < tol:
+        return True
+    return count >= 3 and last > history[count - 2] > history[count - 3]
+
+
+@njit(cache=True, nogil=True)
+def run_iterations(
+    trial: Trial,
+    robot: Robot,
+    limb: Limb,
+    rom: np.ndarray,
+    effort: np.ndarray,
+    spasm: np.ndarray,
+    gains: Gains,
+    table: TimeTable,
+    x0: np.ndarray,
+    draws: np.ndarray,
+    noise: np.ndarray,
+    stack: Samples,
+    learns: bool,
+    stop_tol: float,
+    signals: tuple[np.ndarray, np.ndarray, np.ndarray],
+    measures: np.ndarray,
+    frozen: np.ndarray,
+) -> tuple[int, int]:
+    """Run the iterations k = 1 … N of one controller (eq. 4–6, design sections 7, 8, 10).
+
+    Iteration k has the limb ``limb`` with ``rom[k−1]``, ``effort[k−1]`` and ``spasm[k−1]``, the
+    draws ``draws[k−1]`` and noise ``noise[k−1]``, and writes its samples to row k−1 of
+    ``stack``, its measures to ``measures[k−1]`` (:data:`POOLED` columns) and whether its
+    learning was frozen to ``frozen[k−1]``. ``signals`` are the times t [s], q_d [rad] and
+    q̇_d [rad/s] of the period. ILIC's memory (``learns``) starts at zero and carries over;
+    ``stop_tol`` [N·m] is the learning stop's tolerance. Returns (iterations completed, samples
+    of the diverged iteration that stopped them, or 0).
+    """
+    t, qd, qd_dot = signals
+    n = draws.shape[1]
+    memory = Memory(np.zeros(n), np.zeros((n, 2)))
+    history = np.empty(draws.shape[0])
+    learn = True
+    for k in range(draws.shape[0]):
+        here = Limb(limb.stiffness, limb.damping, rom[k], effort[k], spasm[k], limb.spasm_start,
+                    limb.spasm_duration, limb.spasm_gain, limb.qc1, limb.qc2)  # fmt: skip
+        now = Trial(trial.controller, trial.amplitude, trial.nominal, trial.dt, trial.integrator,
+                    trial.substeps, trial.filter_tau, trial.filter_slope, trial.torque_max,
+                    trial.disturbance, learn)  # fmt: skip
+        out = Samples(stack.q[k], stack.qdot[k], stack.F[k], stack.Fkd[k], stack.tau[k],
+                      stack.w[k], stack.wdot[k], stack.sigma[k], stack.saturated[k])  # fmt: skip
+        next_memory = Memory(np.empty(n), np.empty((n, 2)))
+        end = run_trial(now, robot, here, gains, table, x0, draws[k], noise[k], memory, out,
+                        next_memory)  # fmt: skip
+        if end.diverged:
+            return k, end.samples
+        pooled = pooled_sums(t, out.q, out.qdot, qd, qd_dot, out.F, out.Fkd, out.tau, BAND_START)
+        for j in range(10):
+            measures[k, j] = pooled[j]
+        measures[k, 10] = saturated_rows(out.saturated)
+        measures[k, 11] = end.energy
+        frozen[k] = not learn
+        if learns:
+            if learn:
+                memory = next_memory
+            history[k] = pooled[0]
+            learn = learn and not should_stop(history, k + 1, stop_tol)
+    return draws.shape[0], 0
