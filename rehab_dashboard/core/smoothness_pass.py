@@ -40,17 +40,20 @@ from rehab_dashboard.core.dynamics import (
 __all__ = [
     "ANCHOR",
     "BLOCK",
+    "GROUP",
     "PAD",
     "SpectrumTables",
     "hand_rows",
     "ldlj_row",
     "lowpass_coefficients",
     "path_length_row",
+    "pruned_spectra",
     "pruned_spectrum",
     "sparc_pruned_rows",
     "spectral_arc",
     "spectrum_tables",
     "zero_lag_lowpass",
+    "zero_lag_lowpass_columns",
 ]
 
 PAD = 9
@@ -58,6 +61,8 @@ PAD = 9
 default for a second-order filter, 3 × max(len(a), len(b)))."""
 BLOCK = 32
 """Samples per block of the pruned DFT (:func:`pruned_spectrum`)."""
+GROUP = 8
+"""Rows of :func:`pruned_spectra` that share a sweep over the twiddle factors."""
 ANCHOR = 32
 """:func:`hand_rows` takes the links' sines and cosines from the C library at every ANCHOR-th
 sample and from the previous sample's by :func:`~rehab_dashboard.core.dynamics.shifted_sincos`
@@ -84,23 +89,28 @@ def lowpass_coefficients(cutoff: float, fs: float) -> np.ndarray:
 
 @njit(cache=True, inline="always")
 def _lfilter_pass(x: np.ndarray, y: np.ndarray, c: np.ndarray, forward: bool) -> None:
-    """y = the filter ``c`` over x (transposed direct form II), forward or from the end, started
-    in the steady state of the first sample it reads."""
+    """y = the filter ``c`` over each column of ``(m, d)`` x (transposed direct form II),
+    forward or from the end, started in the steady state of the first sample it reads; the
+    columns' recurrences side by side."""
     b0, b1, b2, a1, a2 = c[0], c[1], c[2], c[3], c[4]
     # lfilter_zi: the state that a constant input holds
     d0, d1 = b1 - a1 * b0, b2 - a2 * b0
     zi0 = (d0 + d1) / (1.0 + a1 + a2)
     zi1 = d1 - a2 * zi0
-    m = x.shape[0]
-    first = x[0] if forward else x[m - 1]
-    z0, z1 = zi0 * first, zi1 * first
+    m, d = x.shape
+    first = 0 if forward else m - 1
+    z0 = np.empty(d)
+    z1 = np.empty(d)
+    for j in range(d):
+        z0[j], z1[j] = zi0 * x[first, j], zi1 * x[first, j]
     for i in range(m):
         n = i if forward else m - 1 - i
-        xn = x[n]
-        yn = b0 * xn + z0
-        z0 = b1 * xn - a1 * yn + z1
-        z1 = b2 * xn - a2 * yn
-        y[n] = yn
+        for j in range(d):
+            xn = x[n, j]
+            yn = b0 * xn + z0[j]
+            z0[j] = b1 * xn - a1 * yn + z1[j]
+            z1[j] = b2 * xn - a2 * yn
+            y[n, j] = yn
 
 
 @njit(cache=True, nogil=True)
@@ -109,21 +119,34 @@ def zero_lag_lowpass(x: np.ndarray, c: np.ndarray) -> np.ndarray:
     ``scipy.signal.filtfilt(b, a, x)`` does by default (odd extension by :data:`PAD` samples, or
     n − 1 when shorter; each pass started in the filter's steady state). No phase lag; the
     magnitude response is the filter's squared (−6 dB at the cut-off).
+    :func:`zero_lag_lowpass_columns` of one column.
 
     The low-pass of the hand path before LDLJ (Balasubramanian et al. 2015, eq. 5,
     :mod:`.smoothness`).
     """
-    n = x.shape[0]
+    return zero_lag_lowpass_columns(x.reshape(-1, 1), c)[:, 0].copy()
+
+
+@njit(cache=True, nogil=True)
+def zero_lag_lowpass_columns(x: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """:func:`zero_lag_lowpass` of each column of ``(n, d)`` x, the columns side by side.
+
+    The low-pass of the hand path before LDLJ (Balasubramanian et al. 2015, eq. 5,
+    :mod:`.smoothness`).
+    """
+    n, d = x.shape
     pad = min(PAD, n - 1)
     m = n + 2 * pad
-    ext = np.empty(m)
-    for i in range(pad):
-        ext[i] = 2.0 * x[0] - x[pad - i]
-        ext[pad + n + i] = 2.0 * x[n - 1] - x[n - 2 - i]
-    ext[pad : pad + n] = x
-    fwd = np.empty(m)
+    ext = np.empty((m, d))
+    for j in range(d):
+        for i in range(pad):
+            ext[i, j] = 2.0 * x[0, j] - x[pad - i, j]
+            ext[pad + n + i, j] = 2.0 * x[n - 1, j] - x[n - 2 - i, j]
+        for i in range(n):
+            ext[pad + i, j] = x[i, j]
+    fwd = np.empty((m, d))
     _lfilter_pass(ext, fwd, c, True)
-    back = np.empty(m)
+    back = np.empty((m, d))
     _lfilter_pass(fwd, back, c, False)
     return back[pad : pad + n].copy()
 
@@ -157,29 +180,27 @@ def ldlj_row(v: np.ndarray, dt: float, c: np.ndarray, filtered: bool, edge: int)
         for j in range(d):
             if not math.isfinite(v[i, j]):
                 return math.nan
-    smooth = np.empty((n, d))
+    smooth = zero_lag_lowpass_columns(v, c) if filtered else v
     column = np.empty(n)
     acc = np.empty(n)
     jerk = np.empty(n)
     j2 = np.zeros(n)
     for j in range(d):
-        column[:] = v[:, j]
-        if filtered:
-            column[:] = zero_lag_lowpass(column, c)
-        smooth[:, j] = column
+        column[:] = smooth[:, j]
         _gradient(column, dt, acc)
         _gradient(acc, dt, jerk)
         for i in range(lo, hi + 1):
             j2[i] += jerk[i] * jerk[i]
-    peak = 0.0
+    top = 0.0  # the peak speed's square (the square root is monotone and correctly rounded)
     integral = 0.0
     for i in range(lo, hi + 1):
         s = 0.0
         for j in range(d):
             s += smooth[i, j] * smooth[i, j]
-        peak = max(peak, math.sqrt(s))
+        top = max(top, s)
         if i > lo:
             integral += 0.5 * (j2[i] + j2[i - 1])
+    peak = math.sqrt(top)
     integral *= dt
     if not (peak > 0.0 and integral > 0.0):
         return math.nan
@@ -222,42 +243,69 @@ def spectrum_tables(n: int, nfft: int, bins: int) -> SpectrumTables:
 def pruned_spectrum(v: np.ndarray, tables: SpectrumTables) -> np.ndarray:
     """|V(f_k)| of ``(n,)`` v zero-padded to the tables' N points, at the tables' first bins.
 
+    SPARC's spectrum (Balasubramanian et al. 2015, eq. 2), the bins below its cut-off only;
+    :func:`pruned_spectra` of one row.
+    """
+    return pruned_spectra(v.reshape(1, -1), np.zeros(1, dtype=np.int64), tables)[0]
+
+
+@njit(cache=True, nogil=True)
+def pruned_spectra(v: np.ndarray, rows: np.ndarray, tables: SpectrumTables) -> np.ndarray:
+    """:func:`pruned_spectrum` of the ``rows`` of ``(m, n)`` v, ``(len(rows), bins)``.
+
+    Up to :data:`GROUP` rows share each sweep over a block's twiddle factors, which then come
+    from the cache once for all of them; each row's sums are those it has alone.
+
     SPARC's spectrum (Balasubramanian et al. 2015, eq. 2), the bins below its cut-off only.
     """
-    n = v.shape[0]
+    n = v.shape[1]
     bins = tables.inner_cos.shape[1]
-    re = np.zeros(bins)
-    im = np.zeros(bins)
-    part_re = np.empty(bins)
-    part_im = np.empty(bins)
     ic, ins, oc, osn = tables.inner_cos, tables.inner_sin, tables.outer_cos, tables.outer_sin
-    for b in range((n + BLOCK - 1) // BLOCK):
-        start = b * BLOCK
-        m = min(BLOCK, n - start)
-        part_re[:] = 0.0
-        part_im[:] = 0.0
-        j = 0
-        while j + 4 <= m:  # four samples per sweep over the bins
-            x0, x1, x2, x3 = v[start + j], v[start + j + 1], v[start + j + 2], v[start + j + 3]
-            c0, c1, c2, c3 = ic[j], ic[j + 1], ic[j + 2], ic[j + 3]
-            s0, s1, s2, s3 = ins[j], ins[j + 1], ins[j + 2], ins[j + 3]
+    out = np.empty((rows.shape[0], bins))
+    for first in range(0, rows.shape[0], GROUP):
+        group = rows[first : first + GROUP]
+        g = group.shape[0]
+        re = np.zeros((g, bins))
+        im = np.zeros((g, bins))
+        part_re = np.empty((g, bins))
+        part_im = np.empty((g, bins))
+        for b in range((n + BLOCK - 1) // BLOCK):
+            start = b * BLOCK
+            m = min(BLOCK, n - start)
+            part_re[:] = 0.0
+            part_im[:] = 0.0
+            j = 0
+            while j + 4 <= m:  # four samples per sweep over the bins
+                c0, c1, c2, c3 = ic[j], ic[j + 1], ic[j + 2], ic[j + 3]
+                s0, s1, s2, s3 = ins[j], ins[j + 1], ins[j + 2], ins[j + 3]
+                for r in range(g):
+                    x = v[group[r]]
+                    x0, x1, x2, x3 = (
+                        x[start + j],
+                        x[start + j + 1],
+                        x[start + j + 2],
+                        x[start + j + 3],
+                    )
+                    pr, pi = part_re[r], part_im[r]
+                    for k in range(bins):
+                        pr[k] += x0 * c0[k] + x1 * c1[k] + x2 * c2[k] + x3 * c3[k]
+                        pi[k] += x0 * s0[k] + x1 * s1[k] + x2 * s2[k] + x3 * s3[k]
+                j += 4
+            while j < m:
+                for r in range(g):
+                    x0 = v[group[r], start + j]
+                    for k in range(bins):
+                        part_re[r, k] += x0 * ic[j, k]
+                        part_im[r, k] += x0 * ins[j, k]
+                j += 1
+            for r in range(g):
+                for k in range(bins):
+                    wr, wi = oc[b, k], osn[b, k]
+                    re[r, k] += part_re[r, k] * wr - part_im[r, k] * wi
+                    im[r, k] += part_re[r, k] * wi + part_im[r, k] * wr
+        for r in range(g):
             for k in range(bins):
-                part_re[k] += x0 * c0[k] + x1 * c1[k] + x2 * c2[k] + x3 * c3[k]
-                part_im[k] += x0 * s0[k] + x1 * s1[k] + x2 * s2[k] + x3 * s3[k]
-            j += 4
-        while j < m:
-            x = v[start + j]
-            for k in range(bins):
-                part_re[k] += x * ic[j, k]
-                part_im[k] += x * ins[j, k]
-            j += 1
-        for k in range(bins):
-            wr, wi = oc[b, k], osn[b, k]
-            re[k] += part_re[k] * wr - part_im[k] * wi
-            im[k] += part_re[k] * wi + part_im[k] * wr
-    out = np.empty(bins)
-    for k in range(bins):
-        out[k] = math.sqrt(re[k] * re[k] + im[k] * im[k])
+                out[first + r, k] = math.sqrt(re[r, k] * re[r, k] + im[r, k] * im[r, k])
     return out
 
 
@@ -301,10 +349,10 @@ def sparc_pruned_rows(
 
     Balasubramanian et al. 2015, eqs. 2–3.
     """
+    mags = pruned_spectra(v, rows, tables)
     out = np.empty(rows.shape[0])
     for i in range(rows.shape[0]):
-        mag = pruned_spectrum(v[rows[i]], tables)
-        out[i] = spectral_arc(mag, mag[0], freqs, threshold)
+        out[i] = spectral_arc(mags[i], mags[i, 0], freqs, threshold)
     return out
 
 
