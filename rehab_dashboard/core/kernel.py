@@ -37,7 +37,13 @@ from numba import njit
 from rehab_dashboard.core.controllers import ILIC, Gains
 from rehab_dashboard.core.controllers.ilic import ilic_torque, impedance_error
 from rehab_dashboard.core.controllers.impedance import impedance_torque
-from rehab_dashboard.core.dynamics import Robot, coriolis_of_sin, gravity_of_cos, mass_of_cos
+from rehab_dashboard.core.dynamics import (
+    Robot,
+    coriolis_of_sin,
+    gravity_of_cos,
+    mass_of_cos,
+    shifted_sincos,
+)
 from rehab_dashboard.core.limb import Limb, spasm_weights
 from rehab_dashboard.core.plant import (
     RK4,
@@ -54,6 +60,7 @@ __all__ = [
     "Q_LIMIT",
     "RK4",
     "SEMI_IMPLICIT_EULER",
+    "TRIG_ANCHOR",
     "Memory",
     "Samples",
     "TimeTable",
@@ -69,6 +76,10 @@ Q_LIMIT = 1e3
 """|q| beyond which an iteration is declared diverged [rad]."""
 QDOT_LIMIT = 1e5
 """|q̇| beyond which an iteration is declared diverged [rad/s]."""
+TRIG_ANCHOR = 32
+"""Every TRIG_ANCHOR-th sample takes the sines and cosines of q1 and q2 from the C library; the
+others from those at the previous step's start
+(:func:`~rehab_dashboard.core.dynamics.shifted_sincos`, a few ulps from the library's)."""
 
 
 class Trial(NamedTuple):
@@ -213,12 +224,17 @@ def run_trial(
     qm_prev2 = 0.0
     v1 = s2
     v2 = s4
+    sn1 = cs1 = sn2 = cs2 = p1 = p2 = 0.0
     for n in range(n_samples):
         i0 = 2 * n * substeps
         q1, qd1, q2, qd2 = s1, s2, s3, s4
         # -- sensing (design section 5) -----------------------------------------------------
         f1, f2 = limb_force_row(table, i0, q1, qd1, q2, qd2, limb, nominal)
-        sn1, cs1, sn2, cs2 = math.sin(q1), math.cos(q1), math.sin(q2), math.cos(q2)
+        if n % TRIG_ANCHOR == 0:
+            sn1, cs1, sn2, cs2 = math.sin(q1), math.cos(q1), math.sin(q2), math.cos(q2)
+        else:  # from those at the last sub-step's start, the angles a small step away
+            sn1, cs1 = shifted_sincos(sn1, cs1, p1, q1 - p1)
+            sn2, cs2 = shifted_sincos(sn2, cs2, p2, q2 - p2)
         fkd = amplitude * table.p[i0]
         fkd_dot = amplitude * table.p_dot[i0]
         if n == 0:
@@ -287,6 +303,7 @@ def run_trial(
         # the first stage is at the sample's state: its F and its sines and cosines are known
         a1, a2 = acceleration(qd1, qd2, sn1, cs1, sn2, cs2, u1 + f1, u2 + f2, robot)
         for j in range(substeps):
+            p1, p2 = s1, s3
             if j > 0:  # a sub-step's start: its F, sines and cosines
                 sn1, cs1, sn2, cs2 = math.sin(s1), math.cos(s1), math.sin(s3), math.cos(s3)
                 g1, g2 = limb_force_row(table, i0 + 2 * j, s1, s2, s3, s4, limb, nominal)
