@@ -1,27 +1,43 @@
-"""Speed of the simulation core, against a plain numpy-per-step loop measured in the same run.
+"""Speed of the simulation core, each figure beside a baseline measured in the same run.
 
-    python benchmarks/bench_core.py [--repeat N]
+    python benchmarks/bench_core.py [--repeat N] [--json]
 
-Prints medians over repeated runs in one process:
-- one 8-iteration ``paper-variable-force`` session of both controllers (16 000 control steps,
-  RK4, 1 kHz) with the compiled kernel; target ≤ 10 ms;
-- the same session with the plain numpy loop of ``tests/oracle.py`` (the baseline), and the ratio;
-- one fuzzy evaluation and a 101×101 control surface; target ≤ 30 ms;
-- the first session in a fresh process (numba's on-disk cache warm), compilation/loading included;
-  target ≤ 2 s.
+Medians over repeated runs in one process (the machine's load average is printed with them; on
+a shared machine run it twice and compare figures of similar load):
+
+- one 8-iteration ``paper-variable-force`` session of both controllers (16 000 RK4 steps at
+  1 kHz) with every measure, the controllers on two threads (the default) and one after the
+  other; baseline the plain numpy loop of ``tests/oracle.py``; target ≤ 4 ms;
+- the kernel: ns per RK4 step of one controller's iteration (``run_trial``); baseline the plain
+  loop's; target ≤ 150 ns (1.2 ms per 8000-step controller run);
+- the measures of one controller run (8 iterations: the design's measures, SPARC, LDLJ, the path
+  length ratio); baseline the reference implementations of ``tests/test_smoothness_reference.py``
+  (the full FFT as the authors' SPARC code takes it, scipy's filtfilt and numpy's gradient);
+- the 101×101 fuzzy control surface, checked bit-identical on every run; baseline the same
+  centroids on one core; target ≤ 10 ms;
+- the first session in a fresh process (numba's cache warm); baseline a fresh interpreter that
+  imports numpy and scipy; target ≤ 2 s;
+- the same session through the command line, ``rehab-dashboard simulate --json``: the marginal
+  cost of one 8-iteration session, from runs of 8 and 408 iterations; baseline the in-process
+  session; target ≤ 5 ms.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import os
+import platform
 import statistics
 import subprocess
 import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
-TESTS = Path(__file__).resolve().parent.parent / "tests"
+ROOT = Path(__file__).resolve().parent.parent
+TESTS = ROOT / "tests"
 
 
 def median_time(fn: Callable[[], object], repeat: int) -> float:
@@ -33,50 +49,215 @@ def median_time(fn: Callable[[], object], repeat: int) -> float:
     return statistics.median(times)
 
 
-def first_session_seconds() -> float:
-    code = (
-        "import time; t0 = time.perf_counter();"
-        "from rehab_dashboard import make_config, run_session;"
-        "run_session(make_config('paper-variable-force'));"
-        "print(time.perf_counter() - t0)"
-    )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+def fresh(code: str) -> float:
+    """Seconds a fresh interpreter reports for ``code`` (which prints them)."""
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True, env=env)  # fmt: skip
     return float(out.stdout.strip())
+
+
+FIRST_SESSION = (
+    "import time; t0 = time.perf_counter();"
+    "from rehab_dashboard import make_config, run_session;"
+    "run_session(make_config('paper-variable-force'));"
+    "print(time.perf_counter() - t0)"
+)
+BARE = "import time; t0 = time.perf_counter(); import numpy, scipy; print(time.perf_counter() - t0)"
+
+
+def cli_seconds(iterations: int) -> float:
+    """Wall seconds of ``rehab-dashboard simulate --json`` for ``iterations`` iterations."""
+    cmd = [sys.executable, "-m", "rehab_dashboard", "simulate", "--scenario",
+           "paper-variable-force", "--json", "--set", f"session.iterations={iterations}"]  # fmt: skip
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    t0 = time.perf_counter()
+    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, env=env)
+    return time.perf_counter() - t0
+
+
+def machine() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return f"{line.split(':', 1)[1].strip()}, {os.cpu_count()} cores"
+    except OSError:
+        pass
+    return f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores"
+
+
+def kernel_calls(cfg: Any) -> list[tuple[Any, ...]]:
+    """The arguments of every ``run_trial`` call of a session (the interpreter's loop)."""
+    from rehab_dashboard.core import simulation
+
+    calls: list[tuple[Any, ...]] = []
+    original = simulation.run_trial
+
+    def record(*a: Any) -> Any:
+        calls.append(a)
+        return original(*a)
+
+    simulation.run_trial, simulation._COMPILED_LOOP = record, False  # type: ignore[assignment]
+    try:
+        simulation.run_session(cfg, parallel=False)
+    finally:
+        simulation.run_trial, simulation._COMPILED_LOOP = original, True
+    return calls
+
+
+def measures_pair(cfg: Any, repeat: int) -> tuple[float, float]:
+    """(compiled, reference) seconds for the measures of one controller's 8 iterations."""
+    import numpy as np
+    from test_smoothness_reference import authors_sparc, reference_ldlj
+
+    from rehab_dashboard import run_session
+    from rehab_dashboard.core.dynamics import forward_kinematics, hand_motion, robot_array
+    from rehab_dashboard.core.metrics import measure_trial
+    from rehab_dashboard.core.smoothness import hand_smoothness_rows
+
+    run = run_session(cfg).ilic
+    traces = [it.trace for it in run.iterations]
+    robot = robot_array(cfg.robot)
+    q = np.stack([tr.q for tr in traces])
+    qdot = np.stack([tr.qdot for tr in traces])
+    t, qd = traces[0].t, traces[0].qd
+
+    def design() -> None:
+        for tr in traces:
+            measure_trial(tr.t, tr.q, tr.qdot, tr.qd, tr.qd_dot, tr.F, tr.Fkd, tr.tau,
+                          tr.saturated, constant_target=False)  # fmt: skip
+
+    def compiled() -> None:
+        design()
+        hand_smoothness_rows(t, q, qdot, qd, robot)
+
+    def reference() -> None:
+        design()
+        _, desired = forward_kinematics(qd, robot)
+        wanted = np.sum(np.linalg.norm(np.diff(desired, axis=0), axis=1))
+        for tr in traces:
+            hand, v = hand_motion(tr.q, tr.qdot, robot)
+            authors_sparc(np.linalg.norm(v, axis=1), 1000.0)
+            reference_ldlj(v, 0.001)
+            np.sum(np.linalg.norm(np.diff(hand, axis=0), axis=1)) / wanted
+
+    compiled()
+    reference()
+    return median_time(compiled, repeat), median_time(reference, max(3, repeat // 5))
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeat", type=int, default=30, help="runs of the compiled session")
+    ap.add_argument("--repeat", type=int, default=40, help="runs of each compiled figure")
     ap.add_argument("--plain-repeat", type=int, default=3, help="runs of the plain loop")
+    ap.add_argument("--json", action="store_true", help="print one JSON object")
     args = ap.parse_args()
 
-    from rehab_dashboard import make_config, run_session
-    from rehab_dashboard.core.recovery import control_surface, evaluate
-
-    sys.path.insert(0, str(TESTS))  # the tests' independent oracle is the baseline
+    sys.path.insert(0, str(TESTS))  # the tests' oracle and references are the baselines
+    import numpy as np
     from oracle import plain_session
 
-    first_session_seconds()  # fill numba's cache if this is the first run of the checkout
-    first = statistics.median(first_session_seconds() for _ in range(3))
+    from rehab_dashboard import make_config, run_session
+    from rehab_dashboard.core.kernel import run_trial
+    from rehab_dashboard.core.recovery import centroid, control_surface
+
+    load_start = os.getloadavg()
+    fresh(FIRST_SESSION)  # fill numba's cache if this is the first run of the checkout
+    first = statistics.median(fresh(FIRST_SESSION) for _ in range(3))
+    bare = statistics.median(fresh(BARE) for _ in range(3))
 
     cfg = make_config("paper-variable-force")
     run_session(cfg)
     session = median_time(lambda: run_session(cfg), args.repeat)
-    plain = median_time(
-        lambda: (plain_session(cfg, "ilic"), plain_session(cfg, "impedance")), args.plain_repeat
-    )
-    evaluate(0.3, -0.2)
-    one = median_time(lambda: evaluate(0.3, -0.2), 200)
-    control_surface(101)
-    surface = median_time(lambda: control_surface(101), 30)
+    serial = median_time(lambda: run_session(cfg, parallel=False), args.repeat)
+    t0 = time.perf_counter()
+    for _ in range(args.plain_repeat):
+        plain_session(cfg, "ilic")
+        plain_session(cfg, "impedance")
+    plain = (time.perf_counter() - t0) / args.plain_repeat
 
-    print("session, 8 iterations x 2 controllers (16 000 steps, RK4 1 kHz)")
-    print(f"  compiled kernel      {session * 1e3:9.2f} ms   (target <= 10 ms)")
-    print(f"  plain numpy loop     {plain * 1e3:9.1f} ms   (baseline)")
-    print(f"  speed-up             {plain / session:9.0f} x")
-    print(f"first session in a fresh process (cache warm): {first:.2f} s   (target <= 2 s)")
-    print(f"fuzzy: one evaluation {one * 1e6:.0f} us; 101x101 surface {surface * 1e3:.2f} ms"
-          "   (target <= 30 ms)")  # fmt: skip
+    calls = kernel_calls(cfg)
+    steps = sum(a[6].shape[0] for a in calls)
+    kernel = median_time(lambda: [run_trial(*a) for a in calls], args.repeat) / steps
+    plain_step = plain / steps
+
+    measures, measures_ref = measures_pair(cfg, args.repeat)
+
+    control_surface(101)
+    z0 = control_surface(101)[2]
+    same = True
+
+    def surface_once() -> None:
+        nonlocal same
+        same = same and bool(np.array_equal(control_surface(101)[2], z0))
+
+    surface = median_time(surface_once, args.repeat)
+    run_serially = centroid.PARALLEL_POINTS
+    centroid.PARALLEL_POINTS = 10**9  # the same centroids on one core
+    try:
+        surface_serial = median_time(lambda: control_surface(101), max(5, args.repeat // 4))
+        same = same and bool(np.array_equal(control_surface(101)[2], z0))
+    finally:
+        centroid.PARALLEL_POINTS = run_serially
+
+    cli_seconds(8)
+    short = statistics.median(cli_seconds(8) for _ in range(3))
+    long = statistics.median(cli_seconds(408) for _ in range(3))
+    marginal = (long - short) / 50
+
+    figures: dict[str, Any] = {
+        "machine": machine(),
+        "load_average": {"start": [round(x, 2) for x in load_start],
+                         "end": [round(x, 2) for x in os.getloadavg()]},  # fmt: skip
+        "session_ms": {"two_threads": session * 1e3, "one_thread": serial * 1e3,
+                       "baseline_plain_numpy_ms": plain * 1e3, "ratio": plain / session,
+                       "target_ms": 4.0},  # fmt: skip
+        "kernel_ns_per_step": {"compiled": kernel * 1e9, "per_8000_step_run_ms": kernel * 8e6,
+                               "baseline_plain_numpy": plain_step * 1e9,
+                               "ratio": plain_step / kernel, "target": 150.0},  # fmt: skip
+        "measures_ms_per_controller_run": {"compiled": measures * 1e3,
+                                           "baseline_reference_code": measures_ref * 1e3,
+                                           "ratio": measures_ref / measures},  # fmt: skip
+        "surface_101_ms": {"parallel": surface * 1e3, "baseline_one_core": surface_serial * 1e3,
+                           "ratio": surface_serial / surface, "bit_identical_every_run": same,
+                           "runs": args.repeat + max(5, args.repeat // 4) + 2,
+                           "target_ms": 10.0},  # fmt: skip
+        "first_session_fresh_process_s": {"compiled": first, "baseline_bare_interpreter": bare,
+                                          "ratio": first / bare, "target_s": 2.0},  # fmt: skip
+        "cli_marginal_ms_per_session": {"cli": marginal * 1e3, "runs_s": [short, long],
+                                        "baseline_in_process": session * 1e3,
+                                        "ratio": marginal / session, "target_ms": 5.0},  # fmt: skip
+    }
+    if args.json:
+        print(json.dumps(figures, indent=2))
+        return
+    f = figures
+    print(f"{f['machine']}; load average {f['load_average']['start']} -> "
+          f"{f['load_average']['end']}")  # fmt: skip
+    s = f["session_ms"]
+    print("session, 8 iterations x 2 controllers (16 000 steps, RK4 1 kHz), every measure")
+    print(f"  two threads          {s['two_threads']:9.2f} ms   (target <= 4 ms)")
+    print(f"  one thread           {s['one_thread']:9.2f} ms")
+    print(f"  plain numpy loop     {s['baseline_plain_numpy_ms']:9.1f} ms   (baseline), "
+          f"ratio {s['ratio']:.0f} x")  # fmt: skip
+    k = f["kernel_ns_per_step"]
+    print(f"kernel {k['compiled']:.0f} ns per RK4 step ({k['per_8000_step_run_ms']:.2f} ms per "
+          f"8000-step run; target <= 150 ns); plain loop {k['baseline_plain_numpy']:.0f} ns, "
+          f"ratio {k['ratio']:.0f} x")  # fmt: skip
+    m = f["measures_ms_per_controller_run"]
+    print(f"measures of one controller run (8 iterations) {m['compiled']:.2f} ms; reference "
+          f"code {m['baseline_reference_code']:.2f} ms, ratio {m['ratio']:.1f} x")  # fmt: skip
+    u = f["surface_101_ms"]
+    print(f"101x101 control surface {u['parallel']:.2f} ms (target <= 10 ms), bit-identical on "
+          f"every run: {u['bit_identical_every_run']}; one core {u['baseline_one_core']:.2f} ms, "
+          f"ratio {u['ratio']:.2f} x")  # fmt: skip
+    r = f["first_session_fresh_process_s"]
+    print(f"first session in a fresh process (cache warm) {r['compiled']:.2f} s (target <= 2 s); "
+          f"bare interpreter with numpy and scipy {r['baseline_bare_interpreter']:.2f} s")
+    c = f["cli_marginal_ms_per_session"]
+    print(f"command line, marginal per 8-iteration session {c['cli']:.2f} ms (target <= 5 ms; "
+          f"8 and 408 iterations: {c['runs_s'][0]:.2f} s, {c['runs_s'][1]:.2f} s); in-process "
+          f"{c['baseline_in_process']:.2f} ms, ratio {c['ratio']:.2f} x")  # fmt: skip
 
 
 if __name__ == "__main__":
