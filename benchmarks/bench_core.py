@@ -69,7 +69,8 @@ BARE = "import time; t0 = time.perf_counter(); import numpy, scipy; print(time.p
 def cli_seconds(iterations: int) -> float:
     """Wall seconds of ``rehab-dashboard simulate --json`` for ``iterations`` iterations."""
     cmd = [sys.executable, "-m", "rehab_dashboard", "simulate", "--scenario",
-           "paper-variable-force", "--json", "--set", f"session.iterations={iterations}"]  # fmt: skip
+           "paper-variable-force", "--json", "--set",
+           f"session.iterations={iterations}"]  # fmt: skip
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     t0 = time.perf_counter()
     subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, env=env)
@@ -207,26 +208,50 @@ def main() -> None:
 
     figures: dict[str, Any] = {
         "machine": machine(),
-        "load_average": {"start": [round(x, 2) for x in load_start],
-                         "end": [round(x, 2) for x in os.getloadavg()]},  # fmt: skip
-        "session_ms": {"two_threads": session * 1e3, "one_thread": serial * 1e3,
-                       "baseline_plain_numpy_ms": plain * 1e3, "ratio": plain / session,
-                       "target_ms": 4.0},  # fmt: skip
-        "kernel_ns_per_step": {"compiled": kernel * 1e9, "per_8000_step_run_ms": kernel * 8e6,
-                               "baseline_plain_numpy": plain_step * 1e9,
-                               "ratio": plain_step / kernel, "target": 150.0},  # fmt: skip
-        "measures_ms_per_controller_run": {"compiled": measures * 1e3,
-                                           "baseline_reference_code": measures_ref * 1e3,
-                                           "ratio": measures_ref / measures},  # fmt: skip
-        "surface_101_ms": {"parallel": surface * 1e3, "baseline_one_core": surface_serial * 1e3,
-                           "ratio": surface_serial / surface, "bit_identical_every_run": same,
-                           "runs": args.repeat + max(5, args.repeat // 4) + 2,
-                           "target_ms": 10.0},  # fmt: skip
-        "first_session_fresh_process_s": {"compiled": first, "baseline_bare_interpreter": bare,
-                                          "ratio": first / bare, "target_s": 2.0},  # fmt: skip
-        "cli_marginal_ms_per_session": {"cli": marginal * 1e3, "runs_s": [short, long],
-                                        "baseline_in_process": session * 1e3,
-                                        "ratio": marginal / session, "target_ms": 5.0},  # fmt: skip
+        "load_average": {
+            "start": [round(x, 2) for x in load_start],
+            "end": [round(x, 2) for x in os.getloadavg()],
+        },
+        "session_ms": {
+            "two_threads": session * 1e3,
+            "one_thread": serial * 1e3,
+            "baseline_plain_numpy_ms": plain * 1e3,
+            "ratio": plain / session,
+            "target_ms": 4.0,
+        },
+        "kernel_ns_per_step": {
+            "compiled": kernel * 1e9,
+            "per_8000_step_run_ms": kernel * 8e6,
+            "baseline_plain_numpy": plain_step * 1e9,
+            "ratio": plain_step / kernel,
+            "target": 150.0,
+        },
+        "measures_ms_per_controller_run": {
+            "compiled": measures * 1e3,
+            "baseline_reference_code": measures_ref * 1e3,
+            "ratio": measures_ref / measures,
+        },
+        "surface_101_ms": {
+            "parallel": surface * 1e3,
+            "baseline_one_core": surface_serial * 1e3,
+            "ratio": surface_serial / surface,
+            "bit_identical_every_run": same,
+            "runs": args.repeat + max(5, args.repeat // 4) + 2,
+            "target_ms": 10.0,
+        },
+        "first_session_fresh_process_s": {
+            "compiled": first,
+            "baseline_bare_interpreter": bare,
+            "ratio": first / bare,
+            "target_s": 2.0,
+        },
+        "cli_marginal_ms_per_session": {
+            "cli": marginal * 1e3,
+            "runs_s": [short, long],
+            "baseline_in_process": session * 1e3,
+            "ratio": marginal / session,
+            "target_ms": 5.0,
+        },
     }
     if args.json:
         print(json.dumps(figures, indent=2))
@@ -252,8 +277,10 @@ def main() -> None:
           f"every run: {u['bit_identical_every_run']}; one core {u['baseline_one_core']:.2f} ms, "
           f"ratio {u['ratio']:.2f} x")  # fmt: skip
     r = f["first_session_fresh_process_s"]
-    print(f"first session in a fresh process (cache warm) {r['compiled']:.2f} s (target <= 2 s); "
-          f"bare interpreter with numpy and scipy {r['baseline_bare_interpreter']:.2f} s")
+    print(
+        f"first session in a fresh process (cache warm) {r['compiled']:.2f} s (target <= 2 s); "
+        f"bare interpreter with numpy and scipy {r['baseline_bare_interpreter']:.2f} s"
+    )
     c = f["cli_marginal_ms_per_session"]
     print(f"command line, marginal per 8-iteration session {c['cli']:.2f} ms (target <= 5 ms; "
           f"8 and 408 iterations: {c['runs_s'][0]:.2f} s, {c['runs_s'][1]:.2f} s); in-process "
