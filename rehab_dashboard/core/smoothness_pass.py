@@ -246,7 +246,8 @@ def pruned_spectrum(v: np.ndarray, tables: SpectrumTables) -> np.ndarray:
     SPARC's spectrum (Balasubramanian et al. 2015, eq. 2), the bins below its cut-off only;
     :func:`pruned_spectra` of one row.
     """
-    return pruned_spectra(v.reshape(1, -1), np.zeros(1, dtype=np.int64), tables)[0]
+    out: np.ndarray = pruned_spectra(v.reshape(1, -1), np.zeros(1, dtype=np.int64), tables)[0]
+    return out
 
 
 @njit(cache=True, nogil=True)
