@@ -10,11 +10,12 @@ CPU time still grows somewhat under load (shared caches and hyper-threads), so c
 figures taken at similar loads:
 
 - the baseline: ms per patient (both controllers, 8 iterations) in this process, one core, and
-  where one patient's CPU time goes (the compiled kernel, the measures, the smoothness
-  measures, the rest);
+  where one patient's CPU time goes (the compiled iterations: kernel and design's measures;
+  the smoothness measures; the rest);
 - ``local`` with worker processes and with threads (the kernel releases the GIL): wall time, ms
-  per patient, CPU ms per patient and the wall time the CPU time gives on W idle cores;
-  target ≤ 30 s for 10⁴ patients on 2 cores, i.e. ≤ ~6 ms per patient per core;
+  per patient, CPU ms per patient and the wall time the CPU time gives on W idle cores, and the
+  speed-up over the one-core baseline; target ≤ 20 s for 10⁴ patients on 2 cores, i.e.
+  ≤ ~4 ms per patient per core;
 - ``dask`` (a LocalCluster of W single-threaded workers), and its ratio to ``local``;
   target ≤ 1.3×;
 - the command's fixed cost: ``rehab-dashboard cohort`` on a one-patient spec in a fresh process
@@ -66,14 +67,15 @@ def timed(fn: Callable[[], object]) -> tuple[float, float]:
 
 
 def kernel_share(spec: object, patients: range) -> tuple[float, float, float]:
-    """CPU seconds per patient spent in the compiled kernel, in the design's measures and in the
-    smoothness measures (SPARC, LDLJ, path length ratio)."""
+    """CPU seconds per patient spent in the compiled iterations (the kernel and the design's
+    measures), in the smoothness measures (SPARC, LDLJ, path length ratio) and in the
+    interpreter's loop of a fuzzy-adapted ILIC (the kernel and measures of its iterations)."""
     from rehab_dashboard.core import simulation
     from rehab_dashboard.library.cohort import run_patients
 
-    spent = {"kernel": 0.0, "measures": 0.0, "smoothness": 0.0}
-    names = {"kernel": "run_trial", "measures": "measure_trial",
-             "smoothness": "hand_smoothness_rows"}  # fmt: skip
+    spent = {"iterations": 0.0, "smoothness": 0.0, "adapted": 0.0}
+    names = {"iterations": "run_iterations", "smoothness": "hand_smoothness_rows",
+             "adapted": "run_trial"}  # fmt: skip
     module = vars(simulation)  # the names the session calls, replaced by timed wrappers
     originals: dict[str, Callable[..., object]] = {k: module[v] for k, v in names.items()}
 
@@ -105,7 +107,9 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--baseline", type=int, default=200, help="patients of the one-core baseline")
     ap.add_argument("--skip", nargs="*", default=[], choices=["threads", "dask", "command"])
+    ap.add_argument("--json", action="store_true", help="print one JSON object at the end")
     args = ap.parse_args()
+    figures: dict[str, object] = {"load_start": os.getloadavg()[0], "cores": os.cpu_count()}
 
     import tomllib
 
@@ -117,7 +121,7 @@ def main() -> None:
     base = range(args.baseline)
     wall, cpu = timed(lambda: run_patients(spec, base))
     per, per_cpu = wall / args.baseline, cpu / args.baseline
-    kernel, measures, smooth = kernel_share(spec, base)
+    iterations, smooth, adapted = kernel_share(spec, base)
     n, w = spec.patients, args.workers
     print(
         f"cohort of {n} patients, both controllers, 8 iterations, {w} workers, "
@@ -126,9 +130,20 @@ def main() -> None:
     print(f"baseline, one core in this process   wall {per * 1e3:6.2f} ms per patient, "
           f"CPU {per_cpu * 1e3:6.2f} ms  (→ {per_cpu * n / w:6.1f} s for {n} on {w} idle "
           f"cores)  [{load()}]")  # fmt: skip
-    print(f"  of its CPU: kernel {kernel * 1e3:5.2f} ms ({kernel / 2 * 1e3:4.2f} ms per 8000-step "
-          f"controller run), measures {measures * 1e3:5.2f} ms, smoothness {smooth * 1e3:5.2f} ms, "
-          f"the rest {(per_cpu - kernel - measures - smooth) * 1e3:5.2f} ms")  # fmt: skip
+    rest = per_cpu - iterations - smooth - adapted
+    half = iterations / 2 * 1e3
+    print(f"  of its CPU: compiled iterations {iterations * 1e3:5.2f} ms ({half:4.2f}"
+          f" ms per 8000-step controller run, with the design's measures), smoothness "
+          f"{smooth * 1e3:5.2f} ms, fuzzy-adapted runs {adapted * 1e3:5.2f} ms, the rest "
+          f"{rest * 1e3:5.2f} ms")  # fmt: skip
+    figures["baseline_one_core"] = {
+        "wall_ms_per_patient": per * 1e3,
+        "cpu_ms_per_patient": per_cpu * 1e3,
+        "cpu_iterations_ms": iterations * 1e3,
+        "cpu_smoothness_ms": smooth * 1e3,
+        "cpu_rest_ms": rest * 1e3,
+        "load": os.getloadavg()[0],
+    }
 
     def run(**kw: object) -> tuple[float, float]:
         def go() -> None:
@@ -142,14 +157,24 @@ def main() -> None:
     for mode in modes:
         dt, cpu = run(local_mode=mode)
         results[mode] = dt
+        figures[f"local_{mode}"] = {
+            "wall_s": dt,
+            "patients": n,
+            "cpu_ms_per_patient": cpu / n * 1e3,
+            "speed_up_over_baseline": per * n / dt,
+            "target_s": 20.0 * n / 10_000,
+            "load": os.getloadavg()[0],
+        }
         print(f"local, {mode:<9}   wall {dt:7.1f} s  {dt / n * 1e3:6.2f} ms per patient  "
               f"speed-up {per * n / dt:4.2f}×;  CPU {cpu / n * 1e3:6.2f} ms per patient "
               f"(→ {cpu / w:6.1f} s on {w} idle cores)  [{load()}]  "
-              "(target ≤ 30 s for 10⁴)")  # fmt: skip
+              "(target ≤ 20 s for 10⁴)")  # fmt: skip
     best = min(results, key=lambda k: results[k])
     print(f"faster local mode: {best} ({results[best]:.1f} s)")
     if "dask" not in args.skip:
         dt, cpu = run(scheduler="dask")
+        figures["dask"] = {"wall_s": dt, "ratio_to_local": dt / results[best],
+                           "load": os.getloadavg()[0]}  # fmt: skip
         print(f"dask LocalCluster, {w} workers  wall {dt:7.1f} s  {dt / n * 1e3:6.2f} ms per "
               f"patient  ratio to local {dt / results[best]:4.2f}×;  CPU {cpu / n * 1e3:6.2f} "
               f"ms per patient  [{load()}]  (target ≤ 1.3×)")  # fmt: skip
@@ -161,8 +186,13 @@ def main() -> None:
             cmd = [sys.executable, "-m", "rehab_dashboard", "cohort", str(one), "--out",
                    f"{tmp}/out", "--quiet", "--workers", str(w)]  # fmt: skip
             fixed, cpu = timed(lambda: subprocess.run(cmd, check=True, capture_output=True))
+        figures["command_fixed_cost_s"] = fixed
         print(f"command's fixed cost (1 patient, fresh process)  wall {fixed:6.2f} s, "
               f"CPU {cpu:6.2f} s  [{load()}]")  # fmt: skip
+    if args.json:
+        import json
+
+        print(json.dumps(figures, indent=2))
 
 
 if __name__ == "__main__":
