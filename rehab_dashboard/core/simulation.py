@@ -25,6 +25,7 @@ import threading
 import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -105,6 +106,44 @@ def _draws(cfg: Config, samples: int) -> tuple[np.ndarray, np.ndarray]:
     return draws, noise
 
 
+@lru_cache(maxsize=32)
+def _period(
+    samples: int, dt: float, substeps: int, kind: int, spasm_start: float, spasm_duration: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, TimeTable]:
+    """The times, q_d and q̇_d of one period and the kernel's time table: the same for every
+    session with these settings (a cohort's patients share them), so computed once and kept
+    read-only."""
+    t = np.arange(samples) * dt
+    qd, qd_dot, _ = desired_trajectory(t)
+    table = time_table(samples, dt, substeps, kind, spasm_start, spasm_duration)
+    for a in (t, qd, qd_dot, *table):
+        a.flags.writeable = False
+    return t, qd, qd_dot, table
+
+
+@lru_cache(maxsize=32)
+def _desired_length_of(qd: _Frozen, robot: Robot) -> float:
+    return desired_length(qd.array, robot)
+
+
+def _desired_length(qd: np.ndarray, robot: Robot) -> float:
+    """:func:`~rehab_dashboard.core.smoothness.desired_length`, once per period and robot."""
+    return _desired_length_of(_Frozen(qd), robot)
+
+
+class _Frozen:
+    """A read-only array as a cache key, by identity (the arrays of :func:`_period`)."""
+
+    def __init__(self, array: np.ndarray) -> None:
+        self.array = array
+
+    def __hash__(self) -> int:
+        return id(self.array)
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, _Frozen) and other.array is self.array
+
+
 def samples_per_iteration(cfg: Config) -> int:
     """Control samples in one period.
 
@@ -128,15 +167,13 @@ def run_session(
     """
     start = time.perf_counter()
     samples = samples_per_iteration(cfg)
-    t = np.arange(samples) * cfg.session.dt
-    qd, qd_dot, _ = desired_trajectory(t)
     draws, noise = _draws(cfg, samples)
     s = cfg.session
-    table = time_table(
-        samples, s.dt, s.substeps, target_code(cfg.exercise.target), cfg.limb.spasm_start,
-        cfg.limb.spasm_duration,
+    t, qd, qd_dot, table = _period(
+        samples, float(s.dt), int(s.substeps), target_code(cfg.exercise.target),
+        float(cfg.limb.spasm_start), float(cfg.limb.spasm_duration),
     )  # fmt: skip
-    wanted = desired_length(qd, robot_array(cfg.robot))
+    wanted = _desired_length(qd, robot_array(cfg.robot))
     shared = _Shared(
         t=t, qd=qd, qd_dot=qd_dot, draws=draws, noise=noise, table=table, wanted=wanted
     )
