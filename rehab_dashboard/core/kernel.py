@@ -214,6 +214,7 @@ def run_trial(
     amplitude = trial.amplitude
     torque_max = trial.torque_max
     alpha = 1.0 - math.exp(-dt / filter_tau)
+    inv_tau = 1.0 / filter_tau  # a product per sample instead of a division
     has_noise = noise.shape[0] > 0
     h = dt / substeps
     kp = gains.kp
@@ -241,8 +242,8 @@ def run_trial(
             lead = filter_tau * fkd_dot if trial.filter_slope else 0.0
             f_filt1 = f1 - lead
             f_filt2 = f2 - lead
-        fdot1 = (f1 - f_filt1) / filter_tau
-        fdot2 = (f2 - f_filt2) / filter_tau
+        fdot1 = (f1 - f_filt1) * inv_tau
+        fdot2 = (f2 - f_filt2) * inv_tau
         f_filt1 += alpha * (f1 - f_filt1)
         f_filt2 += alpha * (f2 - f_filt2)
         if has_noise:

@@ -50,7 +50,7 @@ def switching(s: float, ctl: Gains) -> float:
     φ of eqs. 5–6, design section 7.
     """
     if ctl.boundary_layer:
-        return min(1.0, max(-1.0, s / ctl.delta))
+        return min(1.0, max(-1.0, s * (1.0 / ctl.delta)))  # 1/δ is the kernel's constant
     if s > 0.0:
         return 1.0
     if s < 0.0:

@@ -50,9 +50,9 @@ def impedance_torque(
     ``cq``, ``g``, ``f``, ``torque_max`` [N·m] (``x1 x2 xd1 xd2 qdd_d1 qdd_d2 fe1 fe2 cq1 cq2 g1 g2
     f1 f2``).
     """
-    b = ctl.b_xdd
-    a1 = qdd_d1 - (fe1 - ctl.a_x * x1 - ctl.cd * xd1) / b
-    a2 = qdd_d2 - (fe2 - ctl.a_x * x2 - ctl.cd * xd2) / b
+    inv = 1.0 / ctl.b_xdd  # the kernel's constant: a product per sample, not a division
+    a1 = qdd_d1 - (fe1 - ctl.a_x * x1 - ctl.cd * xd1) * inv
+    a2 = qdd_d2 - (fe2 - ctl.a_x * x2 - ctl.cd * xd2) * inv
     tau1, sat1 = saturate(m11 * a1 + m12 * a2 + cq1 + g1 - f1, torque_max)
     tau2, sat2 = saturate(m12 * a1 + m22 * a2 + cq2 + g2 - f2, torque_max)
     return tau1, tau2, sat1, sat2
