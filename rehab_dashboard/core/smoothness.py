@@ -57,7 +57,7 @@ alone, by the same compiled code (:mod:`.smoothness_pass`).
 
 SPARC needs the spectrum only up to its cut-off, and a speed is never negative, so its spectrum
 peaks at 0 Hz (|V(f)| ≤ V(0)): the spectrum is computed at those bins only (164 of 8 193 for a
-second at 1 kHz, :func:`~rehab_dashboard.core.smoothness_pass.pruned_spectrum`), by the full FFT
+second at 1 kHz, :func:`~rehab_dashboard.core.spectrum.pruned_spectrum`), by the full FFT
 when that is cheaper or the profile has a negative sample. The two agree to 10⁻¹², and with the
 authors' reference code (``tests/test_smoothness.py``).
 
@@ -78,10 +78,8 @@ from rehab_dashboard.core.smoothness_pass import (
     ldlj_row,
     lowpass_coefficients,
     path_length_row,
-    sparc_pruned_rows,
-    spectral_arc,
-    spectrum_tables,
 )
+from rehab_dashboard.core.spectrum import sparc_pruned_rows, spectral_arc, spectrum_tables
 
 __all__ = [
     "LDLJ_CUTOFF_HZ",
@@ -149,7 +147,7 @@ def sparc_rows(
 
     The frequency axis and its cut-off are shared; each row has its own spectrum and adaptive
     cut-off. ``pruned`` chooses the spectrum at the bins up to ``cutoff`` only
-    (:func:`~rehab_dashboard.core.smoothness_pass.pruned_spectrum`) or the full FFT; None (the
+    (:func:`~rehab_dashboard.core.spectrum.pruned_spectrum`) or the full FFT; None (the
     default) takes the pruned one where it is cheaper, for rows without a negative sample
     (whose spectrum peaks at 0 Hz).
 
