@@ -5,6 +5,9 @@
 Medians over repeated runs in one process (the machine's load average is printed with them; on
 a shared machine run it twice and compare figures of similar load):
 
+The fastest repeat of each is printed beside its median: on a shared machine it is the figure
+of a quiet moment.
+
 - one 8-iteration ``paper-variable-force`` session of both controllers (16 000 RK4 steps at
   1 kHz) with every measure, the controllers on two threads (the default) and one after the
   other; baseline the plain numpy loop of ``tests/oracle.py``; target ≤ 4 ms;
@@ -40,12 +43,18 @@ ROOT = Path(__file__).resolve().parent.parent
 TESTS = ROOT / "tests"
 
 
-def median_time(fn: Callable[[], object], repeat: int) -> float:
+FASTEST: dict[str, float] = {}
+"""The fastest of the repeats of each figure (what a quiet moment of a shared machine gives)."""
+
+
+def median_time(fn: Callable[[], object], repeat: int, name: str = "") -> float:
     times = []
     for _ in range(repeat):
         t0 = time.perf_counter()
         fn()
         times.append(time.perf_counter() - t0)
+    if name:
+        FASTEST[name] = min(times)
     return statistics.median(times)
 
 
@@ -144,7 +153,7 @@ def measures_pair(cfg: Any, repeat: int) -> tuple[float, float]:
 
     compiled()
     reference()
-    return median_time(compiled, repeat), median_time(reference, max(3, repeat // 5))
+    return median_time(compiled, repeat, "measures"), median_time(reference, max(3, repeat // 5))
 
 
 def main() -> None:
@@ -169,8 +178,8 @@ def main() -> None:
 
     cfg = make_config("paper-variable-force")
     run_session(cfg)
-    session = median_time(lambda: run_session(cfg), args.repeat)
-    serial = median_time(lambda: run_session(cfg, parallel=False), args.repeat)
+    session = median_time(lambda: run_session(cfg), args.repeat, "session")
+    serial = median_time(lambda: run_session(cfg, parallel=False), args.repeat, "serial")
     t0 = time.perf_counter()
     for _ in range(args.plain_repeat):
         plain_session(cfg, "ilic")
@@ -179,7 +188,7 @@ def main() -> None:
 
     calls = kernel_calls(cfg)
     steps = sum(a[6].shape[0] for a in calls)
-    kernel = median_time(lambda: [run_trial(*a) for a in calls], args.repeat) / steps
+    kernel = median_time(lambda: [run_trial(*a) for a in calls], args.repeat, "kernel") / steps
     plain_step = plain / steps
 
     measures, measures_ref = measures_pair(cfg, args.repeat)
@@ -192,7 +201,7 @@ def main() -> None:
         nonlocal same
         same = same and bool(np.array_equal(control_surface(101)[2], z0))
 
-    surface = median_time(surface_once, args.repeat)
+    surface = median_time(surface_once, args.repeat, "surface")
     run_serially = centroid.PARALLEL_POINTS
     centroid.PARALLEL_POINTS = 10**9  # the same centroids on one core
     try:
@@ -261,19 +270,27 @@ def main() -> None:
           f"{f['load_average']['end']}")  # fmt: skip
     s = f["session_ms"]
     print("session, 8 iterations x 2 controllers (16 000 steps, RK4 1 kHz), every measure")
-    print(f"  two threads          {s['two_threads']:9.2f} ms   (target <= 4 ms)")
-    print(f"  one thread           {s['one_thread']:9.2f} ms")
+    print(
+        f"  two threads          {s['two_threads']:9.2f} ms   (target <= 4 ms; fastest "
+        f"{s['fastest_two_threads']:.2f} ms)"
+    )
+    print(
+        f"  one thread           {s['one_thread']:9.2f} ms   "
+        f"(fastest {s['fastest_one_thread']:.2f} ms)"
+    )
     print(f"  plain numpy loop     {s['baseline_plain_numpy_ms']:9.1f} ms   (baseline), "
           f"ratio {s['ratio']:.0f} x")  # fmt: skip
     k = f["kernel_ns_per_step"]
-    print(f"kernel {k['compiled']:.0f} ns per RK4 step ({k['per_8000_step_run_ms']:.2f} ms per "
+    print(f"kernel {k['compiled']:.0f} ns per RK4 step (fastest {k['fastest']:.0f} ns; "
+          f"{k['per_8000_step_run_ms']:.2f} ms per "
           f"8000-step run; target <= 150 ns); plain loop {k['baseline_plain_numpy']:.0f} ns, "
           f"ratio {k['ratio']:.0f} x")  # fmt: skip
     m = f["measures_ms_per_controller_run"]
     print(f"measures of one controller run (8 iterations) {m['compiled']:.2f} ms; reference "
           f"code {m['baseline_reference_code']:.2f} ms, ratio {m['ratio']:.1f} x")  # fmt: skip
     u = f["surface_101_ms"]
-    print(f"101x101 control surface {u['parallel']:.2f} ms (target <= 10 ms), bit-identical on "
+    print(f"101x101 control surface {u['parallel']:.2f} ms (target <= 10 ms; fastest "
+          f"{u['fastest']:.2f} ms), bit-identical on "
           f"every run: {u['bit_identical_every_run']}; one core {u['baseline_one_core']:.2f} ms, "
           f"ratio {u['ratio']:.2f} x")  # fmt: skip
     r = f["first_session_fresh_process_s"]
