@@ -2,11 +2,9 @@
 
     python benchmarks/bench_core.py [--repeat N] [--json]
 
-Medians over repeated runs in one process (the machine's load average is printed with them; on
-a shared machine run it twice and compare figures of similar load):
-
-The fastest repeat of each is printed beside its median: on a shared machine it is the figure
-of a quiet moment.
+Medians over repeated runs in one process, and beside each the fastest repeat (on a shared
+machine, the figure of a quiet moment); the machine's load average is printed with them, so on
+a shared machine run it twice and compare figures of similar load:
 
 - one 8-iteration ``paper-variable-force`` session of both controllers (16 000 RK4 steps at
   1 kHz) with every measure, the controllers on two threads (the default) and one after the
