@@ -9,7 +9,7 @@ design section 10; :mod:`~rehab_dashboard.core.simulation` fills them.
 from __future__ import annotations
 
 import math
-from dataclasses import MISSING, asdict, dataclass, field, fields
+from dataclasses import MISSING, dataclass, field, fields
 from types import MappingProxyType
 from typing import Any
 
@@ -164,8 +164,10 @@ class IterationMetrics:
         What is not known (a recording has no τ, w or learning state) is None, never NaN, False
         or 0.
         """
+        # the fields are numbers, flags and None: their values as they are (``asdict`` would copy
+        # each one, deeply, at some 50 times the cost)
         d = {k: None if isinstance(v, float) and not math.isfinite(v) else v
-             for k, v in asdict(self).items()}  # fmt: skip
+             for k, v in vars(self).items()}  # fmt: skip
         return {k: d[k] for k in METRIC_KEYS} | {k: v for k, v in d.items() if k not in METRIC_KEYS}
 
 
