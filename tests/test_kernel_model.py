@@ -1,9 +1,9 @@
-"""The kernel's inlined copy of the arm model is the one of :mod:`rehab_dashboard.core.dynamics`.
+"""The kernel's inlined arm model is the one of :mod:`rehab_dashboard.core.dynamics`.
 
-For speed the kernel computes M(q), C(q, q̇) and G(q) inline from the sines and cosines of the
-joint angles (``kernel._accel_at``); this pins that copy, on random states and random arms, to
-q̈ = M⁻¹ (u − C q̇ − G) computed from ``dynamics``' own M, C and G (eq. 4). A one-token change in
-either copy fails here.
+For speed the kernel computes q̈ from the sines and cosines of the joint angles, inlined
+(``plant.acceleration``, from the ``*_of_cos``/``*_of_sin`` terms of ``dynamics``); this pins
+it, on random states and random arms, to q̈ = M⁻¹ (u − C q̇ − G) computed from the matrices of
+``dynamics`` (eq. 4). A one-token change in either fails here.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from rehab_dashboard.core import kernel
+from rehab_dashboard.core import plant
 from rehab_dashboard.core.config import RobotParams
 from rehab_dashboard.core.dynamics import (
     coriolis_matrix,
@@ -46,6 +46,6 @@ def test_the_kernels_acceleration_is_eq_4_from_dynamics(q, qd, u, scale) -> None
         u_ - coriolis_matrix(q_, qd_, robot) @ qd_ - gravity_vector(q_, robot),
     )
     s1, c1, s2, c2 = math.sin(q[0]), math.cos(q[0]), math.sin(q[1]), math.cos(q[1])
-    got = kernel._accel_at(qd[0], qd[1], s1, c1, s2, c2, u[0], u[1], robot)
+    got = plant.acceleration(qd[0], qd[1], s1, c1, s2, c2, u[0], u[1], robot)
     scale_ = 1.0 + np.abs(expected).max()
     assert np.allclose(got, expected, rtol=1e-10, atol=1e-10 * scale_), (got, expected)
