@@ -106,9 +106,13 @@ def test_a_byte_order_mark_is_read_in_toml_and_json_configs(tmp_path):
         assert load_config(path).controller.kp == 12
 
 
-def test_an_endless_config_is_refused_without_reading_it(capsys):
+def test_an_endless_config_is_refused_without_reading_it(capsys, tmp_path):
     line = refused(capsys, "simulate", "--config", "/dev/zero")
-    assert "/dev/zero" in line and "MB" in line
+    assert "'/dev/zero': is a character device; allowed: a regular file" in line, line
+    big = tmp_path / "big.toml"
+    big.write_bytes(b"#" * (2 * 2**20))
+    line = refused(capsys, "simulate", "--config", str(big))
+    assert "larger than the limit; allowed: at most 1 MB" in line, line
 
 
 def test_a_refusal_echoes_at_most_80_characters_of_the_value():

@@ -186,5 +186,6 @@ def test_show_config_reports_the_values_from_the_urdf(tmp_path: Path) -> None:
     )  # fmt: skip
     assert bad.returncode == 2
     assert bad.stderr.strip().splitlines() == [
-        "rehab-dashboard: error: robot.urdf: cannot read '/nonexistent': No such file or directory"
+        "rehab-dashboard: error: robot.urdf: file '/nonexistent': cannot read: No such file or "
+        "directory"
     ]

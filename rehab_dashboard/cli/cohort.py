@@ -13,6 +13,8 @@ import sys
 import time
 from typing import Any
 
+from rehab_dashboard.cli.common import declare_outputs
+
 __all__ = ["add_parser"]
 
 
@@ -48,6 +50,7 @@ def add_parser(subparsers: Any) -> None:
         "--chunk", type=int, metavar="N", help="patients per task (default: from n and workers)"
     )
     p.set_defaults(func=_cmd_cohort)
+    declare_outputs(p, out="dir")
 
 
 def _cmd_cohort(args: argparse.Namespace) -> int:

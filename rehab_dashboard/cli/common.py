@@ -19,9 +19,12 @@ from rehab_dashboard.library.scenarios import load_config, scenario_config
 __all__ = [
     "EXIT_BAD_INPUT",
     "MAX_MB",
+    "OUTPUT_KINDS",
     "CommandError",
     "add_config_arguments",
+    "check_outputs",
     "config_from_args",
+    "declare_outputs",
     "megabytes",
     "parse_sets",
 ]
@@ -94,3 +97,38 @@ def config_from_args(args: argparse.Namespace, *, default_scenario: str | None) 
     from rehab_dashboard.library.loaders import expand_file_keys
 
     return cfg.with_overrides(expand_file_keys(parse_sets(args.set)))
+
+
+OUTPUT_KINDS = ("file", "dir")
+"""What an output option names: a file, or a folder the command writes files into."""
+
+
+def declare_outputs(p: argparse.ArgumentParser, **kinds: str) -> None:
+    """Name the options of a command that it writes to: ``out="file"`` (a regular file or a new
+    path) or ``csv="dir"`` (a folder or a new path); :func:`check_outputs` checks them before
+    the command runs. ``--store``, where a command has it, is always checked."""
+    for kind in kinds.values():
+        if kind not in OUTPUT_KINDS:
+            raise ValueError(f"{kind!r}: allowed: {' | '.join(OUTPUT_KINDS)}")
+    p.set_defaults(outputs=kinds)
+
+
+def check_outputs(args: argparse.Namespace) -> None:
+    """Refuse, in one line and before anything is computed or written, an output that is not
+    a regular file or a new path (a device node, a FIFO, a folder), an output folder that is a
+    file, and a library file that is not one (:mod:`rehab_dashboard.library.files`)."""
+    from rehab_dashboard.library import files
+    from rehab_dashboard.library.store_rows import check_store_path
+
+    for attr, kind in getattr(args, "outputs", {}).items():
+        value = getattr(args, attr, None)
+        if not value:
+            continue
+        flag = "--" + attr.replace("_", "-")
+        if kind == "file":
+            files.check_target(value, flag, CommandError)
+        else:
+            files.check_out_dir(value, flag, CommandError)
+    store = getattr(args, "store", None)
+    if store:
+        check_store_path(store)

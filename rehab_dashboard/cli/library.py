@@ -15,7 +15,12 @@ import sys
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
-from rehab_dashboard.cli.common import CommandError, add_config_arguments, config_from_args
+from rehab_dashboard.cli.common import (
+    CommandError,
+    add_config_arguments,
+    config_from_args,
+    declare_outputs,
+)
 from rehab_dashboard.cli.refs import (
     add_store_argument,
     open_store,
@@ -208,6 +213,7 @@ def add_parsers(sub: Any, *, print_table: _PrintTable) -> None:
     p.add_argument("--name", help="the session's name (default: the scenario)")
     p.add_argument("--note", default="", help="a note kept with the session")
     p.set_defaults(func=_cmd_save)
+    declare_outputs(p, out="file")
 
     p = sub.add_parser("sessions", help="the session library: list, show, save, load, ...")
     ss = p.add_subparsers(dest="sessions_command", metavar="ACTION", required=True)
@@ -231,6 +237,7 @@ def add_parsers(sub: Any, *, print_table: _PrintTable) -> None:
     q.add_argument("--out", metavar="FILE.json", help="the session file to write")
     q.add_argument("--csv", metavar="DIR", help="write its metrics and traces as CSV into DIR")
     q.set_defaults(func=_cmd_load)
+    declare_outputs(q, out="file", csv="dir")
     q = ss.add_parser("rename", help="rename a saved session")
     q.add_argument("ref", metavar="SESSION", help="name or id")
     q.add_argument("new_name", metavar="NEW_NAME")

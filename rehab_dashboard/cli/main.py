@@ -20,9 +20,12 @@ from rehab_dashboard.cli.common import (
     EXIT_BAD_INPUT,
     CommandError,
     add_config_arguments,
+    check_outputs,
     config_from_args,
+    declare_outputs,
 )
 from rehab_dashboard.core.config import Config, ConfigError, param_table
+from rehab_dashboard.core.config.fields import printable
 from rehab_dashboard.core.errors import RehabError
 
 __all__ = ["add_config_arguments", "build_parser", "config_from_args", "main"]
@@ -256,6 +259,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--csv", metavar="DIR", help="write metrics and traces as CSV into DIR")
     p.add_argument("--show-config", action="store_true", help="print every key, value and range")
     p.set_defaults(func=_cmd_simulate)
+    declare_outputs(p, csv="dir")
 
     p = sub.add_parser("fuzzy", help="evaluate the fuzzy rules: a point or the control surface")
     add_config_arguments(p, default_scenario=None)
@@ -266,6 +270,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--fis", metavar="PATH", help="read the rules and terms from a MATLAB .fis")
     p.add_argument("--export-fis", metavar="PATH", help="write the system as a MATLAB .fis")
     p.set_defaults(func=_cmd_fuzzy)
+    declare_outputs(p, export_fis="file")
 
     from rehab_dashboard.cli import cohort, library, recorded, reports, serve
 
@@ -286,9 +291,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         format="%(levelname)s %(name)s: %(message)s",
     )
     try:
+        check_outputs(args)
         return int(args.func(args) or 0)
     except RehabError as exc:  # every refusal: config, files, library, command
-        print(f"rehab-dashboard: error: {exc}", file=sys.stderr)
+        print(f"rehab-dashboard: error: {printable(str(exc))}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         return 130
@@ -297,7 +303,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except Exception as exc:
         if args.debug:
             raise
-        print(f"rehab-dashboard: internal error: {type(exc).__name__}: {exc}", file=sys.stderr)
+        print(
+            f"rehab-dashboard: internal error: {type(exc).__name__}: {printable(str(exc))}",
+            file=sys.stderr,
+        )
         print("(run again with --debug for the traceback)", file=sys.stderr)
         return 1
 

@@ -15,6 +15,7 @@ from rehab_dashboard.cli.common import (
     CommandError,
     add_config_arguments,
     config_from_args,
+    declare_outputs,
     megabytes,
 )
 from rehab_dashboard.cli.refs import add_store_argument, open_store, print_recording, write_report
@@ -92,3 +93,4 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object")
     add_store_argument(p)
     p.set_defaults(func=_cmd_import)
+    declare_outputs(p, out="file", report="file")

@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from rehab_dashboard.cli.common import CommandError
+from rehab_dashboard.core.config.fields import echo
 from rehab_dashboard.library.scenarios import scenario_config
 
 if TYPE_CHECKING:
@@ -57,6 +58,11 @@ def resolve(ref: str, args: argparse.Namespace) -> SavedSession:
     from rehab_dashboard.library.io import SessionFileError, load_session, session_from_result
     from rehab_dashboard.library.store import StoreError
 
+    if "\x00" in ref:
+        raise CommandError(
+            f"{echo(ref)}: holds a NUL byte; allowed: a session file, a library name or id, or "
+            "scenario:NAME"
+        )
     if ref.startswith("scenario:"):
         cfg = scenario_config(ref.removeprefix("scenario:"))
         return session_from_result(run_session(cfg), cfg.scenario)

@@ -11,7 +11,12 @@ import json
 from pathlib import Path
 from typing import Any
 
-from rehab_dashboard.cli.common import CommandError, add_config_arguments, config_from_args
+from rehab_dashboard.cli.common import (
+    CommandError,
+    add_config_arguments,
+    config_from_args,
+    declare_outputs,
+)
 from rehab_dashboard.cli.refs import add_store_argument, recompute, resolve, write_report
 
 __all__ = ["add_parsers"]
@@ -57,6 +62,7 @@ def _cmd_report(args: argparse.Namespace) -> int:
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from rehab_dashboard.library.files import write_text_atomic
     from rehab_dashboard.library.io import save_session, session_from_result
     from rehab_dashboard.reporting.report import reproduction_html, write_html
     from rehab_dashboard.reporting.reproduce import PAPER, run_reproduction, summary
@@ -71,7 +77,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         write_html(reproduction_html(rep), out / "reproduce.html")
         doc = rep.to_dict()
         text = json.dumps(doc, indent=1, ensure_ascii=False, allow_nan=False)
-        (out / "claims.json").write_text(text + "\n", encoding="utf-8")
+        write_text_atomic(out / "claims.json", text + "\n", "--out", CommandError)
         for res in (rep.constant, rep.variable):
             name = res.config.scenario
             save_session(session_from_result(res, name), out / f"{name}.json")
@@ -100,6 +106,7 @@ def add_parsers(sub: Any) -> None:
     p.add_argument("--out", metavar="FILE.html", help="also write an HTML comparison report")
     add_store_argument(p)
     p.set_defaults(func=_cmd_compare)
+    declare_outputs(p, out="file")
 
     p = sub.add_parser("report", help="write a self-contained HTML report of a session")
     add_config_arguments(p, default_scenario="paper-variable-force")
@@ -108,8 +115,10 @@ def add_parsers(sub: Any) -> None:
     p.add_argument("--out", metavar="FILE.html", required=True)
     add_store_argument(p)
     p.set_defaults(func=_cmd_report)
+    declare_outputs(p, out="file")
 
     p = sub.add_parser("reproduce", help="run the paper's experiments and judge its claims")
     p.add_argument("--out", metavar="DIR", required=True, help="writes reproduce.html, claims.json")
     p.add_argument("--json", action="store_true", help="print the claims as JSON")
     p.set_defaults(func=_cmd_reproduce)
+    declare_outputs(p, out="dir")

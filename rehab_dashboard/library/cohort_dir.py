@@ -1,27 +1,32 @@
 """A cohort's directory: the chunk files of finished patients, the manifest, the table.
 
-``DIR/chunks/p<first>-<last>.parquet`` holds the rows of one chunk (written to a temporary file and
-renamed, so a chunk file is whole or absent); ``manifest.json`` the spec as parsed; ``spec.toml``
+``DIR/chunks/p<first>-<last>.parquet`` holds the rows of one chunk (written to a file without a
+name that gets its name once whole, so a chunk file is whole or absent and a killed run leaves no
+temporary file); ``manifest.json`` the spec as parsed (and the mark of a folder a cohort run made:
+only such a folder is continued, and only a new or empty one is started in); ``spec.toml``
 the spec as given; ``cohort.parquet`` and ``cohort.csv`` the table once every patient is done.
 The run that fills it is :func:`rehab_dashboard.library.cohort_run.run_cohort`.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
-import os
 import re
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 import pandas as pd
 
 from rehab_dashboard.core.config import ConfigError
+from rehab_dashboard.core.config.fields import echo
+from rehab_dashboard.library import files
 from rehab_dashboard.library.cohort import CohortSpec, metric_columns, run_patients
 
 __all__ = [
     "MANIFEST",
+    "MAX_MANIFEST_BYTES",
     "assemble",
     "chunk_frame",
     "chunk_name",
@@ -37,6 +42,8 @@ __all__ = [
 
 MANIFEST = "manifest.json"
 """The file of a cohort directory that holds the spec as parsed."""
+MAX_MANIFEST_BYTES = 16 * 2**20
+"""The largest manifest read (a spec file is at most 1 MB)."""
 _FORMAT = "rehab-dashboard cohort"
 _CHUNK = re.compile(r"p(\d{8})-(\d{8})\.parquet")
 
@@ -87,56 +94,107 @@ def missing_ranges(total: int, done: Sequence[tuple[int, int]], size: int) -> li
     return out
 
 
-def parquet_writer(frame: pd.DataFrame) -> Callable[[Path], None]:
-    """A function writing ``frame`` as Parquet to the path it is given."""
+def parquet_writer(frame: pd.DataFrame) -> Callable[[IO[bytes]], None]:
+    """A function writing ``frame`` as Parquet to the binary file it is given."""
 
-    def write(path: Path) -> None:
-        frame.to_parquet(path, index=False)
+    def write(fh: IO[bytes]) -> None:
+        frame.to_parquet(fh, index=False)
 
     return write
 
 
-def write_atomic(path: Path, write: Callable[[Path], Any]) -> None:
-    """``write`` into a temporary file beside ``path``, then rename it: ``path`` is whole or
-    absent."""
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    write(tmp)
-    os.replace(tmp, path)
+def write_atomic(path: Path, write: Callable[[IO[bytes]], Any]) -> None:
+    """``write`` a file of the directory so that it is whole or absent, and nothing temporary
+    stays behind if the process is killed
+    (:func:`~rehab_dashboard.library.files.write_atomic`)."""
+    files.write_atomic(path, write, "--out")
 
 
 def _manifest(spec: CohortSpec) -> dict[str, Any]:
     return {"format": _FORMAT, "version": 1, "patients": spec.patients, "spec": spec.to_dict()}
 
 
+def _read_manifest(path: Path) -> Any:
+    data = files.read_regular(path, MAX_MANIFEST_BYTES, "--out: the manifest")
+    try:
+        return json.loads(data.decode("utf-8"))
+    except ValueError as exc:
+        raise ConfigError(f"--out: {echo(str(path))} is not valid JSON: {exc}") from None
+
+
+def _is_ours(found: Any) -> bool:
+    return isinstance(found, dict) and found.get("format") == _FORMAT and "spec" in found
+
+
 def prepare_dir(out: Path, spec: CohortSpec, text: str | None, *, resume: bool) -> None:
     """Make ``out`` a cohort directory for ``spec`` (manifest, spec.toml, chunks/), or check that
-    it is one when resuming; ConfigError says why not."""
+    it is one when resuming; ConfigError says why not, before anything is written.
+
+    Written only into a new or empty folder, or, with ``resume``, into a folder this command
+    made (its manifest, naming the same spec); a folder holding anything else is refused,
+    never overwritten.
+    """
+    out = files.check_out_dir(out, "--out")
     manifest = out / MANIFEST
     wanted = json.loads(json.dumps(_manifest(spec)))
-    if manifest.exists():
-        try:
-            found = json.loads(manifest.read_text(encoding="utf-8"))
-        except (OSError, ValueError) as exc:
-            raise ConfigError(f"--out: {str(manifest)!r} cannot be read: {exc}") from None
+    entries = _entries(out)
+    if MANIFEST in entries:
+        found = _read_manifest(manifest)
+        if not _is_ours(found):
+            raise ConfigError(
+                f"--out: {echo(str(out))} holds a {MANIFEST} that is not a cohort's; allowed: a "
+                "new or empty folder, or one a cohort run made"
+            )
         if not resume:
             raise ConfigError(
-                f"--out: {str(out)!r} already holds a cohort; add --resume to continue it, or "
-                "choose another directory"
+                f"--out: {echo(str(out))} already holds a cohort; add --resume to continue it, "
+                "or choose another directory"
             )
         if found != wanted:
             raise ConfigError(
-                f"--resume: the spec differs from the one {str(out)!r} was started with; run it "
-                "into another directory"
+                f"--resume: the spec differs from the one {echo(str(out))} was started with; run "
+                "it into another directory"
             )
-    elif out.exists() and any(out.iterdir()) and not resume:
-        raise ConfigError(f"--out: {str(out)!r} is not empty and holds no cohort")
-    (out / "chunks").mkdir(parents=True, exist_ok=True)
+        _drop_stale(out)
+    elif entries:
+        raise ConfigError(
+            f"--out: {echo(str(out))} is not empty and holds no cohort ({len(entries)} entries, "
+            f"e.g. {echo(sorted(entries)[0])}); allowed: a new or empty folder"
+            + (", or one a cohort run made (--resume)" if resume else "")
+        )
+    try:
+        (out / "chunks").mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ConfigError(f"--out: {echo(str(out))}: cannot create it: {exc.strerror}") from None
     if not manifest.exists():
-        write_atomic(manifest, lambda p: p.write_text(json.dumps(wanted, indent=1), "utf-8"))
+        body = json.dumps(wanted, indent=1).encode()
+        write_atomic(manifest, lambda fh: fh.write(body))
     copy = out / "spec.toml"
     if not copy.exists():
-        body = text if text is not None else spec_toml(spec)
-        write_atomic(copy, lambda p: p.write_text(body, encoding="utf-8"))
+        spec_text = (text if text is not None else spec_toml(spec)).encode()
+        write_atomic(copy, lambda fh: fh.write(spec_text))
+
+
+def _entries(out: Path) -> list[str]:
+    try:
+        return [p.name for p in out.iterdir()]
+    except FileNotFoundError:
+        return []
+    except OSError as exc:
+        raise ConfigError(f"--out: {echo(str(out))}: cannot be read: {exc.strerror}") from None
+
+
+_STALE = re.compile(r"\..+\.tmp")
+
+
+def _drop_stale(out: Path) -> None:
+    """Remove the temporary files a run killed on a system without unnamed files left in a
+    cohort directory (this command's own folder: its manifest was checked)."""
+    for folder in (out, out / "chunks"):
+        with contextlib.suppress(OSError):
+            for p in folder.iterdir():
+                if _STALE.fullmatch(p.name) and p.is_file():
+                    p.unlink(missing_ok=True)
 
 
 def _toml_value(v: Any) -> str:
@@ -185,25 +243,25 @@ def assemble(frames: Sequence[pd.DataFrame], spec: CohortSpec) -> pd.DataFrame:
 def read_chunks(out: str | Path, spec: CohortSpec) -> pd.DataFrame:
     """The rows of every chunk file of a cohort directory, in patient order, checked complete."""
     base = Path(out) / "chunks"
-    frames = [pd.read_parquet(base / chunk_name(a, b)) for a, b in done_patients(out)]
+    frames = [_read_parquet(base / chunk_name(a, b)) for a, b in done_patients(out)]
     return assemble(frames, spec)
+
+
+def _read_parquet(path: Path) -> pd.DataFrame:
+    with files.open_regular(path, "cohort") as fh:
+        return pd.read_parquet(fh)
 
 
 def read_cohort(out: str | Path) -> tuple[CohortSpec, pd.DataFrame]:
     """A finished cohort directory: its spec (from the manifest) and its table."""
-    d = Path(out)
-    try:
-        manifest = json.loads((d / MANIFEST).read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise ConfigError(
-            f"cohort: {str(d)!r} holds no cohort ({MANIFEST}: {exc.strerror})"
-        ) from None
-    except ValueError as exc:
-        raise ConfigError(f"cohort: {str(d / MANIFEST)!r} is not valid JSON: {exc}") from None
-    if not isinstance(manifest, dict) or manifest.get("format") != _FORMAT:
+    d = files.check_path(out, "cohort", ConfigError)
+    if not (d / MANIFEST).exists():
+        raise ConfigError(f"cohort: {echo(str(d))} holds no cohort (no {MANIFEST})")
+    manifest = _read_manifest(d / MANIFEST)
+    if not _is_ours(manifest):
         raise ConfigError(f"cohort: {str(d / MANIFEST)!r} is not a cohort manifest")
     spec = CohortSpec.from_dict(manifest["spec"])
     table_path = d / "cohort.parquet"
     if not table_path.exists():
         raise ConfigError(f"cohort: {str(d)!r} is not finished (no cohort.parquet); --resume it")
-    return spec, pd.read_parquet(table_path)
+    return spec, _read_parquet(table_path)

@@ -7,10 +7,15 @@ as they finish and closes; the choice of scheduler is described in
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
+import ctypes.util
 import logging
 import os
 import re
 import signal
+import threading
+import time
 from collections.abc import Iterator
 from concurrent.futures import FIRST_COMPLETED, Executor, wait
 from typing import Any
@@ -19,12 +24,42 @@ from rehab_dashboard.core.config import ConfigError
 from rehab_dashboard.library.cohort import CohortSpec
 from rehab_dashboard.library.cohort_dir import chunk_frame
 
-__all__ = ["DaskPool", "LocalPool", "make_pool"]
+__all__ = ["WATCH_S", "DaskPool", "LocalPool", "make_pool"]
 
 
-def _ignore_sigint() -> None:
-    """Worker processes leave Ctrl-C to the client, which stops them cleanly."""
+_PR_SET_PDEATHSIG = 1
+
+
+def _end_with(parent: int) -> None:
+    """End this process when ``parent`` ends, however it ends (``kill -9`` included).
+
+    On Linux the kernel sends SIGKILL at the parent's death (``PR_SET_PDEATHSIG``); a thread
+    that checks every second whether the parent is still this process's parent backs that up
+    (and is the only guard elsewhere). A parent already gone ends the process at once.
+    """
+    with contextlib.suppress(OSError, AttributeError):
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
+        libc.prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
+    if os.getppid() != parent:
+        os._exit(1)
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(WATCH_S)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="parent-watch", daemon=True).start()
+
+
+WATCH_S = 1.0
+"""How often a worker process checks that its parent still runs [s]."""
+
+
+def _worker_start(parent: int | None) -> None:
+    """Worker processes leave Ctrl-C to the client, which stops them cleanly, and end with their
+    parent (``parent``: its pid when known, else the parent at start)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _end_with(parent if parent is not None else os.getppid())
 
 
 class LocalPool:
@@ -38,7 +73,6 @@ class LocalPool:
             self.executor = ThreadPoolExecutor(workers, thread_name_prefix="cohort")
         else:
             import multiprocessing
-            import threading
 
             # fork when this process has one thread (the command line; most scripts): the
             # workers start at once. Otherwise a fork server, started single-threaded, that has
@@ -52,7 +86,11 @@ class LocalPool:
                 ctx.set_forkserver_preload(["rehab_dashboard.library._cohort_worker"])
             else:
                 ctx = multiprocessing.get_context("spawn")
-            self.executor = ProcessPoolExecutor(workers, mp_context=ctx, initializer=_ignore_sigint)
+            # a forked worker's parent is this process; a fork server's worker's is the server
+            parent = os.getpid() if ctx.get_start_method() == "fork" else None
+            self.executor = ProcessPoolExecutor(
+                workers, mp_context=ctx, initializer=_worker_start, initargs=(parent,)
+            )
 
     def submit(self, spec: CohortSpec, first: int, stop: int) -> Any:
         """Start the chunk of patients ``first … stop − 1``; its future."""

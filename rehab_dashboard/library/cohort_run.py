@@ -4,7 +4,7 @@ The patients are cut into chunks of consecutive indices. Each chunk is one task:
 its patients (:func:`~rehab_dashboard.library.cohort.run_patients`) and sends back only their
 metric rows;
 the traces never leave the worker. The client writes every finished chunk at once to
-``DIR/chunks/p<first>-<last>.parquet`` (a temporary file renamed into place, so a chunk file is
+``DIR/chunks/p<first>-<last>.parquet`` (a file without a name until it is whole, so a chunk file is
 either whole or absent), which is what makes a run resumable after Ctrl-C or SIGKILL: ``resume``
 reads which patients the chunk files hold and runs only the others. When all are done the rows
 are put in patient order and written to ``cohort.parquet`` and ``cohort.csv`` with ``spec.toml``
@@ -163,8 +163,8 @@ def run_cohort(
         table = assemble([frames[k] for k in sorted(frames)], parsed)
         return table
     table = read_chunks(out_dir, parsed)
-    write_atomic(out_dir / "cohort.parquet", lambda p: table.to_parquet(p, index=False))
-    write_atomic(out_dir / "cohort.csv", lambda p: table.to_csv(p, index=False))
+    write_atomic(out_dir / "cohort.parquet", parquet_writer(table))
+    write_atomic(out_dir / "cohort.csv", lambda fh: table.to_csv(fh, index=False))
     if report is not None:
-        write_atomic(out_dir / "report.html", lambda p: report(table, parsed, p))
+        report(table, parsed, out_dir / "report.html")  # a writer that replaces it whole
     return table

@@ -11,6 +11,7 @@ import csv
 import hashlib
 import io as _stdio
 import math
+import os
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -31,6 +32,7 @@ from rehab_dashboard.library.csv_format import (
     split_header,
     unit_factor,
 )
+from rehab_dashboard.library.files import check_path, open_regular
 from rehab_dashboard.library.recording import RecordedRepetition, Recording
 
 __all__ = ["parse_recording", "read_recording"]
@@ -39,16 +41,13 @@ __all__ = ["parse_recording", "read_recording"]
 def read_recording(path: str | Path, options: ImportOptions | None = None) -> Recording:
     """Read and check a CSV log (see the module's docstring for its format)."""
     opts = options or ImportOptions()
-    p = Path(path)
-    try:
-        size = p.stat().st_size
-    except OSError as exc:
-        raise CSVImportError(f"{p}: cannot read: {exc.strerror}") from None
-    _check_size(size, opts, str(p))
-    try:
-        data = p.read_bytes()
-    except OSError as exc:
-        raise CSVImportError(f"{p}: cannot read: {exc.strerror}") from None
+    p = check_path(path, "CSV log", CSVImportError)
+    with open_regular(p, "CSV log", CSVImportError) as fh:
+        _check_size(os.fstat(fh.fileno()).st_size, opts, str(p))
+        try:
+            data = fh.read(opts.max_bytes + 1)
+        except OSError as exc:
+            raise CSVImportError(f"{p}: cannot read: {exc.strerror}") from None
     return parse_recording(data, source=p.name, options=opts)
 
 

@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
-import csv
 import math
 from pathlib import Path
 from typing import Any
 
+from rehab_dashboard.core.config import ConfigError
+from rehab_dashboard.core.config.fields import echo
 from rehab_dashboard.core.simulation import METRIC_UNITS, ControllerRun, SessionResult
+from rehab_dashboard.library.files import check_out_dir, write_csv_atomic
 
 __all__ = ["write_csv_dir", "write_metrics_csv", "write_traces_csv"]
 
@@ -24,22 +26,21 @@ def _cell(v: Any) -> Any:
 
 def write_metrics_csv(run: ControllerRun, path: str | Path) -> Path:
     """One row per iteration, one column per measure, ``name [unit]`` headers."""
-    p = Path(path)
     rows = [m.to_dict() for m in run.metrics]
     keys = list(rows[0]) if rows else list(METRIC_UNITS)
-    with p.open("w", newline="", encoding="utf-8") as fh:
-        w = csv.writer(fh)
+
+    def write(w: Any) -> None:
         w.writerow([f"{k} [{METRIC_UNITS.get(k, '1')}]" for k in keys])
         for r in rows:
             w.writerow([_cell(r[k]) for k in keys])
-    return p
+
+    return write_csv_atomic(path, write, "--csv")
 
 
 def write_traces_csv(run: ControllerRun, path: str | Path) -> Path:
     """Every sample of every iteration: a ``k`` column, then ``t [s]``, ``q1 [rad]``, ..."""
-    p = Path(path)
-    with p.open("w", newline="", encoding="utf-8") as fh:
-        w = csv.writer(fh)
+
+    def write(w: Any) -> None:
         header_done = False
         for it in run.iterations:
             cols = it.trace.columns()
@@ -49,13 +50,17 @@ def write_traces_csv(run: ControllerRun, path: str | Path) -> Path:
             arrays = list(cols.values())
             for i in range(arrays[0].shape[0]):
                 w.writerow([it.k, *(repr(float(a[i])) for a in arrays)])
-    return p
+
+    return write_csv_atomic(path, write, "--csv")
 
 
 def write_csv_dir(result: SessionResult, directory: str | Path) -> list[Path]:
     """Write ``metrics_<controller>.csv`` and ``traces_<controller>.csv`` into ``directory``."""
-    d = Path(directory)
-    d.mkdir(parents=True, exist_ok=True)
+    d = check_out_dir(directory, "--csv")
+    try:
+        d.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ConfigError(f"--csv {echo(str(d))}: cannot create it: {exc.strerror}") from None
     written = []
     for name, run in result.runs.items():
         written.append(write_metrics_csv(run, d / f"metrics_{name}.csv"))

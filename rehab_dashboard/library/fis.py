@@ -35,6 +35,7 @@ from typing import Any
 
 from rehab_dashboard.core.config import ConfigError, FuzzyParams
 from rehab_dashboard.core.config.fields import cut, echo
+from rehab_dashboard.library.files import check_path, write_text_atomic
 from rehab_dashboard.library.strict_read import read_limited
 
 __all__ = ["MAX_BYTES", "FisError", "fis_text", "fis_values", "read_fis", "write_fis"]
@@ -96,17 +97,12 @@ def fis_text(p: FuzzyParams, *, name: str = "rehab_recovery") -> str:
 
 def write_fis(p: FuzzyParams, path: str | Path) -> Path:
     """Write :func:`fis_text` to ``path``; refuses an unwritable path in one line."""
-    out = Path(path).expanduser()
-    try:
-        out.write_text(fis_text(p), encoding="ascii", newline="\n")
-    except OSError as exc:
-        raise FisError(f"--export-fis: cannot write {str(path)!r}: {exc.strerror}") from None
-    return out
+    return write_text_atomic(path, fis_text(p), "--export-fis", FisError, encoding="ascii")
 
 
 def read_fis(path: str | Path) -> dict[str, Any]:
     """The config values of the .fis file at ``path`` (with ``fuzzy.fis`` set to it)."""
-    p = Path(path).expanduser()
+    p = check_path(path, "fuzzy.fis", FisError)
     data = read_limited(p, MAX_BYTES, "fuzzy.fis: file", FisError)
     values = fis_values(data, source=str(path))
     values["fuzzy.fis"] = str(p.resolve())
@@ -118,7 +114,13 @@ class _Refusal(Exception):
 
 
 def fis_values(data: bytes | str, *, source: str = ".fis") -> dict[str, Any]:
-    """``fuzzy.rules`` and the term parameters of a .fis text; :class:`FisError` if unusable."""
+    """``fuzzy.rules`` and the term parameters of a .fis text; :class:`FisError` if unusable (a
+    text over :data:`MAX_BYTES` is refused before it is read)."""
+    if len(data) > MAX_BYTES:
+        raise FisError(
+            f"fuzzy.fis: {cut(source)}: {len(data) / 2**20:.1f} MB; allowed: at most "
+            f"{MAX_BYTES / 2**20:g} MB"
+        )
     try:
         text = data.decode("utf-8-sig") if isinstance(data, bytes) else data
     except UnicodeDecodeError as exc:
@@ -267,7 +269,11 @@ def _values(sections: dict[str, list[str]]) -> dict[str, Any]:
     return out
 
 
-_RULE = re.compile(r"(-?\d+)\s+(-?\d+)\s*,\s*(-?\d+)\s*\(\s*([-+.\deE]+)\s*\)\s*:\s*(\d+)")
+_RULE = re.compile(
+    r"(-?\d{1,9})\s+(-?\d{1,9})\s*,\s*(-?\d{1,9})\s*\(\s*([-+.\deE]{1,40})\s*\)\s*:\s*(\d{1,9})"
+)
+"""A rule line; its numbers have at most 9 digits (a longer one is refused with the line, not
+converted: Python refuses integers over 4,300 digits)."""
 
 
 def _rules(lines: Sequence[str], declared: int) -> tuple[str, ...]:

@@ -32,9 +32,8 @@ session and writes a run in the same format.
 
 from __future__ import annotations
 
-import csv
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from rehab_dashboard.library.csv_format import (
     MAX_BYTES,
@@ -46,6 +45,7 @@ from rehab_dashboard.library.csv_format import (
 )
 from rehab_dashboard.library.csv_read import parse_recording, read_recording
 from rehab_dashboard.library.evaluation import RECORDED, evaluate_recording, next_target
+from rehab_dashboard.library.files import write_csv_atomic
 from rehab_dashboard.library.session import SavedSession, session_from_result
 
 if TYPE_CHECKING:
@@ -110,13 +110,12 @@ def _finish(
 # -- writing (the same format, e.g. from a simulated run) ------------------------------------------
 def write_recording_csv(run: ControllerRun, path: str | Path) -> Path:
     """Write a run's iterations in the import format, SI units stated in the header."""
-    p = Path(path)
     header = [
         "t [s]", "q1 [rad]", "q2 [rad]", "qdot1 [rad/s]", "qdot2 [rad/s]",
         "F1 [N·m]", "F2 [N·m]", "Fkd1 [N·m]", "Fkd2 [N·m]", "repetition",
     ]  # fmt: skip
-    with p.open("w", newline="", encoding="utf-8") as fh:
-        w = csv.writer(fh)
+
+    def write(w: Any) -> None:
         w.writerow(header)
         for it in run.iterations:
             tr = it.trace
@@ -124,4 +123,5 @@ def write_recording_csv(run: ControllerRun, path: str | Path) -> Path:
                     tr.F[:, 0], tr.F[:, 1], tr.Fkd[:, 0], tr.Fkd[:, 1]]  # fmt: skip
             for i in range(tr.t.size):
                 w.writerow([*(repr(float(c[i])) for c in cols), it.k])
-    return p
+
+    return write_csv_atomic(path, write, "CSV log")

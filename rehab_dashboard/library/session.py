@@ -7,8 +7,6 @@ The format is described in :mod:`rehab_dashboard.library.io`; reading and checki
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from datetime import UTC, datetime
@@ -17,6 +15,7 @@ from typing import TYPE_CHECKING, Any
 
 from rehab_dashboard._version import __version__
 from rehab_dashboard.core.config import Config, ConfigError
+from rehab_dashboard.library.files import write_text_atomic
 from rehab_dashboard.library.recording import Recording
 from rehab_dashboard.library.summary import json_safe, results_digest, summarise
 
@@ -48,9 +47,6 @@ MAX_FILE_BYTES = 200 * 1024 * 1024
 """Larger session files are refused before they are read."""
 MAX_NAME = 120
 """The longest session name [characters]."""
-
-_UMASK = os.umask(0o022)
-os.umask(_UMASK)
 
 
 class SessionFileError(ConfigError):
@@ -181,22 +177,6 @@ def recording_document(rec: Recording) -> dict[str, Any]:
 
 
 def save_session(session: SavedSession, path: str | Path) -> Path:
-    """Write ``session`` to ``path`` atomically (a crash leaves the old file or the new one)."""
-    p = Path(path)
-    text = session.to_json()
-    directory = p.parent if str(p.parent) else Path(".")
-    try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=directory)
-    except OSError as exc:
-        raise SessionFileError(f"{p}: cannot write: {exc.strerror}") from None
-    try:
-        os.fchmod(fd, 0o666 & ~_UMASK)  # as an ordinary new file, not mkstemp's 0600
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, p)
-    except OSError as exc:
-        Path(tmp).unlink(missing_ok=True)
-        raise SessionFileError(f"{p}: cannot write: {exc.strerror}") from None
-    return p
+    """Write ``session`` to ``path`` atomically (a crash leaves the old file or the new one); the
+    target must be a regular file or a new path (:mod:`rehab_dashboard.library.files`)."""
+    return write_text_atomic(path, session.to_json(), "session file", SessionFileError)

@@ -50,6 +50,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
+from rehab_dashboard.core.config.fields import echo
 from rehab_dashboard.library.session import (
     MAX_FILE_BYTES,
     SavedSession,
@@ -67,16 +68,21 @@ from rehab_dashboard.library.store_rows import (
     StoredSession,
     StoreError,
     check_store_name,
+    check_store_path,
     default_store_path,
     row_entry,
 )
 
 log = logging.getLogger(__name__)
 
+MAX_ID = 2**63 - 1
+"""The largest id SQLite can hold."""
+
 __all__ = [
     "BUSY_TIMEOUT",
     "CONFLICTS",
     "ENV_STORE",
+    "MAX_ID",
     "STORE_VERSION",
     "SessionStore",
     "StoreError",
@@ -89,7 +95,7 @@ class SessionStore:
     """A session library file; every method opens, uses and closes its own connection."""
 
     def __init__(self, path: str | Path | None = None) -> None:
-        self.path = Path(path) if path is not None else default_store_path()
+        self.path = check_store_path(path if path is not None else default_store_path())
         self.skipped: list[str] = []
         """The damaged rows the last :meth:`list` passed over, each with its id and why."""
         try:
@@ -236,9 +242,15 @@ class SessionStore:
             if found is not None:
                 return tuple(found)
             text = ref.strip().removeprefix("#")
-            if not text.isdigit():
-                raise StoreError(f"no saved session named {ref!r} in {self.path}")
+            if not (text.isascii() and text.isdigit()):
+                raise StoreError(f"no saved session named {echo(ref)} in {self.path}")
+            if len(text) > len(str(MAX_ID)):
+                raise StoreError(
+                    f"id {echo(text)} is out of range; allowed: ids 1 to {MAX_ID} (or a name)"
+                )
             ref = int(text)
+        if not 0 <= ref <= MAX_ID:
+            raise StoreError(f"id {echo(ref)} is out of range; allowed: ids 1 to {MAX_ID}")
         found = con.execute(f"SELECT {columns} FROM sessions WHERE id = ?", (ref,)).fetchone()
         if found is None:
             raise StoreError(f"no saved session with id {ref} in {self.path}")

@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from rehab_dashboard.core.errors import RehabError
+from rehab_dashboard.library import files
 from rehab_dashboard.library.session import MAX_NAME, SessionFileError
 from rehab_dashboard.library.session_read import check_summary
 
@@ -21,10 +22,12 @@ __all__ = [
     "CONFLICTS",
     "ENV_STORE",
     "SCHEMA",
+    "SIDECARS",
     "STORE_VERSION",
     "StoreError",
     "StoredSession",
     "check_store_name",
+    "check_store_path",
     "default_store_path",
     "row_entry",
 ]
@@ -63,6 +66,23 @@ COLUMNS = "id, name, note, created, saved, scenario, kind, iterations, summary, 
 
 class StoreError(RehabError):
     """A library operation that cannot be done (unknown name, name taken, unreadable file)."""
+
+
+SIDECARS = ("-wal", "-shm", "-journal")
+"""The files SQLite keeps beside a library file."""
+
+
+def check_store_path(path: str | Path, what: str = "--store") -> Path:
+    """``path`` as a library file: a regular file or a new path (its folder is made when
+    missing), and so are SQLite's files beside it; a device node (``/dev/zero``), a FIFO, a
+    directory is refused before SQLite opens anything (it would leave ``/dev/zero-journal``)."""
+    p = files.check_path(path, what, StoreError)
+    files.check_out_dir(p.parent, what, StoreError, writable=False)
+    for suffix in ("", *SIDECARS):
+        side = Path(str(p) + suffix)
+        if os.path.lexists(side) or side.exists():
+            files.check_target(side, what, StoreError)
+    return p
 
 
 def default_store_path() -> Path:

@@ -1,6 +1,7 @@
 """Reading a user's JSON and TOML files strictly and within limits, one way for every reader.
 
-* A file is read up to a byte limit, never more (``--config /dev/zero`` is refused, not read).
+* Only a regular file is read, up to a byte limit, never more (``--config /dev/zero`` is
+  refused, not read).
 * A UTF-8 byte-order mark is dropped, in every reader alike; other bytes must be UTF-8.
 * JSON: a duplicate key is refused with its name; ``NaN``/``Infinity`` are refused; a whole
   number of more than :data:`MAX_DIGITS` digits is read as a :class:`TooLong` number (an infinite
@@ -19,7 +20,8 @@ from pathlib import Path
 from typing import Any
 
 from rehab_dashboard.core.config import ConfigError
-from rehab_dashboard.core.config.fields import echo
+from rehab_dashboard.core.config.fields import MAX_DIGITS, echo
+from rehab_dashboard.library.files import read_regular
 
 __all__ = [
     "MAX_CONFIG_BYTES",
@@ -38,9 +40,6 @@ MAX_CONFIG_BYTES = 1024 * 1024
 
 MAX_DEPTH = 32
 """The deepest nesting of lists and tables accepted in a file."""
-
-MAX_DIGITS = 400
-"""Whole numbers with more digits than this are refused (no key allows more than 1e300)."""
 
 
 class TooLong(float):
@@ -65,25 +64,12 @@ def read_limited(
     *,
     allow_more: bool = False,
 ) -> bytes:
-    """At most ``limit`` bytes of ``path``; a larger file (or an endless one) is refused.
+    """At most ``limit`` bytes of the regular file ``path``; a larger file (or an endless one, a
+    device, a FIFO) is refused (:func:`~rehab_dashboard.library.files.read_regular`).
 
     With ``allow_more`` the first ``limit + 1`` bytes are returned instead (the caller decides).
     """
-    p = Path(path)
-    try:
-        with p.open("rb") as fh:
-            data = fh.read(limit + 1)
-    except OSError as exc:
-        raise error(f"{what} {echo(str(p))}: cannot read: {exc.strerror}") from None
-    if len(data) > limit and not allow_more:
-        raise error(
-            f"{what} {echo(str(p))}: larger than the limit; allowed: at most {_size(limit)}"
-        )
-    return data
-
-
-def _size(n: int) -> str:
-    return f"{n / 2**20:g} MB" if n >= 2**20 else f"{n / 1024:g} KB"
+    return read_regular(path, limit, what, error, allow_more=allow_more)
 
 
 def decode_text(data: bytes, where: str, error: type[Exception] = ConfigError) -> str:

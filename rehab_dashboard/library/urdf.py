@@ -33,7 +33,10 @@ from __future__ import annotations
 
 import io
 import logging
-from collections.abc import Mapping
+import os
+import stat
+import warnings
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -41,11 +44,29 @@ from typing import Any
 import numpy as np
 
 from rehab_dashboard.core.config import ConfigError
+from rehab_dashboard.library.files import check_path, read_regular
 
-__all__ = ["DEFAULT_URDF", "ArmModel", "UrdfError", "load_arm_model", "read_urdf", "urdf_values"]
+__all__ = [
+    "DEFAULT_URDF",
+    "MAX_MESH_BYTES",
+    "MAX_URDF_BYTES",
+    "MESH_SUFFIXES",
+    "ArmModel",
+    "UrdfError",
+    "load_arm_model",
+    "mesh_resolver",
+    "read_urdf",
+    "urdf_values",
+]
 
 DEFAULT_URDF = Path(__file__).parent.parent / "assets" / "robot" / "arm.urdf"
 """The paper's arm (design section 2), shipped with the package."""
+
+MAX_URDF_BYTES = 1024 * 1024
+"""The largest URDF read, from a file or an upload (1 MB; the paper's arm is 2.4 KB). Meshes are
+files of their own and do not count."""
+
+log = logging.getLogger(__name__)
 
 _TOL = 1e-6
 """Tolerance of the geometric checks (parallel axes, horizontal links) [1 or m]."""
@@ -57,11 +78,8 @@ class UrdfError(ConfigError):
 
 def read_urdf(path: str | Path) -> dict[str, Any]:
     """The ``robot.*`` values of the URDF file at ``path`` (with ``robot.urdf`` set to it)."""
-    p = Path(path).expanduser()
-    try:
-        data = p.read_bytes()
-    except OSError as exc:
-        raise UrdfError(f"robot.urdf: cannot read {str(path)!r}: {exc.strerror}") from None
+    p = check_path(path, "robot.urdf", UrdfError)
+    data = read_regular(p, MAX_URDF_BYTES, "robot.urdf: file", UrdfError)
     values = urdf_values(data, source=str(path))
     values["robot.urdf"] = str(p.resolve())
     return values
@@ -70,8 +88,14 @@ def read_urdf(path: str | Path) -> dict[str, Any]:
 def urdf_values(data: bytes, *, source: str = "URDF") -> dict[str, Any]:
     """The ``robot.*`` values (masses, lengths, centres of mass, inertias) of a URDF text.
 
-    Raises :class:`UrdfError` naming ``robot.urdf``, the source and the reason.
+    Raises :class:`UrdfError` naming ``robot.urdf``, the source and the reason; a text over
+    :data:`MAX_URDF_BYTES` is refused before it is parsed.
     """
+    if len(data) > MAX_URDF_BYTES:
+        raise UrdfError(
+            f"robot.urdf: {source}: {len(data) / 2**20:.1f} MB; allowed: at most "
+            f"{MAX_URDF_BYTES / 2**20:g} MB"
+        )
     robot = _parse(data, source)
     try:
         return _arm_values(robot)
@@ -98,8 +122,51 @@ class ArmModel:
     joints: tuple[str, str]
 
 
+MAX_MESH_BYTES = 32 * 2**20
+"""The largest mesh file read for drawing a URDF (32 MB)."""
+MESH_SUFFIXES = (".stl", ".ply", ".off")
+"""The mesh formats drawn: ones that cannot refer to other files (OBJ materials, COLLADA and glTF
+can name any file on the machine, so they are not read)."""
+
+
+def mesh_resolver(mesh_dir: str | None) -> Callable[[str], str]:
+    """yourdfpy's filename handler for the meshes a URDF names: a mesh resolves only to a regular
+    file inside ``mesh_dir`` (symbolic links followed, so a link out of it is refused), of a
+    format in :data:`MESH_SUFFIXES` and at most :data:`MAX_MESH_BYTES`; anything else (an
+    absolute path elsewhere, ``../``, ``/proc/self/environ``) resolves to nothing and is not
+    read. ``package://PKG/rest`` is looked up as ``PKG/rest`` and ``rest`` in ``mesh_dir``. With
+    no ``mesh_dir`` (an upload) nothing resolves."""
+    root = os.path.realpath(mesh_dir) if mesh_dir else None
+
+    def resolve(fname: str) -> str:
+        if root is None or not isinstance(fname, str) or "\x00" in fname:
+            return ""
+        name = fname.removeprefix("file://")
+        names = [name]
+        if name.startswith("package://"):
+            rest = name.removeprefix("package://")
+            names = [rest, rest.partition("/")[2]]
+        for candidate in names:
+            real = os.path.realpath(os.path.join(root, candidate))
+            if os.path.commonpath([root, real]) != root:
+                continue
+            if not real.lower().endswith(MESH_SUFFIXES):
+                continue
+            try:
+                st = os.stat(real)
+            except OSError:
+                continue
+            if stat.S_ISREG(st.st_mode) and st.st_size <= MAX_MESH_BYTES:
+                return real
+        log.info("mesh %r is not drawn: not a file of %s inside the URDF's folder", fname, root)
+        return ""
+
+    return resolve
+
+
 def load_arm_model(data: bytes, *, source: str = "URDF", mesh_dir: str = "") -> ArmModel:
-    """:func:`urdf_values`' checks, then the model with its scene graph for drawing."""
+    """:func:`urdf_values`' checks, then the model with its scene graph for drawing; meshes are
+    read only from ``mesh_dir`` (:func:`mesh_resolver`; none for an upload)."""
     urdf_values(data, source=source)
     robot = _parse(data, source)
     a, b = (j for j in robot.joints if j.type != "fixed")
@@ -114,7 +181,22 @@ def load_arm_model(data: bytes, *, source: str = "URDF", mesh_dir: str = "") -> 
     source_frame = np.stack([d1, -ax1, np.cross(d1, -ax1)], axis=1)
     import yourdfpy
 
-    model = yourdfpy.URDF(robot=robot, build_scene_graph=True, load_meshes=True, mesh_dir=mesh_dir)
+    quiet = logging.getLogger("yourdfpy")
+    level = quiet.level
+    quiet.setLevel(logging.CRITICAL)
+    try:
+        with warnings.catch_warnings(), np.errstate(all="ignore"):
+            warnings.simplefilter("ignore")
+            model = yourdfpy.URDF(
+                robot=robot,
+                build_scene_graph=True,
+                load_meshes=True,
+                filename_handler=mesh_resolver(mesh_dir),
+            )
+    except Exception as exc:  # a geometry or colour trimesh cannot build
+        raise UrdfError(f"robot.urdf: {source}: cannot be drawn: {exc}") from None
+    finally:
+        quiet.setLevel(level)
     return ArmModel(model, source_frame.T, t_b1[:3, 3].copy(), (a.name, b.name))
 
 
@@ -133,9 +215,11 @@ def _parse(data: bytes, source: str) -> Any:
     level = quiet.level
     quiet.setLevel(logging.CRITICAL)
     try:
-        urdf = yourdfpy.URDF.load(
-            io.BytesIO(data), build_scene_graph=False, load_meshes=False, mesh_dir=""
-        )
+        with warnings.catch_warnings(), np.errstate(all="ignore"):
+            warnings.simplefilter("ignore")  # NaN origins: refused by the checks that follow
+            urdf = yourdfpy.URDF.load(
+                io.BytesIO(data), build_scene_graph=False, load_meshes=False, mesh_dir=""
+            )
     except Exception as exc:  # yourdfpy raises many kinds on malformed elements
         raise UrdfError(f"robot.urdf: {source}: not a readable URDF: {exc}") from None
     finally:
@@ -145,6 +229,8 @@ def _parse(data: bytes, source: str) -> Any:
 
 def _unit(v: Any, what: str) -> np.ndarray:
     a = np.asarray(v if v is not None else (1.0, 0.0, 0.0), dtype=float)
+    if a.shape != (3,):
+        raise _Refusal(f"{what} has {a.size} numbers; allowed: 3 (x y z)")
     n = float(np.linalg.norm(a))
     if not np.isfinite(n) or n == 0.0:
         raise _Refusal(f"{what} has no direction")
@@ -152,7 +238,10 @@ def _unit(v: Any, what: str) -> np.ndarray:
 
 
 def _origin(m: Any) -> np.ndarray:
-    return np.eye(4) if m is None else np.asarray(m, dtype=float)
+    t = np.eye(4) if m is None else np.asarray(m, dtype=float)
+    if t.shape != (4, 4) or not np.isfinite(t).all():
+        raise _Refusal("an origin is not 3 finite numbers xyz and 3 rpy; allowed: finite numbers")
+    return t
 
 
 def _arm_values(robot: Any) -> dict[str, Any]:

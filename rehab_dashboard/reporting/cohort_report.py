@@ -24,6 +24,7 @@ from rehab_dashboard.library.cohort_stats import (
     run_summary,
     sensitivity,
 )
+from rehab_dashboard.library.files import write_text_atomic
 from rehab_dashboard.reporting.figures.cohort import (
     cohort_figures,
     fractions_figure,
@@ -97,7 +98,5 @@ def cohort_html(table: pd.DataFrame, spec: CohortSpec) -> str:
 
 
 def write_cohort_report(table: pd.DataFrame, spec: CohortSpec, path: str | Path) -> Path:
-    """Write :func:`cohort_html` to ``path`` (UTF-8)."""
-    p = Path(path)
-    p.write_text(cohort_html(table, spec), encoding="utf-8")
-    return p
+    """Write :func:`cohort_html` to ``path`` (UTF-8, replaced whole)."""
+    return write_text_atomic(path, cohort_html(table, spec), "report")

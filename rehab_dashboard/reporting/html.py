@@ -12,6 +12,7 @@ import plotly.graph_objects as go
 from plotly.offline import get_plotlyjs
 
 from rehab_dashboard._version import __version__
+from rehab_dashboard.library.files import write_text_atomic
 from rehab_dashboard.reporting.figures import plot_config
 from rehab_dashboard.reporting.style import LABEL_COLOURS, LABEL_TEXT
 
@@ -58,7 +59,6 @@ def page(title: str, body: str) -> str:
 
 
 def write_html(text: str, path: str | Path) -> Path:
-    """Write a report (UTF-8)."""
-    p = Path(path)
-    p.write_text(text, encoding="utf-8")
-    return p
+    """Write a report (UTF-8); the target must be a regular file or a new path, and is replaced
+    whole (:func:`~rehab_dashboard.library.files.write_text_atomic`)."""
+    return write_text_atomic(path, text, "report")

@@ -22,6 +22,7 @@ from rehab_dashboard.core.errors import ConfigError
 __all__ = [
     "ECHO_LIMIT",
     "LABELS",
+    "MAX_DIGITS",
     "MAX_TEXT",
     "TINY",
     "ParamGroup",
@@ -33,6 +34,7 @@ __all__ = [
     "field_kind",
     "param",
     "parse_value",
+    "printable",
 ]
 
 TINY = sys.float_info.min
@@ -136,9 +138,19 @@ def echo(value: Any, limit: int = ECHO_LIMIT) -> str:
 
 
 def cut(text: str, limit: int = ECHO_LIMIT) -> str:
-    """``text`` as it is, cut to ``limit`` characters (a key named in a message; design
-    section 12: a refusal echoes at most about 80 characters)."""
+    """``text`` cut to ``limit`` characters, its control characters escaped (a key named in a
+    message; design section 12: a refusal echoes at most about 80 characters)."""
+    text = printable(text)
     return text if len(text) <= limit else text[: limit - 1] + "…"
+
+
+def printable(text: str) -> str:
+    """``text`` with every character that is not printable escaped (``\x1b``, ``\u202e``), so
+    that a message echoing what a user or a file gave cannot move the cursor, set the
+    terminal's title or reorder the line (design section 12: a refusal echoes the value)."""
+    if text.isprintable():
+        return text
+    return "".join(c if c.isprintable() else c.encode("unicode_escape").decode() for c in text)
 
 
 def _fmt(x: float) -> str:
@@ -194,6 +206,8 @@ def _check(key: str, value: Any, f: dataclasses.Field[Any]) -> Any:
             raise ConfigError(
                 f"{key}: {len(value)} characters; allowed: at most {MAX_TEXT} characters"
             )
+        if "\x00" in value:  # no system call takes it: not a path
+            raise ConfigError(f"{key}: {echo(value)} holds a NUL byte; allowed: {allowed}")
         return value
     if kind is tuple:
         return _check_tuple(key, value, f)
@@ -277,6 +291,27 @@ def check_rules(key: str, value: Any) -> tuple[str, ...]:
     return tuple(out)
 
 
+MAX_DIGITS = 400
+"""Whole numbers with more digits than this are refused where they are read (no key allows
+more than 1e300; Python itself refuses to convert more than 4,300)."""
+
+
+def _list_int(key: str, allowed: str) -> Any:
+    """json's ``parse_int`` for a list typed as text: an over-long whole number is refused
+    naming the key (json would raise a bare ValueError past 4,300 digits)."""
+
+    def parse(text: str) -> int:
+        digits = len(text.lstrip("-"))
+        if digits > MAX_DIGITS:
+            raise ConfigError(
+                f"{key}: a {digits}-digit number in the list; allowed: "
+                f"{allowed or f'at most {MAX_DIGITS} digits'}"
+            )
+        return int(text)
+
+    return parse
+
+
 def parse_value(
     key: str,
     text: str,
@@ -312,7 +347,9 @@ def parse_value(
         if is_rules:
             return s
         try:
-            parsed = json.loads(s if s.startswith("[") else f"[{s}]")
+            parsed = json.loads(
+                s if s.startswith("[") else f"[{s}]", parse_int=_list_int(key, allowed)
+            )
         except json.JSONDecodeError:
             raise ConfigError(
                 f"{key}: {echo(text)} is not a list of numbers; allowed: [x, y, ...]"
