@@ -25,7 +25,7 @@ from rehab_dashboard.cli.common import (
     declare_outputs,
 )
 from rehab_dashboard.core.config import Config, ConfigError, param_table
-from rehab_dashboard.core.config.fields import printable
+from rehab_dashboard.core.config.fields import cut_middle, printable
 from rehab_dashboard.core.errors import RehabError
 
 __all__ = ["add_config_arguments", "build_parser", "config_from_args", "main"]
@@ -144,8 +144,7 @@ def _print_config(cfg: Config, out: Any) -> None:
     uw = max(len(r.unit) for r in rows)
     aw = max(len(r.allowed) for r in rows)
     for r, v in zip(rows, vals, strict=True):
-        if len(v) > 40:
-            v = v[:37] + "..."
+        v = cut_middle(v, 40)  # a long path keeps its file name
         print(f"{r.key:<{kw}}  {v:<{vw}}  {r.unit:<{uw}}  {r.allowed:<{aw}}  {r.doc}", file=out)
 
 

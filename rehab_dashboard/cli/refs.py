@@ -67,7 +67,11 @@ def resolve(ref: str, args: argparse.Namespace) -> SavedSession:
         cfg = scenario_config(ref.removeprefix("scenario:"))
         return session_from_result(run_session(cfg), cfg.scenario)
     path = Path(ref)
-    if path.suffix.lower() == ".json" or path.is_file():
+    try:
+        is_file = path.is_file()
+    except (OSError, ValueError):  # a name too long to be a path is a library reference
+        is_file = False
+    if path.suffix.lower() == ".json" or is_file:
         try:
             return load_session(path)
         except SessionFileError as exc:

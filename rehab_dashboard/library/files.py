@@ -36,7 +36,7 @@ from pathlib import Path
 from typing import IO, Any
 
 from rehab_dashboard.core.config import ConfigError
-from rehab_dashboard.core.config.fields import echo
+from rehab_dashboard.core.config.fields import echo, echo_path
 
 __all__ = [
     "check_out_dir",
@@ -61,6 +61,11 @@ def check_path(path: str | os.PathLike[str], what: str, error: type[Exception]) 
     return Path(text).expanduser()
 
 
+def _q(path: str | os.PathLike[str]) -> str:
+    """A path as a message shows it: quoted, control characters escaped, cut in the middle."""
+    return echo_path(os.fspath(path))
+
+
 def kind_of(mode: int) -> str:
     """What a file of this ``st_mode`` is, for a refusal ("a FIFO", "a character device")."""
     for test, name in (
@@ -77,7 +82,9 @@ def kind_of(mode: int) -> str:
 
 
 def _size(n: int) -> str:
-    return f"{n / 2**20:g} MB" if n >= 2**20 else f"{n / 1024:g} KB"
+    if n >= 2**20:
+        return f"{n / 2**20:g} MB"
+    return f"{n / 1024:g} KB" if n >= 1024 else f"{n} bytes"
 
 
 def open_regular(
@@ -89,11 +96,11 @@ def open_regular(
     try:
         fd = os.open(p, flags | getattr(os, "O_CLOEXEC", 0))
     except OSError as exc:
-        raise error(f"{what} {echo(str(p))}: cannot read: {exc.strerror}") from None
+        raise error(f"{what} {_q(p)}: cannot read: {exc.strerror}") from None
     try:
         mode = os.fstat(fd).st_mode
         if not stat.S_ISREG(mode):
-            raise error(f"{what} {echo(str(p))}: is {kind_of(mode)}; allowed: a regular file")
+            raise error(f"{what} {_q(p)}: is {kind_of(mode)}; allowed: a regular file")
         if hasattr(os, "set_blocking"):
             os.set_blocking(fd, True)
         return os.fdopen(fd, "rb")
@@ -118,12 +125,9 @@ def read_regular(
         try:
             data = fh.read(limit + 1)
         except OSError as exc:
-            raise error(f"{what} {echo(str(path))}: cannot read: {exc.strerror}") from None
+            raise error(f"{what} {_q(path)}: cannot read: {exc.strerror}") from None
     if len(data) > limit and not allow_more:
-        raise error(
-            f"{what} {echo(os.fspath(path))}: larger than the limit; allowed: at most "
-            f"{_size(limit)}"
-        )
+        raise error(f"{what} {_q(path)}: larger than the limit; allowed: at most {_size(limit)}")
     return data
 
 
@@ -139,11 +143,11 @@ def check_target(
     except FileNotFoundError:
         mode = None
     except OSError as exc:
-        raise error(f"{what} {echo(str(p))}: cannot write: {exc.strerror}") from None
+        raise error(f"{what} {_q(p)}: cannot write: {exc.strerror}") from None
     if mode is not None:
         if not stat.S_ISREG(mode):
             raise error(
-                f"{what} {echo(str(p))}: is {kind_of(mode)}; allowed: a regular file or a new path"
+                f"{what} {_q(p)}: is {kind_of(mode)}; allowed: a regular file or a new path"
             )
         return real
     parent = real.parent
@@ -151,12 +155,12 @@ def check_target(
         parent_mode = os.stat(parent).st_mode
     except OSError as exc:
         raise error(
-            f"{what} {echo(str(p))}: cannot write: its folder: {exc.strerror}; allowed: a file "
+            f"{what} {_q(p)}: cannot write: its folder: {exc.strerror}; allowed: a file "
             "in an existing folder"
         ) from None
     if not stat.S_ISDIR(parent_mode):
         raise error(
-            f"{what} {echo(str(p))}: {echo(str(parent))} is {kind_of(parent_mode)}, not a "
+            f"{what} {_q(p)}: {_q(parent)} is {kind_of(parent_mode)}, not a "
             "folder; allowed: a file in an existing folder"
         )
     return real
@@ -183,13 +187,13 @@ def check_out_dir(
             probe = probe.parent
             continue
         except OSError as exc:
-            raise error(f"{what} {echo(str(p))}: cannot be used: {exc.strerror}") from None
+            raise error(f"{what} {_q(p)}: cannot be used: {exc.strerror}") from None
         if not stat.S_ISDIR(mode):
-            shown = "" if probe == Path(os.path.abspath(p)) else f"{echo(str(probe))} "
-            raise error(f"{what} {echo(str(p))}: {shown}is {kind_of(mode)}; allowed: a folder")
+            shown = "" if probe == Path(os.path.abspath(p)) else f"{_q(probe)} "
+            raise error(f"{what} {_q(p)}: {shown}is {kind_of(mode)}; allowed: a folder")
         if writable and not os.access(probe, os.W_OK | os.X_OK):
             raise error(
-                f"{what} {echo(str(p))}: {echo(str(probe))} cannot be written into; allowed: a "
+                f"{what} {_q(p)}: {_q(probe)} cannot be written into; allowed: a "
                 "folder this user may write"
             )
         break
@@ -291,7 +295,7 @@ def write_atomic(
                     os.close(fd)
         _write_named(target, write, mode)
     except OSError as exc:
-        raise error(f"{what} {echo(os.fspath(path))}: cannot write: {exc.strerror}") from None
+        raise error(f"{what} {_q(path)}: cannot write: {exc.strerror}") from None
     return given
 
 

@@ -233,7 +233,7 @@ def _unit(v: Any, what: str) -> np.ndarray:
         raise _Refusal(f"{what} has {a.size} numbers; allowed: 3 (x y z)")
     n = float(np.linalg.norm(a))
     if not np.isfinite(n) or n == 0.0:
-        raise _Refusal(f"{what} has no direction")
+        raise _Refusal(f"{what} has no direction; allowed: three finite numbers, not all 0")
     return a / n
 
 

@@ -30,7 +30,9 @@ __all__ = [
     "allowed_text",
     "check_rules",
     "cut",
+    "cut_middle",
     "echo",
+    "echo_path",
     "field_kind",
     "param",
     "parse_value",
@@ -142,6 +144,22 @@ def cut(text: str, limit: int = ECHO_LIMIT) -> str:
     message; design section 12: a refusal echoes at most about 80 characters)."""
     text = printable(text)
     return text if len(text) <= limit else text[: limit - 1] + "…"
+
+
+def cut_middle(text: str, limit: int = ECHO_LIMIT) -> str:
+    """``text`` cut to ``limit`` characters in its middle, keeping its start and the longer part
+    of its end (a path keeps its file name; design section 12: a refusal echoes at most about
+    80 characters)."""
+    if len(text) <= limit:
+        return text
+    head = (limit - 1) // 3
+    return text[:head] + "…" + text[len(text) - (limit - 1 - head) :]
+
+
+def echo_path(path: str, limit: int = ECHO_LIMIT) -> str:
+    """``repr(path)`` for a message, cut in its middle to ``limit`` characters
+    (:func:`cut_middle`; design section 12)."""
+    return cut_middle(repr(str(path)), limit)
 
 
 def printable(text: str) -> str:
