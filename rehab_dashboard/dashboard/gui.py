@@ -159,7 +159,7 @@ class DashboardGui(FilesMixin, PlaybackMixin):
                 self.later.adders.append(add_plots)
 
         self.scene = ArmScene(client.scene, config.robot)
-        self._urdf_uploads: dict[str, bytes] = {}
+        self._urdf_models: dict[str, Any] = {}
         self._urdf_drawn = ""
         self._terms_drawn = fuzzy_terms(config.fuzzy)
         self._follow_urdf(config)
@@ -182,6 +182,7 @@ class DashboardGui(FilesMixin, PlaybackMixin):
         self.rules.fis_download.on_click(self._send_fis)
         self.rules.fis_upload.on_upload(self._open_fis)
         self.urdf_upload.on_upload(self._open_urdf)
+        self._limit_file_uploads()
         state.on_outcome(self._on_outcome)
         state.on_busy(self._on_busy)
         state.on_config(self._on_config)

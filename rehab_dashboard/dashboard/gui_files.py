@@ -37,7 +37,9 @@ class FilesMixin:
     scene: ArmScene
     urdf_upload: Any
     _lock: threading.RLock
-    _urdf_uploads: dict[str, bytes]
+    _start: Config
+    _urdf_models: dict[str, Any]
+    """The drawings of the URDFs this tab may show, by name (the start one, the last upload)."""
     _urdf_drawn: str
 
     def _refuse(self, message: str) -> None:
@@ -78,20 +80,40 @@ class FilesMixin:
         overrides["fuzzy.fis"] = name
         self._edit(overrides, self.rules.control)
 
+    def _limit_file_uploads(self) -> None:
+        """The URDF and .fis buttons take files up to what the command line reads (1 MB), and
+        count in the client's total (:mod:`rehab_dashboard.dashboard.uploads`)."""
+        from rehab_dashboard.dashboard.uploads import UploadLimit, limit_uploads
+        from rehab_dashboard.library.fis import MAX_BYTES as MAX_FIS_BYTES
+        from rehab_dashboard.library.urdf import MAX_URDF_BYTES
+
+        limit_uploads(
+            self.client.gui,
+            [
+                (self.urdf_upload, UploadLimit(MAX_URDF_BYTES, "URDF")),
+                (self.rules.fis_upload, UploadLimit(MAX_FIS_BYTES, ".fis file")),
+            ],
+            self._refuse,
+        )
+
     def _open_urdf(self, _ev: Any) -> None:
         upload = self.urdf_upload.value
         self.open_urdf(upload.name or "upload.urdf", upload.content)
 
     def open_urdf(self, name: str, content: bytes) -> None:
-        """What *Open robot URDF* does: the arm's values become robot.*, drawn with ViserUrdf."""
-        from rehab_dashboard.library.urdf import urdf_values
+        """What *Open robot URDF* does: the arm's values become robot.*, drawn with ViserUrdf.
+
+        The file is parsed and its drawing built here, on the upload's thread, never on the
+        recompute pool's; it draws no mesh (an upload names no file on the server)."""
+        from rehab_dashboard.library.urdf import load_arm_model, urdf_values
 
         try:
             overrides = urdf_values(content, source=name)
+            model = load_arm_model(content, source=name)
         except ConfigError as exc:
             self._refuse(str(exc))
             return
-        self._urdf_uploads = {name: bytes(content)}
+        self._urdf_models = {self._start.robot.urdf: self._start_model(), name: model}
         overrides["robot.urdf"] = name
         try:
             config = self.state.edit(overrides)
@@ -101,25 +123,37 @@ class FilesMixin:
         self.bindings.write_all(config)
         self._config_changed(config, rules_changed=False)
 
-    def _follow_urdf(self, config: Config) -> None:
-        """Draw the robot from ``robot.urdf`` (an upload of this tab, or a readable file)."""
+    def _start_model(self) -> Any:
+        """The drawing of the URDF the server was started with (read once, from the folder the
+        person serving chose, meshes from that folder only); None when there is none."""
         from pathlib import Path
 
-        from rehab_dashboard.library.urdf import load_arm_model
+        from rehab_dashboard.library.files import read_regular
+        from rehab_dashboard.library.urdf import MAX_URDF_BYTES, load_arm_model
 
+        name = self._start.robot.urdf
+        if not name:
+            return None
+        if name not in self._urdf_models:
+            model = None
+            try:
+                data = read_regular(name, MAX_URDF_BYTES, "robot.urdf: file")
+                model = load_arm_model(data, source=name, mesh_dir=str(Path(name).parent))
+            except ConfigError:  # an unreadable file draws the plain links; the values stay
+                log.warning("cannot draw %s; drawing the plain links", name, exc_info=True)
+            self._urdf_models[name] = model
+        return self._urdf_models[name]
+
+    def _follow_urdf(self, config: Config) -> None:
+        """Draw the robot of ``robot.urdf``: an upload of this tab or the server's start URDF,
+        as prepared when it came (no file is read or parsed here: this runs on the recompute
+        pool's threads); any other name (a session's record) draws the plain links."""
         name = config.robot.urdf
         if name == self._urdf_drawn:
             return
         self._urdf_drawn = name
-        model = None
-        try:
-            if name in self._urdf_uploads:
-                model = load_arm_model(self._urdf_uploads[name], source=name)
-            elif name and Path(name).is_file():
-                path = Path(name)
-                model = load_arm_model(path.read_bytes(), source=name, mesh_dir=str(path.parent))
-        except Exception:  # an unreadable file draws the plain links; the values stay
-            log.warning("cannot draw %s; drawing the plain links", name, exc_info=True)
-            model = None
+        model = self._start_model() if name == self._start.robot.urdf else None
+        if name in self._urdf_models:
+            model = self._urdf_models[name]
         with self._lock:
             self.scene.set_urdf(model)
