@@ -17,7 +17,8 @@ import trimesh
 from conftest import wait_until
 
 from rehab_dashboard.dashboard.uploads import CLIENT_MAX_BYTES, DEFAULT_MAX_BYTES
-from rehab_dashboard.library.urdf import load_arm_model, mesh_resolver
+from rehab_dashboard.library.urdf import load_arm_model
+from rehab_dashboard.library.urdf_meshes import mesh_resolver
 
 ARM = Path("assets/robot/arm.urdf").read_text(encoding="utf-8")
 CYLINDER = '<geometry><cylinder radius="0.025" length="0.5"/></geometry>'

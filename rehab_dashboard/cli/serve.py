@@ -14,12 +14,14 @@ from typing import Any
 from rehab_dashboard.cli.common import add_config_arguments, config_from_args
 from rehab_dashboard.core.config import ConfigError
 from rehab_dashboard.core.config.fields import cut, echo
+from rehab_dashboard.dashboard.pool import DEFAULT_MAX_STEPS
 
 __all__ = [
     "DEFAULT_MAX_ITERATIONS",
     "DEFAULT_PORT",
     "DEFAULT_SCENARIO",
     "MAX_ITERATIONS",
+    "MAX_STEPS",
     "add_parser",
     "check_host",
 ]
@@ -30,6 +32,8 @@ DEFAULT_MAX_ITERATIONS = 100
 """The default of ``--max-iterations`` (the dashboard's own default is the same)."""
 MAX_ITERATIONS = 1000
 """The config's own upper bound of ``session.iterations``."""
+MAX_STEPS = 10**12
+"""The largest ``--max-steps`` (more than any config can ask)."""
 _TOKEN = re.compile(r"[A-Za-z0-9._~-]{8,256}")
 _ORIGIN = re.compile(
     r"https?://[A-Za-z0-9.-]{1,253}(:[0-9]{1,5})?|https?://\[[0-9A-Fa-f:.]{2,45}\](:[0-9]{1,5})?"
@@ -62,6 +66,15 @@ def add_parser(subparsers: Any) -> None:
         metavar="N",
         help=f"the most iterations one client may ask for (default {DEFAULT_MAX_ITERATIONS}; "
         f"the config allows up to {MAX_ITERATIONS}): every client's recomputes share the cores",
+    )
+    p.add_argument(
+        "--max-steps",
+        type=int,
+        default=DEFAULT_MAX_STEPS,
+        metavar="N",
+        help=f"the most integrator steps one recompute may run (iterations × samples × "
+        f"sub-steps × controllers; default {DEFAULT_MAX_STEPS:,}, about 3 s of a core); a "
+        "config that asks for more is refused",
     )
     p.add_argument(
         "--store",
@@ -164,6 +177,10 @@ def _cmd_serve(args: argparse.Namespace) -> int:
             f"--max-iterations: {args.max_iterations} is out of range; allowed: "
             f"[1, {MAX_ITERATIONS}]"
         )
+    if not 1 <= args.max_steps <= MAX_STEPS:
+        raise ConfigError(
+            f"--max-steps: {args.max_steps} is out of range; allowed: [1, {MAX_STEPS:.0e}]"
+        )
     _check_access_arguments(args)
     config = config_from_args(args, default_scenario=DEFAULT_SCENARIO)
     warn = args.library_warn_mb
@@ -182,4 +199,5 @@ def _cmd_serve(args: argparse.Namespace) -> int:
         no_token=args.no_token,
         allow_origins=args.allow_origin,
         max_iterations=args.max_iterations,
+        max_steps=args.max_steps,
     )

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from typing import Any
 
@@ -66,11 +66,13 @@ __all__ = [
     "METRIC_UNITS",
     "MIXED",
     "TRACE_UNITS",
+    "Cancelled",
     "ControllerRun",
     "Iteration",
     "IterationMetrics",
     "SessionResult",
     "Trace",
+    "integrator_steps",
     "metric_unit",
     "run_session",
     "samples_per_iteration",
@@ -110,8 +112,30 @@ def samples_per_iteration(cfg: Config) -> int:
     return round(PERIOD / cfg.session.dt)
 
 
-def run_session(cfg: Config, controllers: Iterable[str] = CONTROLLERS) -> SessionResult:
-    """Run ``cfg.session.iterations`` iterations of each controller, all on the same draws.
+class Cancelled(Exception):
+    """A session stopped by its ``should_stop`` before it ended (see :func:`run_session`)."""
+
+
+def integrator_steps(cfg: Config, controllers: Iterable[str] = CONTROLLERS) -> int:
+    """The integrator steps a session of ``cfg`` runs at most: iterations × samples per
+    iteration × ``session.substeps`` × the number of ``controllers`` (what one recompute costs).
+
+    Design section 8.
+    """
+    s = cfg.session
+    return s.iterations * samples_per_iteration(cfg) * s.substeps * len(tuple(controllers))
+
+
+def run_session(
+    cfg: Config,
+    controllers: Iterable[str] = CONTROLLERS,
+    *,
+    should_stop: Callable[[], bool] | None = None,
+) -> SessionResult:
+    """Run ``cfg.session.iterations`` iterations of each of ``controllers``, all on the same draws.
+
+    ``should_stop``, when given, is asked before every iteration; when it answers True the run
+    ends with :class:`Cancelled` (a newer edit, a server stopping).
 
     Design section 8.
     """
@@ -131,7 +155,7 @@ def run_session(cfg: Config, controllers: Iterable[str] = CONTROLLERS) -> Sessio
     )
     runs = {}
     for name in controllers:
-        runs[name] = _run_controller(cfg, _controller_spec(name), shared)
+        runs[name] = _run_controller(cfg, _controller_spec(name), shared, should_stop)
     return SessionResult(config=cfg, runs=runs, elapsed_s=time.perf_counter() - start)
 
 
@@ -141,7 +165,12 @@ def _trace(out: Samples, shared: _Shared, n: int) -> Trace:
     return Trace(t=shared.t[:n], qd=shared.qd[:n], qd_dot=shared.qd_dot[:n], **recorded)
 
 
-def _run_controller(cfg: Config, spec: ControllerSpec, shared: _Shared) -> ControllerRun:
+def _run_controller(
+    cfg: Config,
+    spec: ControllerSpec,
+    shared: _Shared,
+    should_stop: Callable[[], bool] | None = None,
+) -> ControllerRun:
     s = cfg.session
     samples = shared.t.size
     robot = robot_array(cfg.robot)
@@ -159,6 +188,8 @@ def _run_controller(cfg: Config, spec: ControllerSpec, shared: _Shared) -> Contr
     history: list[float] = []
     done: list[tuple[Trace, dict[str, Any]]] = []
     for k in range(1, s.iterations + 1):
+        if should_stop is not None and should_stop():
+            raise Cancelled(f"stopped before iteration {k} of {spec.name}")
         state = limb_state(cfg.limb, k, s.iterations)
         amplitude = adapter.amplitude if adapter else nominal
         trial = Trial(

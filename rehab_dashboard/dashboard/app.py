@@ -46,7 +46,7 @@ from rehab_dashboard.dashboard.access import AccessPolicy, guarded_server, new_t
 from rehab_dashboard.dashboard.guards import guard_gui_updates, release_memory
 from rehab_dashboard.dashboard.gui import DashboardGui, ExtensionTab
 from rehab_dashboard.dashboard.gui_later import PLOTLY_AFTER_S
-from rehab_dashboard.dashboard.pool import RecomputePool
+from rehab_dashboard.dashboard.pool import DEFAULT_MAX_STEPS, RecomputePool, check_steps
 from rehab_dashboard.dashboard.scene import SHOULDER_HEIGHT
 from rehab_dashboard.dashboard.session import SessionState
 from rehab_dashboard.library.scenarios import scenario_config
@@ -105,7 +105,7 @@ def warm_up(config: Config) -> float:
     """Compile or load every numba kernel and plotly layout a session uses; returns seconds."""
     start = time.perf_counter()
     short = {"session.iterations": 2}
-    result = run_session(config)
+    result = run_session(config.with_overrides(short))  # its kernels, not its whole cost
     for fuzzy in (False, True):
         run_session(config.with_overrides({**short, "fuzzy.enabled": fuzzy}))
     for name in SCENARIOS:
@@ -165,8 +165,10 @@ class Dashboard:
         max_iterations: int | None = DEFAULT_MAX_ITERATIONS,
         workers: int | None = None,
         plotly_after_s: float = PLOTLY_AFTER_S,
+        max_steps: int | None = DEFAULT_MAX_STEPS,
     ) -> None:
         self.config = config
+        self.max_steps = max_steps
         self._plotly_after_s = plotly_after_s
         self.max_iterations = max_iterations
         self.pool = RecomputePool(workers, name="recompute")
@@ -243,6 +245,7 @@ class Dashboard:
             name=f"client-{client.client_id}",
             pool=self.pool,
             max_iterations=self.max_iterations,
+            max_steps=self.max_steps,
         )
         try:
             gui = DashboardGui(
@@ -307,13 +310,15 @@ def serve(
     no_token: bool = False,
     allow_origins: Sequence[str] = (),
     max_iterations: int | None = DEFAULT_MAX_ITERATIONS,
+    max_steps: int | None = DEFAULT_MAX_STEPS,
 ) -> int:
     """Run the dashboard until SIGINT/SIGTERM; returns the exit code (0).
 
     ``token`` fixes the access token (default: a new random one), ``no_token`` asks for none (the
     Origin check stays), ``allow_origins`` lists other origins whose pages may connect (see
     :mod:`rehab_dashboard.dashboard.access`), ``max_iterations`` caps ``session.iterations``
-    per client (None: no cap beyond the config's own).
+    per client (None: no cap beyond the config's own), ``max_steps`` the integrator steps of one
+    recompute (:func:`~rehab_dashboard.dashboard.pool.check_steps`).
     """
     out = out or sys.stdout
     check_host(host, port)
@@ -322,6 +327,7 @@ def serve(
             f"session.iterations: {config.session.iterations} is out of range; allowed: "
             f"[1, {max_iterations}] (--max-iterations)"
         )
+    check_steps(config, max_steps)
     access = AccessPolicy(
         token=None if no_token else (token or new_token()),
         allowed_origins=tuple(allow_origins),
@@ -348,7 +354,12 @@ def serve(
 
     # Ctrl-C interrupts the start-up as usual; the handlers only take over once it serves.
     dashboard = Dashboard(
-        config, host=host, port=port, access=access, max_iterations=max_iterations
+        config,
+        host=host,
+        port=port,
+        access=access,
+        max_iterations=max_iterations,
+        max_steps=max_steps,
     )
     previous = {s: signal.signal(s, _stop) for s in (signal.SIGINT, signal.SIGTERM)}
     try:

@@ -18,6 +18,12 @@ student's burst of edits slowed everyone. Now every
   thread behind (:meth:`cancel` drops its entry).
 
 The numba kernel releases the GIL (``nogil=True``), so threads, not processes, use the cores.
+
+**The cost of one recompute is bounded** (:func:`check_steps`): a config whose session would run
+more than ``max_steps`` integrator steps (``serve --max-steps``, default
+:data:`DEFAULT_MAX_STEPS`) is refused when it is asked for, like a value out of range
+(``session.dt=1e-4`` with 100 sub-steps and 100 iterations is 2·10⁸ steps, which held a worker
+for 64 s; two such tabs made every new tab wait a minute for its first result).
 """
 
 from __future__ import annotations
@@ -28,9 +34,35 @@ import threading
 import time
 from typing import Protocol
 
-__all__ = ["RecomputePool", "Worker", "default_workers"]
+from rehab_dashboard.core.config import Config, ConfigError
+
+__all__ = ["DEFAULT_MAX_STEPS", "RecomputePool", "Worker", "check_steps", "default_workers"]
 
 log = logging.getLogger(__name__)
+
+DEFAULT_MAX_STEPS = 10_000_000
+"""The integrator steps one recompute may run unless ``serve --max-steps`` says otherwise (about
+3 s of one core of the 2-core machine measured, at 3–4 million steps a second; the shipped
+scenarios take 16,000 to 24,000)."""
+
+
+def check_steps(config: Config, max_steps: int | None) -> None:
+    """Refuse ``config`` when one recompute of it runs more than ``max_steps`` integrator steps
+    (None: no bound), naming the keys that set the cost."""
+    if max_steps is None:
+        return
+    from rehab_dashboard.core.controllers import CONTROLLERS  # numba loads with the model only
+    from rehab_dashboard.core.simulation import integrator_steps, samples_per_iteration
+
+    steps = integrator_steps(config)
+    if steps > max_steps:
+        s = config.session
+        raise ConfigError(
+            f"session: {steps:.3g} integrator steps per recompute (session.iterations="
+            f"{s.iterations} × {samples_per_iteration(config)} steps of session.dt={s.dt:g} s × "
+            f"session.substeps={s.substeps} × {len(CONTROLLERS)} controllers); allowed: at most "
+            f"{max_steps:.3g} (this server's --max-steps)"
+        )
 
 
 class Worker(Protocol):

@@ -20,6 +20,10 @@ every client in turns, or a one-thread pool of its own when it is given none. Th
 
 ``max_iterations`` caps ``session.iterations`` for this client (``serve --max-iterations``): the
 config allows 1000, and one client asking for 1000 would hold a core for seconds at every edit.
+``max_steps`` bounds one recompute's integrator steps
+(:func:`~rehab_dashboard.dashboard.pool.check_steps`): a config over it is refused like a value
+out of range. A running recompute stops at its next iteration when a newer edit arrives or the
+session closes (:class:`~rehab_dashboard.core.simulation.Cancelled`).
 
 Listeners (:meth:`on_outcome`, :meth:`on_busy`, :meth:`on_config`) run on a pool thread, or on
 the caller's thread for :meth:`load`; they must not block for long. After :meth:`close` none runs.
@@ -45,8 +49,8 @@ from typing import Any, Literal
 
 from rehab_dashboard.core.config import Config, ConfigError
 from rehab_dashboard.core.controllers import CONTROLLER_NAMES
-from rehab_dashboard.core.simulation import SessionResult, run_session
-from rehab_dashboard.dashboard.pool import RecomputePool
+from rehab_dashboard.core.simulation import Cancelled, SessionResult, run_session
+from rehab_dashboard.dashboard.pool import RecomputePool, check_steps
 
 __all__ = [
     "Compute",
@@ -125,12 +129,15 @@ class SessionState:
         name: str = "session",
         pool: RecomputePool | None = None,
         max_iterations: int | None = None,
+        max_steps: int | None = None,
     ) -> None:
         self._compute: Compute = compute or run_session
+        self._cancellable = compute is None
         self._debounce_s = debounce_s
         self._max_delay_s = max_delay_s
         self.name = name
         self.max_iterations = max_iterations
+        self.max_steps = max_steps
         self._check_iterations(config)
         self._cond = threading.Condition()
         self._config = config
@@ -249,6 +256,7 @@ class SessionState:
                 f"session.iterations: {n} is out of range; allowed: [1, {cap}] "
                 "(this server's --max-iterations)"
             )
+        check_steps(config, self.max_steps)
 
     def _due(self) -> float:
         """When the pending recompute is due (debounced, but never later than ``max_delay_s``
@@ -324,8 +332,13 @@ class SessionState:
         result: SessionResult | None
         status: Status
         try:
-            result = self._compute(config)
+            if self._cancellable:
+                result = run_session(config, should_stop=lambda: self._stale(generation))
+            else:
+                result = self._compute(config)
             status, message = classify(result)
+        except Cancelled:  # a newer edit (computed next) or the session closed
+            return None
         except Exception as exc:  # a failure must not kill the worker or hide the last result
             log.exception("recompute failed")
             result, status, message = None, "error", f"error: {type(exc).__name__}: {exc}"
@@ -361,6 +374,11 @@ class SessionState:
             )
             self._last = outcome
         return outcome
+
+    def _stale(self, generation: int) -> bool:
+        """Whether a recompute of ``generation`` is no longer wanted (read without the lock:
+        two ints and a bool, asked between iterations)."""
+        return self._closed or self._generation != generation
 
     @staticmethod
     def _notify(listeners: list[Callable[[Any], None]], value: Any) -> None:

@@ -33,10 +33,8 @@ from __future__ import annotations
 
 import io
 import logging
-import os
-import stat
 import warnings
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -45,16 +43,15 @@ import numpy as np
 
 from rehab_dashboard.core.config import ConfigError
 from rehab_dashboard.library.files import check_path, read_regular
+from rehab_dashboard.library.urdf_meshes import mesh_resolver
 
 __all__ = [
     "DEFAULT_URDF",
-    "MAX_MESH_BYTES",
+    "MAX_SHAPES",
     "MAX_URDF_BYTES",
-    "MESH_SUFFIXES",
     "ArmModel",
     "UrdfError",
     "load_arm_model",
-    "mesh_resolver",
     "read_urdf",
     "urdf_values",
 ]
@@ -68,6 +65,9 @@ files of their own and do not count."""
 
 log = logging.getLogger(__name__)
 
+MAX_SHAPES = 64
+"""The most visual shapes a URDF may ask the dashboard to draw (the paper's arm has 4; 8,000
+took 1.8 s to build here, and every one is a scene node sent to each browser)."""
 _TOL = 1e-6
 """Tolerance of the geometric checks (parallel axes, horizontal links) [1 or m]."""
 
@@ -122,53 +122,16 @@ class ArmModel:
     joints: tuple[str, str]
 
 
-MAX_MESH_BYTES = 32 * 2**20
-"""The largest mesh file read for drawing a URDF (32 MB)."""
-MESH_SUFFIXES = (".stl", ".ply", ".off")
-"""The mesh formats drawn: ones that cannot refer to other files (OBJ materials, COLLADA and glTF
-can name any file on the machine, so they are not read)."""
-
-
-def mesh_resolver(mesh_dir: str | None) -> Callable[[str], str]:
-    """yourdfpy's filename handler for the meshes a URDF names: a mesh resolves only to a regular
-    file inside ``mesh_dir`` (symbolic links followed, so a link out of it is refused), of a
-    format in :data:`MESH_SUFFIXES` and at most :data:`MAX_MESH_BYTES`; anything else (an
-    absolute path elsewhere, ``../``, ``/proc/self/environ``) resolves to nothing and is not
-    read. ``package://PKG/rest`` is looked up as ``PKG/rest`` and ``rest`` in ``mesh_dir``. With
-    no ``mesh_dir`` (an upload) nothing resolves."""
-    root = os.path.realpath(mesh_dir) if mesh_dir else None
-
-    def resolve(fname: str) -> str:
-        if root is None or not isinstance(fname, str) or "\x00" in fname:
-            return ""
-        name = fname.removeprefix("file://")
-        names = [name]
-        if name.startswith("package://"):
-            rest = name.removeprefix("package://")
-            names = [rest, rest.partition("/")[2]]
-        for candidate in names:
-            real = os.path.realpath(os.path.join(root, candidate))
-            if os.path.commonpath([root, real]) != root:
-                continue
-            if not real.lower().endswith(MESH_SUFFIXES):
-                continue
-            try:
-                st = os.stat(real)
-            except OSError:
-                continue
-            if stat.S_ISREG(st.st_mode) and st.st_size <= MAX_MESH_BYTES:
-                return real
-        log.info("mesh %r is not drawn: not a file of %s inside the URDF's folder", fname, root)
-        return ""
-
-    return resolve
-
-
 def load_arm_model(data: bytes, *, source: str = "URDF", mesh_dir: str = "") -> ArmModel:
     """:func:`urdf_values`' checks, then the model with its scene graph for drawing; meshes are
     read only from ``mesh_dir`` (:func:`mesh_resolver`; none for an upload)."""
     urdf_values(data, source=source)
     robot = _parse(data, source)
+    shapes = sum(len(link.visuals or ()) for link in robot.links)
+    if shapes > MAX_SHAPES:
+        raise UrdfError(
+            f"robot.urdf: {source}: {shapes} visual shapes to draw; allowed: at most {MAX_SHAPES}"
+        )
     a, b = (j for j in robot.joints if j.type != "fixed")
     if a.parent == b.child:
         a, b = b, a
