@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from rehab_dashboard.cli.common import CommandError
+from rehab_dashboard.core.config.fields import echo
 from rehab_dashboard.library.scenarios import scenario_config
 
 if TYPE_CHECKING:
@@ -57,11 +58,20 @@ def resolve(ref: str, args: argparse.Namespace) -> SavedSession:
     from rehab_dashboard.library.io import SessionFileError, load_session, session_from_result
     from rehab_dashboard.library.store import StoreError
 
+    if "\x00" in ref:
+        raise CommandError(
+            f"{echo(ref)}: holds a NUL byte; allowed: a session file, a library name or id, or "
+            "scenario:NAME"
+        )
     if ref.startswith("scenario:"):
         cfg = scenario_config(ref.removeprefix("scenario:"))
         return session_from_result(run_session(cfg), cfg.scenario)
     path = Path(ref)
-    if path.suffix.lower() == ".json" or path.is_file():
+    try:
+        is_file = path.is_file()
+    except (OSError, ValueError):  # a name too long to be a path is a library reference
+        is_file = False
+    if path.suffix.lower() == ".json" or is_file:
         try:
             return load_session(path)
         except SessionFileError as exc:

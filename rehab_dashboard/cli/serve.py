@@ -17,18 +17,22 @@ from rehab_dashboard.dashboard.server.address import (
     MAX_ITERATIONS,
     check_host,
 )
+from rehab_dashboard.dashboard.server.pool import DEFAULT_MAX_STEPS
 
 __all__ = [
     "DEFAULT_MAX_ITERATIONS",
     "DEFAULT_PORT",
     "DEFAULT_SCENARIO",
     "MAX_ITERATIONS",
+    "MAX_STEPS",
     "add_parser",
     "check_host",
 ]
 
 DEFAULT_SCENARIO = "paper-variable-force"
 DEFAULT_PORT = 8080
+MAX_STEPS = 10**12
+"""The largest ``--max-steps`` (more than any config can ask)."""
 _TOKEN = re.compile(r"[A-Za-z0-9._~-]{8,256}")
 _ORIGIN = re.compile(
     r"https?://[A-Za-z0-9.-]{1,253}(:[0-9]{1,5})?|https?://\[[0-9A-Fa-f:.]{2,45}\](:[0-9]{1,5})?"
@@ -61,6 +65,15 @@ def add_parser(subparsers: Any) -> None:
         metavar="N",
         help=f"the most iterations one client may ask for (default {DEFAULT_MAX_ITERATIONS}; "
         f"the config allows up to {MAX_ITERATIONS}): every client's recomputes share the cores",
+    )
+    p.add_argument(
+        "--max-steps",
+        type=int,
+        default=DEFAULT_MAX_STEPS,
+        metavar="N",
+        help=f"the most integrator steps one recompute may run (iterations × samples × "
+        f"sub-steps × controllers; default {DEFAULT_MAX_STEPS:,}, about 3 s of a core); a "
+        "config that asks for more is refused",
     )
     p.add_argument(
         "--store",
@@ -152,6 +165,10 @@ def _cmd_serve(args: argparse.Namespace) -> int:
             f"--max-iterations: {args.max_iterations} is out of range; allowed: "
             f"[1, {MAX_ITERATIONS}]"
         )
+    if not 1 <= args.max_steps <= MAX_STEPS:
+        raise ConfigError(
+            f"--max-steps: {args.max_steps} is out of range; allowed: [1, {MAX_STEPS:.0e}]"
+        )
     _check_access_arguments(args)
     config = config_from_args(args, default_scenario=DEFAULT_SCENARIO)
     warn = args.library_warn_mb
@@ -174,6 +191,7 @@ def _cmd_serve(args: argparse.Namespace) -> int:
         classroom=args.classroom,
         student_token=args.student_token,
         save_hand_in=save,
+        max_steps=args.max_steps,
     )
 
 

@@ -35,7 +35,8 @@ from rehab_dashboard.core.config import Config
 from rehab_dashboard.core.controllers import CONTROLLERS, ControllerSpec, controller_gains
 from rehab_dashboard.core.controllers import controller_spec as _controller_spec
 from rehab_dashboard.core.dynamics import Robot, robot_array
-from rehab_dashboard.core.iterations import POOLED, run_iterations, should_stop
+from rehab_dashboard.core.iterations import POOLED, run_iterations
+from rehab_dashboard.core.iterations import should_stop as learning_stops
 from rehab_dashboard.core.kernel import (
     RK4,
     SEMI_IMPLICIT_EULER,
@@ -70,11 +71,13 @@ __all__ = [
     "METRIC_UNITS",
     "MIXED",
     "TRACE_UNITS",
+    "Cancelled",
     "ControllerRun",
     "Iteration",
     "IterationMetrics",
     "SessionResult",
     "Trace",
+    "integrator_steps",
     "metric_unit",
     "run_session",
     "samples_per_iteration",
@@ -152,10 +155,31 @@ def samples_per_iteration(cfg: Config) -> int:
     return round(PERIOD / cfg.session.dt)
 
 
+class Cancelled(Exception):
+    """A session stopped by its ``should_stop`` before it ended (see :func:`run_session`)."""
+
+
+def integrator_steps(cfg: Config, controllers: Iterable[str] = CONTROLLERS) -> int:
+    """The integrator steps a session of ``cfg`` runs at most: iterations × samples per
+    iteration × ``session.substeps`` × the number of ``controllers`` (what one recompute costs).
+
+    Design section 8.
+    """
+    s = cfg.session
+    return s.iterations * samples_per_iteration(cfg) * s.substeps * len(tuple(controllers))
+
+
 def run_session(
-    cfg: Config, controllers: Iterable[str] = CONTROLLERS, *, parallel: bool = True
+    cfg: Config,
+    controllers: Iterable[str] = CONTROLLERS,
+    *,
+    parallel: bool = True,
+    should_stop: Callable[[], bool] | None = None,
 ) -> SessionResult:
-    """Run ``cfg.session.iterations`` iterations of each controller, all on the same draws.
+    """Run ``cfg.session.iterations`` iterations of each of ``controllers``, all on the same draws.
+
+    ``should_stop``, when given, is asked before every iteration; when it answers True the run
+    ends with :class:`Cancelled` (a newer edit, a server stopping).
 
     The controllers are independent: with ``parallel`` (and more than one core) the second runs
     on a helper thread while the first runs on the caller's, since the compiled kernel and
@@ -180,9 +204,9 @@ def run_session(
     names = list(controllers)
     specs = [_controller_spec(name) for name in names]
     if parallel and len(names) > 1 and _CORES > 1:
-        done = _on_two_threads(lambda spec: _run_controller(cfg, spec, shared), specs)
+        done = _on_two_threads(lambda spec: _run_controller(cfg, spec, shared, should_stop), specs)
     else:
-        done = [_run_controller(cfg, spec, shared) for spec in specs]
+        done = [_run_controller(cfg, spec, shared, should_stop) for spec in specs]
     runs = dict(zip(names, done, strict=True))
     return SessionResult(config=cfg, runs=runs, elapsed_s=time.perf_counter() - start)
 
@@ -221,7 +245,12 @@ def _trace(out: Samples, shared: _Shared, n: int) -> Trace:
     return Trace(t=shared.t[:n], qd=shared.qd[:n], qd_dot=shared.qd_dot[:n], **recorded)
 
 
-def _run_controller(cfg: Config, spec: ControllerSpec, shared: _Shared) -> ControllerRun:
+def _run_controller(
+    cfg: Config,
+    spec: ControllerSpec,
+    shared: _Shared,
+    should_stop: Callable[[], bool] | None = None,
+) -> ControllerRun:
     s = cfg.session
     samples = shared.t.size
     robot = robot_array(cfg.robot)
@@ -235,11 +264,15 @@ def _run_controller(cfg: Config, spec: ControllerSpec, shared: _Shared) -> Contr
     # at once after the loop (it feeds neither the adapter nor the learning stop)
     stack = Samples(*(np.empty((s.iterations, *a.shape)) for a in empty_samples(samples)))
     if adapter is None and _COMPILED_LOOP:
+        if should_stop is not None and should_stop():  # the compiled loop runs to its end
+            raise Cancelled(f"stopped before {spec.name}")
         return _run_compiled(cfg, spec, shared, stack)
     learn = True
     history: list[float] = []
     done: list[tuple[Trace, dict[str, Any]]] = []
     for k in range(1, s.iterations + 1):
+        if should_stop is not None and should_stop():
+            raise Cancelled(f"stopped before iteration {k} of {spec.name}")
         state = limb_state(cfg.limb, k, s.iterations)
         amplitude = adapter.amplitude if adapter else nominal
         trial = _trial(cfg, spec, amplitude, learn)
@@ -263,7 +296,7 @@ def _run_controller(cfg: Config, spec: ControllerSpec, shared: _Shared) -> Contr
                 memory = next_memory
             history.append(m.force_rms)
             stop = float(cfg.controller.stop_tol)
-            learn = learn and not should_stop(np.array(history), len(history), stop)
+            learn = learn and not learning_stops(np.array(history), len(history), stop)
     return ControllerRun(spec.name, _iterations(done, stack, shared, robot), None, None)
 
 

@@ -22,6 +22,7 @@ from rehab_dashboard.core.errors import ConfigError
 __all__ = [
     "ECHO_LIMIT",
     "LABELS",
+    "MAX_DIGITS",
     "MAX_TEXT",
     "TINY",
     "ParamGroup",
@@ -29,10 +30,13 @@ __all__ = [
     "allowed_text",
     "check_rules",
     "cut",
+    "cut_middle",
     "echo",
+    "echo_path",
     "field_kind",
     "param",
     "parse_value",
+    "printable",
 ]
 
 TINY = sys.float_info.min
@@ -141,9 +145,35 @@ def echo(value: Any, limit: int = ECHO_LIMIT) -> str:
 
 
 def cut(text: str, limit: int = ECHO_LIMIT) -> str:
-    """``text`` as it is, cut to ``limit`` characters (a key named in a message; design
-    section 12: a refusal echoes at most about 80 characters)."""
+    """``text`` cut to ``limit`` characters, its control characters escaped (a key named in a
+    message; design section 12: a refusal echoes at most about 80 characters)."""
+    text = printable(text)
     return text if len(text) <= limit else text[: limit - 1] + "…"
+
+
+def cut_middle(text: str, limit: int = ECHO_LIMIT) -> str:
+    """``text`` cut to ``limit`` characters in its middle, keeping its start and the longer part
+    of its end (a path keeps its file name; design section 12: a refusal echoes at most about
+    80 characters)."""
+    if len(text) <= limit:
+        return text
+    head = (limit - 1) // 3
+    return text[:head] + "…" + text[len(text) - (limit - 1 - head) :]
+
+
+def echo_path(path: str, limit: int = ECHO_LIMIT) -> str:
+    """``repr(path)`` for a message, cut in its middle to ``limit`` characters
+    (:func:`cut_middle`; design section 12)."""
+    return cut_middle(repr(str(path)), limit)
+
+
+def printable(text: str) -> str:
+    """``text`` with every character that is not printable escaped (``\x1b``, ``\u202e``), so
+    that a message echoing what a user or a file gave cannot move the cursor, set the
+    terminal's title or reorder the line (design section 12: a refusal echoes the value)."""
+    if text.isprintable():
+        return text
+    return "".join(c if c.isprintable() else c.encode("unicode_escape").decode() for c in text)
 
 
 def _fmt(x: float) -> str:
@@ -199,6 +229,8 @@ def _check(key: str, value: Any, f: dataclasses.Field[Any]) -> Any:
             raise ConfigError(
                 f"{key}: {len(value)} characters; allowed: at most {MAX_TEXT} characters"
             )
+        if "\x00" in value:  # no system call takes it: not a path
+            raise ConfigError(f"{key}: {echo(value)} holds a NUL byte; allowed: {allowed}")
         return value
     if kind is tuple:
         return _check_tuple(key, value, f)
@@ -286,6 +318,27 @@ def check_rules(key: str, value: Any) -> tuple[str, ...]:
     return tuple(out)
 
 
+MAX_DIGITS = 400
+"""Whole numbers with more digits than this are refused where they are read (no key allows
+more than 1e300; Python itself refuses to convert more than 4,300)."""
+
+
+def _list_int(key: str, allowed: str) -> Any:
+    """json's ``parse_int`` for a list typed as text: an over-long whole number is refused
+    naming the key (json would raise a bare ValueError past 4,300 digits)."""
+
+    def parse(text: str) -> int:
+        digits = len(text.lstrip("-"))
+        if digits > MAX_DIGITS:
+            raise ConfigError(
+                f"{key}: a {digits}-digit number in the list; allowed: "
+                f"{allowed or f'at most {MAX_DIGITS} digits'}"
+            )
+        return int(text)
+
+    return parse
+
+
 def parse_value(
     key: str,
     text: str,
@@ -321,7 +374,9 @@ def parse_value(
         if is_rules:
             return s
         try:
-            parsed = json.loads(s if s.startswith("[") else f"[{s}]")
+            parsed = json.loads(
+                s if s.startswith("[") else f"[{s}]", parse_int=_list_int(key, allowed)
+            )
         except json.JSONDecodeError:
             raise ConfigError(
                 f"{key}: {echo(text)} is not a list of numbers; allowed: [x, y, ...]"

@@ -55,7 +55,7 @@ from rehab_dashboard.dashboard.server.address import (
 )
 from rehab_dashboard.dashboard.server.guards import guard_gui_updates, release_memory
 from rehab_dashboard.dashboard.server.internals import check_internals, upgrade_request
-from rehab_dashboard.dashboard.server.pool import RecomputePool
+from rehab_dashboard.dashboard.server.pool import DEFAULT_MAX_STEPS, RecomputePool
 from rehab_dashboard.dashboard.server.recall import Recall, TabMemory
 from rehab_dashboard.dashboard.session import SessionState
 from rehab_dashboard.dashboard.tabs.classroom import Classroom, Member
@@ -94,7 +94,7 @@ def warm_up(config: Config) -> float:
     """Compile or load every numba kernel and plotly layout a session uses; returns seconds."""
     start = time.perf_counter()
     short = {"session.iterations": 2}
-    result = run_session(config)
+    result = run_session(config.with_overrides(short))  # its kernels, not its whole cost
     for fuzzy in (False, True):
         run_session(config.with_overrides({**short, "fuzzy.enabled": fuzzy}))
     for name in SCENARIOS:
@@ -190,8 +190,10 @@ class Dashboard:
         plotly_after_s: float = PLOTLY_AFTER_S,
         classroom: bool = False,
         save_hand_in: Callable[[str, SessionResult], object] | None = None,
+        max_steps: int | None = DEFAULT_MAX_STEPS,
     ) -> None:
         self.config = config
+        self.max_steps = max_steps
         self._plotly_after_s = plotly_after_s
         self.max_iterations = max_iterations
         self.pool = RecomputePool(workers, name="recompute")
@@ -304,6 +306,7 @@ class Dashboard:
             max_iterations=self.max_iterations,
             role=role,
             tab=tab,
+            max_steps=self.max_steps,
         )
         if memory is not None:
             state.owned = set(memory.extra.get("owned", ()))

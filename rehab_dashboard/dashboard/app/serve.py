@@ -20,6 +20,7 @@ from rehab_dashboard.dashboard.server.address import (
     check_host,
     lan_address,
 )
+from rehab_dashboard.dashboard.server.pool import DEFAULT_MAX_STEPS, check_steps
 from rehab_dashboard.dashboard.tabs.classroom_tab import qr_terminal
 
 __all__ = ["serve"]
@@ -41,6 +42,7 @@ def serve(
     classroom: bool = False,
     student_token: str | None = None,
     save_hand_in: Callable[[str, SessionResult], object] | None = None,
+    max_steps: int | None = DEFAULT_MAX_STEPS,
 ) -> int:
     """Run the dashboard until SIGINT/SIGTERM; returns the exit code (0).
 
@@ -49,7 +51,9 @@ def serve(
     :mod:`rehab_dashboard.dashboard.server.access`), ``max_iterations`` caps ``session.iterations``
     per client (None: no cap beyond the config's own). ``classroom`` serves a teacher's address
     and the students' (``student_token``, default a new random one), with the students' QR code
-    printed; ``save_hand_in(name, result)`` keeps each hand-in in the teacher's library.
+    printed; ``save_hand_in(name, result)`` keeps each hand-in in the teacher's library;
+    ``max_steps`` bounds the integrator steps of one recompute
+    (:func:`~rehab_dashboard.dashboard.server.pool.check_steps`).
     """
     out = out or sys.stdout
     check_host(host)
@@ -58,6 +62,7 @@ def serve(
             f"session.iterations: {config.session.iterations} is out of range; allowed: "
             f"[1, {max_iterations}] (--max-iterations)"
         )
+    check_steps(config, max_steps)
     if no_token and not is_loopback(host):
         raise ConfigError(
             f"--no-token: not allowed with --host {host}; a dashboard that listens beyond this "
@@ -102,6 +107,7 @@ def serve(
         max_iterations=max_iterations,
         classroom=classroom,
         save_hand_in=save_hand_in,
+        max_steps=max_steps,
     )
     previous = {s: signal.signal(s, _stop) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
