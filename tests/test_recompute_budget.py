@@ -68,7 +68,7 @@ def test_should_stop_ends_a_session_between_iterations() -> None:
         return len(asked) > 3
 
     with pytest.raises(Cancelled, match="stopped before iteration 4 of ilic"):
-        run_session(START, should_stop=stop)
+        run_session(START, should_stop=stop, parallel=False)  # one controller after the other
 
 
 def test_a_newer_edit_cancels_the_running_recompute() -> None:

@@ -263,9 +263,9 @@ def _run_controller(
     # every iteration's output is one row of these, so the smoothness of all of them is measured
     # at once after the loop (it feeds neither the adapter nor the learning stop)
     stack = Samples(*(np.empty((s.iterations, *a.shape)) for a in empty_samples(samples)))
-    if adapter is None and _COMPILED_LOOP:
-        if should_stop is not None and should_stop():  # the compiled loop runs to its end
-            raise Cancelled(f"stopped before {spec.name}")
+    if adapter is None and _COMPILED_LOOP and should_stop is None:
+        # one compiled call for every iteration; a session that may be stopped between
+        # iterations (the dashboard's) takes the loop below, which asks before each
         return _run_compiled(cfg, spec, shared, stack)
     learn = True
     history: list[float] = []
