@@ -154,9 +154,13 @@ def test_summary_card_reads_the_iteration_on_screen(open_page) -> None:
     expect(card).to_contain_text("Iteration 1 of 8")
     for unit in ("force error RMS [N·m]", "position error RMS [rad]", "peak |τ| [N·m]", "TTR [1]"):
         expect(card).to_contain_text(unit)
-    reading = page.locator("#rehab-reading")
-    expect(reading).to_contain_text(re.compile(r"ILIC tracks the target torque \d+\.\d× more"))
     m = session.gui.shown.ilic.metrics[0]
+    safety = page.locator("#rehab-verdict-safety")
+    expect(safety).to_have_attribute("data-level", "ok")
+    expect(safety).to_contain_text(f"Safe: peak motor torque ILIC {m.peak_torque:.1f} N·m")
+    expect(page.locator("#rehab-verdict-comparison")).to_contain_text(
+        re.compile(r"Against traditional control: ILIC's torque error is \d+\.\d× smaller")
+    )
     expect(card).to_contain_text(f"{m.force_rms:.3f}")
     expect(card).to_contain_text("0.64 ×")  # F̄ against a sinusoid's amplitude
     page.get_by_role("tab", name="Patient").click()

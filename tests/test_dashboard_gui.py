@@ -16,6 +16,8 @@ from rehab_dashboard.dashboard.app import Dashboard
 from rehab_dashboard.dashboard.gui_rules import cell_option
 from rehab_dashboard.library.scenarios import scenario_config
 
+BOTH_RUNS = ["ilic", "impedance"]
+
 
 def _trace_data(g) -> list:
     return [h.data for h in g.plots.charts.values()]
@@ -442,3 +444,29 @@ def test_plotly_figures_follow_the_first_result_by_a_pause(warmed: Config) -> No
     finally:
         client.close()
         d.stop()
+
+
+def test_show_switches_every_label_colour_and_column(connect) -> None:
+    """Each Show mode draws its controllers' names in their colours; switching back and forth
+    never leaves the names or colours of the mode before (the charts keep their options only
+    while what they draw is the same)."""
+    from rehab_dashboard.reporting.style import colour, run_name
+
+    _, s = connect()
+    g = s.gui
+    for mode, names in (("ILIC", ["ilic"]), ("traditional", ["impedance"]), ("both", BOTH_RUNS),
+                        ("traditional", ["impedance"]), ("ILIC", ["ilic"])):  # fmt: skip
+        g.show.value = mode
+        want = [(run_name(n), colour(n)) for n in names]
+        for handle in (g.plots.charts["tau"], g.plots.convergence[2]):
+            got = [(x["label"], x["stroke"]) for x in handle.series[1:-1]]
+            assert got == want, (mode, got)
+            assert len(handle.data) == len(handle.series)
+        card = g.summary.content
+        head = card.split("<table")[1].split("</tr>")[0]
+        assert [f">{run_name(n)}<" in head for n in BOTH_RUNS] == [n in names for n in BOTH_RUNS]
+        comparison = card.split("id='rehab-verdict-comparison'")[1].split("</div>")[0]
+        if len(names) == 1:  # a hidden controller is not compared with
+            assert "is hidden (Controller ▸ Show: both, to compare)" in comparison
+        else:
+            assert "Against traditional control: ILIC's torque error is" in comparison

@@ -16,9 +16,11 @@ from rehab_dashboard.library.scenarios import scenario_config
 from rehab_dashboard.reporting import figures as plots
 from rehab_dashboard.reporting.figures.convergence import (
     CONVERGENCE_CHARTS,
+    LOG_LABELS,
     convergence_data,
     convergence_extras,
     convergence_options,
+    log_axis,
 )
 from rehab_dashboard.reporting.numbers import fmt, fmt_diff
 from rehab_dashboard.reporting.style import COLOURS, FONT_PX, metric_label
@@ -327,3 +329,34 @@ def test_words_and_numbers() -> None:
     assert fmt(True) == "yes" and fmt(3) == "3" and fmt(0.123456) == "0.1235"
     assert fmt(["PB", "ZE"]) == "PB ZE" and fmt("x" * 50, width=10) == "x" * 9 + "…"
     assert fmt_diff(1.0, 1.5) == "+0.5" and fmt_diff(None, 1.0) == "—"
+
+
+@pytest.mark.parametrize(
+    ("values", "splits", "labels"),
+    [
+        ([0.017, 0.57], (0.01, 0.1, 1.0), ("0.01", "0.1", "1")),
+        ([0.2, 0.5], (0.1, 0.2, 0.5, 1.0), ("0.1", "0.2", "0.5", "1")),
+        ([5e-4, 0.02], (1e-4, 1e-3, 0.01, 0.1), ("0.0001", "0.001", "0.01", "0.1")),
+        ([1e-5, 100.0], (1e-5, 0.01, 10.0, 1e4), ("1e-5", "0.01", "10", "10000")),
+    ],
+)
+def test_a_log_axis_labels_a_few_decades_around_the_values(values, splits, labels) -> None:
+    axis = log_axis([np.array(values), np.array([np.nan, -1.0, 0.0])])
+    assert axis is not None
+    assert axis["splits"] == pytest.approx(splits) and axis["values"] == labels
+    assert axis["range"] == (axis["splits"][0], axis["splits"][-1])
+    assert axis["range"][0] <= min(values) and max(values) <= axis["range"][1]
+    assert len(axis["values"]) <= LOG_LABELS
+    assert log_axis([np.array([np.nan, 0.0])]) is None
+
+
+def test_convergence_log_axes_follow_the_result(recovering: SessionResult) -> None:
+    chart = CONVERGENCE_CHARTS[0]
+    plain = convergence_options(chart, BOTH)
+    assert "splits" not in plain["axes"][1]  # no result: uPlot's own until data come
+    opts = convergence_options(chart, BOTH, convergence_extras(recovering), recovering)
+    values = np.concatenate([recovering.runs[n].metric(m) for n in BOTH for m, _ in chart.metrics])
+    lo, hi = opts["scales"]["y"]["range"]
+    assert lo <= values.min() and values.max() <= hi and hi / lo <= 10**LOG_LABELS
+    assert opts["axes"][1]["splits"][0] == lo and opts["axes"][1]["splits"][-1] == hi
+    assert opts["padding"][0] >= 8  # room for the top label

@@ -153,6 +153,9 @@ def test_refusals_name_the_reason() -> None:
         good.replace("NumInputs=2", "NumInputs=3")
         + "\n[Input3]\nName='x'\nRange=[-1 1]\nNumMFs=0\n"
     )
+    one = good.replace("NumInputs=2", "NumInputs=1").split("[Input2]")[0]
+    one += "[Output1]" + good.split("[Output1]")[1]
+    assert "1 input and 1 output; allowed" in _refused(one)  # a count in its number
     assert "only gaussmf" in _refused(
         good.replace(
             "MF2='NS':'gaussmf',[0.21233045007200477 -0.5]", "MF2='NS':'trimf',[-1 -0.5 0]", 1

@@ -63,7 +63,9 @@ def test_verdicts_follow_the_measurements(rep: Reproduction) -> None:
     assert _claim(rep, "position_convergence").verdict == REPRODUCED
     assert _claim(rep, "printed_law").verdict == NOT_REPRODUCED
     assert _claim(rep, "energy_variable").verdict == REPRODUCED
-    assert _claim(rep, "energy_constant").verdict == ORDERING_ONLY
+    # the claim's one stated test, E_(k+1) <= E_k at every k, fails: not reproduced, even though
+    # E_8 < E_1 (an ordering the claim does not state)
+    assert _claim(rep, "energy_constant").verdict == NOT_REPRODUCED
 
 
 def test_measured_values_near_the_design_figures(rep: Reproduction) -> None:
@@ -94,6 +96,10 @@ def test_energy_claims_carry_the_measured_series(rep: Reproduction) -> None:
     assert const.values["monotone"] is False and 4 in const.values["grows_at"]
     assert e[3] > e[2]  # 30.4 -> 34.3 at k = 4
     assert f"{e[2]:.1f} to {e[3]:.1f} at k = 4" in const.reason
+    grows = [k for k in range(2, len(e) + 1) if e[k - 1] > e[k - 2] * (1 + 1e-6)]
+    assert grows == const.values["grows_at"] and grows[:3] == [4, 6, 8]
+    assert f"(and at k = {', '.join(map(str, grows[1:]))})" in const.reason
+    assert f"although E_8 = {e[-1]:.1f} is below E_1 = {e[0]:.1f}" in const.reason
     assert "q̇1(0) = 0.000 rad/s" in const.reason  # the measured start, off q̇_d1(0) = 2π
     share = energy_share(rep.constant, rep.constant.ilic, 4, 0.1)
     assert 0.5 < share <= 1.0 and f"{share:.0%}" in const.reason
@@ -143,6 +149,15 @@ def test_summary_is_derived_from_the_verdicts(rep: Reproduction) -> None:
     assert text.startswith(f"{ok} of {n} claims reproduce")
     flipped = tuple(dataclasses.replace(c, verdict=REPRODUCED) for c in rep.claims)
     assert summary(flipped) == f"{n} of {n} claims reproduce."
+    one_each = (
+        dataclasses.replace(rep.claims[0], verdict=REPRODUCED, key="a"),
+        dataclasses.replace(rep.claims[0], verdict=ORDERING_ONLY, key="b"),
+        dataclasses.replace(rep.claims[0], verdict=NOT_REPRODUCED, key="c"),
+    )
+    assert summary(one_each) == (
+        "1 of 3 claims reproduces; 1 reproduces in ordering but not in value; 1 does not (c)."
+    )
+    assert summary(one_each[:1]) == "1 of 1 claim reproduces."
 
 
 def test_checks_of_the_filter_start_and_the_actuator_limit(rep: Reproduction) -> None:
@@ -208,3 +223,13 @@ def run_reproduction_claims(claims: list[dict]) -> tuple:  # type: ignore[type-a
     from rehab_dashboard.reporting.reproduce import Claim
 
     return tuple(Claim(**c) for c in claims)
+
+
+def test_the_readme_says_of_the_quiet_bands_what_the_claim_measured(rep: Reproduction) -> None:
+    quiet = _claim(rep, "force_band_undisturbed").values
+    text = " ".join((Path(__file__).resolve().parents[1] / "README.md").read_text().split())
+    il, im = quiet["ilic"], quiet["traditional"]
+    assert f"ILIC's band is inside the paper's figure (±{il:.3f} against ±0.03)" in text
+    assert (il <= 0.03) and not quiet["inside_paper_figures"] and im > 0.1
+    assert f"the traditional one is just outside it (±{im:.3f} against ±0.1)" in text
+    assert "both bands are inside the paper's figures" not in text

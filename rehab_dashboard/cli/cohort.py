@@ -13,6 +13,8 @@ import sys
 import time
 from typing import Any
 
+from rehab_dashboard.core.words import numbered
+
 __all__ = ["add_parser"]
 
 
@@ -71,7 +73,8 @@ def _cmd_cohort(args: argparse.Namespace) -> int:
         return 130
     patients = int(table["patient"].nunique()) if len(table) else 0
     print(
-        f"{patients} patients, {len(table)} rows in {time.perf_counter() - start:.1f} s: "
+        f"{numbered(patients, 'patient')}, {numbered(len(table), 'row')} in "
+        f"{time.perf_counter() - start:.1f} s: "
         f"{args.out}/cohort.parquet, cohort.csv, spec.toml, report.html"
     )
     return 0

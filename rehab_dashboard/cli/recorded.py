@@ -18,6 +18,7 @@ from rehab_dashboard.cli.common import (
     megabytes,
 )
 from rehab_dashboard.cli.refs import add_store_argument, open_store, print_recording, write_report
+from rehab_dashboard.core.words import numbered
 
 __all__ = ["add_parser"]
 
@@ -51,7 +52,7 @@ def _cmd_import(args: argparse.Namespace) -> int:
         doc = {"name": saved.name, "repetitions": rows, "next_target": next_target(result)}
         print(json.dumps(doc, ensure_ascii=False, default=lambda v: None))
     else:
-        print(f"{saved.name}: {len(run.iterations)} repetitions from {args.csv}")
+        print(f"{saved.name}: {numbered(len(run.iterations), 'repetition')} from {args.csv}")
         print_recording(result)
     if args.out:
         save_session(saved, args.out)

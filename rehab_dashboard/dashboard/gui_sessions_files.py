@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from rehab_dashboard.core.simulation import run_session
+from rehab_dashboard.core.words import numbered
 from rehab_dashboard.dashboard.uploads import too_large
 from rehab_dashboard.library.io import session_from_bytes, session_from_result
 from rehab_dashboard.library.store import StoreError
@@ -150,7 +151,8 @@ class FilesMixin:
         n = len(result.runs["recorded"].iterations)
         self._notify(
             "Recording imported",
-            f"{row.name!r}: {n} repetitions; next target {next_target(result):.3f} N·m.",
+            f"{row.name!r}: {numbered(n, 'repetition')}; "
+            f"next target {next_target(result):.3f} N·m.",
         )
         return row
 

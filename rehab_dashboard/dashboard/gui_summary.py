@@ -1,8 +1,10 @@
-"""The summary card above the plots: the iteration on screen in numbers and one sentence.
+"""The summary card above the plots: the iteration on screen in numbers and in a verdict.
 
-For both controllers: force error RMS, position error RMS, peak |τ|, TTR and F̄ with their units
-(design section 10), one sentence read from those numbers, and an info line where a person would
-stumble: TTR above 1, F̄ against the target's amplitude (the mean of |sin| is 2/π ≈ 0.64), ILIC's
+For the controllers shown (Controller ▸ Show): force error RMS and band, position error RMS,
+peak |τ| (and the time at the actuator limit, when one is set), TTR and F̄ with their units (design
+section 10); above them the verdict in three lines, safety first and red when breached
+(:func:`rehab_dashboard.reporting.verdict.verdict`, which quotes these numbers); below them an info
+line where a person would stumble: TTR above 1, F̄ against the target's amplitude (the mean of |sin| is 2/π ≈ 0.64), ILIC's
 lower TTR early in a recovering patient, and an ε held at 0 because the target reached its limit
 (design section 9: the amplitude stays within [min_scale, max_scale] × the nominal one).
 
@@ -20,8 +22,9 @@ from rehab_dashboard.core.config import SCENARIOS, Config
 from rehab_dashboard.core.controllers import CONTROLLER_NAMES
 from rehab_dashboard.core.simulation import IterationMetrics, SessionResult
 from rehab_dashboard.dashboard.gui_bindings import format_value
+from rehab_dashboard.reporting.verdict import Verdict, verdict
 
-__all__ = ["MEAN_ABS_SIN", "config_line", "reading", "summary_html"]
+__all__ = ["MEAN_ABS_SIN", "VERDICT_STYLE", "config_line", "summary_html", "verdict_html"]
 
 MEAN_ABS_SIN = 2.0 / math.pi
 """The mean of |sin| over a period (≈ 0.64): F̄ of a sinusoidal target followed exactly, per unit
@@ -29,11 +32,32 @@ amplitude."""
 
 _ROWS = (
     ("force error RMS", "force_rms", "N·m", ".3f"),
+    ("force error band", "force_band", "N·m", ".3f"),
     ("position error RMS", "position_rms", "rad", ".4f"),
     ("peak |τ|", "peak_torque", "N·m", ".1f"),
+    ("at actuator limit", "saturation", "%", ".1f"),
     ("TTR", "ttr", "1", ".3f"),
     ("F̄ (mean |F|)", "mean_force", "N·m", ".3f"),
 )
+
+VERDICT_STYLE = {
+    "alarm": "background:#ffebee;color:#b71c1c;border-left:4px solid #d32f2f;font-weight:600",
+    "caution": "background:#fff3e0;color:#8a4b00;border-left:4px solid #f57c00",
+    "ok": "background:#e8f5e9;color:#1b5e20;border-left:4px solid #43a047",
+    "info": "background:#f5f5f5;color:#37474f;border-left:4px solid #90a4ae",
+}
+"""How each level of a verdict line is drawn (red, orange, green, grey)."""
+
+
+def verdict_html(v: Verdict) -> str:
+    """The verdict's three lines, safety first."""
+    lines = "".join(
+        f"<div id='rehab-verdict-{x.topic}' data-level='{x.level}' "
+        f"style='{VERDICT_STYLE[x.level]};padding:2px 6px;margin:2px 0;border-radius:2px'>"
+        f"{html.escape(x.text, quote=False)}</div>"
+        for x in v.lines
+    )
+    return f"<div id='rehab-verdict' style='margin:2px 0 4px'>{lines}</div>"
 
 
 def _metrics(result: SessionResult, name: str, k: int) -> IterationMetrics | None:
@@ -43,34 +67,10 @@ def _metrics(result: SessionResult, name: str, k: int) -> IterationMetrics | Non
     return run.iterations[k - 1].metrics
 
 
-def _ratio(a: float, b: float) -> float | None:
-    if not (math.isfinite(a) and math.isfinite(b)) or b <= 0 or a <= 0:
-        return None
-    return a / b
-
-
-def reading(result: SessionResult, k: int) -> str:
-    """One sentence comparing the controllers at iteration ``k``, built from the numbers."""
-    il, im = _metrics(result, "ilic", k), _metrics(result, "impedance", k)
-    if il is None or im is None:
-        return f"Iteration {k} did not complete for both controllers."
-    closer = _ratio(im.force_rms, il.force_rms)
-    torque = _ratio(il.peak_torque, im.peak_torque)
-    if closer is None or torque is None:
-        return f"At iteration {k} a force error or a peak torque is zero or not finite."
-    if closer >= 1.0:
-        how = f"ILIC tracks the target torque {closer:.1f}× more closely than traditional control"
-    else:
-        how = (
-            f"Traditional control tracks the target torque {1 / closer:.1f}× more closely than ILIC"
-        )
-    return f"{how} at iteration {k}, with {torque:.1f}× the peak motor torque (ILIC ÷ traditional)."
-
-
-def _info_lines(result: SessionResult, k: int) -> list[str]:
+def _info_lines(result: SessionResult, k: int, shown: Sequence[str]) -> list[str]:
     cfg = result.config
     lines: list[str] = []
-    rows = {n: _metrics(result, n, k) for n in ("ilic", "impedance")}
+    rows = {n: _metrics(result, n, k) if n in shown else None for n in ("ilic", "impedance")}
     over = [  # above 1 as the card prints it (3 decimals)
         f"{CONTROLLER_NAMES[n]} {m.ttr:.3f}"
         for n, m in rows.items()
@@ -82,8 +82,9 @@ def _info_lines(result: SessionResult, k: int) -> list[str]:
             "(TTR is the joints' path length over the desired path's)."
         )
     il = rows["ilic"]
-    if il is not None:
-        amp = il.target_amplitude
+    first = il if il is not None else rows["impedance"]
+    if first is not None:
+        amp = first.target_amplitude
         if cfg.exercise.target == "sinusoidal":
             lines.append(
                 f"F̄ is the mean of |F|: a sinusoidal target of amplitude {amp:.2f} N·m followed "
@@ -134,6 +135,7 @@ def summary_html(result: SessionResult | None, k: int, controllers: Sequence[str
         return "<div id='rehab-summary' style='font-size:12px'>No result yet.</div>"
     names = [n for n in ("ilic", "impedance") if n in result.runs]
     metrics = {n: _metrics(result, n, k) for n in names}
+    shown = [n for n in names if n in controllers or len(controllers) == 0]
     cell = "padding:1px 6px;text-align:right;white-space:nowrap"
     head = "".join(
         f"<th style='{cell}'>{html.escape(CONTROLLER_NAMES[n])}</th>"
@@ -142,12 +144,15 @@ def summary_html(result: SessionResult | None, k: int, controllers: Sequence[str
     )
     rows = []
     for label, attr, unit, spec in _ROWS:
+        if attr == "saturation" and result.config.robot.torque_max is None:
+            continue
         cells = []
         for n in names:
             if controllers and n not in controllers:
                 continue
             m = metrics[n]
             v = getattr(m, attr) if m is not None else math.nan
+            v = 100.0 * v if attr == "saturation" else v
             text = format(v, spec) if math.isfinite(v) else "—"
             cells.append(f"<td style='{cell}'>{text}</td>")
         rows.append(
@@ -159,12 +164,12 @@ def summary_html(result: SessionResult | None, k: int, controllers: Sequence[str
         "<span style='flex:none;width:14px;height:14px;border-radius:50%;background:#607d8b;"
         "color:#fff;font-size:11px;line-height:14px;text-align:center;font-weight:700'>i</span>"
         f"<span>{html.escape(line)}</span></div>"
-        for line in _info_lines(result, k)
+        for line in _info_lines(result, k, shown)
     )
     return (
         "<div id='rehab-summary' style='font-size:12px;line-height:1.35;padding:0 16px 4px 4px'>"
         f"<div style='font-weight:600'>Iteration {k} of {result.config.session.iterations}</div>"
-        f"<div id='rehab-reading' style='margin:2px 0 4px'>{html.escape(reading(result, k))}</div>"
+        f"{verdict_html(verdict(result, k, shown))}"
         "<table style='border-collapse:collapse;width:100%'>"
         f"<tr><th></th>{head}</tr>{''.join(rows)}</table>{info}</div>"
     )

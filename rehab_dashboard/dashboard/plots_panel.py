@@ -109,8 +109,12 @@ def _add_chart(
         cursor=opts["cursor"],
         legend=opts["legend"],
         height=height,
-        padding=(4, 12, 0, 0),
+        padding=opts.get("padding", (4, 12, 0, 0)),
     )
+
+
+_OPTION_PROPS = ("title", "series", "axes", "scales", "cursor", "legend", "padding")
+"""The uPlot options a chart's handle carries besides its data."""
 
 
 class PlotsPanel:
@@ -137,28 +141,31 @@ class PlotsPanel:
             self.heading = gui.add_html(heading_html("iteration k = 1"))
             self.joint = gui.add_dropdown("Joint shown", options=JOINTS, initial_value=JOINTS[0])
             self.charts: dict[str, viser.GuiUplotHandle] = {}
+            self._sent: dict[object, dict[str, Any]] = {}
+            """The options each chart shows (by chart key or panel number)."""
             for chart in CHARTS:
+                opts = trace_options(chart, self._controllers, self._joint, self._missing)
                 self.charts[chart.key] = _add_chart(
-                    gui,
-                    trace_data(None, 1, chart, self._controllers, self._joint),
-                    trace_options(chart, self._controllers, self._joint, self._missing),
+                    gui, trace_data(None, 1, chart, self._controllers, self._joint), opts,
                     CHART_HEIGHT,
-                )
+                )  # fmt: skip
+                self._sent[chart.key] = opts
             self.download = gui.add_button(
                 "Download traces (CSV)",
                 icon=viser.Icon.DOWNLOAD,
                 hint="every sample of the iteration on screen, both controllers",
             )
             self._extras = Extras()
-            self.convergence_heading = gui.add_html(convergence_heading_html(self._controllers))
+            self._convergence_heading = convergence_heading_html(self._controllers)
+            self.convergence_heading = gui.add_html(self._convergence_heading)
             self.convergence: dict[int, viser.GuiUplotHandle] = {}
             for conv in CONVERGENCE_CHARTS:
+                opts = convergence_options(conv, self._controllers, self._extras)
                 self.convergence[conv.panel] = _add_chart(
-                    gui,
-                    convergence_data(None, conv, self._controllers, extras=self._extras),
-                    convergence_options(conv, self._controllers, self._extras),
-                    CONVERGENCE_HEIGHT,
-                )
+                    gui, convergence_data(None, conv, self._controllers, extras=self._extras),
+                    opts, CONVERGENCE_HEIGHT,
+                )  # fmt: skip
+                self._sent[conv.panel] = opts
         self.joint.on_update(self._joint_changed)
         self.download.on_click(self._send_csv)
 
@@ -211,59 +218,56 @@ class PlotsPanel:
             self._set_traces(heading=False)
 
     # -- internals ------------------------------------------------------------------------
-    def _set_options(self) -> None:
+    def _apply(self, key: object, handle: viser.GuiUplotHandle, opts: dict[str, Any]) -> bool:
+        """Send the options of a chart where they differ from those it shows (compared whole:
+        labels, colours, titles, axes and scales follow what is drawn now, whatever changed it);
+        True if anything was sent (the page then rebuilds that chart)."""
+        last = self._sent.get(key)
+        if last == opts:
+            return False
+        for prop in _OPTION_PROPS:
+            if prop in opts and (last is None or last.get(prop) != opts[prop]):
+                setattr(handle, prop, opts[prop])
+        self._sent[key] = opts
+        return True
+
+    def _set_traces(self, *, heading: bool = True) -> None:
+        """New data for the charts, and their options where those changed (other controllers,
+        another joint, a controller without data)."""
         self._missing = missing_controllers(self._result, self._k, self._controllers)
         for chart in CHARTS:
-            opts = trace_options(chart, self._controllers, self._joint, self._missing)
             handle = self.charts[chart.key]
             handle.data = trace_data(
                 self._result, self._k, chart, self._controllers, self._joint, cursor=self._t
             )
-            handle.series = opts["series"]
-            handle.title = opts["title"]
-
-    def _set_traces(self, *, heading: bool = True) -> None:
-        """New data for the charts; new options only when the series change (other
-        controllers, a controller without data), which makes the page rebuild the charts."""
-        missing = missing_controllers(self._result, self._k, self._controllers)
-        if missing != self._missing or len(self.charts["F"].series) != len(
-            trace_options(CHARTS[0], self._controllers, self._joint)["series"]
-        ):
-            self._set_options()
-            if heading:
-                self.heading.content = heading_html(self.heading_text)
-            return
-        for chart in CHARTS:
-            self.charts[chart.key].data = trace_data(
-                self._result, self._k, chart, self._controllers, self._joint, cursor=self._t
-            )
+            opts = trace_options(chart, self._controllers, self._joint, self._missing)
+            self._apply(chart.key, handle, opts)
         if heading:
             self.heading.content = heading_html(self.heading_text)
 
     def _set_convergence(self) -> None:
-        """The convergence charts' data (the cursor at the iteration shown); their options too
-        when the controllers shown or the session's extras (spasm, actuator limit) change."""
+        """The convergence charts' data (the cursor at the iteration shown), and their options
+        where those changed (the controllers shown, the session's extras: spasm, actuator limit;
+        the decades of a log axis)."""
         extras = convergence_extras(self._result)
-        rebuild = extras != self._extras or len(self.convergence[1].series) != len(
-            convergence_options(CONVERGENCE_CHARTS[0], self._controllers, extras)["series"]
-        )
-        if rebuild:
-            self.convergence_heading.content = convergence_heading_html(self._controllers)
         self._extras = extras
+        heading = convergence_heading_html(self._controllers)
+        if heading != self._convergence_heading:
+            self.convergence_heading.content = self._convergence_heading = heading
         for conv in CONVERGENCE_CHARTS:
             handle = self.convergence[conv.panel]
             handle.data = convergence_data(
                 self._result, conv, self._controllers, selected=self._k, extras=extras
             )
-            if rebuild:
-                handle.series = convergence_options(conv, self._controllers, extras)["series"]
+            opts = convergence_options(conv, self._controllers, extras, self._result)
+            self._apply(conv.panel, handle, opts)
 
     def _joint_changed(self, _ev: Any) -> None:
         try:
             with self._lock:
                 self._joint = JOINTS.index(str(self.joint.value)) + 1
                 with self.client.atomic():
-                    self._set_options()
+                    self._set_traces(heading=False)
         except Exception:  # the server survives any callback
             log.exception("joint change failed")
 

@@ -35,6 +35,7 @@ from typing import Any
 
 from rehab_dashboard.core.config import ConfigError, FuzzyParams
 from rehab_dashboard.core.config.fields import cut, echo
+from rehab_dashboard.core.words import numbered
 from rehab_dashboard.library.strict_read import read_limited
 
 __all__ = ["MAX_BYTES", "FisError", "fis_text", "fis_values", "read_fis", "write_fis"]
@@ -208,7 +209,8 @@ def _values(sections: dict[str, list[str]]) -> dict[str, Any]:
     outputs = sorted(s for s in sections if re.fullmatch(r"Output\d+", s))
     if (n_in, n_out) != (2, 1) or (len(inputs), len(outputs)) != (2, 1):
         raise _Refusal(
-            f"{max(n_in, len(inputs))} inputs and {max(n_out, len(outputs))} outputs; allowed: "
+            f"{numbered(max(n_in, len(inputs)), 'input')} and "
+            f"{numbered(max(n_out, len(outputs)), 'output')}; allowed: "
             "2 inputs (ΔTTR, ΔF̄) and 1 output (Δε)"
         )
     for key, want in _METHODS:

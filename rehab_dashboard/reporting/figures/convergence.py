@@ -14,13 +14,19 @@ controllers shown and on whether the session has a spasm iteration or an actuato
 result or a new iteration changes the data alone (the page keeps each chart and its zoom); the
 iteration shown is a vertical segment of a series on a scale of its own, fixed at 0 (bottom) to 1
 (top), drawn at ``k`` (two samples inserted there, the measures repeated, so their lines do not
-change); the spasm iteration is a shaded step of the same scale from k − ½ to k + ½. Log axes label
-decades (2 and 5 too only when an axis spans less than about a decade: the label spacing is
-uPlot's own rule, set by the axis ``space``).
+change); the spasm iteration is a shaded step of the same scale from k − ½ to k + ½.
+
+A log axis spans the decades around the values drawn, with a tick, a grid line and a label at
+each decade only (at 1, 2 and 5 of a single decade; every second or third decade of a wide span,
+so that at most :data:`LOG_LABELS` labels share the axis): :func:`log_axis` computes them, and
+they are the chart's options, which therefore change when the decades drawn change (uPlot's own
+log ticks put a tick and a grid line at every 1 … 9 of each decade, too crowded for a chart this
+small). The charts have room above the plot for the label at its top.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -48,12 +54,21 @@ from rehab_dashboard.reporting.style import COLOURS, colour, run_name
 
 __all__ = [
     "CONVERGENCE_CHARTS",
+    "LOG_LABELS",
+    "PADDING",
     "ConvergenceChart",
     "Extras",
     "convergence_data",
     "convergence_extras",
     "convergence_options",
+    "log_axis",
 ]
+
+LOG_LABELS = 4
+"""The most labels a log axis of the convergence panel carries."""
+
+PADDING = (10, 12, 0, 0)
+"""The charts' padding [px] (top, right, bottom, left): the top leaves room for half a label."""
 
 _SAFETY = "safety flag (session.torque_limit)"
 _ACTUATOR = "actuator limit (robot.torque_max)"
@@ -115,10 +130,62 @@ def _metrics_of(chart: ConvergenceChart, name: str) -> tuple[tuple[str, str], ..
     return tuple((m, d) for m, d in chart.metrics if m != "epsilon" or name == "ilic")
 
 
+def _decade_text(v: float) -> str:
+    e = math.floor(math.log10(v) + 1e-9)
+    if -4 <= e <= 4:
+        return f"{v:.{max(0, -e)}f}"
+    mantissa = v / 10.0**e
+    return f"{mantissa:g}e{e}" if round(mantissa) != 1 else f"1e{e}"
+
+
+def log_axis(values: Sequence[NDArray[Any]]) -> dict[str, Any] | None:
+    """The range, ticks and labels of a log axis drawing ``values`` (None: nothing to draw).
+
+    The range runs from the decade at or below the least positive value to the decade at or
+    above the largest; the ticks are at the decades (at 1, 2, 5 and 10 when the range is one
+    decade; every second or third decade when there are more than :data:`LOG_LABELS`).
+    """
+    arrays = [np.asarray(v, dtype=float).ravel() for v in values]
+    drawn = np.concatenate([v[np.isfinite(v) & (v > 0)] for v in arrays] or [np.zeros(0)])
+    if len(drawn) == 0:
+        return None
+    lo = math.floor(math.log10(float(np.min(drawn))) + 1e-9)
+    hi = math.ceil(math.log10(float(np.max(drawn))) - 1e-9)
+    hi = max(hi, lo + 1)
+    if hi - lo == 1:
+        splits = [m * 10.0**lo for m in (1, 2, 5)] + [10.0**hi]
+    else:
+        step = math.ceil((hi - lo) / (LOG_LABELS - 1))
+        hi = lo + step * math.ceil((hi - lo) / step)
+        splits = [10.0**e for e in range(lo, hi + 1, step)]
+    splits = [float(f"{s:.12g}") for s in splits]
+    return {
+        "range": (splits[0], splits[-1]),
+        "splits": tuple(splits),
+        "values": tuple(_decade_text(s) for s in splits),
+    }
+
+
+def _log_values(
+    result: SessionResult | None, chart: ConvergenceChart, controllers: Sequence[str]
+) -> list[NDArray[Any]]:
+    out = []
+    for name in controllers:
+        run = result.runs.get(name) if result is not None else None
+        if run is None or not run.iterations:
+            continue
+        out += [np.asarray(run.metric(m), dtype=float) for m, _d in _metrics_of(chart, name)]
+    return out
+
+
 def convergence_options(
-    chart: ConvergenceChart, controllers: Sequence[str], extras: Extras = Extras()
+    chart: ConvergenceChart,
+    controllers: Sequence[str],
+    extras: Extras = Extras(),
+    result: SessionResult | None = None,
 ) -> dict[str, Any]:
-    """uPlot options of ``chart`` (everything but the data) for ``controllers``."""
+    """uPlot options of ``chart`` (everything but the data) for ``controllers``; a log axis
+    spans the decades of ``result``'s values (:func:`log_axis`)."""
     series: list[dict[str, Any]] = [{"label": "k"}]
     for name in controllers:
         label, col = run_name(name), colour(name)
@@ -160,7 +227,10 @@ def convergence_options(
         scales["y"] = {"range": {"min": zero, "max": zero}}
     if chart.log:
         scales["y"] = {"distr": 3, "log": 10}
-        y_axis["space"] = 48  # uPlot labels decades only unless 9 and 10 are this far apart
+        ticks = log_axis(_log_values(result, chart, controllers))
+        if ticks is not None:
+            scales["y"]["range"] = ticks["range"]
+            y_axis["splits"], y_axis["values"] = ticks["splits"], ticks["values"]
     return {
         "title": chart.title,
         "series": tuple(series),
@@ -171,6 +241,7 @@ def convergence_options(
         "scales": scales,
         "cursor": DRAG_ZOOM,
         "legend": {"show": False},
+        "padding": PADDING,
     }
 
 

@@ -4,9 +4,12 @@ steady-state error."""
 from __future__ import annotations
 
 from rehab_dashboard.core.simulation import SessionResult
+from rehab_dashboard.core.words import numbered
 from rehab_dashboard.reporting.reproduce.verdicts import (
     ABOUT,
     FALLS_TO,
+    PAPER_OVERSHOOT,
+    PAPER_SETTLING,
     STEADY_FROM,
     Claim,
     about,
@@ -26,22 +29,23 @@ def settling(c: SessionResult) -> Claim:
     """Constant force: the settling time of both controllers (figures 2–3)."""
     il, im = last_value(c.ilic, "settling_time"), last_value(c.impedance, "settling_time")
     ordering = il is not None and (im is None or il < im)
-    met = il is not None and il < 0.06 and about(im, 0.09)
+    ps, pm = PAPER_SETTLING["ilic"], PAPER_SETTLING["impedance"]
+    met = il is not None and il < ps and about(im, pm)
     k = k_last(c.ilic)
     n_im = settled_count(c.impedance)
     reasons = [start_sentence(c)]
     if im is None:
         reasons.append(
             "The traditional controller, with a fixed target and no learning, settled in "
-            f"{n_im} of {len(c.impedance.iterations)} iterations."
+            f"{n_im} of {numbered(len(c.impedance.iterations), 'iteration')}."
         )
     return Claim(
         key="settling_time",
         figures="2–3",
         quantity="constant force: settling time (last entry into ±5 %)",
-        paper="ILIC < 0.06 s; traditional ≈ 0.09 s",
+        paper=f"ILIC < {ps:g} s; traditional ≈ {pm:g} s",
         measured=f"ILIC {shown(il)} (k = {k}); traditional {shown(im)} (k = {k_last(c.impedance)})",
-        tolerance=f"ILIC below 0.06 s; traditional within ×{ABOUT:g} of 0.09 s",
+        tolerance=f"ILIC below {ps:g} s; traditional within ×{ABOUT:g} of {pm:g} s",
         verdict=verdict_of(met, ordering),
         reason="" if met and ordering else " ".join(reasons),
         values={"k": k, "ilic": il, "traditional": im, "traditional_settled": n_im},
@@ -52,7 +56,8 @@ def overshoot(c: SessionResult) -> Claim:
     """Constant force: the overshoot of both controllers (figures 2–3)."""
     il, im = last_value(c.ilic, "overshoot_pct"), last_value(c.impedance, "overshoot_pct")
     ordering = il is not None and (im is None or il < im)
-    met = about(il, 5.0) and about(im, 20.0)
+    po, pt = PAPER_OVERSHOOT["ilic"], PAPER_OVERSHOOT["impedance"]
+    met = about(il, po) and about(im, pt)
     k = k_last(c.ilic)
     first = c.ilic.metrics[0].overshoot_pct
     reasons = []
@@ -62,7 +67,7 @@ def overshoot(c: SessionResult) -> Claim:
         )
     if im is None:
         reasons.append("The traditional controller never entered the ±5 % band.")
-    elif not about(im, 20.0):
+    elif not about(im, pt):
         reasons.append(
             f"The traditional controller's largest excursion after entering the band is "
             f"{im:.0f} % of the target: with a fixed target and no learning it does not hold it."
@@ -71,7 +76,7 @@ def overshoot(c: SessionResult) -> Claim:
         key="overshoot",
         figures="2–3",
         quantity="constant force: overshoot, both sides of the target once in the band",
-        paper="ILIC ≈ 5 %; traditional ≈ 20 %",
+        paper=f"ILIC ≈ {po:g} %; traditional ≈ {pt:g} %",
         measured=f"ILIC {shown(il, '%', '.2f')} (k = {k}); traditional {shown(im, '%', '.0f')}",
         tolerance=f"each within ×{ABOUT:g} of the paper's value",
         verdict=verdict_of(met, ordering),

@@ -12,6 +12,8 @@ from rehab_dashboard.reporting.reproduce.verdicts import (
     EARLY,
     FALLS_TO,
     MONOTONE_RTOL,
+    NOT_REPRODUCED,
+    REPRODUCED,
     Claim,
     energy_share,
     k_last,
@@ -33,8 +35,7 @@ def energy(res: SessionResult, case: str, figures: str) -> Claim:
         for i in range(len(e) - 1)
         if e[i + 1] > (1.0 + MONOTONE_RTOL) * e[i]
     ]
-    monotone = not grows
-    falls = bool(e[-1] < e[0])
+    monotone = not grows  # the claim's one test, as its tolerance states it
     k = k_last(run)
     reason = ""
     if not monotone:
@@ -43,7 +44,8 @@ def energy(res: SessionResult, case: str, figures: str) -> Claim:
         v, vd = start_error(res)
         reason = (
             f"E_k grows from {before:.1f} to {after:.1f} at k = {kg}"
-            + (f" (and at {len(grows) - 1} more k)" if len(grows) > 1 else "")
+            + (f" (and at k = {', '.join(str(g[0]) for g in grows[1:])})" if len(grows) > 1 else "")
+            + (f", although E_{k} = {e[-1]:.1f} is below E_1 = {e[0]:.1f}" if e[-1] < e[0] else "")
             + f"; {share:.0%} of E_{kg} is accumulated in the first {EARLY:g} s. "
             + (
                 f"Every iteration starts at q̇1(0) = {v:.3f} rad/s, off q̇_d1(0) = {vd:.3f} "
@@ -60,7 +62,7 @@ def energy(res: SessionResult, case: str, figures: str) -> Claim:
         paper="the Lyapunov-like sequence V_k decreases monotonically",
         measured=f"E_k [mixed (eq. 3)] {series(e, '.4g')} (k = 1 → {k})",
         tolerance=f"E_(k+1) ≤ E_k at every k (relative {MONOTONE_RTOL:g})",
-        verdict=verdict_of(monotone, falls),
+        verdict=REPRODUCED if monotone else NOT_REPRODUCED,
         reason=reason,
         values={
             "k": k,

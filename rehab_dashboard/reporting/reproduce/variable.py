@@ -7,6 +7,7 @@ from rehab_dashboard.core.simulation import ControllerRun, SessionResult
 from rehab_dashboard.reporting.reproduce.verdicts import (
     BAND_TOLERANCE,
     FALLS_TO,
+    PAPER_BAND,
     Claim,
     k_last,
     last_value,
@@ -16,13 +17,17 @@ from rehab_dashboard.reporting.reproduce.verdicts import (
 __all__ = ["band", "band_quiet", "convergence", "position", "speed"]
 
 
+_PI, _PM = PAPER_BAND["ilic"], PAPER_BAND["impedance"]
+_PAPER_TEXT = f"ILIC ±{_PI:g} N (k = 8); traditional ±{_PM:g} N"
+
+
 def _band_met(il: float | None, im: float | None) -> tuple[bool, bool]:
     ordering = il is not None and im is not None and il < im
     met = (
         il is not None
         and im is not None
-        and abs(il - 0.03) <= BAND_TOLERANCE * 0.03
-        and abs(im - 0.1) <= BAND_TOLERANCE * 0.1
+        and abs(il - _PI) <= BAND_TOLERANCE * _PI
+        and abs(im - _PM) <= BAND_TOLERANCE * _PM
     )
     return met, ordering
 
@@ -44,7 +49,7 @@ def band(v: SessionResult, quiet: SessionResult) -> Claim:
         key="force_band",
         figures="7, 9",
         quantity="variable force: force error band max |F_kd − F| for t ≥ 0.1 s",
-        paper="ILIC ±0.03 N (k = 8); traditional ±0.1 N",
+        paper=_PAPER_TEXT,
         measured=f"ILIC ±{il:.3f} N·m (k = {k}); traditional ±{im:.3f} N·m",
         tolerance=f"each within {BAND_TOLERANCE:.0%} of the paper's value",
         verdict=verdict_of(met, ordering),
@@ -57,13 +62,13 @@ def band_quiet(quiet: SessionResult) -> Claim:
     """Variable force, disturbance off: the force error band (figures 7, 9)."""
     il, im = last_value(quiet.ilic, "force_band"), last_value(quiet.impedance, "force_band")
     met, ordering = _band_met(il, im)
-    within = il is not None and im is not None and il <= 0.03 and im <= 0.1
+    within = il is not None and im is not None and il <= _PI and im <= _PM
     k = k_last(quiet.ilic)
     reason = ""
     if not met:
         reason = (
-            f"Both bands are inside the paper's figures (ILIC ±{il:.3f} ≤ ±0.03, traditional "
-            f"±{im:.3f} ≤ ±0.1 N·m) but not within {BAND_TOLERANCE:.0%} of them."
+            f"Both bands are inside the paper's figures (ILIC ±{il:.3f} ≤ ±{_PI:g}, traditional "
+            f"±{im:.3f} ≤ ±{_PM:g} N·m) but not within {BAND_TOLERANCE:.0%} of them."
             if within
             else "Without the disturbance the bands still differ from the paper's."
         )
@@ -71,7 +76,7 @@ def band_quiet(quiet: SessionResult) -> Claim:
         key="force_band_undisturbed",
         figures="7, 9",
         quantity="variable force, disturbance off: force error band for t ≥ 0.1 s",
-        paper="ILIC ±0.03 N (k = 8); traditional ±0.1 N",
+        paper=_PAPER_TEXT,
         measured=f"ILIC ±{il:.3f} N·m (k = {k}); traditional ±{im:.3f} N·m",
         tolerance=f"each within {BAND_TOLERANCE:.0%} of the paper's value",
         verdict=verdict_of(met, ordering),

@@ -17,6 +17,7 @@ import numpy as np
 
 from rehab_dashboard.core.dynamics import mass, robot_array
 from rehab_dashboard.core.simulation import ControllerRun, SessionResult
+from rehab_dashboard.core.words import agree, numbered
 
 __all__ = [
     "ABOUT",
@@ -32,6 +33,9 @@ __all__ = [
     "NOT_REPRODUCED",
     "ORDERING_ONLY",
     "PAPER",
+    "PAPER_BAND",
+    "PAPER_OVERSHOOT",
+    "PAPER_SETTLING",
     "PEAK_FLAT",
     "REPRODUCED",
     "STEADY_FROM",
@@ -59,6 +63,15 @@ PAPER = {
 }
 """The paper reproduced. The text this package follows gives the title only: its authors and its
 venue are not in it, so they are left unknown (None) rather than guessed."""
+
+PAPER_BAND = {"ilic": 0.03, "impedance": 0.1}
+"""The paper's force error bands at k = 8 of the variable-force experiment (figures 7, 9) [N·m]:
+±0.03 for ILIC, ±0.1 for traditional impedance control."""
+PAPER_SETTLING = {"ilic": 0.06, "impedance": 0.09}
+"""The paper's settling times of the constant-force experiment (figures 2–3) [s]: ILIC below
+0.06, traditional about 0.09."""
+PAPER_OVERSHOOT = {"ilic": 5.0, "impedance": 20.0}
+"""The paper's overshoots of the constant-force experiment (figures 2–3) [%]: about 5 and 20."""
 
 REPRODUCED = "reproduced"
 ORDERING_ONLY = "ordering reproduced, value not"
@@ -205,9 +218,11 @@ def start_sentence(c: SessionResult) -> str:
 def summary(claims: tuple[Claim, ...]) -> str:
     """One sentence derived from the verdicts of the paper's claims."""
     n = {v: [c.key for c in claims if c.verdict == v] for v in VERDICTS}
-    parts = [f"{len(n[REPRODUCED])} of {len(claims)} claims reproduce"]
-    if n[ORDERING_ONLY]:
-        parts.append(f"{len(n[ORDERING_ONLY])} reproduce in ordering but not in value")
-    if n[NOT_REPRODUCED]:
-        parts.append(f"{len(n[NOT_REPRODUCED])} do not ({', '.join(n[NOT_REPRODUCED])})")
+    good, order, bad = (len(n[v]) for v in (REPRODUCED, ORDERING_ONLY, NOT_REPRODUCED))
+    parts = [f"{good} of {numbered(len(claims), 'claim')} {agree(good, 'reproduces', 'reproduce')}"]
+    if order:
+        verb = agree(order, "reproduces", "reproduce")
+        parts.append(f"{order} {verb} in ordering but not in value")
+    if bad:
+        parts.append(f"{bad} {agree(bad, 'does', 'do')} not ({', '.join(n[NOT_REPRODUCED])})")
     return "; ".join(parts) + "."
