@@ -3,10 +3,11 @@
 For the controllers shown (Controller ▸ Show): force error RMS and band, position error RMS,
 peak |τ| (and the time at the actuator limit, when one is set), TTR and F̄ with their units (design
 section 10); above them the verdict in three lines, safety first and red when breached
-(:func:`rehab_dashboard.reporting.verdict.verdict`, which quotes these numbers); below them an info
-line where a person would stumble: TTR above 1, F̄ against the target's amplitude (the mean of |sin| is 2/π ≈ 0.64), ILIC's
-lower TTR early in a recovering patient, and an ε held at 0 because the target reached its limit
-(design section 9: the amplitude stays within [min_scale, max_scale] × the nominal one).
+(:func:`rehab_dashboard.reporting.verdict.verdict`, which quotes these numbers); below them an
+info line where a person would stumble: TTR above 1, F̄ against the target's amplitude (the mean
+of |sin| is 2/π ≈ 0.64), ILIC's lower TTR early in a recovering patient, and an ε held at 0
+because the target reached its limit (design section 9: the amplitude stays within
+[min_scale, max_scale] × the nominal one).
 
 :func:`config_line` says which config the result on screen belongs to. Pure functions of a
 result; no viser here.
