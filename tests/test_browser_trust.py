@@ -117,16 +117,14 @@ def test_a_diverging_edit_is_rolled_back_and_the_screen_says_which_config_is_sho
     page.get_by_role("tab", name="Controller").click()
     _type(page, session, "K_P [1/s²]", "5000")
     page.get_by_text("Edit undone: diverged", exact=True).wait_for(timeout=20000)
-    expect(page.locator(".mantine-Notification-root").last).to_contain_text(
-        "controller.kp 5000 → 10"
-    )
+    expect(page.locator(".mantine-Notification-root").last).to_contain_text("K_P: 5000 → 10")
     expect(_field(page, "K_P [1/s²]")).to_have_value("10")
     assert session.state.config == good.config and session.gui.shown is good
     # a later edit runs with the fields as shown, not with the diverging gain
     _type(page, session, "Seed", "4")
     assert session.gui.shown.config.session.seed == 4
     assert session.gui.shown.config.controller.kp == 10
-    expect(config_line).to_contain_text("session.seed = 4")
+    expect(config_line).to_contain_text("Seed = 4")  # the field's label, not the key
     expect(page.locator("#rehab-status")).to_contain_text("done in")
     # ranges: the iteration count's is the config's; a spasm window must stay in the period
     _type(page, session, "Iterations N", "40")

@@ -260,3 +260,28 @@ def test_a_typed_number_may_use_a_decimal_comma(text: str, expected: float) -> N
 def test_a_comma_that_is_not_a_decimal_comma_is_refused(text: str) -> None:
     with pytest.raises(ConfigError, match=r"limb\.stiffness: .* is not a number"):
         Config().with_overrides({"limb.stiffness": text})
+
+
+def test_every_key_has_a_label_and_plain_words_and_only_keys_have_them():
+    from rehab_dashboard.core.config.texts import KEY_TEXTS, field_label, help_text
+
+    rows = {r.key: r for r in param_table(Config())}
+    assert set(KEY_TEXTS) == set(rows)
+    for key, r in rows.items():
+        assert r.label == KEY_TEXTS[key].label and r.help == KEY_TEXTS[key].help
+        assert r.help.endswith(".") and len(r.help) > 30, key
+        assert key not in r.label  # a label is words, not the key
+        hint = help_text(key, r.unit, r.allowed)
+        assert hint.startswith(r.help) and f"Allowed: {r.allowed}." in hint
+        assert hint.endswith(f"Key: {key}.")
+    assert field_label("controller.kp", "1/s²") == "K_P [1/s²]"
+    assert field_label("controller.delta", "mixed (eq. 3)") == "δ boundary layer (R1)"
+    assert field_label("session.iterations", "1") == "Iterations N"
+
+
+def test_every_measure_has_plain_words():
+    from rehab_dashboard.core.glossary import MEASURE_HELP
+    from rehab_dashboard.core.simulation import METRIC_KEYS
+
+    assert set(MEASURE_HELP) == set(METRIC_KEYS)
+    assert all(text.endswith(".") for text in MEASURE_HELP.values())

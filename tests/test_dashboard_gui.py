@@ -96,12 +96,12 @@ def test_diverging_gain_shows_red_status_and_keeps_the_last_good_result(connect)
     assert g.shown is good and _same(_trace_data(g), plot)
     # The edit is rolled back, in the config and in the field: they describe the shown result.
     assert s.state.config == good.config and kp.value == "10"
-    assert "controller.kp = 10" not in g.config_note.content  # the preset's own value
+    assert "K_P = 10" not in g.config_note.content  # the preset's own value
     g.bindings.by_key["session.seed"].value = "3"  # a later edit runs without the bad gain
     _settle(s)
     assert g.shown is not good and "done in" in g.status_text
     assert g.shown.config.controller.kp == 10 and g.shown.config.session.seed == 3
-    assert "session.seed = 3" in g.config_note.content
+    assert "; Seed = 3</div>" in g.config_note.content  # by its label
 
 
 def test_preset_loads_a_scenario_into_every_widget(connect) -> None:
@@ -470,3 +470,44 @@ def test_show_switches_every_label_colour_and_column(connect) -> None:
             assert "is hidden (Controller ▸ Show: both, to compare)" in comparison
         else:
             assert "Against traditional control: ILIC's torque error is" in comparison
+
+
+def _control(g, key: str):
+    return next(c for c in g.bindings.controls if g.bindings.by_key[key] in c.handles)
+
+
+def test_typing_says_one_thing_once_typing_pauses(connect) -> None:
+    """Each keystroke of "100" runs (live) and is drawn, but only the finished edit is
+    announced, in the tab's one notification slot."""
+    _, s = connect()
+    g = s.gui
+    s.state.edit({"session.torque_limit": 20.0})  # every result is over this safety flag
+    _settle(s)
+    said = len(g.feedback.notes.said)
+    kp = _control(g, "controller.kp")
+    for text in ("1", "10", "100"):
+        g._edit({"controller.kp": text}, kp, True)  # a keystroke, as the browser sends it
+        _settle(s)
+        assert g.shown.config.controller.kp == float(text)  # drawn at once
+        assert "safety limit exceeded" in g.status_text
+    assert len(g.feedback.notes.said) == said  # nothing announced while typing
+    g._edit({"controller.kp": "100"}, kp, False)  # typing paused: the same value, for good
+    _settle(s)
+    assert g.feedback.notes.said[said:] == [("Safety limit exceeded", s.state.outcome.message)]
+
+
+def test_a_refusal_stays_under_its_field_until_it_takes_a_value(connect) -> None:
+    _, s = connect()
+    g = s.gui
+    kd = _control(g, "controller.kd")
+    g._edit({"controller.kd": "0"}, kd, False)
+    note = g.bindings.refusals["controller.kd"]
+    assert "⚠ K_d: '0' is out of range" in note  # the field's label and the text typed
+    assert "allowed: [1e-06, 1000] (controller.kd)" in note
+    assert g.feedback.notes.said[-1][0] == "Value not accepted"
+    g._edit({"controller.kp": "12"}, _control(g, "controller.kp"), False)  # another field
+    _settle(s)
+    assert "controller.kd" in g.bindings.refusals  # still there
+    g._edit({"controller.kd": "0.6"}, kd, False)
+    _settle(s)
+    assert "controller.kd" not in g.bindings.refusals and s.state.config.controller.kd == 0.6

@@ -143,7 +143,8 @@ def _print_config(cfg: Config, out: Any) -> None:
     for r, v in zip(rows, vals, strict=True):
         if len(v) > 40:
             v = v[:37] + "..."
-        print(f"{r.key:<{kw}}  {v:<{vw}}  {r.unit:<{uw}}  {r.allowed:<{aw}}  {r.doc}", file=out)
+        line = f"{r.key:<{kw}}  {v:<{vw}}  {r.unit:<{uw}}  {r.allowed:<{aw}}  {r.label}: {r.help}"
+        print(line, file=out)
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:

@@ -40,6 +40,7 @@ from rehab_dashboard.dashboard.gui_controls import (
     build_controller_tab,
     build_patient_tab,
 )
+from rehab_dashboard.dashboard.gui_feedback import Feedback
 from rehab_dashboard.dashboard.gui_files import FilesMixin
 from rehab_dashboard.dashboard.gui_later import PLOTLY_AFTER_S, LaterPlots
 from rehab_dashboard.dashboard.gui_playback import SCENE_LAG_S, PlaybackMixin
@@ -126,6 +127,8 @@ class DashboardGui(FilesMixin, PlaybackMixin):
         self._typing_base: dict[int, Config] = {}
         """The config before a control's first live keystroke, until typing pauses."""
         self.bindings = Bindings(self._edit)
+        self.feedback = Feedback(client, self.status, self.bindings)
+        """The notification slot, the refusal lines, one notification per edit."""
         self.tabs = gui.add_tab_group()
         with self.tabs.add_tab("Patient"):
             self.preset = build_patient_tab(gui, self.bindings, config, presets=presets)
@@ -208,6 +211,7 @@ class DashboardGui(FilesMixin, PlaybackMixin):
     def close(self) -> None:
         """Stop playback and detach from the session."""
         self._closed = True
+        self.feedback.close()
         self.later.cancel()
         self.bindings.cancel()
         if self._busy_timer is not None:
@@ -231,7 +235,7 @@ class DashboardGui(FilesMixin, PlaybackMixin):
             if live:
                 return
             self._typing_base.pop(id(control), None)
-            self._refuse(refusal(str(exc), overrides))
+            self.feedback.refused(refusal(str(exc), overrides), list(overrides))
             if base is not before:
                 with contextlib.suppress(ConfigError):
                     self.state.edit({key: base.get(key) for key in overrides})
@@ -240,19 +244,16 @@ class DashboardGui(FilesMixin, PlaybackMixin):
         if not live:
             self._typing_base.pop(id(control), None)
             self.bindings.write(control, config)  # shows how the text was read ("45,5" → 45.5)
+            self.feedback.accepted(list(overrides))
+            if config == before:  # typing paused on the value its live edit already ran
+                self.feedback.finished(self.state.outcome, self.state.generation)
         self._config_changed(config, rules_changed=config.fuzzy.rules != before.fuzzy.rules)
 
     def _refuse(self, message: str) -> None:
-        self.status.content = status_html(f"not accepted: {message}", "error")
-        self._notify("Value not accepted", message)
+        self.feedback.refused(message, ())
 
     def _notify(self, title: str, body: str, colour: Colour = "red") -> None:
-        if self._closed:
-            return
-        try:
-            self.client.add_notification(title, body, color=colour, auto_close_seconds=8.0)
-        except Exception:  # the client may be gone
-            log.debug("notification not delivered", exc_info=True)
+        self.feedback.notes.say(title, body, colour)
 
     def _config_changed(self, config: Config, *, rules_changed: bool) -> None:
         """Follow an accepted config in the widgets that depend on it.
@@ -273,6 +274,7 @@ class DashboardGui(FilesMixin, PlaybackMixin):
     def _on_config(self, config: Config) -> None:
         rules_changed = self.rules.rules != config.fuzzy.rules
         self.bindings.write_all(config)
+        self.bindings.clear_refusals()
         if config.scenario in self._presets:
             with self.bindings.syncing():  # show where it came from; no reload
                 self.preset.value = config.scenario
@@ -330,15 +332,9 @@ class DashboardGui(FilesMixin, PlaybackMixin):
             self._shown = outcome.shown
             with self.client.atomic():  # status, traces and convergence arrive together
                 self.status.content = status_html(outcome.message, outcome.status)
-                if outcome.rolled_back and self.bindings.pending:
-                    pass  # a half-typed value: said, and put back, once typing pauses
-                elif outcome.rolled_back:
-                    self.bindings.write_all(self.state.config)
-                    self._notify("Edit undone: " + outcome.status, rollback_message(outcome))
-                elif outcome.status in ("diverged", "error"):
-                    self._notify("Simulation " + outcome.status, outcome.message)
-                elif outcome.status == "limit":
-                    self._notify("Safety limit exceeded", outcome.message, "orange")
+                if outcome.rolled_back and not self.bindings.pending:  # a half-typed value is
+                    self.bindings.write_all(self.state.config)  # put back once typing pauses
+                self.feedback.result(outcome)
                 shown = self._shown
                 if shown is not None:
                     self.player.set_iterations(shown.config.session.iterations)

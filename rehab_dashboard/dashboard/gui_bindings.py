@@ -25,6 +25,7 @@ value before typing began.
 from __future__ import annotations
 
 import contextlib
+import html
 import logging
 import threading
 from collections.abc import Callable, Iterator, Sequence
@@ -33,18 +34,23 @@ from typing import Any
 
 import viser
 
-from rehab_dashboard.core.config import Config, param_table
+from rehab_dashboard.core.config import Config, ParamInfo, param_table
+from rehab_dashboard.core.config.texts import field_label, help_text
 
 __all__ = [
     "TYPING_PAUSE_S",
     "Bindings",
     "Control",
     "Handle",
-    "NumberSpec",
     "add_number",
     "allowed_range",
     "format_value",
+    "key_hint",
+    "key_info",
+    "key_label",
+    "refusal_html",
     "show",
+    "shown_value",
 ]
 
 log = logging.getLogger(__name__)
@@ -90,6 +96,8 @@ class Bindings:
         self._timer_lock = threading.Lock()
         self.by_key: dict[str, Handle] = {}
         """The main widget of each config key (for tests and the Sessions tab)."""
+        self.notes: dict[str, Handle] = {}
+        """The refusal line under each number field (hidden while there is none)."""
 
     @contextlib.contextmanager
     def syncing(self) -> Iterator[None]:
@@ -179,6 +187,33 @@ class Bindings:
                 timer.cancel()
             self._timers.clear()
 
+    def number(self, gui: viser.GuiApi, key: str, config: Config) -> Handle:
+        """A number field of ``key`` (:func:`add_number`) and, right under it, the line that
+        says why a value typed there was refused (hidden until one is)."""
+        handle = add_number(gui, key, config)
+        self.notes[key] = gui.add_html("", visible=False)
+        return handle
+
+    def show_refusal(self, keys: Sequence[str], message: str) -> None:
+        """Say ``message`` under the fields of ``keys``; it stays until they take a value."""
+        for key in keys:
+            note = self.notes.get(key)
+            if note is not None:
+                note.content = refusal_html(key, message)
+                note.visible = True
+
+    def clear_refusals(self, keys: Sequence[str] | None = None) -> None:
+        """Hide the refusal under the fields of ``keys`` (every field when None)."""
+        for key in self.notes if keys is None else keys:
+            note = self.notes.get(key)
+            if note is not None and note.visible:
+                note.visible = False
+
+    @property
+    def refusals(self) -> dict[str, str]:
+        """The refusal shown under each field that has one (its HTML)."""
+        return {k: str(n.content) for k, n in self.notes.items() if n.visible}
+
     def write(self, control: Control, config: Config) -> None:
         """Show ``config`` in one control, without edits."""
         with self.syncing():
@@ -189,6 +224,15 @@ class Bindings:
         with self.syncing():
             for control in self._controls:
                 control.write(config)
+
+
+def refusal_html(key: str, message: str) -> str:
+    """The line under a field that refused a value: the refusal, in red."""
+    return (
+        f"<div class='rehab-refusal' data-key='{html.escape(key)}' aria-live='polite' "
+        "style='color:#b71c1c;font-size:12px;line-height:1.3;padding:0 10px 4px'>"
+        f"⚠ {html.escape(message, quote=False)}</div>"
+    )
 
 
 def format_value(value: Any) -> str:
@@ -202,6 +246,23 @@ def format_value(value: Any) -> str:
         return str(value)
     if isinstance(value, float):
         return format(value, ".12g")
+    return str(value)
+
+
+def shown_value(value: Any, digits: int = 4) -> str:
+    """A config value as a sentence shows it: numbers to ``digits`` significant digits, as a
+    person would type them (``0.3975`` for 0.397507113531, ``100``, ``1e+09``), lists of numbers
+    likewise, ``none`` for None and ``on``/``off`` for a switch."""
+    if value is None:
+        return "none"
+    if isinstance(value, bool):
+        return "on" if value else "off"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        return format(value, f".{digits}g") if abs(value) < 1e15 else format(value, ".3g")
+    if isinstance(value, list | tuple):
+        return "[" + ", ".join(shown_value(v, digits) for v in value) + "]"
     return str(value)
 
 
@@ -223,27 +284,40 @@ def show(handle: Handle, value: Any) -> None:
     handle.value = value
 
 
-@dataclass(frozen=True)
-class NumberSpec:
-    """A number field of a config key."""
-
-    key: str
-    label: str
-    hint: str = ""
+_INFO: dict[str, ParamInfo] = {}
 
 
-_ALLOWED: dict[str, str] = {}
+def _table() -> dict[str, ParamInfo]:
+    if not _INFO:
+        _INFO.update({p.key: p for p in param_table(Config())})
+    return _INFO
+
+
+def key_info(key: str) -> ParamInfo:
+    """The parameter table's row of ``key``: unit, allowed values, label, help text."""
+    return _table()[key]
 
 
 def allowed_range(key: str) -> str:
     """The allowed values of ``key`` as ``--show-config`` prints them (``[0, 10000]``)."""
-    if not _ALLOWED:
-        _ALLOWED.update({p.key: p.allowed for p in param_table(Config())})
-    return _ALLOWED.get(key, "")
+    info = _table().get(key)
+    return info.allowed if info is not None else ""
 
 
-def add_number(gui: viser.GuiApi, spec: NumberSpec, config: Config) -> Handle:
-    """A text field for ``spec`` holding the config's value; its hint gives the allowed range."""
-    allowed = allowed_range(spec.key)
-    hint = "; ".join(x for x in (spec.hint, f"{spec.key}, allowed: {allowed}") if x)
-    return gui.add_text(spec.label, initial_value=format_value(config.get(spec.key)), hint=hint)
+def key_label(key: str) -> str:
+    """The label of a field of ``key``, with its unit (``K_P [1/s²]``)."""
+    return field_label(key, key_info(key).unit)
+
+
+def key_hint(key: str) -> str:
+    """The hover help of a field of ``key``: the key's words, unit, allowed values and key."""
+    info = key_info(key)
+    return help_text(key, info.unit, info.allowed)
+
+
+def add_number(gui: viser.GuiApi, key: str, config: Config) -> Handle:
+    """A text field for ``key`` holding the config's value, labelled and explained by the key's
+    words (:mod:`rehab_dashboard.core.config.texts`)."""
+    return gui.add_text(
+        key_label(key), initial_value=format_value(config.get(key)), hint=key_hint(key)
+    )

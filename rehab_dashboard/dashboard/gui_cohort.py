@@ -27,6 +27,7 @@ import plotly.graph_objects as go
 import viser
 
 from rehab_dashboard.core.config import Config, ConfigError
+from rehab_dashboard.dashboard.notices import notifier
 from rehab_dashboard.dashboard.session import SessionState
 from rehab_dashboard.library.cohort import CohortSpec, patient_config
 from rehab_dashboard.library.cohort_run import read_cohort
@@ -190,11 +191,7 @@ class CohortTab:
 
     def _notify(self, title: str, body: str, colour: Any = "green") -> None:
         self.notifications.append((title, body))
-        notify = getattr(self.client, "add_notification", None)
-        if notify is None:
-            log.info("%s: %s", title, body)
-            return
-        notify(title, body, color=colour, auto_close_seconds=8.0 if colour != "red" else 12.0)
+        notifier(self.client).say(title, body, colour)  # the tab's one notification slot
 
     def open(self, directory: str | Path) -> CohortSpec:
         """Read a finished cohort directory and draw its population."""

@@ -1,8 +1,10 @@
 """The Patient and Controller tabs: the widgets of the config keys.
 
 Every number is a text field parsed on the server (see
-:mod:`rehab_dashboard.dashboard.gui_bindings`); its hint names the key and its allowed range,
-which are the config's own.
+:mod:`rehab_dashboard.dashboard.gui_bindings`). Every field of a config key is labelled and
+explained on hover by the key's own words (:mod:`rehab_dashboard.core.config.texts`: what it means,
+what raising it does, its unit, its allowed range and its key), the words ``--show-config`` and
+``docs/parameters.md`` give it.
 """
 
 from __future__ import annotations
@@ -16,9 +18,9 @@ from rehab_dashboard.core.config import LAWS, SCENARIOS, Config
 from rehab_dashboard.dashboard.gui_bindings import (
     Bindings,
     Control,
-    NumberSpec,
-    add_number,
     format_value,
+    key_hint,
+    key_label,
 )
 
 __all__ = [
@@ -34,52 +36,28 @@ __all__ = [
 Handle = Any
 
 
-def _numbers(gui: viser.GuiApi, b: Bindings, config: Config, specs: Sequence[NumberSpec]) -> None:
-    for spec in specs:
-        b.simple(spec.key, add_number(gui, spec, config))
+def _numbers(gui: viser.GuiApi, b: Bindings, config: Config, keys: Sequence[str]) -> None:
+    for key in keys:
+        b.simple(key, b.number(gui, key, config))
+
+
+def _choice(gui: viser.GuiApi, key: str, options: Sequence[str], config: Config) -> Handle:
+    """A dropdown of ``key`` labelled and explained by the key's words."""
+    return gui.add_dropdown(
+        key_label(key), options=tuple(options), initial_value=config.get(key), hint=key_hint(key)
+    )
+
+
+def _check(gui: viser.GuiApi, key: str, config: Config) -> Handle:
+    """A checkbox of ``key`` labelled and explained by the key's words."""
+    return gui.add_checkbox(key_label(key), initial_value=config.get(key), hint=key_hint(key))
 
 
 # -- Patient ---------------------------------------------------------------------------------------
-_LIMB = (
-    NumberSpec(
-        "limb.stiffness",
-        "Limb stiffness K [N·m/rad]",
-        "how stiff the patient's joints are (K per joint)",
-    ),
-    NumberSpec("limb.damping", "Limb damping B [N·m·s/rad]", "B per joint"),
-)
-_DIRECT = (
-    NumberSpec(
-        "limb.rom", "Range of motion", "fraction of the exercise's range the patient reaches"
-    ),
-    NumberSpec("limb.effort", "Voluntary effort", "the patient's own push, relative to the target"),
-)
-_SPASM = (
-    NumberSpec("limb.spasm_start", "Spasm start [s]", "within the 1 s period"),
-    NumberSpec("limb.spasm_duration", "Spasm duration [s]", "the window ends within the period"),
-    NumberSpec(
-        "limb.spasm_gain", "Spasm gain [×K]", "stiffness multiplier at the height of the spasm"
-    ),
-)
-_EXERCISE = (
-    NumberSpec(
-        "exercise.amplitude",
-        "Target amplitude [N·m]",
-        "nominal interaction torque the therapist asks for",
-    ),
-)
-
-
-_RECOVERY = (
-    NumberSpec(
-        "limb.recovery", "Recovery level r", "r sets range of motion 0.4 + 0.6 r and effort r"
-    ),
-    NumberSpec(
-        "limb.recovery_end",
-        "Recovery at last iteration",
-        "r runs linearly from the recovery level to this value (empty: constant r)",
-    ),
-)
+_LIMB = ("limb.stiffness", "limb.damping")
+_DIRECT = ("limb.rom", "limb.effort")
+_SPASM = ("limb.spasm_start", "limb.spasm_duration", "limb.spasm_gain")
+_RECOVERY = ("limb.recovery", "limb.recovery_end")
 
 
 def build_patient_tab(
@@ -90,13 +68,14 @@ def build_patient_tab(
         "Preset",
         options=tuple(presets),
         initial_value=config.scenario if config.scenario in presets else presets[0],
-        hint="load a named scenario (every setting)",
+        hint="Load a named scenario: every setting of the Patient and Controller tabs at once.",
     )
     lp = config.limb
     use_r: Handle = gui.add_checkbox(
         "Set by recovery level",
         initial_value=lp.recovery is not None,
-        hint="r sets range of motion 0.4 + 0.6 r and effort r",
+        hint="On: the recovery level r sets the range of motion (0.4 + 0.6 r) and the "
+        "effort (r). Off: set those two directly.",
     )
     shown_r = config.with_overrides(
         {
@@ -104,8 +83,8 @@ def build_patient_tab(
             "limb.recovery_end": lp.recovery_end,
         }
     )
-    r0, r1 = (add_number(gui, spec, shown_r) for spec in _RECOVERY)
-    direct = [add_number(gui, spec, config) for spec in _DIRECT]
+    r0, r1 = (b.number(gui, key, shown_r) for key in _RECOVERY)
+    direct = [b.number(gui, key, config) for key in _DIRECT]
 
     def read_r() -> dict[str, Any]:
         on = use_r.value
@@ -132,73 +111,35 @@ def build_patient_tab(
     b.by_key["limb.recovery"] = r0
     b.by_key["limb.recovery_end"] = r1
     use_r.on_update(lambda _ev: _enable_recovery(use_r.value))
-    for spec, h in zip(_DIRECT, direct, strict=True):
-        b.simple(spec.key, h)
+    for key, h in zip(_DIRECT, direct, strict=True):
+        b.simple(key, h)
     _enable_recovery(use_r.value)
     _numbers(gui, b, config, _LIMB)
 
     with gui.add_folder("Spasm", expand_by_default=True):
-        b.simple(
-            "limb.spasm_iteration",
-            add_number(
-                gui,
-                NumberSpec(
-                    "limb.spasm_iteration",
-                    "Spasm in iteration (0: none)",
-                    "the iteration whose limb stiffens; at most the number of iterations",
-                ),
-                config,
-            ),
-        )
-        _numbers(gui, b, config, _SPASM)
+        _numbers(gui, b, config, ("limb.spasm_iteration", *_SPASM))
     with gui.add_folder("Exercise", expand_by_default=False):
-        b.simple(
-            "exercise.target",
-            gui.add_dropdown(
-                "Target profile",
-                options=("constant", "sinusoidal"),
-                initial_value=config.exercise.target,
-                hint="the target interaction torque F_0d over a period",
-            ),
-        )
-        _numbers(gui, b, config, _EXERCISE)
+        b.simple("exercise.target", _choice(gui, "exercise.target", _TARGETS, config))
+        _numbers(gui, b, config, ("exercise.amplitude",))
     return preset
 
 
 # -- Controller ------------------------------------------------------------------------------------
-_GAINS = (
-    NumberSpec("controller.kp", "K_P [1/s²]", "proportional gain K_P = kp·I (eq. 5)"),
-    NumberSpec("controller.rho", "ρ (learning gain)", "learning gain of σ̂ (eq. 6)"),
-    NumberSpec("controller.md", "M_d", "impedance coefficient on X"),
-    NumberSpec("controller.cd", "C_d [s]", "impedance coefficient on Ẋ"),
-    NumberSpec("controller.kd", "K_d [s²]", "impedance coefficient on Ẍ; > 0"),
-)
-_SESSION = (
-    NumberSpec("session.iterations", "Iterations N", "repetitions of the exercise"),
-    NumberSpec("session.seed", "Seed", "seed of the disturbance draws"),
-)
+_TARGETS = ("constant", "sinusoidal")
+_GAINS = ("controller.kp", "controller.rho", "controller.md", "controller.cd", "controller.kd")
+_SESSION = ("session.iterations", "session.seed")
 _REPAIRS = (
-    NumberSpec("controller.delta", "δ boundary layer (R1)"),
-    NumberSpec("controller.sigma_max", "σ_max projection (R2)"),
-    NumberSpec("controller.lam", "λ sliding [1/s] (R3)"),
-    NumberSpec("controller.rho_ff", "ρ_ff feedforward (R4)"),
-    NumberSpec("controller.ff_max", "ς_max feedforward bound (R4)"),
-    NumberSpec(
-        "controller.stop_tol",
-        "Learning stop [N·m]",
-        "freeze learning below this RMS force error (0: off)",
-    ),
+    "controller.delta",
+    "controller.sigma_max",
+    "controller.lam",
+    "controller.rho_ff",
+    "controller.ff_max",
+    "controller.stop_tol",
 )
-_ROBOT = (
-    NumberSpec("robot.l1", "Link 1 length l1 [m]"),
-    NumberSpec("robot.l2", "Link 2 length l2 [m]"),
-    NumberSpec("robot.m1", "Link 1 mass m1 [kg]"),
-    NumberSpec("robot.m2", "Link 2 mass m2 [kg]"),
-)
-_NOISE = (
-    NumberSpec("disturbance.amplitude", "Disturbance τ_d [N·m]"),
-    NumberSpec("sensing.encoder_noise", "Encoder noise [rad]"),
-)
+_ROBOT = ("robot.l1", "robot.l2", "robot.m1", "robot.m2", "robot.torque_max")
+_NOISE = ("disturbance.amplitude", "sensing.encoder_noise")
+_ORDERS = ("printed", "textbook")
+_SAFETY = ("session.torque_limit",)
 
 SHOW_OPTIONS = ("both", "ILIC", "traditional")
 """What the plots and the 3D view show."""
@@ -212,39 +153,18 @@ def build_controller_tab(gui: viser.GuiApi, b: Bindings, config: Config) -> Hand
         "Show",
         options=SHOW_OPTIONS,
         initial_value="both",
-        hint="which controller the plots and the 3D arm show",
+        hint="Which controller the plots, the summary and the 3D view show: ILIC (the learning "
+        "controller), traditional impedance control, or both side by side.",
     )
-    b.simple(
-        "controller.law",
-        gui.add_dropdown(
-            "ILIC law",
-            options=LAWS,
-            initial_value=config.controller.law,
-            hint="printed: as in the paper; each step adds a repair (R1–R4)",
-        ),
-    )
+    b.simple("controller.law", _choice(gui, "controller.law", LAWS, config))
     _numbers(gui, b, config, _GAINS)
-    b.simple(
-        "fuzzy.enabled",
-        gui.add_checkbox(
-            "Fuzzy adaptation",
-            initial_value=config.fuzzy.enabled,
-            hint="let the fuzzy rules rescale the target between iterations",
-        ),
-    )
+    b.simple("fuzzy.enabled", _check(gui, "fuzzy.enabled", config))
     _numbers(gui, b, config, _SESSION)
     with gui.add_folder("Repairs of the law", expand_by_default=False):
         _numbers(gui, b, config, _REPAIRS)
-        b.simple(
-            "controller.order",
-            gui.add_dropdown(
-                "Impedance order",
-                options=("printed", "textbook"),
-                initial_value=config.controller.order,
-            ),
-        )
-    with gui.add_folder("Robot", expand_by_default=False):
-        _numbers(gui, b, config, _ROBOT)
+        b.simple("controller.order", _choice(gui, "controller.order", _ORDERS, config))
+    with gui.add_folder("Robot and safety", expand_by_default=False):
+        _numbers(gui, b, config, (*_ROBOT, *_SAFETY))
     with gui.add_folder("Disturbance and sensing", expand_by_default=False):
         _numbers(gui, b, config, _NOISE)
     return shown

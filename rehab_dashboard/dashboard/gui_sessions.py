@@ -60,6 +60,7 @@ from rehab_dashboard.dashboard.gui_sessions_view import (
     option,
     option_id,
 )
+from rehab_dashboard.dashboard.notices import notifier
 from rehab_dashboard.dashboard.session import SessionState
 from rehab_dashboard.dashboard.uploads import (
     UploadLimit,
@@ -327,11 +328,7 @@ class SessionsTab(FilesMixin, LibraryMixin):
 
     def _notify(self, title: str, body: str, colour: Colour = "green") -> None:
         self.notifications.append((title, body))
-        notify = getattr(self.client, "add_notification", None)
-        if notify is None:
-            log.info("%s: %s", title, body)
-            return
-        notify(title, body, color=colour, auto_close_seconds=8.0 if colour != "red" else 12.0)
+        notifier(self.client).say(title, body, colour)  # the tab's one notification slot
 
     def _need_path(self) -> Path:
         """The library file of this tab (a per-tab library's own)."""

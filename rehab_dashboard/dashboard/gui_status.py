@@ -9,7 +9,8 @@ import html
 from typing import Any
 
 from rehab_dashboard.core.config import Config, ConfigError
-from rehab_dashboard.dashboard.gui_bindings import format_value
+from rehab_dashboard.core.config.texts import key_label
+from rehab_dashboard.dashboard.gui_bindings import format_value, shown_value
 from rehab_dashboard.dashboard.gui_player import PERIOD
 from rehab_dashboard.dashboard.session import Outcome
 
@@ -75,18 +76,31 @@ def check_window(config: Config, overrides: dict[str, Any]) -> None:
 
 
 def refusal(message: str, overrides: dict[str, Any]) -> str:
-    """The refusal shown: the command line's message, and the text typed when it does not name
-    it (a range error names the number read, e.g. 1000000000.0 for "1e9")."""
-    typed = [str(v) for v in overrides.values() if isinstance(v, str)]
-    if len(typed) == 1 and repr(typed[0]) not in message:
-        return f"{message} (typed: {typed[0]!r})"
-    return message
+    """The refusal shown: the command line's message with the field named by its label and the
+    value as typed (``K_P: '1e9' is out of range; allowed: [0, 10000] (controller.kp)``): a
+    range error of the parser names the number it read (1000000000.0 for "1e9")."""
+    key = next((k for k in overrides if message.startswith(f"{k}:")), None)
+    if key is None:
+        typed = [str(v) for v in overrides.values() if isinstance(v, str)]
+        if len(typed) == 1 and repr(typed[0]) not in message:
+            return f"{message} (typed: {typed[0]!r})"
+        return message
+    rest = message[len(key) + 1 :].lstrip()
+    value = overrides[key]
+    if isinstance(value, str) and repr(value) not in rest:
+        head, sep, tail = rest.partition(" is ")
+        if sep and " " not in head.strip():  # "1000000000.0 is out of range; ..."
+            rest = f"{value!r} is {tail}"
+        else:
+            rest = f"{rest} (typed: {value!r})"
+    return f"{key_label(key)}: {rest} ({key})"
 
 
 def rollback_message(outcome: Outcome) -> str:
-    """What a roll-back put back, for its notification."""
+    """What a roll-back put back, for its notification: each field by its label, the value
+    tried and the value back (``K_P: 5000 → 10``)."""
     items = [
-        f"{k} {format_value(tried)} → {format_value(back)}"
+        f"{key_label(k)}: {shown_value(tried)} → {shown_value(back)}"
         for k, (tried, back) in sorted(outcome.rolled_back.items())
     ]
     return f"{outcome.message}. The fields are back at the result on screen: {'; '.join(items)}."

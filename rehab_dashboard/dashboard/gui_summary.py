@@ -18,14 +18,23 @@ from __future__ import annotations
 import html
 import math
 from collections.abc import Sequence
+from typing import Any
 
 from rehab_dashboard.core.config import SCENARIOS, Config
+from rehab_dashboard.core.config.texts import key_label
 from rehab_dashboard.core.controllers import CONTROLLER_NAMES
 from rehab_dashboard.core.simulation import IterationMetrics, SessionResult
-from rehab_dashboard.dashboard.gui_bindings import format_value
+from rehab_dashboard.dashboard.gui_bindings import format_value, key_info, shown_value
 from rehab_dashboard.reporting.verdict import Verdict, verdict
 
-__all__ = ["MEAN_ABS_SIN", "VERDICT_STYLE", "config_line", "summary_html", "verdict_html"]
+__all__ = [
+    "MEAN_ABS_SIN",
+    "VERDICT_STYLE",
+    "config_line",
+    "edit_text",
+    "summary_html",
+    "verdict_html",
+]
 
 MEAN_ABS_SIN = 2.0 / math.pi
 """The mean of |sin| over a period (≈ 0.64): F̄ of a sinusoidal target followed exactly, per unit
@@ -176,17 +185,31 @@ def summary_html(result: SessionResult | None, k: int, controllers: Sequence[str
     )
 
 
+def edit_text(key: str, value: Any, base: Any = None) -> str:
+    """One edit as the status line says it: the key's label and the value rounded as a person
+    types it, with its unit (``Limb damping B = 0.3975 N·m·s/rad``); a rule table by the cells
+    that differ from ``base``'s."""
+    label = key_label(key)
+    if key == "fuzzy.rules" and isinstance(base, list | tuple):
+        changed = sum(a != b for a, b in zip(value, base, strict=False))
+        return f"{label}: {changed} of 25 cells changed"
+    unit = key_info(key).unit
+    after = "" if unit in ("", "1") or unit.startswith("mixed") else f" {unit}"
+    return f"{label} = {shown_value(value)}{after if value is not None else ''}"
+
+
 def config_line(shown: Config | None, base: Config, *, limit: int = 4) -> str:
-    """Which config the result on screen belongs to: the preset and its edits."""
+    """Which config the result on screen belongs to: the preset and its edits, each named by its
+    label (:func:`edit_text`)."""
     if shown is None:
         return "<div id='rehab-config' style='font-size:11px;color:#555'>no result yet</div>"
     diff = shown.diff(base)
-    edits = [f"{k} = {format_value(a)}" for k, (a, _b) in sorted(diff.items())]
+    edits = [edit_text(k, a, b) for k, (a, b) in sorted(diff.items())]
     where = shown.scenario if shown.scenario in SCENARIOS else f"{shown.scenario} (file)"
-    text = "preset as loaded" if not edits else ", ".join(edits[:limit])
+    text = "preset as loaded" if not edits else "; ".join(edits[:limit])
     if len(edits) > limit:
         text += f" and {len(edits) - limit} more"
     return (
         "<div id='rehab-config' style='font-size:11px;color:#37474f;overflow-wrap:anywhere'>"
-        f"Result on screen: <b>{html.escape(where)}</b>; {html.escape(text)}</div>"
+        f"Result on screen: <b>{html.escape(where)}</b>; {html.escape(text, quote=False)}</div>"
     )

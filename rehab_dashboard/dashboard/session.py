@@ -86,6 +86,9 @@ class Outcome:
     rolled_back: dict[str, tuple[Any, Any]] = field(default_factory=dict)
     """``{key: (value tried, value put back)}`` when the config was rolled back to the one of
     the result on screen (a run that diverged or failed); empty otherwise."""
+    live: bool = False
+    """Whether it is the result of a value still being typed (a live edit not yet finished):
+    shown, but not yet announced."""
 
     @property
     def ok(self) -> bool:
@@ -358,6 +361,7 @@ class SessionState:
                 shown=shown,
                 superseded=self._generation != generation and not rolled,
                 rolled_back=rolled,
+                live=live,
             )
             self._last = outcome
         return outcome

@@ -77,13 +77,18 @@ def param(
 
 @dataclass(frozen=True)
 class ParamInfo:
-    """One key as the parameter table lists it: value, unit, allowed values and description."""
+    """One key as the parameter table lists it: value, unit, allowed values, description, and
+    what a person reads for it (:mod:`~rehab_dashboard.core.config.texts`)."""
 
     key: str
     value: Any
     unit: str
     allowed: str
     doc: str
+    label: str = ""
+    """The key's label (without its unit)."""
+    help: str = ""
+    """Its meaning and what raising it does, in plain words."""
 
 
 def allowed_text(meta: Mapping[str, Any], kind: type) -> str:

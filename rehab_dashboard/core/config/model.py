@@ -31,6 +31,7 @@ from rehab_dashboard.core.config.groups import (
     SensingParams,
     SessionParams,
 )
+from rehab_dashboard.core.config.texts import KEY_TEXTS
 from rehab_dashboard.core.errors import ConfigError
 
 __all__ = ["Config", "param_table"]
@@ -186,22 +187,29 @@ def _coerce(key: str, value: Any, f: dataclasses.Field[Any]) -> Any:
 
 
 def param_table(cfg: Config) -> list[ParamInfo]:
-    """Every key with its value, unit, allowed range and description.
+    """Every key with its value, unit, allowed range, description, label and help text.
 
     Design section 12.
+
+    Args:
+        cfg: the config whose values the table lists.
     """
     rows = []
     for group, cls in GROUPS.items():
         sub = getattr(cfg, group)
         for f in dataclasses.fields(cls):
             value = getattr(sub, f.name)
+            key = f"{group}.{f.name}"
+            text = KEY_TEXTS.get(key)
             rows.append(
                 ParamInfo(
-                    key=f"{group}.{f.name}",
+                    key=key,
                     value=value,
                     unit=f.metadata["unit"],
                     allowed=allowed_text(f.metadata, field_kind(f)),
                     doc=f.metadata["doc"],
+                    label=text.label if text is not None else key,
+                    help=text.help if text is not None else f.metadata["doc"],
                 )
             )
     return rows
