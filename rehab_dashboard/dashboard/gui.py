@@ -33,6 +33,7 @@ import viser
 from rehab_dashboard.core.config import SCENARIOS, Config, ConfigError
 from rehab_dashboard.core.recovery import fuzzy_terms
 from rehab_dashboard.core.simulation import SessionResult
+from rehab_dashboard.dashboard.exports import send_view_png
 from rehab_dashboard.dashboard.guards import closing_ok
 from rehab_dashboard.dashboard.gui_bindings import Bindings, Control
 from rehab_dashboard.dashboard.gui_controls import (
@@ -42,13 +43,13 @@ from rehab_dashboard.dashboard.gui_controls import (
 )
 from rehab_dashboard.dashboard.gui_feedback import Feedback
 from rehab_dashboard.dashboard.gui_files import FilesMixin
+from rehab_dashboard.dashboard.gui_howto import add_howto
 from rehab_dashboard.dashboard.gui_later import PLOTLY_AFTER_S, LaterPlots
 from rehab_dashboard.dashboard.gui_playback import SCENE_LAG_S, PlaybackMixin
 from rehab_dashboard.dashboard.gui_player import Player
 from rehab_dashboard.dashboard.gui_rules import RuleEditor
 from rehab_dashboard.dashboard.gui_status import (
     CURSOR_HZ,
-    LEGEND,
     check_window,
     refusal,
     rollback_message,
@@ -123,7 +124,12 @@ class DashboardGui(FilesMixin, PlaybackMixin):
                 on_iteration=self._iteration_changed,
                 on_time=self._time_changed,
             )
-            gui.add_markdown(LEGEND)
+            self.view_png = gui.add_button(
+                "Save 3D view as PNG",
+                icon=viser.Icon.CAMERA,
+                hint="The 3D view as it is now (this camera, this moment) as a PNG picture.",
+            )
+        self.howto = add_howto(gui)
         self._typing_base: dict[int, Config] = {}
         """The config before a control's first live keystroke, until typing pauses."""
         self.bindings = Bindings(self._edit)
@@ -185,6 +191,7 @@ class DashboardGui(FilesMixin, PlaybackMixin):
         self.rules.fis_download.on_click(self._send_fis)
         self.rules.fis_upload.on_upload(self._open_fis)
         self.urdf_upload.on_upload(self._open_urdf)
+        self.view_png.on_click(lambda _ev: send_view_png(client, self.feedback.notes.say))
         state.on_outcome(self._on_outcome)
         state.on_busy(self._on_busy)
         state.on_config(self._on_config)

@@ -16,7 +16,6 @@ from rehab_dashboard.dashboard.session import Outcome
 
 __all__ = [
     "CURSOR_HZ",
-    "LEGEND",
     "check_window",
     "refusal",
     "rollback_message",
@@ -38,13 +37,6 @@ _STATUS_STYLE = {
     "diverged": ("#ffebee", "#b71c1c"),
     "error": ("#ffebee", "#b71c1c"),
 }
-
-LEGEND = (
-    "**3D view.** Solid arm: robot with the patient's limb (skin; red during a spasm). "
-    "Blue wire frame: desired pose q_d. Orange stick: traditional control (when both are shown). "
-    "Arcs at the joints: interaction torque F (size |F|; green on target, red too little, "
-    "blue too much). Purple: hand path so far; grey: desired path."
-)
 
 
 def status_html(text: str, kind: str) -> str:

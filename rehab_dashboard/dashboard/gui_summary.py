@@ -23,6 +23,7 @@ from typing import Any
 from rehab_dashboard.core.config import SCENARIOS, Config
 from rehab_dashboard.core.config.texts import key_label
 from rehab_dashboard.core.controllers import CONTROLLER_NAMES
+from rehab_dashboard.core.glossary import MEASURE_HELP
 from rehab_dashboard.core.simulation import IterationMetrics, SessionResult
 from rehab_dashboard.dashboard.gui_bindings import format_value, key_info, shown_value
 from rehab_dashboard.reporting.verdict import Verdict, verdict
@@ -165,8 +166,10 @@ def summary_html(result: SessionResult | None, k: int, controllers: Sequence[str
             v = 100.0 * v if attr == "saturation" else v
             text = format(v, spec) if math.isfinite(v) else "—"
             cells.append(f"<td style='{cell}'>{text}</td>")
+        words = html.escape(MEASURE_HELP[attr])  # on hover, and on focus (Tab)
         rows.append(
-            f"<tr><td style='padding:1px 6px'>{html.escape(label)} "
+            f"<tr data-measure='{attr}'><td style='padding:1px 6px;cursor:help' tabindex='0' "
+            f"title='{words}'>{html.escape(label)} "
             f"<span style='color:#777'>[{unit}]</span></td>{''.join(cells)}</tr>"
         )
     info = "".join(

@@ -11,7 +11,8 @@ convergence panel over the iterations, all as uPlot charts.
   moved (a few hundred numbers) and the page redraws them in about a millisecond each. (The
   reports keep the plotly figure of the same panels; in the page, ``Plotly.react`` of it took
   80–150 ms of the main thread per redraw in software rendering.)
-* *Download traces (CSV)* sends every sample of the iteration on screen, both controllers.
+* *Download traces (CSV)* sends every sample of the iteration on screen, both controllers; the
+  *⤓ PNG* button under each chart saves it as a picture (:mod:`.exports`).
 
 The traces and the convergence panel are updated together from one result (:meth:`show`, called
 inside the client's ``atomic()`` block by the dashboard).
@@ -28,6 +29,7 @@ from typing import Any
 import viser
 
 from rehab_dashboard.core.simulation import SessionResult
+from rehab_dashboard.dashboard.exports import chart_png_html
 from rehab_dashboard.reporting.figures import (
     CHARTS,
     JOINTS,
@@ -143,12 +145,15 @@ class PlotsPanel:
             self.charts: dict[str, viser.GuiUplotHandle] = {}
             self._sent: dict[object, dict[str, Any]] = {}
             """The options each chart shows (by chart key or panel number)."""
+            self.png: dict[object, viser.GuiHtmlHandle] = {}
+            """The *⤓ PNG* button under each chart (:mod:`.exports`)."""
             for chart in CHARTS:
                 opts = trace_options(chart, self._controllers, self._joint, self._missing)
                 self.charts[chart.key] = _add_chart(
                     gui, trace_data(None, 1, chart, self._controllers, self._joint), opts,
                     CHART_HEIGHT,
                 )  # fmt: skip
+                self.png[chart.key] = gui.add_html(chart_png_html(chart.title, opts["series"]))
                 self._sent[chart.key] = opts
             self.download = gui.add_button(
                 "Download traces (CSV)",
@@ -165,6 +170,7 @@ class PlotsPanel:
                     gui, convergence_data(None, conv, self._controllers, extras=self._extras),
                     opts, CONVERGENCE_HEIGHT,
                 )  # fmt: skip
+                self.png[conv.panel] = gui.add_html(chart_png_html(conv.title, opts["series"]))
                 self._sent[conv.panel] = opts
         self.joint.on_update(self._joint_changed)
         self.download.on_click(self._send_csv)
@@ -228,6 +234,8 @@ class PlotsPanel:
         for prop in _OPTION_PROPS:
             if prop in opts and (last is None or last.get(prop) != opts[prop]):
                 setattr(handle, prop, opts[prop])
+        if last is None or last["series"] != opts["series"]:  # the picture's legend
+            self.png[key].content = chart_png_html(str(opts["title"]), opts["series"])
         self._sent[key] = opts
         return True
 

@@ -201,7 +201,7 @@ _NO_UNIT = ("", "1")
 
 
 def key_label(key: str) -> str:
-    """The label of ``key`` (the key itself when it has none)."""
+    """The label of ``key`` (the key itself when it has none); the keys of design section 12."""
     text = KEY_TEXTS.get(key)
     return text.label if text is not None else key
 
@@ -217,7 +217,8 @@ def field_label(key: str, unit: str) -> str:
 
 def help_text(key: str, unit: str, allowed: str) -> str:
     """The help of ``key`` as the dashboard shows it on hover: the words, the unit, the allowed
-    values and the key (``limb.stiffness``, as ``--set`` and the files name it)."""
+    values and the key (``limb.stiffness``, as ``--set`` and the files name it: design
+    section 12)."""
     text = KEY_TEXTS.get(key)
     words = text.help if text is not None else ""
     unit_part = f"Unit: {unit}. " if unit not in _NO_UNIT else ""
