@@ -79,8 +79,10 @@ log = logging.getLogger(__name__)
 
 ExtensionTab = Callable[[viser.ClientHandle, SessionState, viser.GuiTabGroupHandle], object]
 """``add_tab(client, state, tabs)``: adds a tab to the sidebar's tab group (e.g. *Sessions*).
-If what it returns has an ``add_plots()`` method, that is called once the page has drawn its
-first result (the place for plotly figures: see :mod:`.gui_later`)."""
+If what it returns has an ``add_wide(panel)`` method, that is called at once with the plots
+panel (the place for its wide plots and tables, in a tab of that panel); if it has an
+``add_plots()`` method, that is called once the page has drawn its first result (the place for
+plotly figures: see :mod:`.gui_later`)."""
 
 Colour = Literal["red", "orange"]
 
@@ -157,9 +159,16 @@ class DashboardGui(FilesMixin, PlaybackMixin):
             closed=lambda: self._closed,
         )
         """The plotly figures, added after the first result (:mod:`.gui_later`)."""
+        self.panel = gui.add_panel()
+        self.panel.dock_right()
+        self.panel.set_width(500)
+        plots_tab = self.panel.add_tab("Plots")
         for add_tab in extensions:
             try:
                 made = add_tab(client, state, self.tabs)
+                add_wide = getattr(made, "add_wide", None)
+                if callable(add_wide):
+                    add_wide(self.panel)
             except Exception:
                 log.exception("extension tab failed")
                 continue
@@ -172,10 +181,6 @@ class DashboardGui(FilesMixin, PlaybackMixin):
         self._urdf_drawn = ""
         self._terms_drawn = fuzzy_terms(config.fuzzy)
         self._follow_urdf(config)
-        self.panel = gui.add_panel()
-        self.panel.dock_right()
-        self.panel.set_width(500)
-        plots_tab = self.panel.add_tab("Plots")
         with plots_tab:
             self.summary = gui.add_html(summary_html(None, 1, self._controllers))
         self.plots = PlotsPanel(client, plots_tab, controllers=self._controllers)

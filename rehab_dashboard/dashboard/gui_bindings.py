@@ -310,9 +310,10 @@ def key_label(key: str) -> str:
 
 
 def key_hint(key: str) -> str:
-    """The hover help of a field of ``key``: the key's words, unit, allowed values and key."""
-    info = key_info(key)
-    return help_text(key, info.unit, info.allowed)
+    """The hover help of a field of ``key``: the key's words, unit, allowed values and key
+    (empty for a name that is not a key)."""
+    info = _table().get(key)
+    return help_text(key, info.unit, info.allowed) if info is not None else ""
 
 
 def add_number(gui: viser.GuiApi, key: str, config: Config) -> Handle:

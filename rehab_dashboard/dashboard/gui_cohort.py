@@ -34,6 +34,7 @@ from rehab_dashboard.library.cohort_run import read_cohort
 from rehab_dashboard.library.cohort_stats import run_summary
 from rehab_dashboard.reporting.cohort_report import fractions_figure, outcome_figure, ttr_figure
 from rehab_dashboard.reporting.figures import PLOT_CONFIG
+from rehab_dashboard.reporting.style import run_name
 
 __all__ = [
     "MAX_ROWS",
@@ -48,14 +49,22 @@ log = logging.getLogger(__name__)
 
 MAX_ROWS = 40
 """Patients listed in the tab's table."""
+_LAST = 1e9
+"""The order of the patients' table in the *Population* tab: under the figures added later."""
+_POINTER = (
+    "<p class='rehab-cohort-pointer' style='font-size:12px;margin:2px 0'>The population's "
+    "figures and the table of patients are drawn in the <b>Population</b> tab of the plots panel "
+    "(right).</p>"
+)
 SORTS = {
-    "ILIC torque error RMS, last k": ("ilic", "force_rms_last"),
-    "ILIC peak |τ|, last k": ("ilic", "peak_torque_last"),
-    "impedance torque error RMS, last k": ("impedance", "force_rms_last"),
+    f"{run_name('ilic')} torque error RMS, last k": ("ilic", "force_rms_last"),
+    f"{run_name('ilic')} peak |τ|, last k": ("ilic", "peak_torque_last"),
+    f"{run_name('impedance')} torque error RMS, last k": ("impedance", "force_rms_last"),
     "patient index": ("", "patient"),
 }
-"""The *Sort patients by* options: (controller, column of the run summary)."""
-_SMALL = {"height": None, "font": {"size": 10}, "margin": {"l": 45, "r": 8, "t": 50, "b": 30}}
+"""The *Sort patients by* options: (controller, column of the run summary); the controllers are
+named as everywhere else (ILIC, traditional)."""
+_SMALL = {"height": None, "font": {"size": 12}, "margin": {"l": 56, "r": 12, "t": 64, "b": 40}}
 
 
 def add_cohort_tab(
@@ -64,6 +73,11 @@ def add_cohort_tab(
     """Add the *Cohort* tab to ``tabs`` for this client and its session state."""
     with tabs.add_tab("Cohort"):
         return CohortTab(client, state)
+
+
+def _identity(info: str) -> str:
+    """The sidebar's line on the open cohort, for the top of the *Population* tab."""
+    return info.replace("rehab-cohort-info", "rehab-cohort-id")
 
 
 def _set(handle: Any, value: Any) -> None:
@@ -90,9 +104,14 @@ def patients_html(summary: pd.DataFrame, spec: CohortSpec, sort: str) -> str:
         picked = summary[summary["controller"] == controller].set_index("patient")[column]
         order = picked.sort_values(ascending=False, na_position="first").index.to_list()
     diverged = summary.groupby("patient")["diverged"].any()
-    cell = "padding:2px 4px;border-bottom:1px solid #eee;text-align:right"
-    heads = ["#", *keys, *(f"{c} F RMS" for c in spec.controllers), "diverged"]
-    head = "".join(f"<th style='{cell}'>{html.escape(h)}</th>" for h in heads)
+    cell = "padding:2px 6px;border-bottom:1px solid #eee;text-align:right"
+    span = f"rowspan='2' style='{cell};vertical-align:bottom'"
+    head = (
+        "".join(f"<th {span}>{html.escape(h)}</th>" for h in ("#", *keys))
+        + f"<th colspan='{len(spec.controllers)}' style='{cell};text-align:center'>torque error "
+        f"RMS, last k [N·m]</th><th {span}>diverged</th></tr><tr>"
+        + "".join(f"<th style='{cell}'>{html.escape(run_name(c))}</th>" for c in spec.controllers)
+    )
     rows = []
     for i in order[:MAX_ROWS]:
         values = [str(i)]
@@ -111,8 +130,8 @@ def patients_html(summary: pd.DataFrame, spec: CohortSpec, sort: str) -> str:
     more = len(order) - MAX_ROWS
     tail = f"<p style='font-size:11px'>… and {more} more.</p>" if more > 0 else ""
     return (
-        "<table id='rehab-cohort-patients' style='font-size:11px;border-collapse:collapse;"
-        f"width:100%'><tr>{head}</tr>{''.join(rows)}</table>{tail}"
+        "<div style='overflow-x:auto'><table id='rehab-cohort-patients' style='font-size:12px;"
+        f"border-collapse:collapse;width:100%'><tr>{head}</tr>{''.join(rows)}</table></div>{tail}"
     )
 
 
@@ -137,7 +156,10 @@ class CohortTab:
                 "<p id='rehab-cohort-info' style='font-size:12px'>The directory a "
                 "<code>rehab-dashboard cohort SPEC --out DIR</code> run wrote.</p>"
             )
-        self._population = gui.add_folder("Population", expand_by_default=True)
+        self._population: Any = gui.add_folder("Population", expand_by_default=True)
+        self._wide: Any = None
+        self.wide_info: Any = None
+        """The cohort's identity at the top of the *Population* tab (:meth:`add_wide`)."""
         self.outcome_plot: viser.GuiPlotlyHandle | None = None
         self.fraction_plot: viser.GuiPlotlyHandle | None = None
         self.ttr_plot: viser.GuiPlotlyHandle | None = None
@@ -157,9 +179,23 @@ class CohortTab:
             )
         self._wire()
 
+    def add_wide(self, panel: Any) -> None:
+        """Draw the population in a *Population* tab of the plots panel: the cohort's identity,
+        its figures (:meth:`add_plots`) and the table of patients, which need more room than
+        the sidebar; the sidebar keeps the controls and says where they are."""
+        with self._lock:
+            gui = self.client.gui
+            self._wide = panel.add_tab("Population", icon=viser.Icon.USERS)
+            with self._wide:
+                self.wide_info = gui.add_html(_identity(self.info.content))
+                table = gui.add_html(self.patients.content, order=_LAST)
+            self._population.visible = False  # its figures are in the tab
+            self.patients.content = _POINTER
+            self.patients, self._population = table, self._wide
+
     def add_plots(self) -> None:
-        """Add the population's figures to the *Population* folder (the open cohort's, if one
-        was opened before)."""
+        """Add the population's figures to the *Population* tab, or the sidebar's folder without
+        one (the open cohort's, if one was opened before)."""
         with self._lock, self._population:
             gui = self.client.gui
             outcome, fractions, ttr = self._figures
@@ -201,9 +237,9 @@ class CohortTab:
         path = Path(text).expanduser()
         spec, table = read_cohort(path)
         summary = run_summary(table, spec)
-        outcome = outcome_figure(summary, spec)
+        outcome = outcome_figure(summary, spec, stacked=True)
         fractions = fractions_figure(summary, spec)
-        ttr = ttr_figure(table, spec)
+        ttr = ttr_figure(table, spec, stacked=True)
         for fig in (outcome, fractions, ttr):
             fig.update_layout(**{k: v for k, v in _SMALL.items()})
         self.spec, self.table, self.summary, self.directory = spec, table, summary, path
@@ -219,6 +255,10 @@ class CohortTab:
             f"{spec.patients} patients, {spec.iterations} iterations, seed {spec.seed}; "
             f"varied: {html.escape(vary)}.</p>"
         )
+        if self.wide_info is not None:
+            self.wide_info.content = self.info.content.replace(
+                "rehab-cohort-info", "rehab-cohort-id"
+            )
         self.patient.max = spec.patients - 1
         self._redraw_patients()
         self._notify("Cohort opened", f"{spec.name}: {spec.patients} patients from {path}.")

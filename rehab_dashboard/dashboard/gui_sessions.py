@@ -14,8 +14,9 @@ The dashboard calls :func:`add_sessions_tab` for every browser tab (see
   picked: *Load into dashboard*, *Rename*, *Delete* (asks first), *Download its file*, *Download
   its report*;
 * **Compare**: A (the session on screen, or a saved one) against a saved B, at an iteration: the
-  config differences, the convergence curves and the force traces of that iteration overlaid;
-  *Download comparison report*.
+  config differences, the convergence curves and the force traces of that iteration overlaid,
+  drawn in a *Comparison* tab of the plots panel (wider than the sidebar); *Download comparison
+  report*.
 
 The library is shared by every tab (``serve --library shared``, the default), private to each tab
 (``per-tab``: a library of its own in a temporary file that goes with the tab, *Download this
@@ -74,7 +75,7 @@ from rehab_dashboard.library.store import (
     StoreError,
     default_store_path,
 )
-from rehab_dashboard.reporting.figures import PLOT_CONFIG, convergence_overlay, traces_overlay
+from rehab_dashboard.reporting.figures import PLOT_CONFIG
 
 __all__ = [
     "LIBRARY_MODE", "LIBRARY_MODES", "LIBRARY_WARN_BYTES", "MAX_UPLOAD_BYTES", "PLOT_CONFIG",
@@ -253,14 +254,6 @@ class SessionsTab(FilesMixin, LibraryMixin):
         state.on_outcome(lambda _o: self._follow_preset())
 
     # -- wiring ----------------------------------------------------------------------------------
-
-    def add_plots(self) -> None:
-        """Add the comparison's plotly figures at the end of the *Compare* folder, with the last
-        comparison (the dashboard calls this after its first result: :mod:`.gui_later`)."""
-        with self._lock, self._compare_folder:
-            add, cmp = self.client.gui.add_plotly, self.comparison
-            self.convergence_plot = add(convergence_overlay(cmp), aspect=1.6, config=PLOT_CONFIG)
-            self.trace_plot = add(traces_overlay(cmp), aspect=1.6, config=PLOT_CONFIG)
 
     def _wire(self) -> None:
         def cb(action: Callable[[], Any]) -> Callable[[viser.GuiEvent], None]:

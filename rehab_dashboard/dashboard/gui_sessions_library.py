@@ -10,23 +10,45 @@ from __future__ import annotations
 import html
 from typing import TYPE_CHECKING, Any
 
+import viser
+
 from rehab_dashboard.dashboard.gui_sessions_files import safe_filename
 from rehab_dashboard.dashboard.gui_sessions_view import diff_html
 from rehab_dashboard.library.compare import Comparison, compare
 from rehab_dashboard.library.store import StoreError
-from rehab_dashboard.reporting.figures import convergence_overlay, traces_overlay
+from rehab_dashboard.reporting.figures import PLOT_CONFIG, convergence_overlay, traces_overlay
 from rehab_dashboard.reporting.tables import metric_diff_table
 
 if TYPE_CHECKING:
     from collections.abc import Callable
 
-    import viser
-
     from rehab_dashboard.core.simulation import SessionResult
     from rehab_dashboard.library.io import SavedSession
     from rehab_dashboard.library.store import SessionStore, StoredSession
 
-__all__ = ["LibraryMixin"]
+__all__ = ["LibraryMixin", "comparison_heading_html"]
+
+
+def comparison_heading_html(cmp: Comparison) -> str:
+    """The title of a comparison: which sessions, at which iteration."""
+    return (
+        "<div id='rehab-compare-heading' style='font-size:13px;font-weight:600;padding:2px 0 4px'>"
+        f"A: {html.escape(cmp.a_label)} (solid) against B: {html.escape(cmp.b_label)} (dashed), "
+        f"iteration {cmp.iteration}</div>"
+    )
+
+
+def _note(cmp: Comparison | None) -> str:
+    what = (
+        f"A: {html.escape(cmp.a_label)} against B: {html.escape(cmp.b_label)} at iteration "
+        f"{cmp.iteration} is drawn"
+        if cmp is not None
+        else "A comparison is drawn"
+    )
+    return (
+        f"<p id='rehab-compare-note' style='font-size:12px;margin:2px 0'>{what} in the "
+        "<b>Comparison</b> tab of the plots panel (right).</p>"
+    )
 
 
 class LibraryMixin:
@@ -37,6 +59,12 @@ class LibraryMixin:
     diff: Any
     convergence_plot: Any
     trace_plot: Any
+    compare_note: Any = None
+    """The sidebar's line saying where the comparison is drawn (with a plots panel)."""
+    _wide: Any = None
+    """The plots panel's *Comparison* tab, once :meth:`add_wide` made it."""
+    _compare_folder: Any
+    _lock: Any
 
     def _need_store(self) -> SessionStore:
         raise NotImplementedError
@@ -134,6 +162,29 @@ class LibraryMixin:
         self._send(safe_filename(saved.name, ".html"), text.encode("utf-8"))
 
     # -- compare ---------------------------------------------------------------------------------
+    def add_wide(self, panel: Any) -> None:
+        """Draw comparisons in a *Comparison* tab of the plots panel (their table and figures
+        need more room than the sidebar); the sidebar's *Compare* folder keeps the controls and
+        a line that says where the comparison is."""
+        with self._lock:
+            gui = self.client.gui
+            self._wide = panel.add_tab("Comparison", icon=viser.Icon.ARROWS_DIFF)
+            with self._wide:
+                wide = gui.add_html(self.diff.content)
+            self.compare_note = self.diff
+            self.compare_note.content = _note(self.comparison)
+            self.diff = wide
+
+    def add_plots(self) -> None:
+        """Add the comparison's plotly figures under its table (in the *Comparison* tab, or at
+        the end of the *Compare* folder without one), with the last comparison (the dashboard
+        calls this after its first result: :mod:`.gui_later`)."""
+        place = self._wide if self._wide is not None else self._compare_folder
+        with self._lock, place:
+            add, cmp = self.client.gui.add_plotly, self.comparison
+            self.convergence_plot = add(convergence_overlay(cmp), aspect=1.5, config=PLOT_CONFIG)
+            self.trace_plot = add(traces_overlay(cmp), aspect=1.5, config=PLOT_CONFIG)
+
     def compare(self, sid: int | None, iteration: int, *, a: int | None = None) -> Comparison:
         """Compare session A (``a``; None: the one on screen) with the saved ``sid``; draw it."""
         if iteration < 1:
@@ -146,7 +197,11 @@ class LibraryMixin:
             a_label, a_result = first.name, first.result()
         cmp = compare(a_label, a_result, saved.name, saved.result(), iteration=iteration)
         self.comparison = cmp
-        self.diff.content = diff_html(cmp) + metric_diff_table(cmp, compact=True)
+        self.diff.content = (
+            comparison_heading_html(cmp) + diff_html(cmp) + metric_diff_table(cmp, compact=True)
+        )
+        if self.compare_note is not None:
+            self.compare_note.content = _note(cmp)
         if self.convergence_plot is not None:  # else add_plots draws it
             self.convergence_plot.figure = convergence_overlay(cmp)
         if self.trace_plot is not None:

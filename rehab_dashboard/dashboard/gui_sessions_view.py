@@ -12,6 +12,8 @@ from __future__ import annotations
 import html
 from typing import Any
 
+from rehab_dashboard.core.config.texts import key_label
+from rehab_dashboard.dashboard.gui_bindings import key_hint
 from rehab_dashboard.library.compare import Comparison
 from rehab_dashboard.library.store import StoredSession
 
@@ -102,14 +104,16 @@ def diff_html(cmp: Comparison) -> str:
         return f"{v:.4g}" if isinstance(v, float) else str(v)
 
     rows = "".join(
-        f"<tr><td style='{cell}'>{html.escape(c.key)}</td><td style='{cell}'>"
+        f"<tr><td style='{cell}' title='{html.escape(key_hint(c.key))}'>"
+        f"{html.escape(key_label(c.key))} <span style='color:#777'>{html.escape(c.key)}</span>"
+        f"</td><td style='{cell}'>"
         f"{html.escape(fmt(c.a))}</td><td style='{cell}'>{html.escape(fmt(c.b))}</td>"
         f"<td style='{cell}'>{html.escape(c.unit)}</td></tr>"
         for c in cmp.config_changes
     )
     return (
         "<table id='rehab-diff' style='font-size:11px;border-collapse:collapse;width:100%'>"
-        f"<tr><th style='{cell}'>key</th><th style='{cell}'>{html.escape(cmp.a_label)}</th>"
+        f"<tr><th style='{cell}'>parameter</th><th style='{cell}'>{html.escape(cmp.a_label)}</th>"
         f"<th style='{cell}'>{html.escape(cmp.b_label)}</th><th style='{cell}'>unit</th></tr>"
         f"{rows}</table>"
     )

@@ -25,6 +25,7 @@ __all__ = [
     "RECOVERY_BINS",
     "fractions",
     "recovery_group",
+    "recovery_groups",
     "run_summary",
     "sensitivity",
     "ttr_by_recovery",
@@ -63,6 +64,12 @@ def fractions(summary: pd.DataFrame) -> pd.DataFrame:
     )
 
 
+def recovery_groups() -> tuple[str, ...]:
+    """The labels of the recovery groups in the order of their levels, ``r not set`` last."""
+    edges = RECOVERY_BINS
+    return (*(f"r {lo:g}–{hi:g}" for lo, hi in itertools.pairwise(edges)), "r not set")
+
+
 def recovery_group(r: float) -> str:
     """The label of recovery level r's group (``r 0.25–0.5``), or ``r not set``."""
     if r is None or not math.isfinite(r):
@@ -80,8 +87,11 @@ def ttr_by_recovery(table: pd.DataFrame) -> pd.DataFrame:
     groups = first.map(recovery_group)
     rows = table.join(groups.rename("group"), on=["patient", "controller"])
     rows = rows[~rows["diverged"]]
-    g = rows.groupby(["controller", "group", "k"], sort=True)["ttr"]
-    return pd.DataFrame({"ttr": g.median(), "patients": g.size()}).reset_index()
+    rows["group"] = pd.Categorical(rows["group"], categories=recovery_groups(), ordered=True)
+    g = rows.groupby(["controller", "group", "k"], sort=True, observed=True)["ttr"]
+    out = pd.DataFrame({"ttr": g.median(), "patients": g.size()}).reset_index()
+    out["group"] = out["group"].astype(str)  # in the groups' order, as plain labels
+    return out
 
 
 def sensitivity(summary: pd.DataFrame, spec: CohortSpec) -> pd.DataFrame:

@@ -74,7 +74,7 @@ METRIC_WORDS = {
     "k": "iteration k",
     "force_rms": "force error RMS",
     "force_max": "force error max",
-    "force_band": "force error RMS in band",
+    "force_band": "force error band (max, t ≥ 0.1 s)",
     "position_rms": "position error RMS",
     "speed_rms": "speed error RMS",
     "ttr": "tracking ratio TTR",

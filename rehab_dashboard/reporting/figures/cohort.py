@@ -9,7 +9,12 @@ import plotly.graph_objects as go
 from plotly.subplots import make_subplots
 
 from rehab_dashboard.library.cohort import CohortSpec
-from rehab_dashboard.library.cohort_stats import fractions, run_summary, ttr_by_recovery
+from rehab_dashboard.library.cohort_stats import (
+    fractions,
+    recovery_groups,
+    run_summary,
+    ttr_by_recovery,
+)
 from rehab_dashboard.reporting.figures.report import REPORT_LAYOUT
 from rehab_dashboard.reporting.style import COLOURS, colour, run_name
 
@@ -18,31 +23,33 @@ __all__ = ["cohort_figures", "fractions_figure", "outcome_figure", "ttr_figure"]
 _LAYOUT = REPORT_LAYOUT | {"legend": {"orientation": "h", "y": -0.18}}
 
 
-def outcome_figure(summary: pd.DataFrame, spec: CohortSpec) -> go.Figure:
-    """Violin plots of the last force error RMS (log axis) and peak |τ|, per controller."""
+def outcome_figure(summary: pd.DataFrame, spec: CohortSpec, *, stacked: bool = False) -> go.Figure:
+    """Violin plots of the last force error RMS (log axis) and peak |τ|, per controller; side by
+    side, or one above the other when ``stacked`` (a narrow panel)."""
     k = spec.iterations
     titles = (f"torque error RMS at k = {k} [N·m]", f"peak |τ| at k = {k} [N·m]")
-    fig = make_subplots(rows=1, cols=2, subplot_titles=titles)
+    rows, cols = (2, 1) if stacked else (1, 2)
+    fig = make_subplots(rows=rows, cols=cols, subplot_titles=titles, vertical_spacing=0.16)
     fig.update_layout(title={"text": f"Outcomes of {spec.patients} patients", "x": 0.01}, **_LAYOUT)
     for name in spec.controllers:
         runs = summary[(summary["controller"] == name) & ~summary["diverged"]]
-        for col, outcome in ((1, "force_rms_last"), (2, "peak_torque_last")):
+        for i, outcome in ((1, "force_rms_last"), (2, "peak_torque_last")):
             fig.add_trace(
                 go.Violin(
                     y=runs[outcome],
                     name=run_name(name),
                     legendgroup=name,
-                    showlegend=col == 1,
+                    showlegend=i == 1,
                     line={"color": colour(name)},
                     box={"visible": True},
                     meanline={"visible": True},
                     points="outliers" if len(runs) > 200 else "all",
                     spanmode="hard",
                 ),
-                1,
-                col,
+                i if stacked else 1,
+                1 if stacked else i,
             )
-    fig.update_yaxes(type="log", dtick=1, exponentformat="power", col=1)
+    fig.update_yaxes(type="log", dtick=1, exponentformat="power", row=1, col=1)
     return fig
 
 
@@ -71,16 +78,20 @@ def fractions_figure(summary: pd.DataFrame, spec: CohortSpec) -> go.Figure:
     return fig
 
 
-def ttr_figure(table: pd.DataFrame, spec: CohortSpec) -> go.Figure:
-    """Median TTR over the iterations, one line per recovery group, a panel per controller."""
+def ttr_figure(table: pd.DataFrame, spec: CohortSpec, *, stacked: bool = False) -> go.Figure:
+    """Median TTR over the iterations, one line per recovery group (in the order of their
+    levels), a panel per controller: side by side, or one above the other when ``stacked``."""
     data = ttr_by_recovery(table)
     names = list(spec.controllers)
-    fig = make_subplots(rows=1, cols=len(names), subplot_titles=[run_name(n) for n in names])
+    rows, cols = (len(names), 1) if stacked else (1, len(names))
+    fig = make_subplots(rows=rows, cols=cols, subplot_titles=[run_name(n) for n in names],
+                        vertical_spacing=0.16)  # fmt: skip
     fig.update_layout(title={"text": "TTR over the iterations by recovery level", "x": 0.01},
                       **_LAYOUT)  # fmt: skip
-    groups = sorted(data["group"].unique())
+    present = set(data["group"])
+    groups = [g for g in recovery_groups() if g in present]
     palette = ("#440154", "#3b528b", "#21918c", "#5ec962", "#fde725", "#888")
-    for col, name in enumerate(names, start=1):
+    for at, name in enumerate(names, start=1):
         for i, group in enumerate(groups):
             d = data[(data["controller"] == name) & (data["group"] == group)]
             fig.add_trace(
@@ -90,16 +101,19 @@ def ttr_figure(table: pd.DataFrame, spec: CohortSpec) -> go.Figure:
                     mode="lines+markers",
                     name=group,
                     legendgroup=group,
-                    showlegend=col == 1,
+                    showlegend=at == 1,
                     line={"color": palette[i % len(palette)]},
                     customdata=d["patients"],
                     hovertemplate="k %{x}: median TTR %{y:.3f} (%{customdata} patients)",
                 ),
-                1,
-                col,
+                at if stacked else 1,
+                1 if stacked else at,
             )
     fig.update_xaxes(title_text="iteration k [–]", dtick=1)
-    fig.update_yaxes(title_text="median TTR [–]", col=1)
+    if stacked:
+        fig.update_yaxes(title_text="median TTR [–]")
+    else:
+        fig.update_yaxes(title_text="median TTR [–]", col=1)
     return fig
 
 
