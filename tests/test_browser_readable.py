@@ -1,12 +1,14 @@
 """Readable at a glance, checked in Debian's headless Chromium at 1280×800 and 1600×1000.
 
-For every panel on screen (the sidebar with its Fuzzy rules and Sessions tabs, the Plots panel)
-the test reads the bounding box of every piece of text from the page (HTML text nodes through
-``Range.getClientRects``, plotly's SVG ``text`` elements) clipped by the scrolling containers,
-and fails if any two overlap, or if a text of a figure (plotly, uPlot) or of the dashboard's own
-HTML is smaller than 11 px (viser's slider marks are its own). It also checks that each plotly
-figure shows its toolbar with a PNG button and that the uPlot charts zoom on a drag. Screenshots
-go to ``/tmp/shots-plots10/`` (``REHAB_SHOTS`` overrides).
+For every panel on screen (the sidebar with its Fuzzy rules, Sessions and Cohort tabs, the plots
+panel with its Plots, Comparison and Population tabs) the test reads the bounding box of every
+piece of text from the page (HTML text nodes through ``Range.getClientRects``, plotly's SVG
+``text`` elements, and the tick labels uPlot draws on its canvas, from the chart's own axis state)
+clipped by the scrolling containers, and fails if any two overlap, if a tick label is cut by the
+edge of its chart, or if a text of a figure (plotly, uPlot) or of the dashboard's own HTML is
+smaller than 11 px (viser's slider marks are its own). It also checks that each plotly figure
+shows its toolbar with a PNG button and that the uPlot charts zoom on a drag. Screenshots go to
+``/tmp/shots-plots10/`` (``REHAB_SHOTS`` overrides).
 """
 
 from __future__ import annotations
@@ -19,10 +21,12 @@ from typing import Any
 
 import pytest
 from conftest import PLOTS_READY
+from test_cohort_gui import make_cohort
 
 from rehab_dashboard.core.config import Config
 from rehab_dashboard.dashboard import gui_sessions
 from rehab_dashboard.dashboard.app import Dashboard
+from rehab_dashboard.dashboard.gui_cohort import CohortTab, add_cohort_tab
 from rehab_dashboard.dashboard.gui_sessions import SessionsTab, add_sessions_tab
 from rehab_dashboard.library.store import ENV_STORE
 
@@ -94,6 +98,58 @@ PANELS = """() => {
 }"""
 
 
+CANVAS_TICKS = """(root) => {
+  // The tick labels uPlot draws on its canvas: from each chart's axis state (its splits, the
+  // labels it drew, the positions of its scale), as boxes in the page, and whether the canvas
+  // edge cuts them.
+  const charts = Object.values((window.__viserTestpoints || {}).uplots || {}).map(t => t.chart);
+  const ctx = document.createElement('canvas').getContext('2d');
+  const out = [];
+  for (const u of charts) {
+    if (!u.root || !root.contains(u.root) || !u.root.isConnected) continue;
+    const over = u.over.getBoundingClientRect(), can = u.root.querySelector('canvas');
+    const cr = can.getBoundingClientRect();
+    if (cr.width < 2 || cr.height < 2) continue;
+    u.axes.forEach((a, i) => {
+      if (!a._values || !a._splits || a.show === false) return;
+      const px = parseFloat(String(Array.isArray(a.font) ? a.font[0] : a.font).match(/\\d+/));
+      ctx.font = Array.isArray(a.font) ? a.font[0] : a.font;
+      a._splits.forEach((v, j) => {
+        const text = a._values[j];
+        if (text == null || text === '') return;
+        const w = ctx.measureText(String(text)).width, h = px;
+        const at = u.valToPos(v, a.scale);
+        let box;
+        if (a.side === 3) {  // left: right-aligned at the ticks, centred on the split
+          const right = over.left - (a.ticks && a.ticks.show !== false ? a.ticks.size : 0) - a.gap;
+          box = [right - w, over.top + at - h / 2, right, over.top + at + h / 2];
+        } else if (a.side === 2) {  // bottom: centred under the split
+          const top = over.bottom + (a.ticks && a.ticks.show !== false ? a.ticks.size : 0) + a.gap;
+          box = [over.left + at - w / 2, top, over.left + at + w / 2, top + h];
+        } else return;
+        const cut = box[0] < cr.left - 1 || box[1] < cr.top - 1 || box[2] > cr.right + 1 ||
+          box[3] > cr.bottom + 1;
+        // what the scrolling containers around the chart let show of it
+        let [x0, y0, x1, y1] = [Math.max(box[0], 0), Math.max(box[1], 0),
+                                Math.min(box[2], innerWidth), Math.min(box[3], innerHeight)];
+        for (let e = can.parentElement; e; e = e.parentElement) {
+          const s = getComputedStyle(e);
+          if (s.overflow === 'visible' && s.overflowX === 'visible' && s.overflowY === 'visible')
+            continue;
+          const c = e.getBoundingClientRect();
+          x0 = Math.max(x0, c.left); y0 = Math.max(y0, c.top);
+          x1 = Math.min(x1, c.right); y1 = Math.min(y1, c.bottom);
+        }
+        const seen = (x1 - x0 > 0.5 && y1 - y0 > 0.5) ? [x0, y0, x1, y1] : null;
+        out.push({text: String(text), box, seen, px, plot: true, cut,
+                  chart: (u.root.querySelector('.u-title') || {}).textContent || ''});
+      });
+    });
+  }
+  return out;
+}"""
+
+
 def overlaps(boxes: list[dict[str, Any]], tol: float = 1.0) -> list[tuple[str, str]]:
     """Pairs of texts whose boxes overlap by more than ``tol`` px in both directions."""
     found = []
@@ -112,20 +168,27 @@ def _texts(page: Any) -> list[list[dict[str, Any]]]:
     for i in range(2):
         root = handles.evaluate_handle(f"p => p[{i}]")
         assert root.evaluate("r => r !== null"), "a panel was not found"
-        out.append(root.evaluate(TEXT_BOXES))
+        ticks = root.evaluate(CANVAS_TICKS)
+        cut = sorted({(t["chart"], t["text"]) for t in ticks if t["cut"]})
+        assert not cut, f"tick labels cut by their chart's edge: {cut[:6]}"
+        seen = [{**t, "box": t["seen"]} for t in ticks if t["seen"] is not None]
+        out.append(root.evaluate(TEXT_BOXES) + seen)
     return out
 
 
-def _check(page: Any, where: str) -> None:
-    """No two text boxes overlap in either panel, and none is under the minimum size. (uPlot
-    draws its ticks on the canvas: a view of the convergence charts holds only their titles and
-    axis titles, hence fewer text boxes required of the plots panel.)"""
+def _check(page: Any, where: str) -> int:
+    """No two text boxes overlap in either panel (tick labels on uPlot's canvas included, none
+    cut by the canvas edge), and none is under the minimum size; returns how many tick labels
+    of uPlot charts were in view."""
+    ticks = 0
     for name, boxes in zip(("sidebar", "plots"), _texts(page), strict=True):
         assert len(boxes) > (10 if name == "sidebar" else 4), (where, name)
+        ticks += sum("cut" in b for b in boxes)
         bad = overlaps(boxes)
         assert not bad, f"{where}, {name}: overlapping text {bad[:6]}"
         small = sorted({(b["text"], b["px"]) for b in boxes if b["plot"] and b["px"] < MIN_FONT_PX})
         assert not small, f"{where}, {name}: text under {MIN_FONT_PX} px: {small[:8]}"
+    return ticks
 
 
 def _scroll_panels(page: Any, fraction: float) -> None:
@@ -145,25 +208,35 @@ def sessions_dashboard(warmed: Config, tmp_path: Path, monkeypatch) -> Iterator[
     monkeypatch.setenv(ENV_STORE, str(tmp_path / "default.sqlite3"))
     gui_sessions.configure(store_path=tmp_path / "lib.sqlite3")
     tabs: list[SessionsTab] = []
+    cohorts: list[CohortTab] = []
     lock = threading.Lock()
 
     def add(client, state, group) -> SessionsTab:  # type: ignore[no-untyped-def]
         made = add_sessions_tab(client, state, group)
         with lock:
             tabs.append(made)
-        return made  # the dashboard calls its add_plots() after the first result
+        return made  # the dashboard calls its add_wide() at once, add_plots() later
 
-    d = Dashboard(warmed, port=0, extensions=[add])
+    def add_cohort(client, state, group) -> CohortTab:  # type: ignore[no-untyped-def]
+        made = add_cohort_tab(client, state, group)
+        with lock:
+            cohorts.append(made)
+        return made
+
+    d = Dashboard(warmed, port=0, extensions=[add, add_cohort])
     try:
-        yield d, tabs
+        yield d, tabs, cohorts
     finally:
         d.stop()
         gui_sessions.configure(store_path=None)
 
 
 @pytest.mark.parametrize("size", SIZES, ids=lambda s: f"{s[0]}x{s[1]}")
-def test_no_text_overlaps_in_any_panel(browser, sessions_dashboard, size, wait_until) -> None:
-    dashboard, tabs = sessions_dashboard
+def test_no_text_overlaps_in_any_panel(
+    browser, sessions_dashboard, size, wait_until, tmp_path: Path
+) -> None:
+    dashboard, tabs, cohorts = sessions_dashboard
+    cohort_dir = tmp_path / "ward"
     width, height = size
     SHOTS.mkdir(parents=True, exist_ok=True)
     context = browser.new_context(viewport={"width": width, "height": height})
@@ -182,7 +255,7 @@ def test_no_text_overlaps_in_any_panel(browser, sessions_dashboard, size, wait_u
         tag = f"{width}x{height}"
 
         # The Plots panel, top and bottom; the toolbar and the uPlot zoom.
-        _check(page, f"{tag} top")
+        assert _check(page, f"{tag} top") > 0  # the trace charts' ticks are read
         page.screenshot(path=str(SHOTS / f"plots-top-{tag}.png"))
         _scroll_panels(page, 0.55)
         _check(page, f"{tag} middle")
@@ -190,6 +263,15 @@ def test_no_text_overlaps_in_any_panel(browser, sessions_dashboard, size, wait_u
         _scroll_panels(page, 1.0)
         _check(page, f"{tag} bottom")
         page.screenshot(path=str(SHOTS / f"plots-bottom-{tag}.png"))
+        # every log axis of the convergence panel: labels only at its few decades, none cut
+        logs = page.evaluate(
+            """() => Object.values(window.__viserTestpoints.uplots).map(t => t.chart)
+              .filter(u => u.scales.y && u.scales.y.distr === 3)
+              .map(u => [u.axes[1]._splits, u.axes[1]._values])"""
+        )
+        assert len(logs) == 3, logs
+        for splits, values in logs:
+            assert 2 <= len(splits) <= 4 and all(values), (splits, values)
         _scroll_panels(page, 0.0)
         chart = page.locator(".uplot").first
         box = chart.locator(".u-over").bounding_box()
@@ -223,28 +305,47 @@ def test_no_text_overlaps_in_any_panel(browser, sessions_dashboard, size, wait_u
         page.screenshot(path=str(SHOTS / f"rules-bottom-{tag}.png"))
         _scroll_panels(page, 0.0)
 
-        # The Sessions tab with a comparison drawn.
+        # The Sessions tab with a comparison drawn, in the plots panel's Comparison tab.
         saved = tab.save_current()
         session.state.edit({"controller.kp": 14.0})
         assert session.state.wait_idle(30.0)
         tab.compare(saved.id, 3)
         page.get_by_role("tab", name="Sessions", exact=True).click()
+        page.get_by_role("tab", name="Comparison", exact=True).click()
         page.wait_for_function(
             "() => document.getElementById('rehab-metric-diff') !== null", timeout=30000
         )
-        page.wait_for_timeout(600)
-        _scroll_panels(page, 0.7)
-        _check(page, f"{tag} sessions diff")
-        page.screenshot(path=str(SHOTS / f"sessions-diff-{tag}.png"))
-        _scroll_panels(page, 1.0)
         page.wait_for_function(
             "() => [...document.querySelectorAll('.js-plotly-plot')]"
             ".filter(e => e.data && e.data.length > 4).length >= 2",
             timeout=30000,
         )
-        page.wait_for_timeout(600)
-        _check(page, f"{tag} sessions")
-        page.screenshot(path=str(SHOTS / f"sessions-{tag}.png"))
+        page.wait_for_timeout(800)
+        for at in (0.0, 0.5, 1.0):
+            _scroll_panels(page, at)
+            _check(page, f"{tag} comparison at {at:.0%}")
+            page.screenshot(path=str(SHOTS / f"sessions-{at:.0%}-{tag}.png"))
+
+        # The Cohort tab with a cohort open, its population in the plots panel.
+        cohort = wait_until(lambda: cohorts[-1] if cohorts else None, timeout=30.0)
+        cohort.open(make_cohort(cohort_dir))
+        page.get_by_role("tab", name="Cohort", exact=True).click()
+        page.get_by_role("tab", name="Population", exact=True).click()
+        page.wait_for_function(
+            "() => document.getElementById('rehab-cohort-patients') !== null && "
+            "[...document.querySelectorAll('.js-plotly-plot')].filter(e => e.data && "
+            "e.data.length >= 4).length >= 2",
+            timeout=30000,
+        )
+        page.wait_for_timeout(800)
+        for at in (0.0, 0.5, 1.0):
+            _scroll_panels(page, at)
+            _check(page, f"{tag} cohort at {at:.0%}")
+            page.screenshot(path=str(SHOTS / f"cohort-{at:.0%}-{tag}.png"))
+        table = page.locator("#rehab-cohort-patients").bounding_box()
+        panel = page.get_by_role("tab", name="Population", exact=True).bounding_box()
+        assert table is not None and panel is not None
+        assert table["width"] > 400  # wider than the sidebar could give it
     finally:
         context.close()
 

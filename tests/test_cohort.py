@@ -306,3 +306,27 @@ def test_the_example_spec_parses():
     spec, _ = load_spec(Path(__file__).parent.parent / "examples" / "cohort.toml")
     assert spec.patients == 1000 and spec.cells == 2 and spec.iterations == 8
     assert [v.kind for v in spec.vary] == ["uniform", "normal", "uniform", "choice", "grid"]
+
+
+def test_recovery_groups_come_in_the_order_of_their_levels():
+    from rehab_dashboard.library.cohort_stats import recovery_group, recovery_groups
+    from rehab_dashboard.reporting.figures.cohort import ttr_figure
+
+    assert recovery_groups() == ("r 0–0.25", "r 0.25–0.5", "r 0.5–0.75", "r 0.75–1", "r not set")
+    spec = parse_spec(
+        {
+            "name": "levels",
+            "scenario": "paper-variable-force",
+            "n": 12,
+            "seed": 5,
+            "set": {"session.iterations": 1},
+            "vary": {"limb.recovery": {"grid": [0.9, 0.1, 0.6, 0.3]}},
+        }
+    )
+    table = run_cohort(spec, workers=1, quiet=True, stream=io.StringIO())
+    groups = list(dict.fromkeys(ttr_by_recovery(table)["group"]))
+    assert (
+        groups == [recovery_group(r) for r in (0.1, 0.3, 0.6, 0.9)] == list(recovery_groups()[:4])
+    )
+    legend = [t.name for t in ttr_figure(table, spec).data if t.showlegend]
+    assert legend == groups  # the report's legend reads low to high

@@ -134,7 +134,12 @@ def test_open_a_cohort_in_the_browser(
         field.press("Enter")
         page.get_by_role("button", name="Open cohort").click()
         expect(page.locator("#rehab-cohort-info")).to_contain_text("12 patients", timeout=20_000)
-        expect(page.locator("#rehab-cohort-patients")).to_contain_text("limb.recovery")
+        page.get_by_role("tab", name="Population", exact=True).click()  # in the plots panel
+        expect(page.locator("#rehab-cohort-id")).to_contain_text("12 patients", timeout=20_000)
+        table = page.locator("#rehab-cohort-patients")
+        expect(table).to_contain_text("limb.recovery")
+        expect(table).to_contain_text("traditional")  # named as everywhere else
+        expect(table).not_to_contain_text("impedance")
         page.get_by_role("button", name="Open patient in player").click()
         expect(page.get_by_text("is on screen")).to_be_visible(timeout=20_000)
         assert session.state.wait_idle(30)

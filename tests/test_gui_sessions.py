@@ -207,6 +207,11 @@ def test_save_load_compare_in_the_browser(
         combo.click()
         page.get_by_role("option", name="#1 last week", exact=True).click()
         page.get_by_role("button", name="Compare", exact=True).click()
+        # the sidebar says where the comparison is; it is drawn in the plots panel's tab
+        expect(page.locator("#rehab-compare-note")).to_contain_text(
+            "against B: last week at iteration", timeout=20_000
+        )
+        page.get_by_role("tab", name="Comparison", exact=True).click()
         diff = page.locator("#rehab-diff")
         expect(diff).to_contain_text("controller.kp", timeout=20_000)
         expect(diff).to_contain_text("14")
