@@ -295,6 +295,8 @@ def test_library_modes_in_the_browser(browser: Any, library_server: Any, tmp_pat
     e.get_by_role("button", name="Load into dashboard").click()
     e.get_by_text("Loaded", exact=True).wait_for(timeout=20000)
     e.get_by_role("button", name="Compare", exact=True).click()
+    expect(e.locator("#rehab-compare-note")).to_contain_text("against B:", timeout=20000)
+    e.get_by_role("tab", name="Comparison", exact=True).click()  # drawn in the plots panel
     expect(e.locator("#rehab-diff")).not_to_have_text("—", timeout=20000)
     assert json.loads(json.dumps(str(tmp_path))) not in e.content()
 

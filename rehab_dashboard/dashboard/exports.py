@@ -6,7 +6,8 @@
   given by the server from the chart's options, so they are those on screen), downloaded as
   ``<title>.png``. viser offers no hook for this; the button's ``onclick`` is plain script in the
   HTML the server sends, run by the page only when the button is clicked. (The plotly figures
-  have their own PNG button in their toolbar.)
+  have their own PNG button in their toolbar.) The script names ``window.URL``: in an inline
+  handler a bare ``URL`` is the document's address.
 * **The 3D view** (:func:`view_png`): the server asks the page for a render of its current
   camera (viser's ``get_render``), lays it on white and sends it as a PNG download.
 """
@@ -58,9 +59,9 @@ PNG_JS = (
     "g.fillRect(x,y-2*r,16*r,4*r);g.fillStyle='#222';g.fillText(e[0],x+22*r,y);});"
     "var name=(title.replace(/[^A-Za-z0-9]+/g,'-').replace(/^-+|-+$/g,'')||b.dataset.file)"
     "+'.png';"
-    "c.toBlob(function(p){var a=document.createElement('a');a.href=URL.createObjectURL(p);"
+    "c.toBlob(function(p){var a=document.createElement('a');a.href=window.URL.createObjectURL(p);"
     "a.download=name;document.body.appendChild(a);a.click();"
-    "setTimeout(function(){URL.revokeObjectURL(a.href);a.remove();},2000);},'image/png');"
+    "setTimeout(function(){window.URL.revokeObjectURL(a.href);a.remove();},2000);},'image/png');"
     "})(this)"
 )
 """The button's script: the chart above the button in the page, drawn with its title and legend

@@ -50,7 +50,7 @@ from rehab_dashboard.reporting.figures.session import (
     PANEL_TITLES,
     PANEL_Y_TITLES,
 )
-from rehab_dashboard.reporting.style import COLOURS, colour, run_name
+from rehab_dashboard.reporting.style import COLOURS, METRIC_WORDS, colour, run_name
 
 __all__ = [
     "CONVERGENCE_CHARTS",
@@ -74,6 +74,7 @@ _SAFETY = "safety flag (session.torque_limit)"
 _ACTUATOR = "actuator limit (robot.torque_max)"
 _DASH = {"solid": [], "dash": [6, 4], "dot": [2, 3]}
 _K_INCRS = (1, 2, 5, 10, 20, 50, 100, 200, 500, 1000, 2000, 5000)
+_SECOND = {"force_band": "band", "path_length_ratio": "hand path ratio", "target_amplitude": "A_k"}
 
 
 @dataclass(frozen=True)
@@ -124,6 +125,11 @@ def convergence_extras(result: SessionResult | None) -> Extras:
     ks = lp.spasm_iteration
     spasm = ks if ks <= n and spasm_active(lp, ks) else None
     return Extras(spasm=spasm, actuator=result.config.robot.torque_max is not None)
+
+
+def _second(metric: str) -> str:
+    """The words of a chart's second measure, as its title gives them (``band``)."""
+    return _SECOND.get(metric, METRIC_WORDS.get(metric, metric))
 
 
 def _metrics_of(chart: ConvergenceChart, name: str) -> tuple[tuple[str, str], ...]:
@@ -192,7 +198,7 @@ def convergence_options(
         for metric, dash in _metrics_of(chart, name):
             series.append(
                 {
-                    "label": label if dash == "solid" else f"{label} ({metric})",
+                    "label": label if dash == "solid" else f"{label} ({_second(metric)})",
                     "stroke": col,
                     "width": 1.5 if dash == "solid" else 1.2,
                     "dash": _DASH[dash],
