@@ -104,10 +104,10 @@ def patients_html(summary: pd.DataFrame, spec: CohortSpec, sort: str) -> str:
         picked = summary[summary["controller"] == controller].set_index("patient")[column]
         order = picked.sort_values(ascending=False, na_position="first").index.to_list()
     diverged = summary.groupby("patient")["diverged"].any()
-    cell = "padding:2px 6px;border-bottom:1px solid #eee;text-align:right"
+    cell = "padding:2px 4px;border-bottom:1px solid #eee;text-align:right"
     span = f"rowspan='2' style='{cell};vertical-align:bottom'"
     head = (
-        "".join(f"<th {span}>{html.escape(h)}</th>" for h in ("#", *keys))
+        "".join(f"<th {span}>{html.escape(h).replace('.', '.<wbr>')}</th>" for h in ("#", *keys))
         + f"<th colspan='{len(spec.controllers)}' style='{cell};text-align:center'>torque error "
         f"RMS, last k [N·m]</th><th {span}>diverged</th></tr><tr>"
         + "".join(f"<th style='{cell}'>{html.escape(run_name(c))}</th>" for c in spec.controllers)
