@@ -24,7 +24,7 @@ HOWTO_SECTIONS = (
         "under traditional control, when both controllers are shown. Arcs at the joints: the "
         "interaction torque F (size |F|; green on target, red too little, blue too much). Purple: "
         "the hand's path so far; grey: the path asked for. Drag to turn the view, scroll to zoom; "
-        "*Save 3D view as PNG* keeps a picture.",
+        "Save 3D view as PNG keeps a picture.",
     ),
     (
         "Summary card",
