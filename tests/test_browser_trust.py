@@ -117,16 +117,14 @@ def test_a_diverging_edit_is_rolled_back_and_the_screen_says_which_config_is_sho
     page.get_by_role("tab", name="Controller").click()
     _type(page, session, "K_P [1/s²]", "5000")
     page.get_by_text("Edit undone: diverged", exact=True).wait_for(timeout=20000)
-    expect(page.locator(".mantine-Notification-root").last).to_contain_text(
-        "controller.kp 5000 → 10"
-    )
+    expect(page.locator(".mantine-Notification-root").last).to_contain_text("K_P: 5000 → 10")
     expect(_field(page, "K_P [1/s²]")).to_have_value("10")
     assert session.state.config == good.config and session.gui.shown is good
     # a later edit runs with the fields as shown, not with the diverging gain
     _type(page, session, "Seed", "4")
     assert session.gui.shown.config.session.seed == 4
     assert session.gui.shown.config.controller.kp == 10
-    expect(config_line).to_contain_text("session.seed = 4")
+    expect(config_line).to_contain_text("Seed = 4")  # the field's label, not the key
     expect(page.locator("#rehab-status")).to_contain_text("done in")
     # ranges: the iteration count's is the config's; a spasm window must stay in the period
     _type(page, session, "Iterations N", "40")
@@ -154,9 +152,13 @@ def test_summary_card_reads_the_iteration_on_screen(open_page) -> None:
     expect(card).to_contain_text("Iteration 1 of 8")
     for unit in ("force error RMS [N·m]", "position error RMS [rad]", "peak |τ| [N·m]", "TTR [1]"):
         expect(card).to_contain_text(unit)
-    reading = page.locator("#rehab-reading")
-    expect(reading).to_contain_text(re.compile(r"ILIC tracks the target torque \d+\.\d× more"))
     m = session.gui.shown.ilic.metrics[0]
+    safety = page.locator("#rehab-verdict-safety")
+    expect(safety).to_have_attribute("data-level", "ok")
+    expect(safety).to_contain_text(f"Safe: peak motor torque ILIC {m.peak_torque:.1f} N·m")
+    expect(page.locator("#rehab-verdict-comparison")).to_contain_text(
+        re.compile(r"Against traditional control: ILIC's torque error is \d+\.\d× smaller")
+    )
     expect(card).to_contain_text(f"{m.force_rms:.3f}")
     expect(card).to_contain_text("0.64 ×")  # F̄ against a sinusoid's amplitude
     page.get_by_role("tab", name="Patient").click()
@@ -293,6 +295,8 @@ def test_library_modes_in_the_browser(browser: Any, library_server: Any, tmp_pat
     e.get_by_role("button", name="Load into dashboard").click()
     e.get_by_text("Loaded", exact=True).wait_for(timeout=20000)
     e.get_by_role("button", name="Compare", exact=True).click()
+    expect(e.locator("#rehab-compare-note")).to_contain_text("against B:", timeout=20000)
+    e.get_by_role("tab", name="Comparison", exact=True).click()  # drawn in the plots panel
     expect(e.locator("#rehab-diff")).not_to_have_text("—", timeout=20000)
     assert json.loads(json.dumps(str(tmp_path))) not in e.content()
 

@@ -145,7 +145,8 @@ def _print_config(cfg: Config, out: Any) -> None:
     aw = max(len(r.allowed) for r in rows)
     for r, v in zip(rows, vals, strict=True):
         v = cut_middle(v, 40)  # a long path keeps its file name
-        print(f"{r.key:<{kw}}  {v:<{vw}}  {r.unit:<{uw}}  {r.allowed:<{aw}}  {r.doc}", file=out)
+        line = f"{r.key:<{kw}}  {v:<{vw}}  {r.unit:<{uw}}  {r.allowed:<{aw}}  {r.label}: {r.help}"
+        print(line, file=out)
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:

@@ -39,7 +39,10 @@ from rehab_dashboard.dashboard.panel.controls import (
     build_controller_tab,
     build_patient_tab,
 )
+from rehab_dashboard.dashboard.panel.exports import send_view_png
+from rehab_dashboard.dashboard.panel.feedback import Feedback
 from rehab_dashboard.dashboard.panel.files import FilesMixin
+from rehab_dashboard.dashboard.panel.howto import add_howto
 from rehab_dashboard.dashboard.panel.later import PLOTLY_AFTER_S, LaterPlots
 from rehab_dashboard.dashboard.panel.playback import SCENE_LAG_S, PlaybackMixin
 from rehab_dashboard.dashboard.panel.player import Player
@@ -47,7 +50,6 @@ from rehab_dashboard.dashboard.panel.plots import PlotsPanel
 from rehab_dashboard.dashboard.panel.rules import RuleEditor
 from rehab_dashboard.dashboard.panel.status import (
     CURSOR_HZ,
-    LEGEND,
     check_window,
     refusal,
     rollback_message,
@@ -77,8 +79,10 @@ log = logging.getLogger(__name__)
 
 ExtensionTab = Callable[[viser.ClientHandle, SessionState, viser.GuiTabGroupHandle], object]
 """``add_tab(client, state, tabs)``: adds a tab to the sidebar's tab group (e.g. *Sessions*).
-If what it returns has an ``add_plots()`` method, that is called once the page has drawn its
-first result (the place for plotly figures: see :mod:`.gui_later`)."""
+If what it returns has an ``add_wide(panel)`` method, that is called at once with the plots
+panel (the place for its wide plots and tables, in a tab of that panel); if it has an
+``add_plots()`` method, that is called once the page has drawn its first result (the place for
+plotly figures: see :mod:`.gui_later`)."""
 
 Colour = Literal["red", "orange"]
 
@@ -122,10 +126,17 @@ class DashboardGui(FilesMixin, PlaybackMixin):
                 on_iteration=self._iteration_changed,
                 on_time=self._time_changed,
             )
-            gui.add_markdown(LEGEND)
+            self.view_png = gui.add_button(
+                "Save 3D view as PNG",
+                icon=viser.Icon.CAMERA,
+                hint="The 3D view as it is now (this camera, this moment) as a PNG picture.",
+            )
+        self.howto = add_howto(gui)
         self._typing_base: dict[int, Config] = {}
         """The config before a control's first live keystroke, until typing pauses."""
         self.bindings = Bindings(self._edit)
+        self.feedback = Feedback(client, self.status, self.bindings)
+        """The notification slot, the refusal lines, one notification per edit."""
         self.tabs = gui.add_tab_group()
         with self.tabs.add_tab("Patient"):
             self.preset = build_patient_tab(gui, self.bindings, config, presets=presets)
@@ -148,9 +159,16 @@ class DashboardGui(FilesMixin, PlaybackMixin):
             closed=lambda: self._closed,
         )
         """The plotly figures, added after the first result (:mod:`.gui_later`)."""
+        self.panel = gui.add_panel()
+        self.panel.dock_right()
+        self.panel.set_width(500)
+        plots_tab = self.panel.add_tab("Plots")
         for add_tab in extensions:
             try:
                 made = add_tab(client, state, self.tabs)
+                add_wide = getattr(made, "add_wide", None)
+                if callable(add_wide):
+                    add_wide(self.panel)
             except Exception:
                 log.exception("extension tab failed")
                 continue
@@ -163,10 +181,6 @@ class DashboardGui(FilesMixin, PlaybackMixin):
         self._urdf_drawn = ""
         self._terms_drawn = fuzzy_terms(config.fuzzy)
         self._follow_urdf(config)
-        self.panel = gui.add_panel()
-        self.panel.dock_right()
-        self.panel.set_width(500)
-        plots_tab = self.panel.add_tab("Plots")
         with plots_tab:
             self.summary = gui.add_html(summary_html(None, 1, self._controllers))
         self.plots = PlotsPanel(client, plots_tab, controllers=self._controllers)
@@ -183,6 +197,7 @@ class DashboardGui(FilesMixin, PlaybackMixin):
         self.rules.fis_upload.on_upload(self._open_fis)
         self.urdf_upload.on_upload(self._open_urdf)
         self._limit_file_uploads()
+        self.view_png.on_click(lambda _ev: send_view_png(client, self.feedback.notes.say))
         state.on_outcome(self._on_outcome)
         state.on_busy(self._on_busy)
         state.on_config(self._on_config)
@@ -209,6 +224,7 @@ class DashboardGui(FilesMixin, PlaybackMixin):
     def close(self) -> None:
         """Stop playback and detach from the session."""
         self._closed = True
+        self.feedback.close()
         self.later.cancel()
         self.bindings.cancel()
         if self._busy_timer is not None:
@@ -232,7 +248,7 @@ class DashboardGui(FilesMixin, PlaybackMixin):
             if live:
                 return
             self._typing_base.pop(id(control), None)
-            self._refuse(refusal(str(exc), overrides))
+            self.feedback.refused(refusal(str(exc), overrides), list(overrides))
             if base is not before:
                 with contextlib.suppress(ConfigError):
                     self.state.edit({key: base.get(key) for key in overrides})
@@ -241,19 +257,16 @@ class DashboardGui(FilesMixin, PlaybackMixin):
         if not live:
             self._typing_base.pop(id(control), None)
             self.bindings.write(control, config)  # shows how the text was read ("45,5" → 45.5)
+            self.feedback.accepted(list(overrides))
+            if config == before:  # typing paused on the value its live edit already ran
+                self.feedback.finished(self.state.outcome, self.state.generation)
         self._config_changed(config, rules_changed=config.fuzzy.rules != before.fuzzy.rules)
 
     def _refuse(self, message: str) -> None:
-        self.status.content = status_html(f"not accepted: {message}", "error")
-        self._notify("Value not accepted", message)
+        self.feedback.refused(message, ())
 
     def _notify(self, title: str, body: str, colour: Colour = "red") -> None:
-        if self._closed:
-            return
-        try:
-            self.client.add_notification(title, body, color=colour, auto_close_seconds=8.0)
-        except Exception:  # the client may be gone
-            log.debug("notification not delivered", exc_info=True)
+        self.feedback.notes.say(title, body, colour)
 
     def _config_changed(self, config: Config, *, rules_changed: bool) -> None:
         """Follow an accepted config in the widgets that depend on it.
@@ -274,6 +287,7 @@ class DashboardGui(FilesMixin, PlaybackMixin):
     def _on_config(self, config: Config) -> None:
         rules_changed = self.rules.rules != config.fuzzy.rules
         self.bindings.write_all(config)
+        self.bindings.clear_refusals()
         if config.scenario in self._presets:
             with self.bindings.syncing():  # show where it came from; no reload
                 self.preset.value = config.scenario
@@ -331,15 +345,9 @@ class DashboardGui(FilesMixin, PlaybackMixin):
             self._shown = outcome.shown
             with self.client.atomic():  # status, traces and convergence arrive together
                 self.status.content = status_html(outcome.message, outcome.status)
-                if outcome.rolled_back and self.bindings.pending:
-                    pass  # a half-typed value: said, and put back, once typing pauses
-                elif outcome.rolled_back:
-                    self.bindings.write_all(self.state.config)
-                    self._notify("Edit undone: " + outcome.status, rollback_message(outcome))
-                elif outcome.status in ("diverged", "error"):
-                    self._notify("Simulation " + outcome.status, outcome.message)
-                elif outcome.status == "limit":
-                    self._notify("Safety limit exceeded", outcome.message, "orange")
+                if outcome.rolled_back and not self.bindings.pending:  # a half-typed value is
+                    self.bindings.write_all(self.state.config)  # put back once typing pauses
+                self.feedback.result(outcome)
                 shown = self._shown
                 if shown is not None:
                     self.player.set_iterations(shown.config.session.iterations)

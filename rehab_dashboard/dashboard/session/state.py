@@ -361,6 +361,7 @@ class SessionState:
                 shown=shown,
                 superseded=self._generation != generation and not rolled,
                 rolled_back=rolled,
+                live=live,
             )
             self._last = outcome
         return outcome
