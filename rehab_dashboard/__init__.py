@@ -21,7 +21,13 @@ from typing import TYPE_CHECKING, Any
 from rehab_dashboard._version import __version__
 
 if TYPE_CHECKING:
-    from rehab_dashboard.api import control_surface, evaluate_fuzzy, make_config, run_cohort
+    from rehab_dashboard.api import (
+        control_surface,
+        evaluate_fuzzy,
+        import_recording,
+        make_config,
+        run_cohort,
+    )
     from rehab_dashboard.core.config import (
         LAWS,
         SCENARIOS,
@@ -54,6 +60,7 @@ __all__ = [
     "__version__",
     "control_surface",
     "evaluate_fuzzy",
+    "import_recording",
     "load_config",
     "make_config",
     "param_table",
@@ -77,6 +84,7 @@ _HOME = {
     "run_session": "rehab_dashboard.core.simulation",
     "control_surface": "rehab_dashboard.api",
     "evaluate_fuzzy": "rehab_dashboard.api",
+    "import_recording": "rehab_dashboard.api",
     "make_config": "rehab_dashboard.api",
     "run_cohort": "rehab_dashboard.api",
 }

@@ -14,7 +14,13 @@ from typing import Any
 from rehab_dashboard.core.config import Config, ConfigError
 from rehab_dashboard.library.scenarios import load_config, scenario_config
 
-__all__ = ["control_surface", "evaluate_fuzzy", "make_config", "run_cohort"]
+__all__ = [
+    "control_surface",
+    "evaluate_fuzzy",
+    "import_recording",
+    "make_config",
+    "run_cohort",
+]
 
 
 def make_config(
@@ -40,6 +46,32 @@ def make_config(
     merged = dict(overrides or {})
     merged.update({k.replace("__", "."): v for k, v in keys.items()})
     return cfg.with_overrides(merged)
+
+
+def import_recording(
+    path: str | Path,
+    *,
+    target: str | None = None,
+    amplitude: float | None = None,
+    config: Config | None = None,
+    name: str | None = None,
+    **units: Any,
+) -> tuple[Any, Any]:
+    """A recorded CSV log evaluated: ``(session, result)``, as ``rehab-dashboard import`` does.
+
+    The target is the file's Fkd1/Fkd2; a log without them needs ``target`` (``"constant"`` or
+    ``"sinusoidal"``) and ``amplitude`` [N·m]. ``config`` gives the fuzzy rules and the robot
+    (default: the defaults); ``units`` are :class:`ImportOptions` fields (``angle_unit="deg"``).
+    ``next_target(result)`` of :mod:`rehab_dashboard.library.importer` is the recommendation.
+    """
+    from rehab_dashboard.library.importer import ImportOptions, import_csv
+
+    if (target is None) != (amplitude is None):
+        raise ConfigError("import_recording: a stated target needs target and amplitude")
+    stated = None if target is None or amplitude is None else (target, float(amplitude))
+    return import_csv(
+        path, config or Config(), name=name, options=ImportOptions(**units), target=stated
+    )
 
 
 def run_cohort(spec: Any, **options: Any) -> Any:

@@ -22,6 +22,7 @@ from rehab_dashboard.library.fis import fis_text
 
 KEYS = sorted(Config().to_flat())
 FAST = ["--set", "session.iterations=1"]
+TARGET = ["--target", "constant", "--amplitude", "1"]
 
 
 def _tmp() -> Path:
@@ -188,7 +189,7 @@ def test_well_formed_csv_logs_import_or_are_refused(period: float, n: int, noise
         lines.append(f"{t:.3f},{noise * (i % 3):.4f},{(-noise) * (i % 5):.4f},0.5,0.5")
     path = _tmp() / "log.csv"
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
-    args = ["import", str(path), "--period", repr(period), "--no-save", *FAST]
+    args = ["import", str(path), "--period", repr(period), "--no-save", *TARGET, *FAST]
     check_outcome(*run_cli(args))
 
 

@@ -20,6 +20,7 @@ from rehab_dashboard.library.importer import (
     RECORDED,
     CSVImportError,
     ImportOptions,
+    MissingTarget,
     import_bytes,
     import_csv,
     next_target,
@@ -115,7 +116,8 @@ def test_without_speeds_q_is_differentiated(tmp_path: Path, simulated: SessionRe
     text = "\n".join(",".join(line.split(",")[i] for i in keep) for line in lines)
     path = tmp_path / "no_speed.csv"
     path.write_text(text + "\n", encoding="utf-8")
-    _, result = import_csv(path, simulated.config)
+    ex = simulated.config.exercise
+    _, result = import_csv(path, simulated.config, target=(ex.target, ex.amplitude))
     for sim, rec in zip(simulated.ilic.metrics, result.runs[RECORDED].metrics, strict=True):
         assert rec.ttr == pytest.approx(sim.ttr, rel=2e-3)
         assert rec.mean_force == sim.mean_force
@@ -148,13 +150,17 @@ def test_period_splits_a_continuous_log(tmp_path: Path) -> None:
     assert rec.repetitions[1].first_row == 1002
 
 
-def test_import_bytes_and_fkd_from_config() -> None:
+def test_a_log_without_fkd_needs_a_stated_target_never_the_configs() -> None:
     t = np.arange(100) * 0.01
     rows = ["t,q1,q2,F1,F2"] + [f"{float(x)!r},{math.sin(6.283 * x)},1,1,1" for x in t]
-    cfg = scenario_config("paper-constant-force")
-    saved, result = import_bytes("\n".join(rows).encode(), cfg, source="upload.csv")
+    data = "\n".join(rows).encode()
+    cfg = scenario_config("paper-variable-force")  # sinusoidal 1 N·m: not what the log ran at
+    with pytest.raises(MissingTarget, match=r"^upload\.csv: no Fkd1/Fkd2 columns"):
+        import_bytes(data, cfg, source="upload.csv")
+    saved, result = import_bytes(data, cfg, source="upload.csv", target=("constant", 2.0))
     (it,) = result.runs[RECORDED].iterations
     assert np.all(it.trace.Fkd == 2.0)
+    assert (saved.config.exercise.target, saved.config.exercise.amplitude) == ("constant", 2.0)
     assert saved.name == "upload"
 
 

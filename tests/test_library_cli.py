@@ -275,7 +275,7 @@ def test_public_names_exist(name: str) -> None:
         assert hasattr(mod, n), (name, n)
 
 
-def test_import_without_targets_says_what_it_assumed(
+def test_import_without_targets_needs_one_stated_never_a_default(
     tmp_path: Path, store: str, capsys: pytest.CaptureFixture[str]
 ) -> None:
     result = run_session(scenario_config("paper-variable-force"))
@@ -289,14 +289,34 @@ def test_import_without_targets_says_what_it_assumed(
         encoding="utf-8",
     )
     args = ["import", str(bare), "--no-save", "--json", "--store", store]
-    code, _, err = run(capsys, *args)
-    assert code == 0 and "no Fkd1/Fkd2 columns" in err and "recovering-patient's" in err
-    code, out, err = run(capsys, *args, "--scenario", "paper-variable-force")
-    assert code == 0 and "sinusoidal 1 N·m" in err
-    reps = json.loads(out)["repetitions"]
-    # the first repetition runs at the nominal target; later ones at the recommended amplitude
-    assert reps[0]["force_rms"] == pytest.approx(result.ilic.metrics[0].force_rms)
-    rms = [r["force_rms"] for r in reps]
-    assert rms == pytest.approx(list(result.ilic.metric("force_rms")), rel=0.1)
-    code, _, err = run(capsys, "import", str(full), "--no-save", "--json", "--store", store)
-    assert code == 0 and "no Fkd1" not in err
+    msg = refused(capsys, *args)
+    assert msg == (
+        "rehab-dashboard: error: bare.csv: no Fkd1/Fkd2 columns, so the target it ran at is not "
+        "known; state it: its profile (constant or sinusoidal) and amplitude [N·m] "
+        "(--target constant|sinusoidal --amplitude A)"
+    )
+    assert "--amplitude A" in refused(capsys, *args, "--target", "sinusoidal")
+    assert "exercise.amplitude" in refused(
+        capsys, *args, "--target", "sinusoidal", "--amplitude", "-1"
+    )
+    for stated in (
+        ["--target", "sinusoidal", "--amplitude", "1"],
+        ["--set", "exercise.target=sinusoidal", "--set", "exercise.amplitude=1"],
+    ):
+        code, out, err = run(capsys, *args, *stated)
+        assert code == 0 and err == ""
+        doc = json.loads(out)
+        assert doc["target"]["from_file"] is False
+        assert doc["target"]["source"].startswith(
+            "target stated for this log (it has no Fkd1/Fkd2 columns): sinusoidal, 1.000 N·m"
+        )
+        reps = doc["repetitions"]
+        # the first repetition runs at the nominal target; later ones at the recommended amplitude
+        assert reps[0]["force_rms"] == pytest.approx(result.ilic.metrics[0].force_rms)
+        rms = [r["force_rms"] for r in reps]
+        assert rms == pytest.approx(list(result.ilic.metric("force_rms")), rel=0.1)
+    code, out, err = run(capsys, "import", str(full), "--no-save", "--json", "--store", store)
+    assert code == 0 and err == "" and json.loads(out)["target"]["from_file"] is True
+    code, _, err = run(capsys, "import", str(full), "--no-save", "--target", "constant",
+                       "--amplitude", "2", "--store", store)  # fmt: skip
+    assert code == 0 and "the file's Fkd1/Fkd2 columns give the target" in err

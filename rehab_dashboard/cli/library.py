@@ -103,7 +103,11 @@ def _cmd_show(args: argparse.Namespace, *, print_table: _PrintTable) -> int:
     if same is not None:
         print(f"results reproduced bit for bit: {'yes' if same else 'NO'}")
     if saved.recording is not None:
-        print(f"recorded from {saved.recording.source}, evaluated with {saved.config.scenario}")
+        from rehab_dashboard.library.recorded_target import describe_rules, recorded_target
+
+        found = recorded_target(saved.recording, saved.config)
+        print(f"recorded from {saved.recording.source}; {found.describe()}")
+        print(f"judged by {describe_rules(saved.config)}")
         print_recording(result)
     else:
         print_table(result, sys.stdout)

@@ -16,18 +16,46 @@ from rehab_dashboard.cli.common import (
     add_config_arguments,
     config_from_args,
     megabytes,
+    parse_sets,
 )
 from rehab_dashboard.cli.refs import add_store_argument, open_store, print_recording, write_report
 
-__all__ = ["add_parser"]
+__all__ = ["add_parser", "stated_target"]
+
+
+def stated_target(args: argparse.Namespace) -> tuple[str, float] | None:
+    """The target the user stated: ``--target`` and ``--amplitude``, or both ``exercise.target``
+    and ``exercise.amplitude`` in ``--set``; None when neither; a refusal when half of it."""
+    sets = parse_sets(args.set)
+    profile = args.target or sets.get("exercise.target")
+    amplitude = args.amplitude if args.amplitude is not None else sets.get("exercise.amplitude")
+    if profile is None and amplitude is None:
+        return None
+    if profile is None or amplitude is None:
+        missing = "--target constant|sinusoidal" if profile is None else "--amplitude A"
+        raise CommandError(f"{missing}: a stated target needs both its profile and amplitude")
+    try:
+        value = float(amplitude)
+    except ValueError:
+        raise CommandError(f"--amplitude: {amplitude!r} is not a number of N·m") from None
+    return str(profile), value
 
 
 def _cmd_import(args: argparse.Namespace) -> int:
-    from rehab_dashboard.library.importer import RECORDED, ImportOptions, import_csv, next_target
+    from rehab_dashboard.library.importer import (
+        RECORDED,
+        ImportOptions,
+        MissingTarget,
+        import_csv,
+        next_target,
+        recorded_target,
+    )
     from rehab_dashboard.library.io import save_session
+    from rehab_dashboard.library.recorded_target import describe_rules
     from rehab_dashboard.library.store import StoreError
 
     cfg = config_from_args(args, default_scenario="recovering-patient")
+    target = stated_target(args)
     options = ImportOptions(
         time_unit=args.time_unit,
         angle_unit=args.angle_unit,
@@ -36,22 +64,41 @@ def _cmd_import(args: argparse.Namespace) -> int:
         period=args.period,
         max_bytes=int(args.max_mb * 2**20),
     )
-    saved, result = import_csv(args.csv, cfg, name=args.name, note=args.note, options=options)
+    try:
+        saved, result = import_csv(
+            args.csv, cfg, name=args.name, note=args.note, options=options, target=target
+        )
+    except MissingTarget as exc:
+        raise CommandError(f"{exc} (--target constant|sinusoidal --amplitude A)") from None
     run = result.runs[RECORDED]
-    if saved.recording is not None and any(r.Fkd is None for r in saved.recording.repetitions):
-        ex = cfg.exercise
+    if saved.recording is None:  # pragma: no cover - an import always keeps its recording
+        raise CommandError(f"{args.csv}: nothing was recorded")
+    found = recorded_target(saved.recording, result.config)
+    if found.from_file and target is not None:
         print(
-            f"rehab-dashboard: note: the log has no Fkd1/Fkd2 columns, so the target is assumed "
-            f"to be {cfg.scenario}'s: {ex.target} {ex.amplitude:g} N·m (choose another with "
-            "--scenario, --config or --set exercise.target=... --set exercise.amplitude=...)",
+            "rehab-dashboard: note: the file's Fkd1/Fkd2 columns give the target; the stated "
+            "one is not used",
             file=sys.stderr,
         )
+    rules = describe_rules(result.config)
     if args.json:
         rows = [m.to_dict() for m in run.metrics]
-        doc = {"name": saved.name, "repetitions": rows, "next_target": next_target(result)}
+        doc = {
+            "name": saved.name,
+            "target": {
+                "profile": found.profile,
+                "nominal": found.nominal,
+                "from_file": found.from_file,
+                "source": found.describe(),
+            },
+            "rules": rules,
+            "repetitions": rows,
+            "next_target": next_target(result),
+        }
         print(json.dumps(doc, ensure_ascii=False, default=lambda v: None))
     else:
         print(f"{saved.name}: {len(run.iterations)} repetitions from {args.csv}")
+        print(f"{found.describe()}; judged by {rules}")
         print_recording(result)
     if args.out:
         save_session(saved, args.out)
@@ -75,6 +122,14 @@ def add_parser(sub: Any) -> None:
     p = sub.add_parser("import", help="evaluate recorded repetitions from a CSV and save them")
     p.add_argument("csv", metavar="CSV", help="columns t, q1, q2, F1, F2 [, qdot1, qdot2, ...]")
     add_config_arguments(p, default_scenario="recovering-patient")
+    p.add_argument(
+        "--target",
+        choices=("constant", "sinusoidal"),
+        help="the target profile a log without Fkd1/Fkd2 columns ran at (with --amplitude)",
+    )
+    p.add_argument(
+        "--amplitude", type=float, metavar="A", help="its amplitude at the first repetition [N·m]"
+    )
     p.add_argument("--name", help="the session's name (default: the file's name)")
     p.add_argument("--note", default="", help="a note kept with the session")
     p.add_argument("--time-unit", default="s", help="unit of t when the header states none: s, ms")

@@ -101,6 +101,7 @@ def known(flag: bool | None) -> str:
 
 def print_recording(result: SessionResult) -> None:
     """The table of a recording's repetitions and the next recommended target."""
+    from rehab_dashboard.library.evaluation import next_amplitude
     from rehab_dashboard.library.importer import RECORDED, next_target
 
     print(
@@ -109,7 +110,7 @@ def print_recording(result: SessionResult) -> None:
         f" {'SPARC':>7} {'LDLJ':>7} {'path ratio':>10}"
     )
     for m in result.runs[RECORDED].metrics:
-        nxt = m.target_amplitude * (1 + m.epsilon)
+        nxt = next_amplitude(m)
         print(
             f"{m.k:>4} {m.ttr:>7.4f} {m.mean_force:>9.4f} {m.x_t:>+7.3f} {m.x_f:>+7.3f} "
             f"{m.delta_epsilon:>+7.3f} {m.epsilon:>+7.3f} {m.target_amplitude:>10.3f} "

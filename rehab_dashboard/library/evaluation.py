@@ -1,9 +1,12 @@
 """The recovery evaluation of recorded repetitions (design section 9), as a session result.
 
 Each repetition gets TTR = Σ‖q̇‖ / Σ‖q̇_d‖ with q_d the exercise's trajectory from the repetition's
-first sample, F̄ = mean |F|, the fuzzy recommendation ε and the next target amplitude. The
-evaluation assumes each repetition ran at the amplitude it recommended after the previous one,
-starting from ``exercise.amplitude``.
+first sample, F̄ = mean |F|, the fuzzy recommendation ε and the next target amplitude. The target
+is what the file says (:mod:`~rehab_dashboard.library.recorded_target`): each repetition's
+amplitude A_k read from its F_kd columns, the first repetition's being the nominal; a log without
+them ran, as assumed, at the amplitude recommended after the previous repetition, starting from
+the stated ``exercise.amplitude``. This is the one evaluation of a recording: the command line,
+the Python API, the dashboard and the reports all call :func:`evaluate_recording`.
 """
 
 from __future__ import annotations
@@ -25,9 +28,10 @@ from rehab_dashboard.core.simulation import (
     Trace,
 )
 from rehab_dashboard.core.smoothness import hand_smoothness
+from rehab_dashboard.library.recorded_target import recorded_target
 from rehab_dashboard.library.recording import Recording
 
-__all__ = ["RECORDED", "evaluate_recording", "next_target"]
+__all__ = ["RECORDED", "evaluate_recording", "next_amplitude", "next_target"]
 
 RECORDED = "recorded"
 """The name of a recording's run in its :class:`SessionResult`."""
@@ -36,22 +40,23 @@ RECORDED = "recorded"
 def evaluate_recording(recording: Recording, cfg: Config) -> SessionResult:
     """The recovery evaluation of every repetition, as a session with one run, ``recorded``.
 
-    Uses ``cfg.fuzzy`` (rules, scales, limits) whether or not ``fuzzy.enabled`` is set, and
-    ``cfg.exercise`` (target profile and nominal amplitude) where the log has no F_kd.
+    Uses ``cfg.fuzzy`` (rules, scales, limits) whether or not ``fuzzy.enabled`` is set, the
+    file's F_kd for the target where it has them, else ``cfg.exercise`` (the stated target).
     """
-    adapter = TargetAdapter(cfg.fuzzy, cfg.exercise.amplitude)
+    target = recorded_target(recording, cfg)
+    adapter = TargetAdapter(cfg.fuzzy, target.nominal)
     robot = robot_array(cfg.robot)
-    constant = cfg.exercise.target == "constant"
+    constant = target.profile == "constant"
     iterations = []
-    for rep in recording.repetitions:
+    for i, rep in enumerate(recording.repetitions):
         n = rep.t.size
         qd, qd_dot, _ = desired_trajectory(rep.t)
+        if target.amplitudes is not None and rep.Fkd is not None:
+            adapter.amplitude = target.amplitudes[i]  # the amplitude it ran at
+            fkd = rep.Fkd
+        else:
+            fkd = target_trajectory(rep.t, target.profile, adapter.amplitude)
         amplitude = adapter.amplitude
-        fkd = (
-            rep.Fkd
-            if rep.Fkd is not None
-            else target_trajectory(rep.t, cfg.exercise.target, amplitude)
-        )
         tau = np.full((n, 2), np.nan)
         m = measure_trial(
             rep.t, rep.q, rep.qdot, qd, qd_dot, rep.F, fkd, tau, constant_target=constant
@@ -97,7 +102,14 @@ def evaluate_recording(recording: Recording, cfg: Config) -> SessionResult:
     return SessionResult(config=cfg, runs={RECORDED: run}, elapsed_s=None)
 
 
+def next_amplitude(m: IterationMetrics) -> float:
+    """A_{k+1} = (1 + ε_k) A_k [N·m], the target recommended after iteration ``m.k``.
+
+    Design section 9 (ε is the change applied after the amplitude limits).
+    """
+    return m.target_amplitude * (1.0 + m.epsilon)
+
+
 def next_target(result: SessionResult) -> float:
     """The amplitude recommended for the repetition after the last one [N·m]."""
-    last = result.runs[RECORDED].iterations[-1].metrics
-    return last.target_amplitude * (1.0 + last.epsilon)
+    return next_amplitude(result.runs[RECORDED].iterations[-1].metrics)

@@ -8,9 +8,10 @@ The file has a header row and one row per sample::
     ...
 
 Required columns: ``t``, ``q1``, ``q2``, ``F1``, ``F2``. Optional: ``qdot1``/``qdot2`` (else q̇ is
-differentiated from q), ``Fkd1``/``Fkd2`` (else the config's target profile at the amplitude the
-evaluation recommends), ``repetition`` (an integer per row; rows of one repetition are
-consecutive; without it the file is one repetition, or is cut into periods with ``period``).
+differentiated from q), ``Fkd1``/``Fkd2`` (the target each repetition ran at; without them a
+target must be stated, see :mod:`~rehab_dashboard.library.recorded_target`), ``repetition``
+(an integer per row; rows of one repetition are consecutive; without it the file is one
+repetition, or is cut into periods with ``period``).
 Names are case-insensitive (``q̇1``, ``dq1``, ``F_kd1``, ``rep``, ``time`` are understood); other
 columns are ignored. A unit in brackets after a name (``t [ms]``, ``q1 [deg]``, ``F1 [N·mm]``)
 is used; columns without one are read in the units of :class:`ImportOptions`.
@@ -21,8 +22,8 @@ header) and the column.
 
 Each repetition then gets the recovery evaluation of design section 9: TTR = Σ‖q̇‖ / Σ‖q̇_d‖ with
 q_d the exercise's trajectory from the repetition's first sample, F̄ = mean |F|, the fuzzy
-recommendation ε and the next target amplitude. The evaluation assumes each repetition ran at the
-amplitude it recommended after the previous one, starting from ``exercise.amplitude``.
+recommendation ε and the next target amplitude, with the target the file says
+(:func:`~rehab_dashboard.library.recorded_target.recorded_target`).
 
 The parts: :mod:`~rehab_dashboard.library.csv_format` (names, units, options),
 :mod:`~rehab_dashboard.library.csv_read` (reading and checking) and
@@ -46,6 +47,12 @@ from rehab_dashboard.library.csv_format import (
 )
 from rehab_dashboard.library.csv_read import parse_recording, read_recording
 from rehab_dashboard.library.evaluation import RECORDED, evaluate_recording, next_target
+from rehab_dashboard.library.recorded_target import (
+    MissingTarget,
+    RecordedTarget,
+    recorded_target,
+    with_stated_target,
+)
 from rehab_dashboard.library.session import SavedSession, session_from_result
 
 if TYPE_CHECKING:
@@ -60,12 +67,15 @@ __all__ = [
     "RECORDED",
     "CSVImportError",
     "ImportOptions",
+    "MissingTarget",
+    "RecordedTarget",
     "evaluate_recording",
     "import_bytes",
     "import_csv",
     "next_target",
     "parse_recording",
     "read_recording",
+    "recorded_target",
     "split_header",
     "write_recording_csv",
 ]
@@ -78,10 +88,15 @@ def import_csv(
     name: str | None = None,
     note: str = "",
     options: ImportOptions | None = None,
+    target: tuple[str, float] | None = None,
 ) -> tuple[SavedSession, SessionResult]:
-    """Read, check and evaluate a log; the session to save and its evaluation."""
+    """Read, check and evaluate a log; the session to save and its evaluation.
+
+    ``cfg`` gives the fuzzy rules and the robot; the target is the file's F_kd, else ``target``
+    = (profile, amplitude [N·m]) stated by the user, else :class:`MissingTarget`.
+    """
     recording = read_recording(path, options)
-    return _finish(recording, cfg, name or Path(path).stem, note)
+    return _finish(recording, cfg, name or Path(path).stem, note, target)
 
 
 def import_bytes(
@@ -92,15 +107,21 @@ def import_bytes(
     name: str | None = None,
     note: str = "",
     options: ImportOptions | None = None,
+    target: tuple[str, float] | None = None,
 ) -> tuple[SavedSession, SessionResult]:
     """As :func:`import_csv`, for the bytes of an upload."""
     recording = parse_recording(data, source=source, options=options)
-    return _finish(recording, cfg, name or Path(source).stem, note)
+    return _finish(recording, cfg, name or Path(source).stem, note, target)
 
 
 def _finish(
-    recording: Recording, cfg: Config, name: str, note: str
+    recording: Recording,
+    cfg: Config,
+    name: str,
+    note: str,
+    target: tuple[str, float] | None,
 ) -> tuple[SavedSession, SessionResult]:
+    cfg = with_stated_target(recording, cfg, target)
     cfg = cfg.with_overrides({"session.iterations": len(recording.repetitions)})
     result = evaluate_recording(recording, cfg)
     saved = session_from_result(result, name, note=note, recording=recording)

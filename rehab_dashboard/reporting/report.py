@@ -20,7 +20,9 @@ from pathlib import Path
 
 from rehab_dashboard.core.simulation import SessionResult
 from rehab_dashboard.library.compare import Comparison
+from rehab_dashboard.library.evaluation import next_target
 from rehab_dashboard.library.io import SavedSession
+from rehab_dashboard.library.recorded_target import describe_rules, recorded_target
 from rehab_dashboard.reporting.figures import (
     comparison_figures,
     recovery_path,
@@ -57,15 +59,24 @@ def session_html(
     """The whole session report as one HTML string."""
     cfg = result.config
     name = saved.name if saved else (title or cfg.scenario)
-    meta = [
-        ("name", name),
-        ("scenario", cfg.scenario),
-        ("seed", cfg.session.seed),
-        ("iterations", cfg.session.iterations),
-        ("target", f"{cfg.exercise.target}, {cfg.exercise.amplitude:g} N·m"),
-        ("ILIC law", cfg.controller.law),
-        ("fuzzy adaptation", "on" if cfg.fuzzy.enabled else "off"),
-    ]
+    recording = saved.recording if saved is not None else None
+    if recording is not None:  # judged by what the file says: no seed, law or adaptation
+        meta = [
+            ("name", name),
+            ("repetitions", len(recording.repetitions)),
+            ("target", recorded_target(recording, cfg).describe()),
+            ("judged by", f"{describe_rules(cfg)}, next target {next_target(result):.3f} N·m"),
+        ]
+    else:
+        meta = [
+            ("name", name),
+            ("scenario", cfg.scenario),
+            ("seed", cfg.session.seed),
+            ("iterations", cfg.session.iterations),
+            ("target", f"{cfg.exercise.target}, {cfg.exercise.amplitude:g} N·m"),
+            ("ILIC law", cfg.controller.law),
+            ("fuzzy adaptation", "on" if cfg.fuzzy.enabled else "off"),
+        ]
     if saved is not None:
         meta[1:1] = [
             ("note", saved.note or "—"),
@@ -73,12 +84,9 @@ def session_html(
             ("kind", saved.kind),
             ("written by", f"rehab-dashboard {saved.software_version}"),
         ]
-        if saved.recording is not None:
+        if recording is not None:
             meta.append(
-                (
-                    "recorded from",
-                    f"{saved.recording.source} (sha256 {saved.recording.source_sha256[:12]}…)",
-                )
+                ("recorded from", f"{recording.source} (sha256 {recording.source_sha256[:12]}…)")
             )
     parts = [f"<h1>{esc(name)}</h1>", '<table class="meta">']
     parts += [f'<tr><th class="l">{esc(k)}</th><td>{esc(v)}</td></tr>' for k, v in meta]

@@ -13,6 +13,7 @@ from rehab_dashboard.core.config import Config, param_table
 from rehab_dashboard.core.recovery import LABELS
 from rehab_dashboard.core.simulation import METRIC_KEYS, ControllerRun, SessionResult
 from rehab_dashboard.library.compare import Comparison
+from rehab_dashboard.library.evaluation import next_amplitude
 from rehab_dashboard.reporting.figures import recovery_path
 from rehab_dashboard.reporting.html import esc
 from rehab_dashboard.reporting.numbers import fmt, fmt_diff
@@ -94,7 +95,7 @@ def recovery_table(result: SessionResult) -> str:
     rows = []
     for m in run.metrics:
         xt, xf, de = by_k.get(m.k, (0.0, 0.0, 0.0))
-        nxt = m.target_amplitude * (1 + m.epsilon)
+        nxt = next_amplitude(m)
         rows.append(
             f"<tr><td>{m.k}</td><td>{fmt(m.ttr, '.4f')}</td><td>{fmt(m.mean_force, '.4f')}"
             f"</td><td>{fmt(xt, '+.3f')}</td><td>{fmt(xf, '+.3f')}</td>"

@@ -9,7 +9,8 @@ The dashboard calls :func:`add_sessions_tab` for every browser tab (see
 * **Save this session**: name and note, *Save to library* (a taken name gets `` (2)``), *Download
   session file*, *Download HTML report*, *Download CSV (zip)* (metrics and traces, units in the
   headers), *Open session file* (an upload: a simulated session is loaded into the dashboard, a
-  recording goes to the library), *Import recorded CSV* (evaluated and saved to the library);
+  recording goes to the library), *Import recorded CSV* (judged by its own Fkd columns, else by
+  the target stated in *Target of a log*; evaluated and saved to the library);
 * **Library**: a search box, the saved sessions with date, scenario and headline metrics, the one
   picked: *Load into dashboard*, *Rename*, *Delete* (asks first), *Download its file*, *Download
   its report*;
@@ -55,6 +56,7 @@ from rehab_dashboard.dashboard.session import SessionState
 from rehab_dashboard.dashboard.tabs.sessions_files import (
     MAX_UPLOAD_BYTES,
     FilesMixin,
+    add_csv_import,
     memory_dir,
     set_value,
 )
@@ -188,12 +190,8 @@ class SessionsTab(FilesMixin, LibraryMixin):
             self.upload = gui.add_upload_button(
                 "Open session file", icon=viser.Icon.UPLOAD, mime_type="application/json"
             )
-            self.upload_csv = gui.add_upload_button(
-                "Import recorded CSV",
-                icon=viser.Icon.TABLE_IMPORT,
-                mime_type="text/csv",
-                visible=writable,
-            )
+            self.csv_import = add_csv_import(gui, visible=writable)
+            self.upload_csv = self.csv_import.upload
             self.save_button.visible = writable
         with gui.add_folder("Library", expand_by_default=True):
             self.search = gui.add_text("Search saved", initial_value="")

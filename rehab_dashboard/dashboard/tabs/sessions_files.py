@@ -9,10 +9,11 @@ folder.
 
 from __future__ import annotations
 
+import html
 import tempfile
 from datetime import datetime
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 from rehab_dashboard.core.simulation import run_session
 from rehab_dashboard.dashboard.server.uploads import too_large
@@ -31,8 +32,11 @@ if TYPE_CHECKING:
     from rehab_dashboard.library.store import SessionStore, StoredSession
 
 __all__ = [
+    "FROM_FILE",
     "MAX_UPLOAD_BYTES",
+    "CsvImport",
     "FilesMixin",
+    "add_csv_import",
     "memory_dir",
     "safe_filename",
     "set_value",
@@ -82,6 +86,40 @@ def set_value(handle: Any, value: Any) -> None:
 MAX_UPLOAD_BYTES = 50 * 2**20
 """The largest session file or CSV log the tab takes: the command line's limit (``--max-mb``)."""
 
+FROM_FILE = "the file's Fkd columns"
+"""*Target of a log*: judge by the file's own target; a log without one is refused."""
+
+
+class CsvImport(NamedTuple):
+    """The widgets of *Import recorded CSV*: the upload, the target stated for a log without
+    Fkd1/Fkd2 columns, and the line that says what the last import was judged by."""
+
+    upload: Any
+    target: Any
+    amplitude: Any
+    said: Any
+
+
+def add_csv_import(gui: Any, *, visible: bool) -> CsvImport:
+    """Add *Import recorded CSV* with its target fields to the open folder of ``gui``."""
+    import viser
+
+    upload = gui.add_upload_button(
+        "Import recorded CSV", icon=viser.Icon.TABLE_IMPORT, mime_type="text/csv", visible=visible
+    )
+    target = gui.add_dropdown(
+        "Target of a log",
+        options=(FROM_FILE, "constant", "sinusoidal"),
+        initial_value=FROM_FILE,
+        hint="the target a log without Fkd1/Fkd2 columns ran at (one with them is judged by them)",
+        visible=visible,
+    )
+    amplitude = gui.add_number(
+        "Its amplitude [N·m]", initial_value=1.0, min=0.001, max=50.0, step=0.001, visible=visible
+    )
+    said = gui.add_html("", visible=visible)
+    return CsvImport(upload, target, amplitude, said)
+
 
 class FilesMixin:
     """The tab's downloads (see the module docstring)."""
@@ -93,6 +131,7 @@ class FilesMixin:
     iteration: Any
     mode: str
     comparison: Comparison | None
+    csv_import: CsvImport
 
     _auto_name: str
 
@@ -138,20 +177,40 @@ class FilesMixin:
         return saved
 
     def import_csv(self, filename: str, content: bytes) -> StoredSession:
-        """An uploaded CSV log: evaluate its repetitions and save it to the library."""
-        from rehab_dashboard.library.importer import import_bytes, next_target
+        """An uploaded CSV log: evaluate its repetitions and save it to the library.
+
+        Judged by the file's own target, else by the one stated in *Target of a log*; the tab's
+        fuzzy rules and robot judge it. What was taken from where is said below the button.
+        """
+        from rehab_dashboard.library.importer import (
+            MissingTarget,
+            import_bytes,
+            next_target,
+            recorded_target,
+        )
+        from rehab_dashboard.library.recorded_target import describe_rules
 
         if len(content) > MAX_UPLOAD_BYTES:
             raise ValueError(too_large("CSV log", filename, len(content), MAX_UPLOAD_BYTES))
         self._writable("Import")
-        saved, result = import_bytes(content, self.state.config, source=filename or "upload.csv")
+        chosen = self.csv_import.target.value
+        target = None if chosen == FROM_FILE else (chosen, float(self.csv_import.amplitude.value))
+        try:
+            saved, result = import_bytes(
+                content, self.state.config, source=filename or "upload.csv", target=target
+            )
+        except MissingTarget as exc:
+            raise ValueError(f"{exc}: choose it in *Target of a log* and import again") from None
         row = self._writable("Import").save(saved, on_conflict="rename")
         self.refresh(select=row.id)
         n = len(result.runs["recorded"].iterations)
-        self._notify(
-            "Recording imported",
-            f"{row.name!r}: {n} repetitions; next target {next_target(result):.3f} N·m.",
+        found = recorded_target(saved.recording, result.config) if saved.recording else None
+        said = (
+            f"{row.name!r}: {n} repetitions; {found.describe() if found else ''}; judged by "
+            f"{describe_rules(result.config)}; next target {next_target(result):.3f} N·m."
         )
+        self.csv_import.said.content = f"<p style='font-size:12px'>{html.escape(said)}</p>"
+        self._notify("Recording imported", said)
         return row
 
     def _load_config(self, saved: SavedSession) -> None:
