@@ -108,7 +108,7 @@ def spasm_weight(t: float, start: float, duration: float) -> float:
 
 
 def limb_torque(cfg: Config, now: LimbNow, t: float, q: np.ndarray, qdot: np.ndarray) -> np.ndarray:
-    """F = K_eff (q_h − q) + B (q̇_h − q̇) + e F_0d, q_h = rom · q_d (q_c = 0)."""
+    """F = K_eff (q_h − q) + B (q̇_h − q̇) + e F_0d, q_h = q_c + rom (q_d − q_c)."""
     p = cfg.limb
     stiffness = p.stiffness
     if now.spasm:
@@ -116,7 +116,9 @@ def limb_torque(cfg: Config, now: LimbNow, t: float, q: np.ndarray, qdot: np.nda
         stiffness = stiffness * (1.0 + (p.spasm_gain - 1.0) * w)
     qd, qd_dot, _ = desired(t)
     f0, _ = target(cfg, t, cfg.exercise.amplitude)
-    return stiffness * (now.rom * qd - q) + p.damping * (now.rom * qd_dot - qdot) + now.effort * f0
+    qc = np.array([p.rest1, p.rest2])
+    qh = qc + now.rom * (qd - qc)
+    return stiffness * (qh - q) + p.damping * (now.rom * qd_dot - qdot) + now.effort * f0
 
 
 # -- the plant, eq. 4 and design section 8 ---------------------------------------------------

@@ -56,6 +56,10 @@ CASES: dict[str, tuple[str, dict[str, Any]]] = {
         },
     ),
     "learning-stop": ("paper-variable-force", {"session.iterations": 3, "controller.stop_tol": 5}),
+    "rest-posture": (
+        "paper-constant-force",
+        {"session.iterations": 2, "limb.rom": 0.6, "limb.rest1": 0.3, "limb.rest2": -0.5},
+    ),
 }
 
 

@@ -55,9 +55,9 @@ class Limb(NamedTuple):
     spasm_gain: float
     """Stiffness multiplier at the height of the spasm [1]."""
     qc1: float
-    """Rest posture q_c of joint 1 [rad] (0)."""
+    """Rest posture q_c of joint 1 [rad] (``limb.rest1``, 0 by default)."""
     qc2: float
-    """Rest posture q_c of joint 2 [rad] (0)."""
+    """Rest posture q_c of joint 2 [rad] (``limb.rest2``)."""
 
 
 @dataclass(frozen=True)
@@ -107,7 +107,7 @@ def limb_state(p: LimbParams, k: int, iterations: int) -> LimbState:
 
 
 def limb_model(p: LimbParams, state: LimbState) -> Limb:
-    """The kernel's record of the limb in one iteration (rest posture q_c = 0).
+    """The kernel's record of the limb in one iteration (rest posture q_c from ``limb.rest1/2``).
 
     Design section 4.
     """
@@ -120,8 +120,8 @@ def limb_model(p: LimbParams, state: LimbState) -> Limb:
         spasm_start=float(p.spasm_start),
         spasm_duration=float(p.spasm_duration),
         spasm_gain=float(p.spasm_gain),
-        qc1=0.0,
-        qc2=0.0,
+        qc1=float(p.rest1),
+        qc2=float(p.rest2),
     )
 
 

@@ -101,6 +101,9 @@ class LimbParams(_Group):
     spasm_duration: float = _p(0.4, "s", "length of the spasm window", lo=0.0, hi=1.0)
     spasm_gain: float = _p(3.0, "1", "stiffness multiplier at the height of the spasm", lo=0.0,
                            hi=50.0)  # fmt: skip
+    rest1: float = _p(0.0, "rad", "rest posture q_c of joint 1 (q_h = q_c + rom·(q_d − q_c))",
+                      lo=-math.pi, hi=math.pi)  # fmt: skip
+    rest2: float = _p(0.0, "rad", "rest posture q_c of joint 2", lo=-math.pi, hi=math.pi)
 
 
 @dataclass(frozen=True)
