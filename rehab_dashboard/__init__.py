@@ -24,6 +24,7 @@ if TYPE_CHECKING:
     from rehab_dashboard.api import (
         control_surface,
         evaluate_fuzzy,
+        fit_twin,
         import_recording,
         make_config,
         run_cohort,
@@ -60,6 +61,7 @@ __all__ = [
     "__version__",
     "control_surface",
     "evaluate_fuzzy",
+    "fit_twin",
     "import_recording",
     "load_config",
     "make_config",
@@ -85,6 +87,7 @@ _HOME = {
     "control_surface": "rehab_dashboard.api",
     "evaluate_fuzzy": "rehab_dashboard.api",
     "import_recording": "rehab_dashboard.api",
+    "fit_twin": "rehab_dashboard.api",
     "make_config": "rehab_dashboard.api",
     "run_cohort": "rehab_dashboard.api",
 }

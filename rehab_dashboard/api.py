@@ -7,7 +7,7 @@ library.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -17,6 +17,7 @@ from rehab_dashboard.library.scenarios import load_config, scenario_config
 __all__ = [
     "control_surface",
     "evaluate_fuzzy",
+    "fit_twin",
     "import_recording",
     "make_config",
     "run_cohort",
@@ -71,6 +72,47 @@ def import_recording(
     stated = None if target is None or amplitude is None else (target, float(amplitude))
     return import_csv(
         path, config or Config(), name=name, options=ImportOptions(**units), target=stated
+    )
+
+
+def fit_twin(
+    recording: Any,
+    *,
+    fit: str | Sequence[str] | None = None,
+    per_repetition: bool = False,
+    config: Config | None = None,
+    target: str | None = None,
+    amplitude: float | None = None,
+    **units: Any,
+) -> Any:
+    """A patient twin fitted to a recording, as ``rehab-dashboard fit`` does (a ``TwinFit``).
+
+    ``recording``: a CSV log's path, a recording's session file (``.json``), or a
+    :class:`~rehab_dashboard.library.recording.Recording`. ``fit``: what to estimate
+    (``"stiffness,rom"``, ``["damping"]``, ``"all"``; default stiffness, damping, rom and
+    effort); ``config`` the rest of the limb, the robot and the controller (default: the
+    defaults). ``.session()`` is the twin as a session file, ``.to_dict()`` the numbers.
+    """
+    from rehab_dashboard.library.importer import ImportOptions, read_recording
+    from rehab_dashboard.library.io import load_session
+    from rehab_dashboard.library.recording import Recording
+    from rehab_dashboard.library.twin import fit_twin as fit_recording
+
+    if (target is None) != (amplitude is None):
+        raise ConfigError("fit_twin: a stated target needs target and amplitude")
+    rec = recording
+    if not isinstance(rec, Recording):
+        path = Path(rec)
+        if path.suffix.lower() == ".json":
+            saved = load_session(path)
+            if saved.recording is None:
+                raise ConfigError(f"{path}: a simulated session, not a recording")
+            rec = saved.recording
+        else:
+            rec = read_recording(path, ImportOptions(**units))
+    stated = None if target is None or amplitude is None else (target, float(amplitude))
+    return fit_recording(
+        rec, config or Config(), keys=fit, per_repetition=per_repetition, target=stated
     )
 
 

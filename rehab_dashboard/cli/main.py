@@ -267,12 +267,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--export-fis", metavar="PATH", help="write the system as a MATLAB .fis")
     p.set_defaults(func=_cmd_fuzzy)
 
-    from rehab_dashboard.cli import cohort, library, recorded, reports, serve
+    from rehab_dashboard.cli import cohort, library, recorded, reports, serve, twin
 
     serve.add_parser(sub)
     library.add_parsers(sub, print_table=_print_table)
     reports.add_parsers(sub)
     recorded.add_parser(sub)
+    twin.add_parser(sub)
     cohort.add_parser(sub)
     return parser
 

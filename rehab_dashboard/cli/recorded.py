@@ -20,7 +20,7 @@ from rehab_dashboard.cli.common import (
 )
 from rehab_dashboard.cli.refs import add_store_argument, open_store, print_recording, write_report
 
-__all__ = ["add_parser", "stated_target"]
+__all__ = ["add_log_arguments", "add_parser", "import_options", "stated_target"]
 
 
 def stated_target(args: argparse.Namespace) -> tuple[str, float] | None:
@@ -41,10 +41,43 @@ def stated_target(args: argparse.Namespace) -> tuple[str, float] | None:
     return str(profile), value
 
 
+def import_options(args: argparse.Namespace) -> Any:
+    """The :class:`~rehab_dashboard.library.csv_format.ImportOptions` of the unit options."""
+    from rehab_dashboard.library.csv_format import ImportOptions
+
+    return ImportOptions(
+        time_unit=args.time_unit,
+        angle_unit=args.angle_unit,
+        speed_unit=args.speed_unit,
+        torque_unit=args.torque_unit,
+        period=args.period,
+        max_bytes=int(args.max_mb * 2**20),
+    )
+
+
+def add_log_arguments(p: argparse.ArgumentParser) -> None:
+    """The options of reading a CSV log: the stated target, the units, the period, the size."""
+    p.add_argument(
+        "--target",
+        choices=("constant", "sinusoidal"),
+        help="the target profile a log without Fkd1/Fkd2 columns ran at (with --amplitude)",
+    )
+    p.add_argument(
+        "--amplitude", type=float, metavar="A", help="its amplitude at the first repetition [N·m]"
+    )
+    p.add_argument("--time-unit", default="s", help="unit of t when the header states none: s, ms")
+    p.add_argument("--angle-unit", default="rad", help="unit of q: rad, deg")
+    p.add_argument("--speed-unit", default=None, help="unit of q̇: rad/s, deg/s")
+    p.add_argument("--torque-unit", default="N·m", help="unit of F and F_kd: N·m, N·cm, N·mm")
+    p.add_argument("--period", type=float, help="without a repetition column: cut every P s")
+    p.add_argument(
+        "--max-mb", type=megabytes, default=50.0, help="refuse larger files (default 50)"
+    )
+
+
 def _cmd_import(args: argparse.Namespace) -> int:
     from rehab_dashboard.library.importer import (
         RECORDED,
-        ImportOptions,
         MissingTarget,
         import_csv,
         next_target,
@@ -56,14 +89,7 @@ def _cmd_import(args: argparse.Namespace) -> int:
 
     cfg = config_from_args(args, default_scenario="recovering-patient")
     target = stated_target(args)
-    options = ImportOptions(
-        time_unit=args.time_unit,
-        angle_unit=args.angle_unit,
-        speed_unit=args.speed_unit,
-        torque_unit=args.torque_unit,
-        period=args.period,
-        max_bytes=int(args.max_mb * 2**20),
-    )
+    options = import_options(args)
     try:
         saved, result = import_csv(
             args.csv, cfg, name=args.name, note=args.note, options=options, target=target
@@ -122,24 +148,9 @@ def add_parser(sub: Any) -> None:
     p = sub.add_parser("import", help="evaluate recorded repetitions from a CSV and save them")
     p.add_argument("csv", metavar="CSV", help="columns t, q1, q2, F1, F2 [, qdot1, qdot2, ...]")
     add_config_arguments(p, default_scenario="recovering-patient")
-    p.add_argument(
-        "--target",
-        choices=("constant", "sinusoidal"),
-        help="the target profile a log without Fkd1/Fkd2 columns ran at (with --amplitude)",
-    )
-    p.add_argument(
-        "--amplitude", type=float, metavar="A", help="its amplitude at the first repetition [N·m]"
-    )
+    add_log_arguments(p)
     p.add_argument("--name", help="the session's name (default: the file's name)")
     p.add_argument("--note", default="", help="a note kept with the session")
-    p.add_argument("--time-unit", default="s", help="unit of t when the header states none: s, ms")
-    p.add_argument("--angle-unit", default="rad", help="unit of q: rad, deg")
-    p.add_argument("--speed-unit", default=None, help="unit of q̇: rad/s, deg/s")
-    p.add_argument("--torque-unit", default="N·m", help="unit of F and F_kd: N·m, N·cm, N·mm")
-    p.add_argument("--period", type=float, help="without a repetition column: cut every P s")
-    p.add_argument(
-        "--max-mb", type=megabytes, default=50.0, help="refuse larger files (default 50)"
-    )
     p.add_argument("--out", metavar="FILE.json", help="also write the session file")
     p.add_argument("--report", metavar="FILE.html", help="also write an HTML report")
     p.add_argument("--no-save", action="store_true", help="do not save it in the library")
