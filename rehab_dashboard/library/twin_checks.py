@@ -52,7 +52,7 @@ def _finite(rec: Recording) -> None:
                 i, j = (int(v) for v in bad[0])
                 col = name if name == "t" else f"{name}{j + 1}"
                 raise TwinError(
-                    f"{rec.source}: line {rep.first_row + i}: {col} is {x[i, j]!r}; "
+                    f"{rec.source}: line {rep.first_row + i}: {col} is {float(x[i, j])!r}; "
                     "allowed: finite numbers"
                 )
 

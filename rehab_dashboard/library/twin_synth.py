@@ -16,8 +16,12 @@ import numpy as np
 from rehab_dashboard.core.config import Config
 from rehab_dashboard.core.simulation import run_session
 from rehab_dashboard.library.recording import RecordedRepetition, Recording
+from rehab_dashboard.library.scenarios import scenario_config
 
-__all__ = ["synthetic_recording"]
+__all__ = ["CASE_LEVELS", "synthetic_case", "synthetic_recording"]
+
+CASE_LEVELS = (0.2, 0.4, 0.6, 0.8, 1.0)
+"""The recovery levels :func:`synthetic_case` cycles through."""
 
 
 def synthetic_recording(
@@ -69,3 +73,29 @@ def synthetic_recording(
         qdot_recorded=True,
         repetitions=tuple(reps),
     )
+
+
+def synthetic_case(
+    i: int, *, repetitions: int = 12, encoder_noise: float = 1e-3
+) -> tuple[Config, Recording, dict[str, float]]:
+    """Case ``i`` of the twin's benchmark: a known patient, its recording, its parameters.
+
+    The recovery level cycles through :data:`CASE_LEVELS` (rom = 0.4 + 0.6 r, e = r), the target
+    alternates between constant and sinusoidal every five cases, the stiffness [N·m/rad] and
+    damping [N·m·s/rad] are drawn uniformly from [15, 60] and [0.2, 1] with
+    ``numpy.random.default_rng(i)``; encoder noise ``encoder_noise`` [rad] on the controller
+    and the logger, the disturbance on, ``repetitions`` repetitions logged at 1 kHz.
+    """
+    rng = np.random.default_rng(i)
+    r = CASE_LEVELS[i % len(CASE_LEVELS)]
+    scenario = "paper-constant-force" if (i // len(CASE_LEVELS)) % 2 else "paper-variable-force"
+    k, b = float(rng.uniform(15.0, 60.0)), float(rng.uniform(0.2, 1.0))
+    cfg = scenario_config(scenario).with_overrides(
+        {
+            "limb.recovery": r, "limb.stiffness": k, "limb.damping": b,
+            "sensing.encoder_noise": encoder_noise, "disturbance.amplitude": 1.0,
+            "session.iterations": repetitions, "session.seed": i,
+        }
+    )  # fmt: skip
+    truth = {"stiffness": k, "damping": b, "rom": 0.4 + 0.6 * r, "effort": r}
+    return cfg, synthetic_recording(cfg, seed=1000 + i), truth

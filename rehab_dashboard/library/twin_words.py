@@ -3,7 +3,8 @@
 :func:`judge` reads a fit's statistics and says, for each parameter the recording cannot tell,
 why: it has no effect here (the Jacobian has no rank for it), it ran to the end of its allowed
 range, its interval is wider than the value itself, or the sensors' noise in q and q̇ pulls it
-by more than half a standard error (the interval does not allow for that). Parameters that trade
+by more than half a standard error (the interval does not allow for that) and a ten-thousandth of
+its value. Parameters that trade
 off closely are named too.
 """
 
@@ -16,7 +17,7 @@ from dataclasses import replace
 import numpy as np
 
 from rehab_dashboard.library.recorded_target import RecordedTarget
-from rehab_dashboard.library.twin_model import RepData, model_torque
+from rehab_dashboard.library.twin_model import BLOCK_S, RepData, model_torque
 from rehab_dashboard.library.twin_solve import FitStats
 
 __all__ = ["deflection", "judge", "label", "no_spasm"]
@@ -67,7 +68,7 @@ def judge(
     noise_q = max(float(np.max(r.noise_q)) for r in reps)
     constant = target.profile == "constant"
     for j, (k, e) in enumerate(zip(stats.keys, stats.estimates, strict=True)):
-        name, unit = label(k), e.unit if e.unit != "1" else ""
+        name, unit = label(k), f" {e.unit}" if e.unit != "1" else ""
         why = ""
         if (
             k in ("effort", "rest1", "rest2")
@@ -98,22 +99,22 @@ def judge(
             )
         elif e.at_bound:
             words.append(
-                f"{name} ran to the end of its allowed range ({_num(e.value)} {unit}): the "
+                f"{name} ran to the end of its allowed range ({_num(e.value)}{unit}): the "
                 "recording asks for a value the model does not allow, so its interval says nothing"
             )
         elif half > 0.5 * max(abs(e.value), _FLOOR[k]):
             words.append(
                 f"{name} cannot be told from this recording: its 95 % interval, {_num(e.low)} to "
-                f"{_num(e.high)} {unit}, is wider than the value itself"
+                f"{_num(e.high)}{unit}, is wider than the value itself"
                 + (f"; {why}" if why else "")
             )
-        elif abs(stats.noise_bias[j]) > 0.5 * e.se:
+        elif abs(stats.noise_bias[j]) > max(0.5 * e.se, 1e-4 * max(abs(e.value), _FLOOR[k])):
             words.append(
-                f"{name} may be off by about {_num(-stats.noise_bias[j])} {unit} "
+                f"{name} may be off by about {_num(-stats.noise_bias[j])}{unit} "
                 f"({abs(stats.noise_bias[j]) / e.se:.1f} standard errors, which its interval "
                 f"does not allow for): the encoders' noise ({noise_q:.2g} rad in the fit's "
-                f"{len(reps[0].t)}-sample means) is not small beside how far the robot deflected "
-                f"the limb ({dev:.2g} rad RMS)"
+                f"{BLOCK_S:g} s means) is not small beside how far the robot deflected the limb "
+                f"({dev:.2g} rad RMS)"
             )
         else:
             told.append(k)
