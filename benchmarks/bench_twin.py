@@ -12,13 +12,16 @@ drawn, encoder noise 0.001 rad, the disturbance on, 12 repetitions at 1 kHz) and
 - the fraction of cases in which every identifiable parameter is inside its interval at once;
 - the median time of one fit of a 12-repetition recording (numba warm), target ≤ 2 s on one
   core, against the same least squares with scipy's finite-difference Jacobian on every raw
-  sample (the baseline), and the ratio.
+  sample (the baseline), and the ratio;
+- the first fit in a fresh process (numba's on-disk cache warm, loading included).
 """
 
 from __future__ import annotations
 
 import argparse
 import statistics
+import subprocess
+import sys
 import time
 
 import numpy as np
@@ -72,6 +75,21 @@ def main() -> None:
     print(f"fit of one 12-repetition recording: {fast:.3f} s (target ≤ 2 s); "
           f"baseline (finite-difference Jacobian, every raw sample) {base:.3f} s; "
           f"ratio {base / fast:.1f}×")  # fmt: skip
+    print(f"first fit in a fresh process (imports and numba's cached code loaded): "
+          f"{first_fit_seconds():.2f} s")  # fmt: skip
+
+
+def first_fit_seconds() -> float:
+    code = (
+        "import time; t0 = time.perf_counter();"
+        "from rehab_dashboard.library.twin_synth import synthetic_case;"
+        "from rehab_dashboard.library.twin import fit_twin;"
+        "from rehab_dashboard.core.config import Config;"
+        "_, rec, _ = synthetic_case(0); t1 = time.perf_counter();"
+        "fit_twin(rec, Config()); print(time.perf_counter() - t1)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    return float(out.stdout.strip().splitlines()[-1])
 
 
 def baseline_seconds(rec: object, keys: tuple[str, ...]) -> float:

@@ -39,6 +39,8 @@ def _pm(value: float, se: float) -> str:
 
 def print_fit(fit: Any) -> None:
     """The fit as a person reads it: estimates, correlations, goodness, warnings, repetitions."""
+    from rehab_dashboard.library.twin_model import BLOCK_S
+
     s = fit.stats
     print(f"{fit.target.describe()}")
     print(f"{'parameter':<16} {'estimate':>10} {'std. err.':>10} {'95 % interval':>23}  unit")
@@ -54,7 +56,7 @@ def print_fit(fit: Any) -> None:
         )
     for j in range(2):
         print(f"joint {j + 1}: RMS residual {s.rms[j]:.4g} N·m, R² {s.r2[j]:.4f}")
-    print(f"({s.samples} means of {fit.target.profile} target data; fitted in {fit.seconds:.2f} s)")
+    print(f"({s.samples} means over {BLOCK_S:g} s each; fitted in {fit.seconds:.2f} s)")
     for w in fit.warnings:
         print(f"warning: {w}")
     if fit.repetitions:
