@@ -184,3 +184,31 @@ def test_the_dashboard_takes_a_stated_target_for_a_log_without_one(
     _, api = rd.import_recording(path, target="constant", amplitude=2.0)
     assert _numbers(tab._need_store().load(row.id).result()) == _numbers(api)
     assert "target stated for this log" in tab.notifications[-1][1]
+
+
+def test_the_sessions_tab_fits_a_twin_to_a_saved_recording_and_opens_it(
+    tab: SessionsTab,
+) -> None:
+    row = tab.import_csv(SAMPLE.name, SAMPLE.read_bytes())
+    tab.refresh(select=row.id)
+    tab.twin.per_repetition.value = True
+    tab.twin.fit_button.value = True  # what a click does
+    assert tab.notifications[-1][0] == "Twin fitted", tab.notifications[-1]
+    fit = rd.fit_twin(SAMPLE, per_repetition=True, config=tab.state.config)
+    shown = re.findall(r"<td class='rehab-twin-value'>(.*?)</td>", tab.twin.table.content)
+    assert shown == [f"{e.value:.4g}" for e in fit.stats.estimates]
+    assert html.escape(fit.bursts[0].describe()) in tab.twin.table.content
+    assert tab.twin.plot is not None and not tab.twin.open_button.disabled
+    tab.twin.open_button.value = True
+    limb = tab.state.config.limb
+    assert (limb.recovery, limb.recovery_end, limb.spasm_iteration) == (
+        fit.config.limb.recovery,
+        fit.config.limb.recovery_end,
+        8,
+    )
+    assert tab.name.value == "twin of clinic-sample"
+    # a simulated session is refused in one notification, nothing changes
+    tab.save_current()
+    tab.twin.fit_button.value = True
+    assert tab.notifications[-1][0] == "Not done"
+    assert "is a simulated session: pick a recording" in tab.notifications[-1][1]

@@ -61,6 +61,7 @@ from rehab_dashboard.dashboard.tabs.sessions_files import (
     set_value,
 )
 from rehab_dashboard.dashboard.tabs.sessions_library import LibraryMixin
+from rehab_dashboard.dashboard.tabs.sessions_twin import TwinPanel
 from rehab_dashboard.dashboard.tabs.sessions_view import (
     CURRENT,
     NONE,
@@ -230,6 +231,7 @@ class SessionsTab(FilesMixin, LibraryMixin):
             self.diff = gui.add_html("<p id='rehab-diff' style='font-size:12px'>—</p>")
         self.convergence_plot: viser.GuiPlotlyHandle | None = None  # see add_plots
         self.trace_plot: viser.GuiPlotlyHandle | None = None
+        self.twin = TwinPanel(self)
 
         self._wire()
         limit_uploads(
