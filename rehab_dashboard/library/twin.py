@@ -36,7 +36,7 @@ from rehab_dashboard.library.session import SavedSession, now_iso
 from rehab_dashboard.library.twin_checks import TwinError, check_for_fit
 from rehab_dashboard.library.twin_model import FIELDS, FIT_KEYS, model_torque, prepare
 from rehab_dashboard.library.twin_solve import FitStats, solve
-from rehab_dashboard.library.twin_spasm import Burst, find_bursts
+from rehab_dashboard.library.twin_spasm import Burst, find_bursts, with_spasm
 from rehab_dashboard.library.twin_words import judge
 
 __all__ = [
@@ -108,7 +108,8 @@ class TwinFit:
     notes: tuple[str, ...]
     """What the twin took from where."""
     model: tuple[np.ndarray, ...]
-    """The twin's F ``(n, 2)`` [N·m] at every recorded sample of each repetition."""
+    """The twin's F ``(n, 2)`` [N·m] at every recorded sample of each repetition: of each
+    repetition's own fit when fitted per repetition, else of the whole recording's."""
     seconds: float
     """The fit's time [s]."""
 
@@ -259,11 +260,19 @@ def fit_twin(
         x = schedule[0]
     twin, notes = _twin_config(cfg, recording, keys, x, found, bursts, schedule)
     raw = prepare(recording, cfg, found, block_s=None)
-    model = tuple(model_torque(r, keys, stats.x) for r in raw)
+    if per:  # each repetition's own fit, its spasm included
+        model = []
+        spasms = {b.k: b for b in bursts}
+        for r, p in zip(raw, per, strict=True):
+            burst = spasms.get(r.k)
+            r = with_spasm(r, burst.start, burst.duration) if burst is not None else r
+            model.append(model_torque(r, p.stats.keys, p.stats.x))
+    else:
+        model = [model_torque(r, keys, stats.x) for r in raw]
     return TwinFit(
         source=recording.source, keys=keys, target=found, stats=stats,
         warnings=tuple(warnings), identifiable=told, repetitions=tuple(per),
-        bursts=tuple(bursts), config=twin, notes=tuple(notes), model=model,
+        bursts=tuple(bursts), config=twin, notes=tuple(notes), model=tuple(model),
         seconds=time.perf_counter() - began,
     )  # fmt: skip
 

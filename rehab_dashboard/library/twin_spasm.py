@@ -23,7 +23,7 @@ from rehab_dashboard.library.twin_model import RepData, model_torque
 from rehab_dashboard.library.twin_solve import FitStats, solve
 from rehab_dashboard.library.twin_words import no_spasm
 
-__all__ = ["BURST_SIGMAS", "MIN_GAIN", "Burst", "find_bursts"]
+__all__ = ["BURST_SIGMAS", "MIN_GAIN", "Burst", "find_bursts", "with_spasm"]
 
 BURST_SIGMAS = 3.0
 """How far a repetition's stiffness must stand above the others' median, in standard errors."""
@@ -79,7 +79,8 @@ def _local_stiffness(rep: RepData, keys: Sequence[str], x: np.ndarray) -> np.nda
     return np.where(den > 1e-12, num / np.where(den > 1e-12, den, 1.0), 0.0)
 
 
-def _with_spasm(rep: RepData, start: float, duration: float) -> RepData:
+def with_spasm(rep: RepData, start: float, duration: float) -> RepData:
+    """``rep`` with a spasm window [``start``, ``start + duration``] [s] in its limb."""
     limb = rep.limb._replace(spasm=True, spasm_start=start, spasm_duration=duration)
     return replace(rep, limb=limb, spasm=spasm_weights(rep.t, start, duration))
 
@@ -130,7 +131,7 @@ def find_bursts(
         for d in (1.4 * width, 1.7 * width, 2.0 * width, 2.4 * width, 2.8 * width):
             for c in centre + step * np.array([-1.0, -0.5, 0.0, 0.5, 1.0]):
                 start = max(0.0, float(c - d / 2))
-                rep = _with_spasm(reps[i], start, float(d))
+                rep = with_spasm(reps[i], start, float(d))
                 x0 = np.append(ref, local[top] / level)
                 stats = solve([rep], [*keys, "spasm_gain"], x0, sigma=sigma)
                 if best is None or _cost(stats) < best[2]:

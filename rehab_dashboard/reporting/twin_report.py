@@ -95,7 +95,9 @@ def twin_figures(fit: TwinFit, recording: Recording) -> list[tuple[go.Figure, st
     hist.update_yaxes(title_text="samples", row=1, col=1)
     for f in (torque, resid, hist):
         f.update_layout(height=460, margin={"t": 40, "b": 50}, template="plotly_white")
-    figs.append((torque, "Recorded interaction torque and the twin's at the recorded q and q̇."))
+    which = "each repetition's own fit" if fit.repetitions else "one fit of the whole recording"
+    figs.append((torque, f"Recorded interaction torque and the twin's ({which}) at the recorded "
+                 "q and q̇."))  # fmt: skip
     figs.append(
         (resid, "Residuals over the session: a structure in time is what the model misses.")
     )
