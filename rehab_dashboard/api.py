@@ -7,14 +7,21 @@ library.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 from rehab_dashboard.core.config import Config, ConfigError
 from rehab_dashboard.library.scenarios import load_config, scenario_config
 
-__all__ = ["control_surface", "evaluate_fuzzy", "make_config", "run_cohort"]
+__all__ = [
+    "control_surface",
+    "evaluate_fuzzy",
+    "fit_twin",
+    "import_recording",
+    "make_config",
+    "run_cohort",
+]
 
 
 def make_config(
@@ -40,6 +47,73 @@ def make_config(
     merged = dict(overrides or {})
     merged.update({k.replace("__", "."): v for k, v in keys.items()})
     return cfg.with_overrides(merged)
+
+
+def import_recording(
+    path: str | Path,
+    *,
+    target: str | None = None,
+    amplitude: float | None = None,
+    config: Config | None = None,
+    name: str | None = None,
+    **units: Any,
+) -> tuple[Any, Any]:
+    """A recorded CSV log evaluated: ``(session, result)``, as ``rehab-dashboard import`` does.
+
+    The target is the file's Fkd1/Fkd2; a log without them needs ``target`` (``"constant"`` or
+    ``"sinusoidal"``) and ``amplitude`` [N·m]. ``config`` gives the fuzzy rules and the robot
+    (default: the defaults); ``units`` are :class:`ImportOptions` fields (``angle_unit="deg"``).
+    ``next_target(result)`` of :mod:`rehab_dashboard.library.importer` is the recommendation.
+    """
+    from rehab_dashboard.library.importer import ImportOptions, import_csv
+
+    if (target is None) != (amplitude is None):
+        raise ConfigError("import_recording: a stated target needs target and amplitude")
+    stated = None if target is None or amplitude is None else (target, float(amplitude))
+    return import_csv(
+        path, config or Config(), name=name, options=ImportOptions(**units), target=stated
+    )
+
+
+def fit_twin(
+    recording: Any,
+    *,
+    fit: str | Sequence[str] | None = None,
+    per_repetition: bool = False,
+    config: Config | None = None,
+    target: str | None = None,
+    amplitude: float | None = None,
+    **units: Any,
+) -> Any:
+    """A patient twin fitted to a recording, as ``rehab-dashboard fit`` does (a ``TwinFit``).
+
+    ``recording``: a CSV log's path, a recording's session file (``.json``), or a
+    :class:`~rehab_dashboard.library.recording.Recording`. ``fit``: what to estimate
+    (``"stiffness,rom"``, ``["damping"]``, ``"all"``; default stiffness, damping, rom and
+    effort); ``config`` the rest of the limb, the robot and the controller (default: the
+    defaults). ``.session()`` is the twin as a session file, ``.to_dict()`` the numbers.
+    """
+    from rehab_dashboard.library.importer import ImportOptions, read_recording
+    from rehab_dashboard.library.io import load_session
+    from rehab_dashboard.library.recording import Recording
+    from rehab_dashboard.library.twin import fit_twin as fit_recording
+
+    if (target is None) != (amplitude is None):
+        raise ConfigError("fit_twin: a stated target needs target and amplitude")
+    rec = recording
+    if not isinstance(rec, Recording):
+        path = Path(rec)
+        if path.suffix.lower() == ".json":
+            saved = load_session(path)
+            if saved.recording is None:
+                raise ConfigError(f"{path}: a simulated session, not a recording")
+            rec = saved.recording
+        else:
+            rec = read_recording(path, ImportOptions(**units))
+    stated = None if target is None or amplitude is None else (target, float(amplitude))
+    return fit_recording(
+        rec, config or Config(), keys=fit, per_repetition=per_repetition, target=stated
+    )
 
 
 def run_cohort(spec: Any, **options: Any) -> Any:

@@ -272,12 +272,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_fuzzy)
     declare_outputs(p, export_fis="file")
 
-    from rehab_dashboard.cli import cohort, library, recorded, reports, serve
+    from rehab_dashboard.cli import cohort, library, recorded, reports, serve, twin
 
     serve.add_parser(sub)
     library.add_parsers(sub, print_table=_print_table)
     reports.add_parsers(sub)
     recorded.add_parser(sub)
+    twin.add_parser(sub)
     cohort.add_parser(sub)
     return parser
 
