@@ -73,6 +73,12 @@ _TEXTS = {
     "limb.recovery_end": _t("Recovery at last iteration", "The recovery level at the last "
                             "iteration: r moves in even steps from the recovery level to this "
                             "one, a patient improving during the session. Empty: r stays put."),
+    "limb.rest1": _t("Rest posture, shoulder", "Where the patient's shoulder stays when they do "
+                     "not move with the exercise (q_c): the limb moves from here towards the "
+                     "desired path by its range of motion. Usually fitted from a recording."),
+    "limb.rest2": _t("Rest posture, elbow", "Where the patient's elbow stays when they do not "
+                     "move with the exercise (q_c), like the shoulder's. Usually fitted from a "
+                     "recording."),
     "limb.spasm_iteration": _t("Spasm in iteration (0: none)", "The repetition in which the "
                                "patient's limb has a spasm, a sudden stiffening. 0: no spasm."),
     "limb.spasm_start": _t("Spasm start", "When the spasm begins within the 1 s repetition."),
