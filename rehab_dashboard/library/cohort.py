@@ -108,8 +108,12 @@ def run_patients(spec: CohortSpec, patients: Sequence[int]) -> dict[str, list[An
             cols["k"].extend(range(1, n + 1))
             for key in spec.keys:
                 cols[key].extend([values[key]] * n)
+            # the measures' fields column by column: one transposition of the rows' values
+            names = list(vars(done[0])) if done else []
+            by_field = dict(zip(names, zip(*(vars(m).values() for m in done), strict=True),
+                                strict=True))  # fmt: skip
             for col in measures:
-                got = [getattr(m, col) for m in done]
+                got = by_field.get(col, ())
                 cols[col].extend([math.nan if v is None else v for v in got] + [blank[col]] * lost)
             cols["diverged"].extend([False] * len(done) + [True] * lost)
     return cols
