@@ -26,8 +26,10 @@ scikit-fuzzy's ``skfuzzy.control`` is the reference (:func:`evaluate_reference`)
    curve through those samples exactly. Here the centroid over the base universe is a dot product
    and the crossing points are inserted as exact corrections on the segments that hold them.
 
-The two agree to rounding error (measured ≤ 2e-14), far inside the 1e-6 the tests demand, and
-the compiled centroid loop draws a 101×101 control surface in about 12 ms.
+The two agree to rounding error (measured ≤ 2e-14), far inside the 1e-6 the tests demand. The
+compiled centroid loop shares a control surface's points among the cores in fixed chunks, each
+point computed alone, so the surface is the same to the bit on every run
+(``benchmarks/bench_core.py`` times it).
 
 The package holds :mod:`~rehab_dashboard.core.recovery.terms` (the terms, universes and rule
 codes), :mod:`~rehab_dashboard.core.recovery.centroid` (the compiled centroid) and
