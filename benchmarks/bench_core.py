@@ -219,9 +219,12 @@ def main() -> None:
             "start": [round(x, 2) for x in load_start],
             "end": [round(x, 2) for x in os.getloadavg()],
         },
+        "statistic": "median of the repeats; fastest_* the fastest repeat",
         "session_ms": {
             "two_threads": session * 1e3,
             "one_thread": serial * 1e3,
+            "fastest_two_threads": FASTEST["session"] * 1e3,
+            "fastest_one_thread": FASTEST["serial"] * 1e3,
             "baseline_plain_numpy_ms": plain * 1e3,
             "ratio": plain / session,
             "target_ms": 4.0,
@@ -229,17 +232,20 @@ def main() -> None:
         "kernel_ns_per_step": {
             "compiled": kernel * 1e9,
             "per_8000_step_run_ms": kernel * 8e6,
+            "fastest": FASTEST["kernel"] / steps * 1e9,
             "baseline_plain_numpy": plain_step * 1e9,
             "ratio": plain_step / kernel,
             "target": 150.0,
         },
         "measures_ms_per_controller_run": {
             "compiled": measures * 1e3,
+            "fastest": FASTEST["measures"] * 1e3,
             "baseline_reference_code": measures_ref * 1e3,
             "ratio": measures_ref / measures,
         },
         "surface_101_ms": {
             "parallel": surface * 1e3,
+            "fastest": FASTEST["surface"] * 1e3,
             "baseline_one_core": surface_serial * 1e3,
             "ratio": surface_serial / surface,
             "bit_identical_every_run": same,
