@@ -24,6 +24,7 @@ from rehab_dashboard.cli.common import (
 )
 from rehab_dashboard.core.config import Config, ConfigError, param_table
 from rehab_dashboard.core.errors import RehabError
+from rehab_dashboard.core.words import numbered
 
 __all__ = ["add_config_arguments", "build_parser", "config_from_args", "main"]
 
@@ -82,7 +83,8 @@ def _print_table(result: Any, out: Any) -> None:
     units = [_unit_label(key) for key, _, _ in cols]
     widths = [max(len(h), len(u), 8) for (_, h, _), u in zip(cols, units, strict=True)]
     print(
-        f"scenario {cfg.scenario}, seed {cfg.session.seed}, {cfg.session.iterations} iterations, "
+        f"scenario {cfg.scenario}, seed {cfg.session.seed}, "
+        f"{numbered(cfg.session.iterations, 'iteration')}, "
         f"target {cfg.exercise.target} {cfg.exercise.amplitude:g} N·m, "
         f"fuzzy adaptation {'on' if cfg.fuzzy.enabled else 'off'}"
         + (

@@ -27,6 +27,7 @@ import plotly.graph_objects as go
 import viser
 
 from rehab_dashboard.core.config import Config, ConfigError
+from rehab_dashboard.core.words import numbered
 from rehab_dashboard.dashboard.notices import notifier
 from rehab_dashboard.dashboard.session import SessionState
 from rehab_dashboard.library.cohort import CohortSpec, patient_config
@@ -252,7 +253,8 @@ class CohortTab:
         vary = ", ".join(v.key for v in spec.vary) or "nothing"
         self.info.content = (
             f"<p id='rehab-cohort-info' style='font-size:12px'><b>{html.escape(spec.name)}</b>: "
-            f"{spec.patients} patients, {spec.iterations} iterations, seed {spec.seed}; "
+            f"{numbered(spec.patients, 'patient')}, {numbered(spec.iterations, 'iteration')}, "
+            f"seed {spec.seed}; "
             f"varied: {html.escape(vary)}.</p>"
         )
         if self.wide_info is not None:
@@ -261,7 +263,9 @@ class CohortTab:
             )
         self.patient.max = spec.patients - 1
         self._redraw_patients()
-        self._notify("Cohort opened", f"{spec.name}: {spec.patients} patients from {path}.")
+        self._notify(
+            "Cohort opened", f"{spec.name}: {numbered(spec.patients, 'patient')} from {path}."
+        )
         return spec
 
     def _redraw_patients(self) -> None:

@@ -55,11 +55,6 @@ class Notifier:
             except Exception:  # the client may be gone
                 log.debug("notification not delivered", exc_info=True)
 
-    @property
-    def on_screen(self) -> tuple[str, str] | None:
-        """The last notification shown (it may have closed on its own since)."""
-        return self.said[-1] if self.said and self._handle is not None else None
-
 
 _NOTIFIERS: weakref.WeakKeyDictionary[Any, Notifier] = weakref.WeakKeyDictionary()
 _REGISTRY_LOCK = threading.Lock()

@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from rehab_dashboard.core.config.fields import echo
+from rehab_dashboard.core.words import numbered
 from rehab_dashboard.library.csv_format import (
     COLUMN_KIND,
     MIN_SAMPLES,
@@ -178,8 +179,8 @@ def _read_rows(
             continue
         if len(row) != width:
             raise CSVImportError(
-                f"{source}: line {line}: {len(row)} cells, the header has {width}; allowed: "
-                f"{width} cells"
+                f"{source}: line {line}: {numbered(len(row), 'cell')}, the header has {width}; "
+                f"allowed: {numbered(width, 'cell')}"
             )
         out = []
         for name, i in wanted:

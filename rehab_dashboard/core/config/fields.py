@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from rehab_dashboard.core.errors import ConfigError
+from rehab_dashboard.core.words import numbered
 
 __all__ = [
     "ECHO_LIMIT",
@@ -269,7 +270,9 @@ def check_rules(key: str, value: Any) -> tuple[str, ...]:
     else:
         raise ConfigError(f"{key}: {echo(value)} is not a rule table; allowed: 25 labels (5×5)")
     if len(cells) != 25:
-        raise ConfigError(f"{key}: got {len(cells)} labels; allowed: 25 labels (a 5×5 table)")
+        raise ConfigError(
+            f"{key}: got {numbered(len(cells), 'label')}; allowed: 25 labels (a 5×5 table)"
+        )
     out = []
     for i, c in enumerate(cells):
         label = c.strip().upper() if isinstance(c, str) else c

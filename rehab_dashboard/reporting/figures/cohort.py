@@ -8,6 +8,7 @@ import pandas as pd
 import plotly.graph_objects as go
 from plotly.subplots import make_subplots
 
+from rehab_dashboard.core.words import numbered
 from rehab_dashboard.library.cohort import CohortSpec
 from rehab_dashboard.library.cohort_stats import (
     fractions,
@@ -30,7 +31,9 @@ def outcome_figure(summary: pd.DataFrame, spec: CohortSpec, *, stacked: bool = F
     titles = (f"torque error RMS at k = {k} [N·m]", f"peak |τ| at k = {k} [N·m]")
     rows, cols = (2, 1) if stacked else (1, 2)
     fig = make_subplots(rows=rows, cols=cols, subplot_titles=titles, vertical_spacing=0.16)
-    fig.update_layout(title={"text": f"Outcomes of {spec.patients} patients", "x": 0.01}, **_LAYOUT)
+    fig.update_layout(
+        title={"text": f"Outcomes of {numbered(spec.patients, 'patient')}", "x": 0.01}, **_LAYOUT
+    )
     for name in spec.controllers:
         runs = summary[(summary["controller"] == name) & ~summary["diverged"]]
         for i, outcome in ((1, "force_rms_last"), (2, "peak_torque_last")):
