@@ -278,3 +278,16 @@ def test_bad_torque_max_and_filter_start_are_refused(capsys):
     assert main(["simulate", "--set", "sensing.filter_start=zero"]) == 2
     err = capsys.readouterr().err
     assert "sensing.filter_start" in err and "slope | measured" in err
+
+
+def test_a_count_of_one_is_said_in_the_singular(capsys):
+    from rehab_dashboard.core.words import agree, numbered
+
+    code, out, _ = run(capsys, "simulate", "--set", "session.iterations=1")
+    assert code == 0 and ", 1 iteration, target" in out
+    assert (numbered(1, "input"), numbered(2, "input"), numbered(0, "patient")) == (
+        "1 input",
+        "2 inputs",
+        "0 patients",
+    )
+    assert (agree(1, "does", "do"), agree(3, "does", "do")) == ("does", "do")
