@@ -26,6 +26,7 @@ from rehab_dashboard.core.config.text import (
     printable,
 )
 from rehab_dashboard.core.errors import ConfigError
+from rehab_dashboard.core.words import numbered
 
 __all__ = [
     "ECHO_LIMIT",
@@ -264,7 +265,9 @@ def check_rules(key: str, value: Any) -> tuple[str, ...]:
     else:
         raise ConfigError(f"{key}: {echo(value)} is not a rule table; allowed: 25 labels (5×5)")
     if len(cells) != 25:
-        raise ConfigError(f"{key}: got {len(cells)} labels; allowed: 25 labels (a 5×5 table)")
+        raise ConfigError(
+            f"{key}: got {numbered(len(cells), 'label')}; allowed: 25 labels (a 5×5 table)"
+        )
     out = []
     for i, c in enumerate(cells):
         label = c.strip().upper() if isinstance(c, str) else c
