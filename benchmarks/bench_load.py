@@ -1,44 +1,58 @@
-"""Many clients on one dashboard server, without browsers: edit → result latency, RSS, cross-talk.
+"""A classroom on one dashboard server, without browsers: edit → result, a teacher's edit → its
+followers, RSS, cross-talk.
 
-Starts ``rehab-dashboard serve`` in a subprocess (a temporary session library, a fixed token),
-then drives clients over viser's WebSocket with viser's own message classes, msgpack (msgspec, as
-viser does) and the ``websockets`` package. Each client
+Starts ``rehab-dashboard serve --classroom`` in a subprocess (this source tree, a temporary session
+library, fixed ``--token`` and ``--student-token``) and drives tabs over viser's WebSocket with the
+real protocol: viser's own message classes, msgpack (msgspec, as viser does), zstd-compressed
+windows, the ``websockets`` package. Each tab opens its own address (``/TOKEN/t/KEY``, as a browser
+tab does), sends the first camera message (which makes the server build that tab's dashboard),
+and reads what the server sends: the widgets it creates for that tab, and their updates.
 
-* opens the URL the server printed (it carries the access token) and sends the first camera
-  message, as a browser tab does, so the server builds that client's dashboard;
-* reads the widgets the server creates for it and picks *its own* parameter (client i edits the
-  i-th of twenty sliders and number fields: K_P, ρ, limb stiffness, link lengths, ...);
-* edits it ``--edits`` times, toggling between its value and one step away, with a think time
-  of ``--think`` seconds (uniformly 0.5 to 1.5 times) after each result, and measures the time
-  from sending the edit to receiving the status line of the recompute it caused or the plots
-  it redrew (they arrive together, in one atomic update; a status line that reads as before
-  is not sent again, so the redrawn plot is what shows the result then).
+A tab finds its number fields (text fields) by the config key their hint names
+(``controller.kp, allowed: [0, 10000]``), and edits one as a person pasting a number does: one
+update of the field's text. The result of an edit is *on screen* when the line under the status
+(``Result on screen: paper-variable-force; controller.kp = 10.2``) names exactly that tab's
+config: latency is the time from sending the edit to receiving that line (it is sent in one
+atomic window with the status, the traces and the convergence charts of the same result).
 
-Two phases run in the same process on the same server: first one client alone (the baseline),
-then ``--clients`` clients editing at once. Reported: per-client p50/p95 of edit → result, the
-p95 over all, the server's RSS when idle, with every client connected, after the edits and after
-they all disconnected (so RSS per client and what a disconnect gives back), and cross-talk:
-updates a client received for a widget that is not its own (must be 0), and results a client
-received that no edit of its own caused (must be 0).
+Three phases, on one server:
 
-Run: ``.venv/bin/python benchmarks/bench_load.py`` (``--clients 20 --edits 20 --think 0.5``).
-Goal: p95 of edit → result ≤ 300 ms with 20 clients on a 2-core machine.
+1. **alone**: one student tab edits its parameter every ``--think`` seconds (the baseline);
+2. **load**: ``--clients`` student tabs, each editing a parameter of its own (a key and values no
+   other tab uses) every ``--think`` seconds, started at random offsets;
+3. **follow**: the students press *Follow the teacher*, a teacher tab turns *Follow me* on and
+   edits K_P every ``--think`` seconds; measured: the teacher's edit → that result's line on
+   every follower (the p95 over the teacher's edits of the time until the *last* follower has it).
+
+Cross-talk (must be 0): an update for a widget the tab was never sent (another tab's), a result
+line naming a config the tab did not ask for (another tab's edit, or while following anything
+but the teacher's), and a result arriving while the tab waits for none. RSS of the server:
+``rss_mb_idle`` fresh, ``rss_mb_before`` after the baseline tab has come and gone (the server at
+rest once it has served a tab), ``rss_mb_peak`` with every tab connected, ``rss_mb_after`` once
+every tab has left; the target is ``rss_mb_after - rss_mb_before`` ≤ 20 MB.
+
+Run: ``PYTHONPATH=. .venv/bin/python benchmarks/bench_load.py`` (``--clients 30 --edits 10
+--think 2 --follow-edits 10``; ``--json`` prints one JSON object). Targets on a 2-core machine: p95
+edit → result ≤ 300 ms per tab with 30 tabs, teacher → all 30 followers ≤ 500 ms p95.
 """
 
 from __future__ import annotations
 
 import argparse
 import asyncio
+import html
+import json
 import os
 import random
 import re
+import secrets
 import signal
-import struct
 import subprocess
 import sys
 import tempfile
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -50,126 +64,105 @@ import zstandard
 from viser import _messages
 
 ROOT = Path(__file__).resolve().parents[1]
-GOAL_P95_MS = 300.0
-TOKEN = "bench-load-token-0123456789"
-PARAMETERS = (
-    "K_P",
-    "ρ (learning gain)",
-    "M_d",
-    "C_d",
-    "K_d",
-    "Limb stiffness",
-    "Limb damping",
-    "Range of motion",
-    "Voluntary effort",
-    "Spasm start",
-    "Spasm duration",
-    "Spasm gain",
-    "Target amplitude",
-    "Link 1 length",
-    "Link 2 length",
-    "Link 1 mass",
-    "Link 2 mass",
-    "Disturbance",
-    "δ boundary layer",
-    "ρ_ff feedforward",
-    "λ sliding",
-    "Seed",
-)
-"""The parameters the clients edit, one each (by the start of the widget's label)."""
-_WIDGETS = ("GuiSliderMessage", "GuiNumberMessage")
-_KIND = re.compile(r"data-kind='(\w+)'")
-_RESULT_KINDS = {"done", "limit", "diverged", "error"}
+TEACHER_TOKEN = "bench-load-teacher-0123456789"
+STUDENT_TOKEN = "bench-load-student-0123456789"
+GOAL_EDIT_MS = 300.0
+GOAL_FOLLOW_MS = 500.0
+GOAL_RSS_MB = 20.0
+TEACHER_KEY = "controller.kp"
+"""What the teacher edits (its values differ from every student's)."""
+SKIP = {"session.iterations", "session.seed", "limb.recovery", "limb.recovery_end"}
+"""Fields the students leave alone: the session's length (it changes the cost of a recompute),
+integers, and fields that take effect only with *Set by recovery level*."""
+TIMEOUT_S = 30.0
+_KEY = re.compile(r"\b([a-z_]+\.[A-Za-z0-9_]+), allowed: \[([^,\]]+), ([^\]]+)\]")
+_TAG = re.compile(r"<[^>]+>")
 
 
-def decode_frame(raw: bytes, zstd: zstandard.ZstdDecompressor) -> list[dict[str, Any]]:
-    """The messages of one server frame (viser's wire format: sizes, zstd msgpack, buffers)."""
-    size, compressed = struct.unpack_from("<QQ", raw, 0)
+def decode_frame(raw: bytes, zstd: zstandard.ZstdDecompressor) -> dict[str, Any]:
+    """One server window (viser's wire format: sizes, zstd msgpack, raw buffers after it)."""
+    size = int.from_bytes(raw[0:8], "little")
+    compressed = int.from_bytes(raw[8:16], "little")
     inner = zstd.decompress(raw[16 : 16 + compressed], max_output_size=size)
-    return list(msgspec.msgpack.decode(inner)["messages"])
+    return dict(msgspec.msgpack.decode(inner))
+
+
+def note_edits(text: str) -> dict[str, str] | None:
+    """The edits a result line names (``{}`` for the preset as loaded; None if it is no result
+    line, or names more edits than it lists)."""
+    if not text.startswith("Result on screen:"):
+        return None
+    rest = text.split(";", 1)[1].strip() if ";" in text else ""
+    if rest == "preset as loaded":
+        return {}
+    if " more" in rest:
+        return None
+    edits = {}
+    for part in rest.split(", "):
+        key, _, value = part.partition(" = ")
+        edits[key.strip()] = value.strip()
+    return edits
+
+
+def same_number(a: str, b: str) -> bool:
+    try:
+        return abs(float(a) - float(b)) <= 1e-9 * max(1.0, abs(float(b)))
+    except ValueError:
+        return a == b
+
+
+def edits_are(text: str, expected: dict[str, str]) -> bool:
+    """Whether a result line names exactly ``expected``."""
+    got = note_edits(text)
+    return (
+        got is not None
+        and got.keys() == expected.keys()
+        and all(same_number(got[k], v) for k, v in expected.items())
+    )
 
 
 @dataclass
-class Client:
-    index: int
+class Note:
+    """A result line received: when, the server's window time, its text."""
+
+    at: float
+    server_at: float
+    text: str
+
+
+@dataclass
+class Tab:
+    """One browser tab at the protocol level (see the module docstring)."""
+
+    name: str
     url: str
-    parameter: str
-    latencies_ms: list[float] = field(default_factory=list)
-    own: set[str] = field(default_factory=set)
     widgets: dict[str, dict[str, Any]] = field(default_factory=dict)
-    status_uuid: str | None = None
-    plots: set[str] = field(default_factory=set)
-    results: int = 0
+    """Every widget this tab was sent, by uuid: ``{"type", "props", "value"}`` kept current."""
+    config_uuid: str | None = None
+    notes: list[Note] = field(default_factory=list)
+    plotly: int = 0
+    foreign: int = 0
+    wrong: int = 0
     unsolicited: int = 0
-    foreign_updates: int = 0
+    messages: int = 0
+    bytes: int = 0
     error: str | None = None
+    latencies_ms: list[float] = field(default_factory=list)
+    server_ms: list[float] = field(default_factory=list)
+    allowed: Callable[[dict[str, str]], bool] | None = None
+    """What a result line may name now (None: anything)."""
+    waiting: bool = False
+    """Whether an edit of this tab waits for its result (phases that edit only)."""
+    ws: Any = None
+    _event: asyncio.Event = field(default_factory=asyncio.Event)
+    _zstd: zstandard.ZstdDecompressor = field(default_factory=zstandard.ZstdDecompressor)
+    _reader: asyncio.Task[None] | None = None
 
-    def find(self) -> dict[str, Any] | None:
-        for w in self.widgets.values():
-            if str(w["props"].get("label", "")).startswith(self.parameter):
-                return w
-        return None
-
-
-class Session:
-    """One client's connection: a reader task collecting messages, edits sent on demand."""
-
-    def __init__(self, client: Client) -> None:
-        self.c = client
-        self.zstd = zstandard.ZstdDecompressor()
-        self.result_event = asyncio.Event()
-        self.waiting = False
-        self.editing = False
-        self.last_result = 0.0
-        self.ws: Any = None
-
-    async def reader(self) -> None:
-        async for raw in self.ws:
-            if not isinstance(raw, bytes):
-                continue
-            result = False
-            for m in decode_frame(raw, self.zstd):
-                result |= self.handle(m)
-            if result:  # status, plots and scene of one recompute (one or two frames)
-                c = self.c
-                now = time.monotonic()
-                c.results += 1
-                if self.waiting:
-                    self.waiting = False
-                    self.result_event.set()
-                elif self.editing and now - self.last_result > 0.2:
-                    c.unsolicited += 1  # a result no edit of this client asked for
-                self.last_result = now
-
-    def handle(self, m: dict[str, Any]) -> bool:
-        """Take one message in; whether it is part of a recompute's result (a new status of a
-        finished recompute, or the iteration-traces plot redrawn)."""
-        kind, c = m.get("type"), self.c
-        uuid = m.get("uuid")
-        if kind and kind.startswith("Gui") and kind.endswith("Message") and "props" in m:
-            c.own.add(str(uuid))
-            if kind in _WIDGETS:
-                c.widgets[str(uuid)] = m
-            if kind == "GuiHtmlMessage" and "rehab-status" in str(m["props"].get("content", "")):
-                c.status_uuid = str(uuid)
-            if kind == "GuiPlotlyMessage":
-                c.plots.add(str(uuid))
-        elif kind == "GuiUpdateMessage":
-            if uuid not in c.own:
-                c.foreign_updates += 1
-                return False
-            updates = m.get("updates", {})
-            if uuid in c.plots and "_plotly_json_str" in updates:
-                return True
-            content = updates.get("content")
-            if uuid == c.status_uuid and isinstance(content, str):
-                match = _KIND.search(content)
-                return bool(match and match.group(1) in _RESULT_KINDS)
-        return False
-
-    async def run(self, edits: int, think: float, start: asyncio.Event, seed: int) -> None:
-        rng = random.Random(seed)
-        c = self.c
+    # -- the connection --------------------------------------------------------------------
+    async def open(self) -> None:
+        self.ws = await websockets.connect(
+            self.url, subprotocols=[f"viser-v{viser.__version__}"], max_size=None
+        )
         camera = _messages.ViewerCameraMessage(
             wxyz=(1.0, 0.0, 0.0, 0.0),
             position=(0.0, -2.5, 1.5),
@@ -181,46 +174,146 @@ class Session:
             look_at=(0.4, 0.0, 1.1),
             up_direction=(0.0, 0.0, 1.0),
         )
-        async with websockets.connect(
-            c.url, subprotocols=[f"viser-v{viser.__version__}"], max_size=None
-        ) as ws:
-            self.ws = ws
-            reader = asyncio.create_task(self.reader())
-            await ws.send(msgspec.msgpack.encode(camera.as_serializable_dict()))
-            deadline = time.monotonic() + 120
-            while (c.results < 1 or c.find() is None) and time.monotonic() < deadline:
-                await asyncio.sleep(0.05)
-            widget = c.find()
+        await self.ws.send(msgspec.msgpack.encode(camera.as_serializable_dict()))
+        self._reader = asyncio.create_task(self._read())
+
+    async def close(self) -> None:
+        if self.ws is not None:
+            await self.ws.close()
+        if self._reader is not None:
+            self._reader.cancel()
+
+    async def _read(self) -> None:
+        try:
+            async for raw in self.ws:
+                if not isinstance(raw, bytes):
+                    continue
+                at = time.perf_counter()
+                frame = decode_frame(raw, self._zstd)
+                self.bytes += len(raw)
+                for m in frame["messages"]:
+                    self.messages += 1
+                    self._take(m, at, float(frame.get("timestampSec", at)))
+        except websockets.ConnectionClosed:
+            pass
+
+    def _take(self, m: dict[str, Any], at: float, server_at: float) -> None:
+        kind, uuid = m.get("type", ""), m.get("uuid")
+        if kind.startswith("Gui") and "props" in m:
+            self.widgets[uuid] = {"type": kind, "props": dict(m["props"]), "value": m.get("value")}
+            content = str(m["props"].get("content", ""))
+            if kind == "GuiHtmlMessage" and "id='rehab-config'" in content:
+                self.config_uuid = uuid
+                self._note(content, at, server_at)
+            self.plotly += kind == "GuiPlotlyMessage"
+        elif kind == "GuiUpdateMessage":
+            widget = self.widgets.get(uuid)
             if widget is None:
-                c.error = f"no widget {c.parameter!r}"
-                reader.cancel()
+                self.foreign += 1
                 return
-            await start.wait()
-            await asyncio.sleep(rng.uniform(0, think))
-            self.editing = True
-            props = widget["props"]
-            v0 = widget["value"]
-            step = props.get("step") or 1
-            hi = props.get("max")
-            v1 = v0 + step if hi is None or v0 + step <= hi else v0 - step
-            for e in range(edits):
-                value = v1 if e % 2 == 0 else v0
-                update = _messages.GuiUpdateMessage(widget["uuid"], {"value": value})
-                self.result_event.clear()
-                self.waiting = True
-                t0 = time.perf_counter()
-                await ws.send(msgspec.msgpack.encode(update.as_serializable_dict()))
-                try:
-                    await asyncio.wait_for(self.result_event.wait(), timeout=30)
-                except TimeoutError:
-                    c.error = f"edit {e}: no result within 30 s"
-                    break
-                c.latencies_ms.append((time.perf_counter() - t0) * 1000)
-                await asyncio.sleep(think * rng.uniform(0.5, 1.5))
-            await asyncio.sleep(0.5)  # anything unsolicited still arriving is counted
-            reader.cancel()
+            for name, value in m.get("updates", {}).items():
+                if name == "value":
+                    widget["value"] = value
+                else:
+                    widget["props"][name] = value
+            if uuid == self.config_uuid and "content" in m.get("updates", {}):
+                self._note(str(m["updates"]["content"]), at, server_at)
+        elif kind == "GuiRemoveMessage" and uuid not in self.widgets:
+            self.foreign += 1
+
+    def _note(self, content: str, at: float, server_at: float) -> None:
+        text = html.unescape(_TAG.sub("", content))
+        self.notes.append(Note(at, server_at, text))
+        edits = note_edits(text)
+        if edits is not None and self.allowed is not None and not self.allowed(edits):
+            self.wrong += 1
+        if self.allowed is not None and not self.waiting:
+            self.unsolicited += 1
+        self._event.set()
+
+    # -- reading -------------------------------------------------------------------------
+    @property
+    def note(self) -> str:
+        return self.notes[-1].text if self.notes else ""
+
+    def find(self, kind: str, label: str) -> dict[str, Any] | None:
+        for uuid, w in self.widgets.items():
+            if w["type"] == kind and str(w["props"].get("label", "")) == label:
+                return {"uuid": uuid, **w}
+        return None
+
+    def fields(self) -> list[tuple[str, str, str, float, float]]:
+        """The enabled number fields: (uuid, config key, text, lowest, highest allowed)."""
+        out = []
+        for uuid, w in self.widgets.items():
+            match = _KEY.search(str(w["props"].get("hint", "")))
+            if w["type"] != "GuiTextMessage" or match is None or w["props"].get("disabled"):
+                continue
+            try:
+                out.append((uuid, match[1], str(w["value"]), float(match[2]), float(match[3])))
+            except ValueError:
+                continue
+        return out
+
+    async def wait_note(self, since: int, ok: Callable[[str], bool], timeout: float) -> Note | None:
+        """The first result line from ``notes[since]`` on that ``ok`` accepts."""
+        deadline = time.perf_counter() + timeout
+        i = since
+        while True:
+            while i < len(self.notes):
+                if ok(self.notes[i].text):
+                    return self.notes[i]
+                i += 1
+            left = deadline - time.perf_counter()
+            if left <= 0:
+                return None
+            self._event.clear()
+            try:
+                await asyncio.wait_for(self._event.wait(), left)
+            except TimeoutError:
+                return None
+
+    async def ready(self, timeout: float = 120.0) -> None:
+        """Wait for the first result and the plotly figures (sent a little after it)."""
+        deadline = time.perf_counter() + timeout
+        while time.perf_counter() < deadline:
+            if note_edits(self.note) is not None and self.plotly > 0:
+                return
+            await asyncio.sleep(0.05)
+        self.error = self.error or "no dashboard within the time allowed"
+
+    # -- acting ----------------------------------------------------------------------------
+    async def send(self, uuid: str, value: Any) -> float:
+        message = _messages.GuiUpdateMessage(uuid, {"value": value})
+        sent = time.perf_counter()
+        await self.ws.send(msgspec.msgpack.encode(message.as_serializable_dict()))
+        return sent
+
+    async def edit(self, uuid: str, text: str, expected: dict[str, str]) -> Note | None:
+        """Type ``text`` into a field and wait for the result line naming ``expected``."""
+        since = len(self.notes)
+        self.waiting = True
+        sent = await self.send(uuid, text)
+        note = await self.wait_note(since, lambda t: edits_are(t, expected), TIMEOUT_S)
+        self.waiting = False
+        if note is None:
+            self.error = f"no result for {text!r} within {TIMEOUT_S:.0f} s (last: {self.note!r})"
+            return None
+        self.latencies_ms.append((note.at - sent) * 1000)
+        self.server_ms.append((note.server_at - sent) * 1000)
+        return note
 
 
+def alternative(v0: float, lo: float, hi: float, i: int) -> str:
+    """A value for tab ``i`` near ``v0`` within [lo, hi] that no other tab with the key uses."""
+    for factor in (1 + 0.02 * (1 + i % 5), 1 - 0.02 * (1 + i % 5)):
+        v = float(f"{v0 * factor:.6g}")
+        if lo <= v <= hi and v != v0:
+            return f"{v:.6g}"
+    return f"{v0:.6g}"
+
+
+# -- the server --------------------------------------------------------------------------------
 def rss_mb(pid: int) -> float:
     for line in Path(f"/proc/{pid}/status").read_text().splitlines():
         if line.startswith("VmRSS:"):
@@ -232,47 +325,52 @@ def threads_of(pid: int) -> int:
     return len(os.listdir(f"/proc/{pid}/task"))
 
 
-def start_server(store: Path) -> tuple[subprocess.Popen[str], str]:
-    cmd = [sys.executable, "-m", "rehab_dashboard", "serve", "--port", "0", "--token", TOKEN]
-    cmd += ["--store", str(store)]
+async def settled_rss(pid: int, seconds: float = 6.0) -> float:
+    """The server's RSS once it has stopped changing (or after ``seconds``)."""
+    last = rss_mb(pid)
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        await asyncio.sleep(1.0)
+        now = rss_mb(pid)
+        if abs(now - last) < 0.5:
+            return now
+        last = now
+    return last
+
+
+def start_server(store: Path) -> tuple[subprocess.Popen[str], str, str, list[str]]:
+    cmd = [sys.executable, "-m", "rehab_dashboard", "serve", "--classroom", "--port", "0"]
+    cmd += ["--token", TEACHER_TOKEN, "--student-token", STUDENT_TOKEN, "--store", str(store)]
+    env = {
+        **os.environ,
+        "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]),
+    }
     proc = subprocess.Popen(
-        cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT
+        cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT, env=env
     )
-    assert proc.stdout is not None
+    assert proc.stdout is not None and proc.stderr is not None
     err: list[str] = []
     threading.Thread(target=lambda: err.extend(proc.stderr or []), daemon=True).start()
+    teacher = student = ""
     deadline = time.monotonic() + 300
-    while time.monotonic() < deadline:
+    while time.monotonic() < deadline and not (teacher and student):
         line = proc.stdout.readline()
         if not line:
             break
-        match = re.search(r"at (http://\S+)", line)
-        if match:
-            threading.Thread(target=lambda: [None for _ in proc.stdout or []], daemon=True).start()
-            return proc, match.group(1)
-    proc.kill()
-    raise RuntimeError("the server did not start:\n" + "".join(err))
+        if m := re.search(r"the teacher opens (http://\S+)", line):
+            teacher = m[1]
+        if m := re.search(r"students open (http://\S+)", line):
+            student = m[1]
+    if not (teacher and student):
+        proc.kill()
+        raise RuntimeError("the server did not start:\n" + "".join(err[-30:]))
+    threading.Thread(target=lambda: [None for _ in proc.stdout or []], daemon=True).start()
+    return proc, teacher, student, err
 
 
-async def phase(url: str, n: int, edits: int, think: float, first: int) -> list[Client]:
-    ws_url = "ws" + url.removeprefix("http")
-    clients = [
-        Client(first + i, ws_url, PARAMETERS[(first + i) % len(PARAMETERS)]) for i in range(n)
-    ]
-    start = asyncio.Event()
-    sessions = [Session(c) for c in clients]
-    tasks = [
-        asyncio.create_task(s.run(edits, think, start, seed=c.index))
-        for s, c in zip(sessions, clients, strict=True)
-    ]
-    while not all((c.results >= 1 and c.find() is not None) or c.error for c in clients):
-        await asyncio.sleep(0.1)
-    phase.connected_at = time.monotonic()  # type: ignore[attr-defined]
-    await asyncio.sleep(1.0)
-    phase.on_connect(clients)  # type: ignore[attr-defined]
-    start.set()
-    await asyncio.gather(*tasks)
-    return clients
+def ws_url(page: str) -> str:
+    """A new tab's WebSocket address under a page address (``…/TOKEN/`` → ``…/TOKEN/t/KEY``)."""
+    return "ws" + page.removeprefix("http").rstrip("/") + "/t/" + secrets.token_urlsafe(16)
 
 
 def p(values: list[float], q: float) -> float:
@@ -282,92 +380,318 @@ def p(values: list[float], q: float) -> float:
     return s[min(len(s) - 1, round(q * (len(s) - 1)))]
 
 
+def log(*parts: Any) -> None:
+    print(*parts, file=sys.stderr, flush=True)
+
+
+def cpu_s(pid: int) -> float:
+    """CPU seconds the server has used (user + system)."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+# -- the phases --------------------------------------------------------------------------------
+async def join(urls: list[str], names: list[str]) -> list[Tab]:
+    tabs = [Tab(name, url) for name, url in zip(names, urls, strict=True)]
+    await asyncio.gather(*(t.open() for t in tabs))
+    await asyncio.gather(*(t.ready() for t in tabs))
+    return tabs
+
+
+@dataclass
+class Assignment:
+    uuid: str
+    key: str
+    v0: str
+    v1: str
+
+    def expected(self, value: str) -> dict[str, str]:
+        return {} if value == self.v0 else {self.key: value}
+
+    def allows(self, edits: dict[str, str]) -> bool:
+        return set(edits) <= {self.key} and all(
+            same_number(v, self.v0) or same_number(v, self.v1) for v in edits.values()
+        )
+
+
+def assign(tab: Tab, i: int) -> Assignment | None:
+    """Tab ``i``'s own parameter and its two values."""
+    fields = sorted(
+        (f for f in tab.fields() if f[1] not in SKIP and float(f[2]) != 0.0), key=lambda f: f[1]
+    )
+    for j in range(len(fields)):
+        uuid, key, text, lo, hi = fields[(i + j) % len(fields)]
+        v1 = alternative(float(text), lo, hi, i)
+        if not same_number(v1, text):
+            return Assignment(uuid, key, text, v1)
+    return None
+
+
+async def edit_phase(tabs: list[Tab], edits: int, think: float, rng: random.Random) -> None:
+    """Every tab edits its own parameter ``edits`` times, every ``think`` seconds."""
+
+    async def run(tab: Tab, i: int, offset: float) -> None:
+        a = assign(tab, i)
+        if a is None:
+            tab.error = "no number field to edit"
+            return
+        tab.allowed = a.allows
+        start = time.perf_counter() + offset
+        for j in range(edits):
+            await asyncio.sleep(max(0.0, start + j * think - time.perf_counter()))
+            value = a.v1 if j % 2 == 0 else a.v0
+            if await tab.edit(a.uuid, value, a.expected(value)) is None:
+                break
+        await asyncio.sleep(1.0)  # a result nobody asked for, still on its way, is counted
+
+    await asyncio.gather(
+        *(run(t, i, rng.uniform(0, think)) for i, t in enumerate(tabs) if t.error is None)
+    )
+    for t in tabs:
+        t.allowed = None
+
+
+@dataclass
+class Follow:
+    all_ms: list[float] = field(default_factory=list)
+    """Per teacher edit: until the last follower had its result."""
+    each_ms: list[float] = field(default_factory=list)
+    """Per teacher edit and follower."""
+    missed: int = 0
+    teacher_ms: list[float] = field(default_factory=list)
+
+
+async def follow_phase(teacher: Tab, students: list[Tab], edits: int, think: float) -> Follow:
+    out = Follow()
+    kp = next((f for f in teacher.fields() if f[1] == TEACHER_KEY), None)
+    box = teacher.find("GuiCheckboxMessage", "Follow me")
+    if kp is None or box is None:
+        teacher.error = f"no {TEACHER_KEY} field or no Follow me checkbox"
+        return out
+    a = Assignment(kp[0], TEACHER_KEY, kp[2], f"{float(kp[2]) + 0.5:.6g}")
+    for s in students:  # back to following (they left when they edited)
+        button = s.find("GuiButtonMessage", "Follow the teacher")
+        if button is not None:
+            await s.send(button["uuid"], True)
+    if await teacher.edit(a.uuid, a.v1, a.expected(a.v1)) is None:
+        return out
+    teacher.latencies_ms.clear()
+    teacher.server_ms.clear()
+    since = [len(s.notes) for s in students]
+    await teacher.send(box["uuid"], True)
+    caught = await asyncio.gather(
+        *(
+            s.wait_note(n, lambda t: edits_are(t, a.expected(a.v1)), TIMEOUT_S)
+            for s, n in zip(students, since, strict=True)
+        )
+    )
+    for s, c in zip(students, caught, strict=True):
+        if c is None:
+            s.error = f"did not show the teacher's session (last: {s.note!r})"
+    for t in (teacher, *students):
+        t.allowed, t.waiting = a.allows, True
+    followers = [s for s in students if s.error is None]
+    start = time.perf_counter()
+    for j in range(edits):
+        await asyncio.sleep(max(0.0, start + j * think - time.perf_counter()))
+        value = a.v0 if j % 2 == 0 else a.v1
+        since = [len(s.notes) for s in followers]
+        mine = len(teacher.notes)
+        expected = a.expected(value)
+
+        def ok(t: str, e: dict[str, str] = expected) -> bool:
+            return edits_are(t, e)
+
+        sent = await teacher.send(a.uuid, value)
+        own, *got = await asyncio.gather(
+            teacher.wait_note(mine, ok, TIMEOUT_S),
+            *(s.wait_note(n, ok, TIMEOUT_S) for s, n in zip(followers, since, strict=True)),
+        )
+        if own is None:
+            teacher.error = f"no result for {value!r} within {TIMEOUT_S:.0f} s"
+            break
+        out.teacher_ms.append((own.at - sent) * 1000)
+        arrivals = [(g.at - sent) * 1000 for g in got if g is not None]
+        out.each_ms += arrivals
+        out.missed += sum(g is None for g in got)
+        if len(arrivals) == len(followers):
+            out.all_ms.append(max(arrivals, default=0.0))
+    await asyncio.sleep(1.0)
+    return out
+
+
+# -- the run -----------------------------------------------------------------------------------
+def summary(tabs: list[Tab]) -> dict[str, Any]:
+    every = [x for t in tabs for x in t.latencies_ms]
+    return {
+        "p50": p(every, 0.5),
+        "p95": p(every, 0.95),
+        "max": max(every, default=float("nan")),
+        "worst_tab_p95": max((p(t.latencies_ms, 0.95) for t in tabs), default=float("nan")),
+        "server_p95": p([x for t in tabs for x in t.server_ms], 0.95),
+        "edits": len(every),
+    }
+
+
+async def run(args: argparse.Namespace, pid: int, teacher_page: str, student_page: str) -> dict:
+    rng = random.Random(args.seed)
+    out: dict[str, Any] = {"clients": args.clients, "edits": args.edits, "think_s": args.think}
+    out["cores"] = os.cpu_count()
+    out["load_avg_start"] = round(os.getloadavg()[0], 2)
+    peak = {"rss": 0.0, "threads": 0}
+    sampling = True
+
+    async def sample() -> None:
+        while sampling:
+            peak["rss"] = max(peak["rss"], rss_mb(pid))
+            peak["threads"] = max(peak["threads"], threads_of(pid))
+            await asyncio.sleep(0.25)
+
+    sampler = asyncio.create_task(sample())
+    out["rss_mb_idle"] = await settled_rss(pid)
+    out["threads_idle"] = threads_of(pid)
+
+    log("alone: one student tab")
+    cpu0 = cpu_s(pid)
+    (alone,) = await join([ws_url(student_page)], ["alone"])
+    await edit_phase([alone], args.edits, args.think, rng)
+    await alone.close()
+    a = summary([alone])
+    out |= {
+        "alone_p50_ms": a["p50"],
+        "alone_p95_ms": a["p95"],
+        "alone_server_p95_ms": a["server_p95"],
+    }
+    out["alone_server_cpu_s"] = cpu_s(pid) - cpu0
+    out["alone_messages_per_edit"] = alone.messages / max(1, a["edits"])
+    out["rss_mb_before"] = await settled_rss(pid)
+    out["threads_before"] = threads_of(pid)
+
+    log(f"load: {args.clients} student tabs joining")
+    t_join = time.perf_counter()
+    students = await join(
+        [ws_url(student_page) for _ in range(args.clients)], [f"s{i}" for i in range(args.clients)]
+    )
+    out["join_s"] = time.perf_counter() - t_join
+    out["rss_mb_connected"] = rss_mb(pid)
+    log(f"load: {args.clients} tabs editing")
+    m0 = sum(t.messages for t in students)
+    b0 = sum(t.bytes for t in students)
+    cpu0, t0 = cpu_s(pid), time.perf_counter()
+    await edit_phase(students, args.edits, args.think, rng)
+    out["load_server_cpu_share"] = (cpu_s(pid) - cpu0) / (time.perf_counter() - t0)
+    s = summary([t for t in students if t.latencies_ms])
+    out |= {
+        "p50_edit_ms": s["p50"],
+        "p95_edit_ms": s["p95"],
+        "max_edit_ms": s["max"],
+        "p95_edit_worst_client_ms": s["worst_tab_p95"],
+        "server_p95_edit_ms": s["server_p95"],
+        "edits_measured": s["edits"],
+    }
+    out["messages_per_edit"] = (sum(t.messages for t in students) - m0) / max(1, s["edits"])
+    out["kb_per_edit"] = (sum(t.bytes for t in students) - b0) / 1024 / max(1, s["edits"])
+    out["load_avg_load"] = round(os.getloadavg()[0], 2)
+
+    log(f"follow: a teacher tab and {args.clients} followers")
+    (teacher,) = await join([ws_url(teacher_page)], ["teacher"])
+    cpu0, t0 = cpu_s(pid), time.perf_counter()
+    f = await follow_phase(teacher, students, args.follow_edits, args.think)
+    out["follow_server_cpu_share"] = (cpu_s(pid) - cpu0) / (time.perf_counter() - t0)
+    out |= {
+        "p95_follow_ms": p(f.all_ms, 0.95),
+        "p50_follow_ms": p(f.all_ms, 0.5),
+        "max_follow_ms": max(f.all_ms, default=float("nan")),
+        "p95_follow_each_ms": p(f.each_ms, 0.95),
+        "follow_edits_measured": len(f.all_ms),
+        "follow_missed": f.missed,
+        "teacher_p95_ms": p(f.teacher_ms, 0.95),
+    }
+    out["rss_mb_peak"] = peak["rss"]
+    out["threads_peak"] = peak["threads"]
+
+    everyone = [alone, *students, teacher]
+    await asyncio.gather(*(t.close() for t in everyone))
+    await asyncio.sleep(2.0)
+    out["rss_mb_after"] = await settled_rss(pid, 10.0)
+    out["threads_after"] = threads_of(pid)
+    sampling = False
+    await sampler
+    out["foreign_updates"] = sum(t.foreign for t in everyone)
+    out["wrong_results"] = sum(t.wrong for t in everyone)
+    out["unsolicited"] = sum(t.unsolicited for t in everyone)
+    out["cross_talk"] = out["foreign_updates"] + out["wrong_results"] + out["unsolicited"]
+    out["failures"] = [f"{t.name}: {t.error}" for t in everyone if t.error]
+    out["load_avg_end"] = round(os.getloadavg()[0], 2)
+    out["targets"] = {
+        "p95_edit_ms<=300": out["p95_edit_ms"] <= GOAL_EDIT_MS,
+        "p95_follow_ms<=500": out["p95_follow_ms"] <= GOAL_FOLLOW_MS,
+        "cross_talk==0": out["cross_talk"] == 0,
+        "rss_after-before<=20MB": out["rss_mb_after"] - out["rss_mb_before"] <= GOAL_RSS_MB,
+    }
+    return out
+
+
+def report(o: dict[str, Any]) -> str:
+    ok = {True: "met", False: "NOT met"}
+    t = o["targets"]
+    return "\n".join(
+        [
+            f"{o['clients']} student tabs, {o['edits']} edits each every {o['think_s']} s; "
+            f"{o['cores']} cores, load average {o['load_avg_start']} at the start, "
+            f"{o['load_avg_load']} under load",
+            f"alone (1 tab):   edit → result p50 {o['alone_p50_ms']:.0f} ms, "
+            f"p95 {o['alone_p95_ms']:.0f} ms (the baseline)",
+            f"{o['clients']} tabs: edit → result p50 {o['p50_edit_ms']:.0f} ms, p95 "
+            f"{o['p95_edit_ms']:.0f} ms (worst tab's p95 {o['p95_edit_worst_client_ms']:.0f} ms, "
+            f"max {o['max_edit_ms']:.0f} ms) = {o['p95_edit_ms'] / o['alone_p95_ms']:.1f}× alone; "
+            f"goal ≤ {GOAL_EDIT_MS:.0f} ms: {ok[t['p95_edit_ms<=300']]}",
+            f"  {o['messages_per_edit']:.0f} messages, {o['kb_per_edit']:.0f} KB per result; "
+            f"server CPU {100 * o['load_server_cpu_share']:.0f}% of one core",
+            f"teacher → all {o['clients']} followers: p50 {o['p50_follow_ms']:.0f} ms, p95 "
+            f"{o['p95_follow_ms']:.0f} ms (each follower's p95 {o['p95_follow_each_ms']:.0f} ms; "
+            f"the teacher's own p95 {o['teacher_p95_ms']:.0f} ms); goal ≤ {GOAL_FOLLOW_MS:.0f} "
+            f"ms: {ok[t['p95_follow_ms<=500']]}",
+            f"server RSS: idle {o['rss_mb_idle']:.0f} MB, before {o['rss_mb_before']:.0f} MB, "
+            f"peak {o['rss_mb_peak']:.0f} MB, after all left {o['rss_mb_after']:.0f} MB "
+            f"({o['rss_mb_after'] - o['rss_mb_before']:+.0f} MB; goal ≤ {GOAL_RSS_MB:.0f}: "
+            f"{ok[t['rss_after-before<=20MB']]}); threads {o['threads_before']} before, "
+            f"{o['threads_peak']} peak, {o['threads_after']} after",
+            f"cross-talk: {o['foreign_updates']} foreign updates, {o['wrong_results']} wrong "
+            f"results, {o['unsolicited']} unsolicited ({ok[t['cross_talk==0']]})",
+            f"failures: {len(o['failures'])}" + "".join(f"\n  {x}" for x in o["failures"]),
+        ]
+    )
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--clients", type=int, default=20)
-    ap.add_argument("--edits", type=int, default=20)
-    ap.add_argument(
-        "--think", type=float, default=0.5, help="seconds between a result and the next edit"
-    )
+    ap.add_argument("--clients", type=int, default=30, help="student tabs (default 30)")
+    ap.add_argument("--edits", type=int, default=10, help="edits per tab (default 10)")
+    ap.add_argument("--follow-edits", type=int, default=10, help="teacher's edits (default 10)")
+    ap.add_argument("--think", type=float, default=2.0, help="seconds between edits (default 2)")
+    ap.add_argument("--seed", type=int, default=1, help="seed of the tabs' start offsets")
+    ap.add_argument("--json", action="store_true", help="print one JSON object")
     args = ap.parse_args()
-    if not 1 <= args.clients <= len(PARAMETERS):
-        ap.error(f"--clients: allowed 1 to {len(PARAMETERS)} (one parameter each)")
+    for name, low in (("clients", 1), ("edits", 1), ("follow_edits", 1)):
+        if getattr(args, name) < low:
+            ap.error(f"--{name.replace('_', '-')}: {getattr(args, name)}; allowed: {low} or more")
+    if not 0.05 <= args.think <= 60:
+        ap.error(f"--think: {args.think}; allowed: [0.05, 60] s")
     tmp = Path(tempfile.mkdtemp(prefix="bench-load-"))
-    proc, url = start_server(tmp / "library.sqlite")
-    pid = proc.pid
-    print(f"server pid {pid} at {url.split('?')[0]}, {os.cpu_count()} cores")
+    proc, teacher, student, err = start_server(tmp / "library.sqlite")
+    log(f"server pid {proc.pid}: teacher at {teacher.split(TEACHER_TOKEN)[0]}…")
     try:
-        time.sleep(1.0)
-        idle = rss_mb(pid)
-        idle_threads = threads_of(pid)
-        print(f"idle: RSS {idle:.0f} MB, {idle_threads} threads")
-
-        marks: dict[str, float] = {}
-        phase.on_connect = lambda cs: marks.setdefault(f"conn{len(cs)}", rss_mb(pid))  # type: ignore[attr-defined]
-        base = asyncio.run(phase(url, 1, args.edits, args.think, first=0))
-        time.sleep(1.0)
-        after_one = rss_mb(pid)
-        b = base[0]
-        print(
-            f"baseline, 1 client ({b.parameter}): p50 {p(b.latencies_ms, 0.5):.0f} ms, "
-            f"p95 {p(b.latencies_ms, 0.95):.0f} ms over {len(b.latencies_ms)} edits"
-            + (f"  ERROR {b.error}" if b.error else "")
-        )
-
-        load = asyncio.run(phase(url, args.clients, args.edits, args.think, first=0))
-        after_edits = rss_mb(pid)
-        connected = marks.get(f"conn{args.clients}", float("nan"))
-        time.sleep(2.0)
-        after_close = rss_mb(pid)
-        close_threads = threads_of(pid)
-
-        print(
-            f"\n{args.clients} clients editing at once, {args.edits} edits each, "
-            f"think {args.think} s:"
-        )
-        print(
-            f"{'client':>6}  {'parameter':<20} {'edits':>5} {'p50 ms':>7} {'p95 ms':>7} "
-            f"{'max ms':>7}  foreign  unsolicited"
-        )
-        every: list[float] = []
-        failures = 0
-        for c in load:
-            every += c.latencies_ms
-            failures += c.error is not None
-            print(
-                f"{c.index:>6}  {c.parameter[:20]:<20} {len(c.latencies_ms):>5} "
-                f"{p(c.latencies_ms, 0.5):>7.0f} {p(c.latencies_ms, 0.95):>7.0f} "
-                f"{max(c.latencies_ms, default=float('nan')):>7.0f}  {c.foreign_updates:>7}  "
-                f"{c.unsolicited:>11}" + (f"  ERROR {c.error}" if c.error else "")
-            )
-        worst = max(p(c.latencies_ms, 0.95) for c in load)
-        overall = p(every, 0.95)
-        foreign = sum(c.foreign_updates for c in load)
-        unsolicited = sum(c.unsolicited for c in load)
-        print(
-            f"\nedit → result p95: all {overall:.0f} ms, worst client {worst:.0f} ms "
-            f"(baseline 1 client {p(b.latencies_ms, 0.95):.0f} ms); goal ≤ {GOAL_P95_MS:.0f} ms: "
-            + ("met" if worst <= GOAL_P95_MS else "NOT met")
-        )
-        print(
-            f"server RSS: idle {idle:.0f} MB, after 1 client {after_one:.0f} MB, "
-            f"{args.clients} connected {connected:.0f} MB "
-            f"(+{(connected - after_one) / args.clients:.1f} MB per client), after the edits "
-            f"{after_edits:.0f} MB, {args.clients} disconnected {after_close:.0f} MB"
-        )
-        print(f"server threads: idle {idle_threads}, after every client left {close_threads}")
-        print(
-            f"cross-talk: {foreign} foreign widget updates, {unsolicited} unsolicited results "
-            "(both must be 0)"
-        )
-        print(f"clients failing: {failures}")
-        return 0 if failures == 0 and foreign == 0 and unsolicited == 0 else 1
+        out = asyncio.run(run(args, proc.pid, teacher, student))
     finally:
         proc.send_signal(signal.SIGINT)
         try:
             proc.wait(20)
         except subprocess.TimeoutExpired:
             proc.kill()
+    out["server_errors"] = [line.rstrip() for line in err if "Traceback" in line or "ERROR" in line]
+    print(json.dumps(out, indent=1) if args.json else report(out))
+    return 0 if out["cross_talk"] == 0 and not out["failures"] else 1
 
 
 if __name__ == "__main__":
