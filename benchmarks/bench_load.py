@@ -75,6 +75,8 @@ SKIP = {"session.iterations", "session.seed", "limb.recovery", "limb.recovery_en
 """Fields the students leave alone: the session's length (it changes the cost of a recompute),
 integers, and fields that take effect only with *Set by recovery level*."""
 TIMEOUT_S = 30.0
+SERVE = [sys.executable, "-m", "rehab_dashboard", "serve"]
+"""How the server is started (``serve``'s options follow)."""
 _KEY = re.compile(r"\b([a-z_]+\.[A-Za-z0-9_]+), allowed: \[([^,\]]+), ([^\]]+)\]")
 _TAG = re.compile(r"<[^>]+>")
 
@@ -339,7 +341,7 @@ async def settled_rss(pid: int, seconds: float = 6.0) -> float:
 
 
 def start_server(store: Path) -> tuple[subprocess.Popen[str], str, str, list[str]]:
-    cmd = [sys.executable, "-m", "rehab_dashboard", "serve", "--classroom", "--port", "0"]
+    cmd = [*SERVE, "--classroom", "--port", "0"]
     cmd += ["--token", TEACHER_TOKEN, "--student-token", STUDENT_TOKEN, "--store", str(store)]
     env = {
         **os.environ,

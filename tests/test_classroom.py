@@ -7,8 +7,10 @@ headless Chromium with a teacher's tab and two students' tabs for what a person 
 
 from __future__ import annotations
 
+import gc
 import re
 import time
+import weakref
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
@@ -217,6 +219,26 @@ def test_a_reloaded_tab_finds_its_work_again(classroom: Dashboard, join: Join) -
     # the teacher's tabs and the students' are kept apart
     _, teacher = join("teacher", tab=key)
     assert teacher.state.config.controller.kp == 10.0
+
+
+def test_a_tab_that_leaves_leaves_nothing_of_its_dashboard_behind(
+    classroom: Dashboard, join: Join
+) -> None:
+    """What a tab built (its dashboard, its session, its result) goes when it leaves, also while
+    the classroom it was in goes on: nothing of it stays listening to the classroom."""
+    _, teacher = join("teacher")
+    client, ana = join("student")
+    teacher.member.tab.follow_me.value = True
+    gone = [weakref.ref(x) for x in (ana.gui, ana.state, ana.member, ana.state.result)]
+    ana_id = ana.client.client_id
+    del ana
+    client.close()
+    wait_until(lambda: ana_id not in classroom.sessions, timeout=15.0)
+    teacher.state.edit({"controller.kp": 12.5})  # the classroom goes on without her
+    _settle(teacher)
+    gc.collect()
+    assert [ref() is None for ref in gone] == [True] * 4
+    assert teacher.member.tab.counts.content == "**0** student tab(s) connected, **0** following"
 
 
 def test_the_terminal_qr_code_draws_the_students_address() -> None:

@@ -140,7 +140,9 @@ class Classroom:
         self.lock = "everything"
         self.hand_ins: list[HandIn] = []
         self._pool = ThreadPoolExecutor(FAN_OUT_THREADS, thread_name_prefix="classroom")
-        self._changed: list[Callable[[], None]] = []
+        self._changed: list[tuple[int | None, Callable[[], None]]] = []
+        """Listeners of changes, each with the client id of the tab it belongs to (it goes when
+        that tab leaves: a listener kept would keep the tab's whole dashboard alive)."""
 
     # -- members ----------------------------------------------------------------------------
     def join(self, member: Member) -> Member:
@@ -162,6 +164,8 @@ class Classroom:
             member = self._members.pop(client_id, None)
             if member is not None and self._presenter.member is member:
                 self._presenter.member = None
+                self._presenter.outcome = None
+            self._changed = [(c, f) for c, f in self._changed if c != client_id]
         self._tell()
 
     def members(self, role: str | None = None) -> list[Member]:
@@ -180,12 +184,16 @@ class Classroom:
         with self._lock:
             return self._presenter.member
 
-    def on_change(self, listener: Callable[[], None]) -> None:
-        """Call ``listener()`` when members, counts, hand-ins or the lock change."""
-        self._changed.append(listener)
+    def on_change(self, listener: Callable[[], None], member: Member | None = None) -> None:
+        """Call ``listener()`` when members, counts, hand-ins or the lock change (until
+        ``member``'s tab leaves, when one is given)."""
+        with self._lock:
+            self._changed.append((None if member is None else member.client_id, listener))
 
     def _tell(self) -> None:
-        for listener in list(self._changed):
+        with self._lock:
+            listeners = [listener for _, listener in self._changed]
+        for listener in listeners:
             try:
                 listener()
             except Exception:

@@ -72,7 +72,7 @@ class ClassroomTab:
             else:
                 self._build_student(gui)
         member.tab = self
-        classroom.on_change(self.refresh)
+        classroom.on_change(self.refresh, member)
         self.refresh()
 
     # -- the teacher's ----------------------------------------------------------------------
