@@ -15,7 +15,11 @@ from conftest import WireClient, wait_until
 from rehab_dashboard.core.config import Config, ConfigError
 from rehab_dashboard.core.simulation import SessionResult, run_session
 from rehab_dashboard.dashboard.app import Dashboard
-from rehab_dashboard.dashboard.server.pool import RecomputePool, default_workers
+from rehab_dashboard.dashboard.server.pool import (
+    THREADS_PER_WORKER,
+    RecomputePool,
+    default_workers,
+)
 from rehab_dashboard.dashboard.session import SessionState
 
 
@@ -50,7 +54,7 @@ def test_pool_is_sized_to_the_cores() -> None:
     pool = RecomputePool()
     try:
         assert pool.workers == default_workers() >= 1
-        assert len(pool.threads) == pool.workers
+        assert len(pool.threads) == pool.workers * THREADS_PER_WORKER
     finally:
         pool.close()
     assert not any(t.is_alive() for t in pool.threads)
@@ -132,6 +136,58 @@ def test_clients_take_turns_on_every_worker(warmed: Config) -> None:
                         assert running <= 1
     finally:
         for s in states:
+            s.close()
+        pool.close()
+
+
+def test_a_result_being_shown_holds_no_core(warmed: Config) -> None:
+    """Only ``workers`` recomputes run at a time, but while one client's result is being shown
+    (its listeners: the plots, the pauses between the page's message windows) another client's
+    recompute runs."""
+    pool = RecomputePool(1)
+    rec = Recorder(delay=0.02)
+    running, most = [0], [0]
+    lock = threading.Lock()
+    b_computes = threading.Event()
+
+    def counted(who: str):
+        inner = rec.compute_for(who)
+
+        def compute(cfg: Config) -> SessionResult:
+            with lock:
+                running[0] += 1
+                most[0] = max(most[0], running[0])
+            if who == "b":
+                b_computes.set()
+            try:
+                return inner(cfg)
+            finally:
+                with lock:
+                    running[0] -= 1
+
+        return compute
+
+    a = SessionState(warmed, compute=counted("a"), pool=pool, debounce_s=0.0)
+    b = SessionState(warmed, compute=counted("b"), pool=pool, debounce_s=0.0)
+    c = SessionState(warmed, compute=counted("c"), pool=pool, debounce_s=0.0)
+    seen: list[bool] = []
+    try:
+        for s in (a, b, c):
+            assert s.wait_idle(10.0)
+        b_computes.clear()
+        # a's result is shown until b computes: with the core held while showing, never
+        a.on_outcome(lambda _o: seen.append(b_computes.wait(10.0)))
+        a.edit({"controller.kp": 11.0})
+        wait_until(lambda: 11.0 in rec.starts("a"))
+        b.edit({"controller.kp": 12.0})
+        c.edit({"controller.kp": 13.0})
+        for s in (a, b, c):
+            assert s.wait_idle(20.0)
+        assert seen == [True]
+        assert most[0] == 1  # one worker: never two recomputes at once
+        assert (rec.starts("b")[-1], rec.starts("c")[-1]) == (12.0, 13.0)
+    finally:
+        for s in (a, b, c):
             s.close()
         pool.close()
 

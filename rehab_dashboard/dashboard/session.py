@@ -190,9 +190,16 @@ class SessionState:
             return self._pending or self._busy
 
     # -- listening -------------------------------------------------------------------------
-    def on_outcome(self, listener: Callable[[Outcome], None]) -> Callable[[Outcome], None]:
-        """Call ``listener(outcome)`` after every recompute, in the order of the edits."""
-        self._outcome_listeners.append(listener)
+    def on_outcome(
+        self, listener: Callable[[Outcome], None], *, first: bool = False
+    ) -> Callable[[Outcome], None]:
+        """Call ``listener(outcome)`` after every recompute, in the order of the edits (before
+        the listeners already there when ``first``: a classroom hands the teacher's result to
+        the followers before the teacher's own tab draws it)."""
+        if first:
+            self._outcome_listeners.insert(0, listener)
+        else:
+            self._outcome_listeners.append(listener)
         return listener
 
     def on_busy(self, listener: Callable[[bool], None]) -> Callable[[bool], None]:
@@ -364,7 +371,8 @@ class SessionState:
         result: SessionResult | None
         status: Status
         try:
-            result = self._compute(config)
+            with self._pool.computing():  # a core of the server's; the result is shown after
+                result = self._compute(config)
             status, message = classify(result)
         except Exception as exc:  # a failure must not kill the worker or hide the last result
             log.exception("recompute failed")

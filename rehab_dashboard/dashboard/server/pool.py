@@ -4,7 +4,7 @@ A server on two cores must not let one client hold them: before this pool every 
 its own worker thread, so twenty tabs meant twenty threads competing for two cores and one
 student's burst of edits slowed everyone. Now every
 :class:`~rehab_dashboard.dashboard.session.SessionState` of a server hands its work to one
-:class:`RecomputePool` whose size is the number of cores this process may run on:
+:class:`RecomputePool` that computes on as many threads at a time as this process may use cores:
 
 * **one entry per client**: a client that edits while it waits does not queue a second job, it
   only makes its waiting entry's config newer (the latest edit wins, and a burst of a hundred
@@ -17,18 +17,27 @@ student's burst of edits slowed everyone. Now every
 * **nothing per client**: the threads belong to the pool, so a client that disconnects leaves no
   thread behind (:meth:`cancel` drops its entry).
 
+* **as many computing as there are cores**: the pool has :data:`THREADS_PER_WORKER` threads per
+  core, but only ``workers`` of them compute at a time (:meth:`computing`, taken in the order
+  they asked); the others show a result that is done (the plots, the status, the pauses between
+  the page's message windows) meanwhile, so a client's result on its way to the page never
+  holds a core that another client's recompute could use.
+
 The numba kernel releases the GIL (``nogil=True``), so threads, not processes, use the cores.
 """
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import os
 import threading
 import time
+from collections import deque
+from collections.abc import Iterator
 from typing import Protocol
 
-__all__ = ["RecomputePool", "Worker", "default_workers"]
+__all__ = ["THREADS_PER_WORKER", "RecomputePool", "Worker", "default_workers"]
 
 log = logging.getLogger(__name__)
 
@@ -48,17 +57,24 @@ def default_workers() -> int:
         return max(1, os.cpu_count() or 1)
 
 
-class RecomputePool:
-    """Worker threads that run due recomputes of many clients in turns (see the module docstring).
+THREADS_PER_WORKER = 4
+"""Threads of the pool per computing worker: one computes, the others publish results."""
 
-    ``workers`` threads (default: :func:`default_workers`) start at once and run until
-    :meth:`close`.
+
+class RecomputePool:
+    """Threads that run due recomputes of many clients in turns (see the module docstring).
+
+    ``workers`` recomputes at a time (default: :func:`default_workers`), on ``workers`` ×
+    :data:`THREADS_PER_WORKER` threads that start at once and run until :meth:`close`.
     """
 
     def __init__(self, workers: int | None = None, *, name: str = "recompute") -> None:
         self.workers = workers if workers is not None else default_workers()
         if self.workers < 1:
             raise ValueError(f"workers: {self.workers} is out of range; allowed: 1 or more")
+        self._slots = threading.Lock()
+        self._free = self.workers
+        self._queue: deque[threading.Event] = deque()
         self._cond = threading.Condition()
         self._waiting: dict[Worker, tuple[int, float]] = {}
         """Each waiting client: (its place in the turn order, when it is due)."""
@@ -67,7 +83,7 @@ class RecomputePool:
         self._closed = False
         self._threads = [
             threading.Thread(target=self._loop, name=f"{name}-{i}", daemon=True)
-            for i in range(self.workers)
+            for i in range(self.workers * THREADS_PER_WORKER)
         ]
         for thread in self._threads:
             thread.start()
@@ -76,6 +92,28 @@ class RecomputePool:
     def threads(self) -> tuple[threading.Thread, ...]:
         """The pool's threads (tests)."""
         return tuple(self._threads)
+
+    @contextlib.contextmanager
+    def computing(self) -> Iterator[None]:
+        """Hold one of the ``workers`` compute slots for the block (waiting, in the order asked,
+        while all are taken)."""
+        with self._slots:
+            if self._free > 0 and not self._queue:
+                self._free -= 1
+                turn = None
+            else:
+                turn = threading.Event()
+                self._queue.append(turn)
+        if turn is not None:
+            turn.wait()
+        try:
+            yield
+        finally:
+            with self._slots:
+                if self._queue:
+                    self._queue.popleft().set()  # the slot passes on to the next in line
+                else:
+                    self._free += 1
 
     def schedule(self, worker: Worker, due: float) -> None:
         """Have ``worker.run_pending()`` called once ``time.monotonic()`` reaches ``due``.
