@@ -30,6 +30,7 @@ from numpy.typing import NDArray
 
 from rehab_dashboard.core.limb import spasm_active
 from rehab_dashboard.core.simulation import SessionResult
+from rehab_dashboard.reporting.figures._cache import per_result
 from rehab_dashboard.reporting.figures._uplot import (
     AXIS,
     DRAG_ZOOM,
@@ -174,6 +175,7 @@ def convergence_options(
     }
 
 
+@per_result
 def convergence_data(
     result: SessionResult | None,
     chart: ConvergenceChart,

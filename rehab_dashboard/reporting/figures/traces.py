@@ -29,6 +29,7 @@ from numpy.typing import NDArray
 
 from rehab_dashboard.core.limb import spasm_active
 from rehab_dashboard.core.simulation import ControllerRun, SessionResult, Trace
+from rehab_dashboard.reporting.figures._cache import per_result
 from rehab_dashboard.reporting.figures._uplot import (
     AXIS,
     DRAG_ZOOM,
@@ -180,6 +181,7 @@ def _with_cursor(
     return x2, ys2, now
 
 
+@per_result
 def trace_data(
     result: SessionResult | None,
     k: int,
