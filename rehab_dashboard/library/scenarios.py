@@ -6,6 +6,7 @@ the files and hand the tables to :meth:`Config.from_mapping`, which checks every
 
 from __future__ import annotations
 
+import functools
 import tomllib
 from importlib import resources
 from pathlib import Path
@@ -24,9 +25,10 @@ from rehab_dashboard.library.strict_read import (
 __all__ = ["load_config", "scenario_config"]
 
 
+@functools.cache
 def scenario_config(name: str) -> Config:
     """One of the named scenarios of :data:`~rehab_dashboard.core.config.SCENARIOS` (their TOML
-    files are in ``rehab_dashboard/assets/scenarios/``)."""
+    files are in ``rehab_dashboard/assets/scenarios/``; each is read once, a Config is frozen)."""
     if name not in SCENARIOS:
         raise ConfigError(f"scenario: {name!r} is not known; known: {', '.join(SCENARIOS)}")
     text = resources.files("rehab_dashboard").joinpath(f"assets/scenarios/{name}.toml")

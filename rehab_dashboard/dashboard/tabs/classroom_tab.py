@@ -112,7 +112,7 @@ class ClassroomTab:
         self.side_a.on_update(lambda _ev: self._compare())
         self.side_b.on_update(lambda _ev: self._compare())
         g = m.gui
-        m.state.on_outcome(lambda outcome: c.teacher_result(m, outcome))
+        m.state.on_outcome(lambda outcome: c.teacher_result(m, outcome), first=True)
         g.player.iteration.on_update(lambda _ev: c.teacher_iteration(m, int(g.player.k)))
         g.player.time.on_update(lambda _ev: c.teacher_time(m, float(g.player.time.value)))
         g.player.buttons.on_click(
