@@ -328,16 +328,18 @@ def threads_of(pid: int) -> int:
 
 
 async def settled_rss(pid: int, seconds: float = 6.0) -> float:
-    """The server's RSS once it has stopped changing (or after ``seconds``)."""
-    last = rss_mb(pid)
+    """The server's RSS once it and its thread count have stopped changing for three seconds (a
+    server still closing the sessions of tabs that left is not at rest yet), or after
+    ``seconds``."""
+    last = (rss_mb(pid), threads_of(pid))
+    steady = 0
     deadline = time.monotonic() + seconds
-    while time.monotonic() < deadline:
+    while time.monotonic() < deadline and steady < 3:
         await asyncio.sleep(1.0)
-        now = rss_mb(pid)
-        if abs(now - last) < 0.5:
-            return now
+        now = (rss_mb(pid), threads_of(pid))
+        steady = steady + 1 if abs(now[0] - last[0]) < 1.0 and now[1] == last[1] else 0
         last = now
-    return last
+    return last[0]
 
 
 def start_server(store: Path) -> tuple[subprocess.Popen[str], str, str, list[str]]:
@@ -550,7 +552,7 @@ async def run(args: argparse.Namespace, pid: int, teacher_page: str, student_pag
             await asyncio.sleep(0.25)
 
     sampler = asyncio.create_task(sample())
-    out["rss_mb_idle"] = await settled_rss(pid)
+    out["rss_mb_idle"] = await settled_rss(pid, 10.0)
     out["threads_idle"] = threads_of(pid)
 
     log("alone: one student tab")
@@ -566,7 +568,7 @@ async def run(args: argparse.Namespace, pid: int, teacher_page: str, student_pag
     }
     out["alone_server_cpu_s"] = cpu_s(pid) - cpu0
     out["alone_messages_per_edit"] = alone.messages / max(1, a["edits"])
-    out["rss_mb_before"] = await settled_rss(pid)
+    out["rss_mb_before"] = await settled_rss(pid, 20.0)
     out["threads_before"] = threads_of(pid)
 
     log(f"load: {args.clients} student tabs joining")
@@ -614,8 +616,9 @@ async def run(args: argparse.Namespace, pid: int, teacher_page: str, student_pag
 
     everyone = [alone, *students, teacher]
     await asyncio.gather(*(t.close() for t in everyone))
-    await asyncio.sleep(2.0)
-    out["rss_mb_after"] = await settled_rss(pid, 10.0)
+    t_left = time.perf_counter()
+    out["rss_mb_after"] = await settled_rss(pid, 60.0)
+    out["settle_s"] = time.perf_counter() - t_left
     out["threads_after"] = threads_of(pid)
     sampling = False
     await sampler

@@ -15,6 +15,7 @@ from conftest import WireClient, wait_until
 from rehab_dashboard.core.config import Config, ConfigError
 from rehab_dashboard.core.simulation import SessionResult, run_session
 from rehab_dashboard.dashboard.app import Dashboard
+from rehab_dashboard.dashboard.server.guards import RELEASE_AFTER_S, release_memory
 from rehab_dashboard.dashboard.server.pool import (
     THREADS_PER_WORKER,
     RecomputePool,
@@ -320,3 +321,26 @@ def test_a_wrong_type_sent_over_the_protocol_is_dropped_without_traceback(
         if client is not None:
             client.close()
         dashboard.stop()
+
+
+def test_a_class_leaving_at_once_costs_one_collection() -> None:
+    """Thirty tabs leaving together ask thirty times for memory back; a full collection (it
+    holds the GIL) runs once, after the last, on a thread of its own, and one asked to wait
+    runs at once in the caller's thread."""
+    collections: list[tuple[str, int]] = []
+
+    def seen(phase: str, info: dict[str, int]) -> None:
+        if phase == "start":
+            collections.append((threading.current_thread().name, info["generation"]))
+
+    gc.callbacks.append(seen)
+    try:
+        for _ in range(30):
+            release_memory()
+        wait_until(lambda: ("release-memory", 2) in collections, timeout=RELEASE_AFTER_S + 10)
+        time.sleep(RELEASE_AFTER_S + 0.5)
+        assert [c for c in collections if c[0] == "release-memory"] == [("release-memory", 2)]
+        release_memory(wait=True)
+        assert (threading.current_thread().name, 2) in collections
+    finally:
+        gc.callbacks.remove(seen)

@@ -14,13 +14,21 @@ import ctypes.util
 import gc
 import logging
 import math
+import threading
+import time
 from collections.abc import Iterator
 from typing import Any
 
 import viser
 from viser import _messages
 
-__all__ = ["closing_ok", "guard_gui_updates", "release_memory"]
+__all__ = [
+    "RELEASE_AFTER_S",
+    "RELEASE_LATEST_S",
+    "closing_ok",
+    "guard_gui_updates",
+    "release_memory",
+]
 
 log = logging.getLogger(__name__)
 
@@ -72,12 +80,50 @@ def _libc() -> Any:
 _LIBC = _libc()
 
 
-def release_memory() -> None:
-    """Collect what a closed session left in reference cycles and give the freed heap back to
-    the system (glibc keeps it otherwise, so the server's RSS would stay at its peak)."""
+RELEASE_AFTER_S = 1.0
+"""How long :func:`release_memory` waits for more tabs to leave before it collects [s]."""
+
+RELEASE_LATEST_S = 5.0
+"""The longest a collection asked for waits while tabs keep leaving [s]."""
+
+_release_lock = threading.Lock()
+_release_timer: threading.Timer | None = None
+_release_asked = 0.0
+
+
+def _release_now() -> None:
+    global _release_timer
+    with _release_lock:
+        _release_timer = None
     gc.collect()
     if _LIBC is not None:
         _LIBC.malloc_trim(0)
+
+
+def release_memory(*, wait: bool = False) -> None:
+    """Collect what a closed session left in reference cycles and give the freed heap back to
+    the system (glibc keeps it otherwise, so the server's RSS would stay at its peak).
+
+    A full collection holds the GIL for a while (every tab's results are on the heap), so it
+    runs once, :data:`RELEASE_AFTER_S` after the last of the calls that came close together (a
+    class leaving at once costs one, not thirty; never more than :data:`RELEASE_LATEST_S` after
+    the first), on a thread of its own; ``wait`` runs it now, in the caller's thread."""
+    global _release_timer, _release_asked
+    if wait:
+        _release_now()
+        return
+    with _release_lock:
+        now = time.monotonic()
+        if _release_timer is not None:
+            if now - _release_asked > RELEASE_LATEST_S - RELEASE_AFTER_S:
+                return  # the one asked for runs soon enough
+            _release_timer.cancel()
+        else:
+            _release_asked = now
+        _release_timer = threading.Timer(RELEASE_AFTER_S, _release_now)
+        _release_timer.name = "release-memory"
+        _release_timer.daemon = True
+        _release_timer.start()
 
 
 def _label_of(handle: Any, default: str) -> str:
