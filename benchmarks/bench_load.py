@@ -566,7 +566,7 @@ async def run(args: argparse.Namespace, pid: int, teacher_page: str, student_pag
         "alone_p95_ms": a["p95"],
         "alone_server_p95_ms": a["server_p95"],
     }
-    out["alone_server_cpu_s"] = cpu_s(pid) - cpu0
+    out["alone_server_cpu_ms_per_edit"] = 1000 * (cpu_s(pid) - cpu0) / max(1, a["edits"])
     out["alone_messages_per_edit"] = alone.messages / max(1, a["edits"])
     out["rss_mb_before"] = await settled_rss(pid, 20.0)
     out["threads_before"] = threads_of(pid)
@@ -583,7 +583,9 @@ async def run(args: argparse.Namespace, pid: int, teacher_page: str, student_pag
     b0 = sum(t.bytes for t in students)
     cpu0, t0 = cpu_s(pid), time.perf_counter()
     await edit_phase(students, args.edits, args.think, rng)
-    out["load_server_cpu_share"] = (cpu_s(pid) - cpu0) / (time.perf_counter() - t0)
+    used = cpu_s(pid) - cpu0
+    out["load_server_cpu_share"] = used / (time.perf_counter() - t0)
+    out["server_cpu_ms_per_edit"] = 1000 * used / max(1, sum(len(t.latencies_ms) for t in students))
     s = summary([t for t in students if t.latencies_ms])
     out |= {
         "p50_edit_ms": s["p50"],
@@ -601,7 +603,8 @@ async def run(args: argparse.Namespace, pid: int, teacher_page: str, student_pag
     (teacher,) = await join([ws_url(teacher_page)], ["teacher"])
     cpu0, t0 = cpu_s(pid), time.perf_counter()
     f = await follow_phase(teacher, students, args.follow_edits, args.think)
-    out["follow_server_cpu_share"] = (cpu_s(pid) - cpu0) / (time.perf_counter() - t0)
+    used = cpu_s(pid) - cpu0
+    out["follow_server_cpu_share"] = used / (time.perf_counter() - t0)
     out |= {
         "p95_follow_ms": p(f.all_ms, 0.95),
         "p50_follow_ms": p(f.all_ms, 0.5),
@@ -610,6 +613,7 @@ async def run(args: argparse.Namespace, pid: int, teacher_page: str, student_pag
         "follow_edits_measured": len(f.all_ms),
         "follow_missed": f.missed,
         "teacher_p95_ms": p(f.teacher_ms, 0.95),
+        "server_cpu_ms_per_follow_edit": 1000 * used / max(1, len(f.teacher_ms)),
     }
     out["rss_mb_peak"] = peak["rss"]
     out["threads_peak"] = peak["threads"]
@@ -651,12 +655,16 @@ def report(o: dict[str, Any]) -> str:
             f"{o['p95_edit_ms']:.0f} ms (worst tab's p95 {o['p95_edit_worst_client_ms']:.0f} ms, "
             f"max {o['max_edit_ms']:.0f} ms) = {o['p95_edit_ms'] / o['alone_p95_ms']:.1f}× alone; "
             f"goal ≤ {GOAL_EDIT_MS:.0f} ms: {ok[t['p95_edit_ms<=300']]}",
-            f"  {o['messages_per_edit']:.0f} messages, {o['kb_per_edit']:.0f} KB per result; "
-            f"server CPU {100 * o['load_server_cpu_share']:.0f}% of one core",
+            f"  {o['messages_per_edit']:.0f} messages, {o['kb_per_edit']:.0f} KB and "
+            f"{o['server_cpu_ms_per_edit']:.0f} ms of server CPU per result (alone "
+            f"{o['alone_server_cpu_ms_per_edit']:.0f} ms); the server had "
+            f"{100 * o['load_server_cpu_share']:.0f}% of one core",
             f"teacher → all {o['clients']} followers: p50 {o['p50_follow_ms']:.0f} ms, p95 "
             f"{o['p95_follow_ms']:.0f} ms (each follower's p95 {o['p95_follow_each_ms']:.0f} ms; "
             f"the teacher's own p95 {o['teacher_p95_ms']:.0f} ms); goal ≤ {GOAL_FOLLOW_MS:.0f} "
             f"ms: {ok[t['p95_follow_ms<=500']]}",
+            f"  {o['server_cpu_ms_per_follow_edit']:.0f} ms of server CPU per teacher's edit "
+            f"(one recompute, {o['clients'] + 1} tabs drawing it)",
             f"server RSS: idle {o['rss_mb_idle']:.0f} MB, before {o['rss_mb_before']:.0f} MB, "
             f"peak {o['rss_mb_peak']:.0f} MB, after all left {o['rss_mb_after']:.0f} MB "
             f"({o['rss_mb_after'] - o['rss_mb_before']:+.0f} MB; goal ≤ {GOAL_RSS_MB:.0f}: "

@@ -15,7 +15,11 @@ from conftest import WireClient, wait_until
 from rehab_dashboard.core.config import Config, ConfigError
 from rehab_dashboard.core.simulation import SessionResult, run_session
 from rehab_dashboard.dashboard.app import Dashboard
-from rehab_dashboard.dashboard.server.guards import RELEASE_AFTER_S, release_memory
+from rehab_dashboard.dashboard.server.guards import (
+    RELEASE_AFTER_S,
+    keep_heap_small,
+    release_memory,
+)
 from rehab_dashboard.dashboard.server.pool import (
     THREADS_PER_WORKER,
     RecomputePool,
@@ -344,3 +348,9 @@ def test_a_class_leaving_at_once_costs_one_collection() -> None:
         assert (threading.current_thread().name, 2) in collections
     finally:
         gc.callbacks.remove(seen)
+
+
+def test_large_blocks_keep_pages_of_their_own() -> None:
+    """glibc's mmap threshold is fixed (it would follow every large block freed up to 32 MB,
+    and the heap would keep what tabs free): mallopt accepts it on this system."""
+    assert keep_heap_small() is True

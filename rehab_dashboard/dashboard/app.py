@@ -56,7 +56,11 @@ from rehab_dashboard.dashboard.server.address import (
     is_loopback_name,
     lan_address,
 )
-from rehab_dashboard.dashboard.server.guards import guard_gui_updates, release_memory
+from rehab_dashboard.dashboard.server.guards import (
+    guard_gui_updates,
+    keep_heap_small,
+    release_memory,
+)
 from rehab_dashboard.dashboard.server.internals import check_internals, upgrade_request
 from rehab_dashboard.dashboard.server.pool import RecomputePool
 from rehab_dashboard.dashboard.server.recall import Recall, TabMemory
@@ -195,6 +199,7 @@ class Dashboard:
         classroom: bool = False,
         save_hand_in: Callable[[str, SessionResult], object] | None = None,
     ) -> None:
+        keep_heap_small()  # what tabs free goes back to the system (server.guards)
         self.config = config
         self._plotly_after_s = plotly_after_s
         self.max_iterations = max_iterations

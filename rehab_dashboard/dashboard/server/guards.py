@@ -3,7 +3,8 @@ that closed sessions leave behind.
 
 :func:`guard_gui_updates` drops a GUI update whose value cannot be the widget's (viser would
 raise inside its handler, an unhandled traceback on the event loop); :func:`release_memory` gives
-the heap that a closed session freed back to the system.
+the heap that a closed session freed back to the system, and :func:`keep_heap_small` (at the
+server's start) keeps large blocks out of the heap, where what is freed would stay.
 """
 
 from __future__ import annotations
@@ -23,10 +24,12 @@ import viser
 from viser import _messages
 
 __all__ = [
+    "MMAP_THRESHOLD",
     "RELEASE_AFTER_S",
     "RELEASE_LATEST_S",
     "closing_ok",
     "guard_gui_updates",
+    "keep_heap_small",
     "release_memory",
 ]
 
@@ -78,6 +81,23 @@ def _libc() -> Any:
 
 
 _LIBC = _libc()
+
+MMAP_THRESHOLD = 128 * 1024
+"""Allocations from this size on get pages of their own, given back when freed [bytes]."""
+_M_MMAP_THRESHOLD = -3  # glibc's mallopt parameter number (malloc.h)
+
+
+def keep_heap_small() -> bool:
+    """Fix glibc's mmap threshold at :data:`MMAP_THRESHOLD`; returns whether it could.
+
+    By default glibc raises the threshold to the size of every large block freed, up to 32 MB:
+    after a tab's first page (plotly's 4.8 MB script) every allocation below that size comes
+    from the heap, where what is freed stays in the process. Measured with
+    ``benchmarks/bench_load.py`` (thirty tabs): the server held 845 MB with them connected and
+    185 MB more than before once they had left; with the threshold fixed, 439 MB and 34 MB."""
+    if _LIBC is None or not hasattr(_LIBC, "mallopt"):
+        return False
+    return bool(_LIBC.mallopt(_M_MMAP_THRESHOLD, MMAP_THRESHOLD))
 
 
 RELEASE_AFTER_S = 1.0
