@@ -4,14 +4,16 @@ stops the dashboard at start, naming what is missing, instead of serving without
 from __future__ import annotations
 
 import socket
+from typing import get_type_hints
 
 import pytest
+import viser
 from viser import _messages
 
 from rehab_dashboard.core.config import Config
 from rehab_dashboard.dashboard.app import Dashboard
 from rehab_dashboard.dashboard.server import internals
-from rehab_dashboard.dashboard.server.internals import check_internals
+from rehab_dashboard.dashboard.server.internals import check_internals, share_prop_hints
 
 
 def _bound(port: int) -> bool:
@@ -76,3 +78,23 @@ def test_a_handler_viser_no_longer_registers_stops_the_start_and_frees_the_port(
     with pytest.raises(RuntimeError, match=r"a handler of viser\._messages\.FileTransferPart"):
         Dashboard(warmed, port=0, extensions=())
     assert ports and not _bound(ports[0]), "the refused server still holds its port"
+
+
+def test_handles_share_one_table_of_hints_per_props_class() -> None:
+    """What viser worked out once per handle, behind one lock for all of them, is one table per
+    props class: the same hints, and a handle's props still read and write through them."""
+    assert share_prop_hints() is True
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    try:
+        a = server.gui.add_text("A", initial_value="1")
+        b = server.gui.add_text("B", initial_value="2")
+        slider = server.gui.add_slider("S", min=0, max=10, step=1, initial_value=3)
+        assert a._prop_hints is b._prop_hints
+        assert a._prop_hints == get_type_hints(type(a._impl.props))
+        assert slider._prop_hints == get_type_hints(type(slider._impl.props))
+        assert slider._prop_hints is not a._prop_hints
+        a.label, slider.max = "A, renamed", 20
+        assert (a.label, a._impl.props.label, slider.max) == ("A, renamed", "A, renamed", 20)
+        assert share_prop_hints() is True  # a second call changes nothing
+    finally:
+        server.stop()

@@ -61,7 +61,11 @@ from rehab_dashboard.dashboard.server.guards import (
     keep_heap_small,
     release_memory,
 )
-from rehab_dashboard.dashboard.server.internals import check_internals, upgrade_request
+from rehab_dashboard.dashboard.server.internals import (
+    check_internals,
+    share_prop_hints,
+    upgrade_request,
+)
 from rehab_dashboard.dashboard.server.pool import RecomputePool
 from rehab_dashboard.dashboard.server.recall import Recall, TabMemory
 from rehab_dashboard.dashboard.session import SessionState
@@ -200,6 +204,7 @@ class Dashboard:
         save_hand_in: Callable[[str, SessionResult], object] | None = None,
     ) -> None:
         keep_heap_small()  # what tabs free goes back to the system (server.guards)
+        share_prop_hints()  # tabs build their widgets side by side (server.internals)
         self.config = config
         self._plotly_after_s = plotly_after_s
         self.max_iterations = max_iterations

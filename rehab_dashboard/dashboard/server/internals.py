@@ -12,15 +12,20 @@ silently.
 
 from __future__ import annotations
 
+import functools
 import inspect
-from typing import Any
+import logging
+import threading
+from typing import Any, get_type_hints
 
 import viser
 import websockets.asyncio.server
-from viser import _messages
+from viser import _assignable_props_api, _messages
 from websockets.http11 import Request
 
-__all__ = ["MESSAGE_FIELDS", "check_internals", "upgrade_request"]
+__all__ = ["MESSAGE_FIELDS", "check_internals", "share_prop_hints", "upgrade_request"]
+
+log = logging.getLogger(__name__)
 
 MESSAGE_FIELDS: dict[str, tuple[str, ...]] = {
     "GuiUpdateMessage": ("uuid", "updates"),
@@ -96,3 +101,43 @@ def upgrade_request(server: viser.ViserServer, client_id: int) -> Request | None
     connection = server._websock_server._live_connections.get(client_id)
     request = getattr(connection, "request", None)
     return request if isinstance(request, Request) else None
+
+
+_HINTS_SOURCE = "get_type_hints(type(self._impl.props))"
+
+
+def share_prop_hints() -> bool:
+    """Have every viser handle read its props' type hints from one table per props class.
+
+    viser 1.1.1 works out ``get_type_hints`` of a handle's props class once per *handle*, in a
+    ``functools.cached_property`` whose lock (Python 3.11) is one for all handles: thirty tabs
+    joining at once built their dashboards one at a time behind it. The hints depend on the
+    props class only, so one table per class gives every handle the same values. Applied only
+    when viser's property is the one described (its source is checked); otherwise viser is left
+    as it is and this returns False (a slower start, nothing unchecked)."""
+    base = _assignable_props_api.AssignablePropsBase
+    current = base.__dict__.get("_prop_hints")
+    if isinstance(current, property) and getattr(current.fget, "_rehab_shared", False):
+        return True
+    try:
+        source = inspect.getsource(current.func)  # type: ignore[union-attr]
+    except (AttributeError, OSError, TypeError):
+        source = ""
+    if not isinstance(current, functools.cached_property) or _HINTS_SOURCE not in source:
+        log.warning("viser's AssignablePropsBase._prop_hints changed; left as it is")
+        return False
+    tables: dict[type, dict[str, Any]] = {}
+    lock = threading.Lock()
+
+    def prop_hints(handle: Any) -> dict[str, Any]:
+        cls = type(handle._impl.props)
+        table = tables.get(cls)
+        if table is None:
+            table = get_type_hints(cls)
+            with lock:
+                table = tables.setdefault(cls, table)
+        return table
+
+    prop_hints._rehab_shared = True  # type: ignore[attr-defined]
+    base._prop_hints = property(prop_hints)  # type: ignore[assignment,method-assign]
+    return True
