@@ -104,6 +104,7 @@ def is_loopback(host: str) -> bool:
 
 def warm_up(config: Config) -> float:
     """Compile or load every numba kernel and plotly layout a session uses; returns seconds."""
+    keep_heap_small()  # before the first large blocks come and go (server.guards)
     start = time.perf_counter()
     short = {"session.iterations": 2}
     result = run_session(config)

@@ -27,6 +27,7 @@ __all__ = [
     "MMAP_THRESHOLD",
     "RELEASE_AFTER_S",
     "RELEASE_LATEST_S",
+    "TRIM_THRESHOLD",
     "closing_ok",
     "guard_gui_updates",
     "keep_heap_small",
@@ -84,20 +85,25 @@ _LIBC = _libc()
 
 MMAP_THRESHOLD = 128 * 1024
 """Allocations from this size on get pages of their own, given back when freed [bytes]."""
-_M_MMAP_THRESHOLD = -3  # glibc's mallopt parameter number (malloc.h)
+TRIM_THRESHOLD = 256 * 1024
+"""Free memory at the top of a heap beyond this goes back to the system at once [bytes]."""
+_M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD = -1, -3  # glibc's mallopt parameter numbers (malloc.h)
 
 
 def keep_heap_small() -> bool:
-    """Fix glibc's mmap threshold at :data:`MMAP_THRESHOLD`; returns whether it could.
+    """Fix glibc's mmap threshold at :data:`MMAP_THRESHOLD` and its trim threshold at
+    :data:`TRIM_THRESHOLD`; returns whether it could.
 
-    By default glibc raises the threshold to the size of every large block freed, up to 32 MB:
-    after a tab's first page (plotly's 4.8 MB script) every allocation below that size comes
-    from the heap, where what is freed stays in the process. Measured with
+    By default glibc raises the mmap threshold to the size of every large block freed, up to
+    32 MB, and the trim threshold to twice that: after a tab's first page (plotly's 4.8 MB
+    script) every allocation below that size comes from the heap, where what is freed stays in
+    the process. Measured with
     ``benchmarks/bench_load.py`` (thirty tabs): the server held 845 MB with them connected and
     185 MB more than before once they had left; with the threshold fixed, 439 MB and 34 MB."""
     if _LIBC is None or not hasattr(_LIBC, "mallopt"):
         return False
-    return bool(_LIBC.mallopt(_M_MMAP_THRESHOLD, MMAP_THRESHOLD))
+    mmap = _LIBC.mallopt(_M_MMAP_THRESHOLD, MMAP_THRESHOLD)
+    return bool(mmap and _LIBC.mallopt(_M_TRIM_THRESHOLD, TRIM_THRESHOLD))
 
 
 RELEASE_AFTER_S = 1.0

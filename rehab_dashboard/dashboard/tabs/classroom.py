@@ -45,7 +45,7 @@ __all__ = [
 
 log = logging.getLogger(__name__)
 
-FAN_OUT_THREADS = 8
+FAN_OUT_THREADS = 16
 """Threads that carry the teacher's changes to the followers. A follower's update is mostly
 waiting (the pauses between the page's message windows, see
 :meth:`~rehab_dashboard.dashboard.panel.playback.PlaybackMixin._scene_next_window`), so more
