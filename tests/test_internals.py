@@ -6,6 +6,7 @@ from __future__ import annotations
 import socket
 from typing import get_type_hints
 
+import numpy as np
 import pytest
 import viser
 from viser import _messages
@@ -13,7 +14,11 @@ from viser import _messages
 from rehab_dashboard.core.config import Config
 from rehab_dashboard.dashboard.app import Dashboard
 from rehab_dashboard.dashboard.server import internals
-from rehab_dashboard.dashboard.server.internals import check_internals, share_prop_hints
+from rehab_dashboard.dashboard.server.internals import (
+    check_internals,
+    share_prop_hints,
+    speed_up_handles,
+)
 
 
 def _bound(port: int) -> bool:
@@ -96,5 +101,38 @@ def test_handles_share_one_table_of_hints_per_props_class() -> None:
         a.label, slider.max = "A, renamed", 20
         assert (a.label, a._impl.props.label, slider.max) == ("A, renamed", "A, renamed", 20)
         assert share_prop_hints() is True  # a second call changes nothing
+    finally:
+        server.stop()
+
+
+def test_values_are_cast_as_viser_casts_them() -> None:
+    """The cast put in place of viser's gives what viser's gives, type and values."""
+    assert speed_up_handles() == (True, True)
+    viser_cast = internals._REPLACED["_cast_value_recursive"]
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    try:
+        chart = server.gui.add_uplot((np.arange(3.0), np.ones(3)), ({}, {}))
+        box = server.scene.add_box("/b", color=(10, 20, 30))
+        hints = {**chart._prop_hints, **box._prop_hints}
+        cases = [
+            ("data", (np.arange(4, dtype=np.float32), [1, 2, 3, 4])),
+            ("color", np.array([0.5, 1.0, 0.0])),
+            ("color", np.array([10, 300, 20])),
+            ("title", "a title"),
+            ("series", ({"label": "x"}, {"label": "y"})),
+        ]
+        for name, value in cases:
+            ours = internals._cast_value_recursive(chart, hints[name], value, name)
+            theirs = viser_cast(chart, hints[name], value, name)
+            assert type(ours) is type(theirs), name
+            flat_ours = ours if isinstance(ours, tuple) else (ours,)
+            flat_theirs = theirs if isinstance(theirs, tuple) else (theirs,)
+            for a, b in zip(flat_ours, flat_theirs, strict=True):
+                if isinstance(b, np.ndarray):
+                    assert a.dtype == b.dtype and np.array_equal(a, b), name
+                else:
+                    assert a == b, name
+        chart.data = (np.arange(5, dtype=np.float32), np.zeros(5))
+        assert chart.data[0].dtype == np.float64 and chart.data[0][4] == 4.0
     finally:
         server.stop()

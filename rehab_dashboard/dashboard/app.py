@@ -63,7 +63,7 @@ from rehab_dashboard.dashboard.server.guards import (
 )
 from rehab_dashboard.dashboard.server.internals import (
     check_internals,
-    share_prop_hints,
+    speed_up_handles,
     upgrade_request,
 )
 from rehab_dashboard.dashboard.server.pool import RecomputePool
@@ -205,7 +205,7 @@ class Dashboard:
         save_hand_in: Callable[[str, SessionResult], object] | None = None,
     ) -> None:
         keep_heap_small()  # what tabs free goes back to the system (server.guards)
-        share_prop_hints()  # tabs build their widgets side by side (server.internals)
+        speed_up_handles()  # widgets built and updated with less work (server.internals)
         self.config = config
         self._plotly_after_s = plotly_after_s
         self.max_iterations = max_iterations

@@ -13,17 +13,27 @@ silently.
 from __future__ import annotations
 
 import functools
+import hashlib
 import inspect
 import logging
 import threading
 from typing import Any, get_type_hints
 
+import numpy as np
+import numpy.typing as npt
 import viser
 import websockets.asyncio.server
 from viser import _assignable_props_api, _messages
 from websockets.http11 import Request
 
-__all__ = ["MESSAGE_FIELDS", "check_internals", "share_prop_hints", "upgrade_request"]
+__all__ = [
+    "MESSAGE_FIELDS",
+    "check_internals",
+    "quick_casts",
+    "share_prop_hints",
+    "speed_up_handles",
+    "upgrade_request",
+]
 
 log = logging.getLogger(__name__)
 
@@ -141,3 +151,65 @@ def share_prop_hints() -> bool:
     prop_hints._rehab_shared = True  # type: ignore[attr-defined]
     base._prop_hints = property(prop_hints)  # type: ignore[assignment,method-assign]
     return True
+
+
+_CAST_SOURCE_SHA256 = "d6c2f32c36664ee7e0f0c7e4b871b06dcdeda7153dbbf7514ad52f92e3b54654"
+"""viser 1.1.1's ``AssignablePropsBase._cast_value_recursive``, whose work :func:`quick_casts`
+does the same way."""
+_REPLACED: dict[str, Any] = {}
+"""viser's own functions that were put aside (tests compare them with what replaced them)."""
+_F16, _F32, _F64 = npt.NDArray[np.float16], npt.NDArray[np.float32], npt.NDArray[np.float64]
+_U8 = npt.NDArray[np.uint8]
+
+
+def _cast_value_recursive(self: Any, hint: Any, value: Any, prop_name: str) -> Any:
+    """viser's cast of a prop's new value to its type hint, step for step, with the four array
+    aliases made once (viser builds each ``npt.NDArray[...]`` again at every comparison, for
+    every element of a chart's data)."""
+    if hint == _F16:
+        return np.asarray(value).astype(np.float16)
+    elif hint == _F32:
+        return np.asarray(value).astype(np.float32)
+    elif hint == _F64:
+        return np.asarray(value).astype(np.float64)
+    elif hint == _U8 and "color" in prop_name:
+        return _assignable_props_api.colors_to_uint8(value)
+    if isinstance(value, np.ndarray):
+        return value
+    if (
+        isinstance(value, tuple)
+        and hasattr(hint, "__origin__")
+        and hint.__origin__ is tuple
+        and hasattr(hint, "__args__")
+        and len(hint.__args__) == 2
+        and hint.__args__[1] is ...
+    ):
+        element_type = hint.__args__[0]
+        return tuple(self._cast_value_recursive(element_type, item, prop_name) for item in value)
+    return value
+
+
+def quick_casts() -> bool:
+    """Put :func:`_cast_value_recursive` in place of viser's, when viser's is the one it repeats
+    (the hash of its source is checked); otherwise viser is left as it is and this returns
+    False."""
+    base = _assignable_props_api.AssignablePropsBase
+    current = base.__dict__.get("_cast_value_recursive")
+    if current is _cast_value_recursive:
+        return True
+    try:
+        digest = hashlib.sha256(inspect.getsource(current).encode()).hexdigest()  # type: ignore[arg-type]
+    except (OSError, TypeError):
+        digest = ""
+    if digest != _CAST_SOURCE_SHA256:
+        log.warning("viser's AssignablePropsBase._cast_value_recursive changed; left as it is")
+        return False
+    _REPLACED["_cast_value_recursive"] = current
+    base._cast_value_recursive = _cast_value_recursive  # type: ignore[method-assign]
+    return True
+
+
+def speed_up_handles() -> tuple[bool, bool]:
+    """:func:`share_prop_hints` and :func:`quick_casts`: what each viser handle does at every
+    assignment, done once per class; returns whether each was applied."""
+    return share_prop_hints(), quick_casts()
