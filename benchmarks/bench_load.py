@@ -31,9 +31,12 @@ but the teacher's), and a result arriving while the tab waits for none. RSS of t
 rest once it has served a tab), ``rss_mb_peak`` with every tab connected, ``rss_mb_after`` once
 every tab has left; the target is ``rss_mb_after - rss_mb_before`` ≤ 20 MB.
 
-Run: ``PYTHONPATH=. .venv/bin/python benchmarks/bench_load.py`` (``--clients 30 --edits 10
---think 2 --follow-edits 10``; ``--json`` prints one JSON object). Targets on a 2-core machine: p95
-edit → result ≤ 300 ms per tab with 30 tabs, teacher → all 30 followers ≤ 500 ms p95.
+Run: ``.venv/bin/python benchmarks/bench_load.py`` (the server runs this source tree; defaults
+``--clients 30 --edits 10 --think 2 --follow-edits 10``; ``--json`` prints one JSON object, with
+the load average of the machine at the start and under load: the figures mean little on a
+machine that other work keeps busy). Targets on a 2-core machine: p95 edit → result ≤ 300 ms per
+tab with 30 tabs, teacher → all 30 followers ≤ 500 ms p95, no cross-talk, RSS after ≤ before +
+20 MB.
 """
 
 from __future__ import annotations
