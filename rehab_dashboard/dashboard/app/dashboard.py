@@ -53,8 +53,16 @@ from rehab_dashboard.dashboard.server.address import (
     is_loopback_name,
     lan_address,
 )
-from rehab_dashboard.dashboard.server.guards import guard_gui_updates, release_memory
-from rehab_dashboard.dashboard.server.internals import check_internals, upgrade_request
+from rehab_dashboard.dashboard.server.guards import (
+    guard_gui_updates,
+    keep_heap_small,
+    release_memory,
+)
+from rehab_dashboard.dashboard.server.internals import (
+    check_internals,
+    speed_up_handles,
+    upgrade_request,
+)
 from rehab_dashboard.dashboard.server.pool import DEFAULT_MAX_STEPS, RecomputePool
 from rehab_dashboard.dashboard.server.recall import Recall, TabMemory
 from rehab_dashboard.dashboard.session import SessionState
@@ -92,6 +100,7 @@ def is_loopback(host: str) -> bool:
 
 def warm_up(config: Config) -> float:
     """Compile or load every numba kernel and plotly layout a session uses; returns seconds."""
+    keep_heap_small()  # before the first large blocks come and go (server.guards)
     start = time.perf_counter()
     short = {"session.iterations": 2}
     result = run_session(config.with_overrides(short))  # its kernels, not its whole cost
@@ -192,6 +201,8 @@ class Dashboard:
         save_hand_in: Callable[[str, SessionResult], object] | None = None,
         max_steps: int | None = DEFAULT_MAX_STEPS,
     ) -> None:
+        keep_heap_small()  # what tabs free goes back to the system (server.guards)
+        speed_up_handles()  # widgets built and updated with less work (server.internals)
         self.config = config
         self.max_steps = max_steps
         self._plotly_after_s = plotly_after_s

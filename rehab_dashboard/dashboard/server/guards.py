@@ -3,7 +3,8 @@ that closed sessions leave behind.
 
 :func:`guard_gui_updates` drops a GUI update whose value cannot be the widget's (viser would
 raise inside its handler, an unhandled traceback on the event loop); :func:`release_memory` gives
-the heap that a closed session freed back to the system.
+the heap that a closed session freed back to the system, and :func:`keep_heap_small` (at the
+server's start) keeps large blocks out of the heap, where what is freed would stay.
 """
 
 from __future__ import annotations
@@ -14,13 +15,24 @@ import ctypes.util
 import gc
 import logging
 import math
+import threading
+import time
 from collections.abc import Iterator
 from typing import Any
 
 import viser
 from viser import _messages
 
-__all__ = ["closing_ok", "guard_gui_updates", "release_memory"]
+__all__ = [
+    "MMAP_THRESHOLD",
+    "RELEASE_AFTER_S",
+    "RELEASE_LATEST_S",
+    "TRIM_THRESHOLD",
+    "closing_ok",
+    "guard_gui_updates",
+    "keep_heap_small",
+    "release_memory",
+]
 
 log = logging.getLogger(__name__)
 
@@ -71,13 +83,73 @@ def _libc() -> Any:
 
 _LIBC = _libc()
 
+MMAP_THRESHOLD = 128 * 1024
+"""Allocations from this size on get pages of their own, given back when freed [bytes]."""
+TRIM_THRESHOLD = 256 * 1024
+"""Free memory at the top of a heap beyond this goes back to the system at once [bytes]."""
+_M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD = -1, -3  # glibc's mallopt parameter numbers (malloc.h)
 
-def release_memory() -> None:
-    """Collect what a closed session left in reference cycles and give the freed heap back to
-    the system (glibc keeps it otherwise, so the server's RSS would stay at its peak)."""
+
+def keep_heap_small() -> bool:
+    """Fix glibc's mmap threshold at :data:`MMAP_THRESHOLD` and its trim threshold at
+    :data:`TRIM_THRESHOLD`; returns whether it could.
+
+    By default glibc raises the mmap threshold to the size of every large block freed, up to
+    32 MB, and the trim threshold to twice that: after a tab's first page (plotly's 4.8 MB
+    script) every allocation below that size comes from the heap, where what is freed stays in
+    the process. Measured with
+    ``benchmarks/bench_load.py`` (thirty tabs): the server held 845 MB with them connected and
+    185 MB more than before once they had left; with the threshold fixed, 439 MB and 34 MB."""
+    if _LIBC is None or not hasattr(_LIBC, "mallopt"):
+        return False
+    mmap = _LIBC.mallopt(_M_MMAP_THRESHOLD, MMAP_THRESHOLD)
+    return bool(mmap and _LIBC.mallopt(_M_TRIM_THRESHOLD, TRIM_THRESHOLD))
+
+
+RELEASE_AFTER_S = 1.0
+"""How long :func:`release_memory` waits for more tabs to leave before it collects [s]."""
+
+RELEASE_LATEST_S = 5.0
+"""The longest a collection asked for waits while tabs keep leaving [s]."""
+
+_release_lock = threading.Lock()
+_release_timer: threading.Timer | None = None
+_release_asked = 0.0
+
+
+def _release_now() -> None:
+    global _release_timer
+    with _release_lock:
+        _release_timer = None
     gc.collect()
     if _LIBC is not None:
         _LIBC.malloc_trim(0)
+
+
+def release_memory(*, wait: bool = False) -> None:
+    """Collect what a closed session left in reference cycles and give the freed heap back to
+    the system (glibc keeps it otherwise, so the server's RSS would stay at its peak).
+
+    A full collection holds the GIL for a while (every tab's results are on the heap), so it
+    runs once, :data:`RELEASE_AFTER_S` after the last of the calls that came close together (a
+    class leaving at once costs one, not thirty; never more than :data:`RELEASE_LATEST_S` after
+    the first), on a thread of its own; ``wait`` runs it now, in the caller's thread."""
+    global _release_timer, _release_asked
+    if wait:
+        _release_now()
+        return
+    with _release_lock:
+        now = time.monotonic()
+        if _release_timer is not None:
+            if now - _release_asked > RELEASE_LATEST_S - RELEASE_AFTER_S:
+                return  # the one asked for runs soon enough
+            _release_timer.cancel()
+        else:
+            _release_asked = now
+        _release_timer = threading.Timer(RELEASE_AFTER_S, _release_now)
+        _release_timer.name = "release-memory"
+        _release_timer.daemon = True
+        _release_timer.start()
 
 
 def _label_of(handle: Any, default: str) -> str:

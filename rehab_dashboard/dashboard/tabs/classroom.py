@@ -45,8 +45,12 @@ __all__ = [
 
 log = logging.getLogger(__name__)
 
-FAN_OUT_THREADS = 2
-"""Threads that carry the teacher's changes to the followers."""
+FAN_OUT_THREADS = 16
+"""Threads that carry the teacher's changes to the followers. A follower's update is mostly
+waiting (the pauses between the page's message windows, see
+:meth:`~rehab_dashboard.dashboard.panel.playback.PlaybackMixin._scene_next_window`), so more
+threads than cores let thirty followers wait at once; their chart data is built once for all
+(:mod:`rehab_dashboard.reporting.figures._cache`)."""
 
 LOCKS: dict[str, tuple[str, ...] | None] = {
     "everything": None,
@@ -140,7 +144,9 @@ class Classroom:
         self.lock = "everything"
         self.hand_ins: list[HandIn] = []
         self._pool = ThreadPoolExecutor(FAN_OUT_THREADS, thread_name_prefix="classroom")
-        self._changed: list[Callable[[], None]] = []
+        self._changed: list[tuple[int | None, Callable[[], None]]] = []
+        """Listeners of changes, each with the client id of the tab it belongs to (it goes when
+        that tab leaves: a listener kept would keep the tab's whole dashboard alive)."""
 
     # -- members ----------------------------------------------------------------------------
     def join(self, member: Member) -> Member:
@@ -162,6 +168,8 @@ class Classroom:
             member = self._members.pop(client_id, None)
             if member is not None and self._presenter.member is member:
                 self._presenter.member = None
+                self._presenter.outcome = None
+            self._changed = [(c, f) for c, f in self._changed if c != client_id]
         self._tell()
 
     def members(self, role: str | None = None) -> list[Member]:
@@ -180,12 +188,16 @@ class Classroom:
         with self._lock:
             return self._presenter.member
 
-    def on_change(self, listener: Callable[[], None]) -> None:
-        """Call ``listener()`` when members, counts, hand-ins or the lock change."""
-        self._changed.append(listener)
+    def on_change(self, listener: Callable[[], None], member: Member | None = None) -> None:
+        """Call ``listener()`` when members, counts, hand-ins or the lock change (until
+        ``member``'s tab leaves, when one is given)."""
+        with self._lock:
+            self._changed.append((None if member is None else member.client_id, listener))
 
     def _tell(self) -> None:
-        for listener in list(self._changed):
+        with self._lock:
+            listeners = [listener for _, listener in self._changed]
+        for listener in listeners:
             try:
                 listener()
             except Exception:
