@@ -34,6 +34,7 @@ def _bench() -> ModuleType:
     spec = importlib.util.spec_from_file_location("bench_load", ROOT / "benchmarks/bench_load.py")
     assert spec is not None and spec.loader is not None
     module = importlib.util.module_from_spec(spec)
+    sys.modules.setdefault("bench_load", module)  # its dataclasses look their module up
     spec.loader.exec_module(module)
     return module
 

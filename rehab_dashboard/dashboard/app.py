@@ -56,16 +56,8 @@ from rehab_dashboard.dashboard.server.address import (
     is_loopback_name,
     lan_address,
 )
-from rehab_dashboard.dashboard.server.guards import (
-    guard_gui_updates,
-    keep_heap_small,
-    release_memory,
-)
-from rehab_dashboard.dashboard.server.internals import (
-    check_internals,
-    speed_up_handles,
-    upgrade_request,
-)
+from rehab_dashboard.dashboard.server.guards import guard_gui_updates, release_memory, tune_process
+from rehab_dashboard.dashboard.server.internals import check_internals, upgrade_request
 from rehab_dashboard.dashboard.server.pool import RecomputePool
 from rehab_dashboard.dashboard.server.recall import Recall, TabMemory
 from rehab_dashboard.dashboard.session import SessionState
@@ -104,7 +96,7 @@ def is_loopback(host: str) -> bool:
 
 def warm_up(config: Config) -> float:
     """Compile or load every numba kernel and plotly layout a session uses; returns seconds."""
-    keep_heap_small()  # before the first large blocks come and go (server.guards)
+    tune_process()  # before the first large blocks come and go (server.guards)
     start = time.perf_counter()
     short = {"session.iterations": 2}
     result = run_session(config)
@@ -204,8 +196,7 @@ class Dashboard:
         classroom: bool = False,
         save_hand_in: Callable[[str, SessionResult], object] | None = None,
     ) -> None:
-        keep_heap_small()  # what tabs free goes back to the system (server.guards)
-        speed_up_handles()  # widgets built and updated with less work (server.internals)
+        tune_process()  # the heap kept small, viser's handles quicker (server.guards)
         self.config = config
         self._plotly_after_s = plotly_after_s
         self.max_iterations = max_iterations

@@ -194,12 +194,8 @@ class SessionState:
         self, listener: Callable[[Outcome], None], *, first: bool = False
     ) -> Callable[[Outcome], None]:
         """Call ``listener(outcome)`` after every recompute, in the order of the edits (before
-        the listeners already there when ``first``: a classroom hands the teacher's result to
-        the followers before the teacher's own tab draws it)."""
-        if first:
-            self._outcome_listeners.insert(0, listener)
-        else:
-            self._outcome_listeners.append(listener)
+        the others when ``first``: a classroom's followers before the teacher's own tab)."""
+        self._outcome_listeners.insert(0 if first else len(self._outcome_listeners), listener)
         return listener
 
     def on_busy(self, listener: Callable[[bool], None]) -> Callable[[bool], None]:

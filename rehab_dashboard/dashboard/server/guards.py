@@ -23,6 +23,8 @@ from typing import Any
 import viser
 from viser import _messages
 
+from rehab_dashboard.dashboard.server.internals import speed_up_handles
+
 __all__ = [
     "MMAP_THRESHOLD",
     "RELEASE_AFTER_S",
@@ -32,6 +34,7 @@ __all__ = [
     "guard_gui_updates",
     "keep_heap_small",
     "release_memory",
+    "tune_process",
 ]
 
 log = logging.getLogger(__name__)
@@ -224,3 +227,11 @@ def closing_ok(client: viser.ClientHandle) -> Iterator[None]:
         return
     with sanction():
         yield
+
+
+def tune_process() -> None:
+    """What a dashboard server sets once, before its first tab: :func:`keep_heap_small`, and
+    viser's handles doing once per class what they did at every assignment
+    (:func:`~rehab_dashboard.dashboard.server.internals.speed_up_handles`)."""
+    keep_heap_small()
+    speed_up_handles()
