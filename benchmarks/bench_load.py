@@ -80,7 +80,10 @@ integers, and fields that take effect only with *Set by recovery level*."""
 TIMEOUT_S = 30.0
 SERVE = [sys.executable, "-m", "rehab_dashboard", "serve"]
 """How the server is started (``serve``'s options follow)."""
-_KEY = re.compile(r"\b([a-z_]+\.[A-Za-z0-9_]+), allowed: \[([^,\]]+), ([^\]]+)\]")
+_KEY = re.compile(
+    r"Allowed: \[(?P<lo>[^,\]]+), (?P<hi>[^\]]+)\][^.]*\. Key: (?P<key>[a-z_]+\.[A-Za-z0-9_]+)\."
+)
+"""A number field's hover help: ``… Allowed: [0, 10000]. Key: controller.kp.``"""
 _TAG = re.compile(r"<[^>]+>")
 
 
@@ -92,24 +95,40 @@ def decode_frame(raw: bytes, zstd: zstandard.ZstdDecompressor) -> dict[str, Any]
     return dict(msgspec.msgpack.decode(inner))
 
 
+def _label_keys() -> dict[str, str]:
+    """Each key by the label the result line names it with (``K_P`` → ``controller.kp``)."""
+    from rehab_dashboard.core.config import Config, param_table
+    from rehab_dashboard.dashboard.panel.summary import key_label
+
+    return {key_label(row.key): row.key for row in param_table(Config())}
+
+
+LABEL_KEYS = _label_keys()
+
+
 def note_edits(text: str) -> dict[str, str] | None:
-    """The edits a result line names (``{}`` for the preset as loaded; None if it is no result
-    line, or names more edits than it lists)."""
+    """The edits a result line names, by key (``{}`` for the preset as loaded; None if it is no
+    result line, or names more edits than it lists). The line reads ``Result on screen: PRESET;
+    K_P = 10.2 1/s²; Limb damping B = 0.51 N·m·s/rad``: labels, values as typed, units."""
     if not text.startswith("Result on screen:"):
         return None
-    rest = text.split(";", 1)[1].strip() if ";" in text else ""
-    if rest == "preset as loaded":
+    parts = [p.strip() for p in text.split(";")[1:]]
+    if parts == ["preset as loaded"]:
         return {}
-    if " more" in rest:
+    if parts and " more" in parts[-1]:
         return None
     edits = {}
-    for part in rest.split(", "):
-        key, _, value = part.partition(" = ")
-        edits[key.strip()] = value.strip()
+    for part in parts:
+        label, _, value = part.partition(" = ")
+        key = LABEL_KEYS.get(label.strip())
+        if key is None or not value:
+            return None
+        edits[key] = value.split()[0]
     return edits
 
 
 def same_number(a: str, b: str) -> bool:
+    """Whether two values as typed are the same number (or the same text)."""
     try:
         return abs(float(a) - float(b)) <= 1e-9 * max(1.0, abs(float(b)))
     except ValueError:
@@ -255,7 +274,9 @@ class Tab:
             if w["type"] != "GuiTextMessage" or match is None or w["props"].get("disabled"):
                 continue
             try:
-                out.append((uuid, match[1], str(w["value"]), float(match[2]), float(match[3])))
+                lo, hi = float(match["lo"]), float(match["hi"])
+                float(str(w["value"]))  # an empty field (no limit) is not one to edit
+                out.append((uuid, match["key"], str(w["value"]), lo, hi))
             except ValueError:
                 continue
         return out

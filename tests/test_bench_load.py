@@ -22,7 +22,7 @@ from types import ModuleType
 
 import pytest
 
-from rehab_dashboard.dashboard.panel.bindings import NumberSpec, add_number, format_value
+from rehab_dashboard.dashboard.panel.bindings import add_number, format_value
 from rehab_dashboard.dashboard.panel.summary import config_line
 from rehab_dashboard.library.scenarios import scenario_config
 
@@ -64,10 +64,10 @@ def test_it_finds_a_number_field_by_the_key_its_hint_names() -> None:
             return {"label": label, "value": initial_value, "hint": hint}
 
     base = scenario_config("paper-variable-force")
-    made = add_number(Gui(), NumberSpec("controller.kp", "K_P", "gain"), base)  # type: ignore[arg-type]
+    made = add_number(Gui(), "controller.kp", base)  # type: ignore[arg-type]
     match = bench._KEY.search(made["hint"])
     assert match is not None
-    assert (match[1], float(match[2]), float(match[3])) == ("controller.kp", 0.0, 10000.0)
+    assert (match["key"], float(match["lo"]), float(match["hi"])) == ("controller.kp", 0.0, 10000.0)
     assert made["value"] == format_value(base.controller.kp) == "10"
 
 
