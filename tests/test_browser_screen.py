@@ -159,13 +159,14 @@ def test_typing_says_one_thing_once_and_a_refusal_stays_under_its_field(open_pag
     session.state.edit({"session.torque_limit": 20.0})  # every result passes this flag
     assert session.state.wait_idle(30.0)
     notes = page.locator(".mantine-Notification-root")
-    while notes.count():
-        page.locator(".mantine-Notification-closeButton").first.click()
-        page.wait_for_timeout(300)
+    expect(notes).to_have_count(1, timeout=20000)  # that edit's own notification
     page.get_by_role("tab", name="Controller", exact=True).click()
+    # typing pauses when no keystroke came for this long: longer than a loaded machine takes
+    # between two keystrokes here, so that "100" is one edit
+    session.gui.bindings._pause = 2.0
     box = _field(page, "K_P [1/s²]")
-    box.fill("")
     before = len(session.gui.feedback.notes.said)
+    box.fill("")  # the field emptied, then typed into before typing pauses
     seen = 0
     for key in "100":
         box.press(key)
@@ -189,7 +190,9 @@ def test_typing_says_one_thing_once_and_a_refusal_stays_under_its_field(open_pag
     field_box, line_box = kd.bounding_box(), line.bounding_box()
     assert field_box is not None and line_box is not None
     assert 0 <= line_box["y"] - (field_box["y"] + field_box["height"]) < 20  # right under it
-    page.locator(".mantine-Notification-closeButton").first.click()
+    page.wait_for_timeout(600)  # the notification has come in
+    notes.first.locator(".mantine-Notification-closeButton").click()
+    expect(notes).to_have_count(0, timeout=10000)
     expect(line).to_be_visible()  # it stays when the notification goes
     kd.fill("")
     kd.press_sequentially("0.6", delay=20)
