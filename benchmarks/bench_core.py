@@ -209,8 +209,9 @@ def main() -> None:
         centroid.PARALLEL_POINTS = run_serially
 
     cli_seconds(8)
-    short = statistics.median(cli_seconds(8) for _ in range(3))
-    long = statistics.median(cli_seconds(408) for _ in range(3))
+    # the fastest of three runs each: a difference of two medians is swamped by a shared machine
+    short = min(cli_seconds(8) for _ in range(3))
+    long = min(cli_seconds(408) for _ in range(3))
     marginal = (long - short) / 50
 
     figures: dict[str, Any] = {
