@@ -19,8 +19,8 @@ a shared machine run it twice and compare figures of similar load:
 - the first session in a fresh process (numba's cache warm); baseline a fresh interpreter that
   imports numpy and scipy; target ≤ 2 s;
 - the same session through the command line, ``rehab-dashboard simulate --json``: the marginal
-  cost of one 8-iteration session, from runs of 8 and 408 iterations; baseline the in-process
-  session; target ≤ 5 ms.
+  cost of one 8-iteration session, from the fastest of three runs of 8 and of 408 iterations,
+  in wall time and in CPU time (both threads'); baseline the in-process session; target ≤ 5 ms.
 """
 
 from __future__ import annotations
@@ -29,6 +29,7 @@ import argparse
 import json
 import os
 import platform
+import resource
 import statistics
 import subprocess
 import sys
@@ -73,15 +74,20 @@ FIRST_SESSION = (
 BARE = "import time; t0 = time.perf_counter(); import numpy, scipy; print(time.perf_counter() - t0)"
 
 
-def cli_seconds(iterations: int) -> float:
-    """Wall seconds of ``rehab-dashboard simulate --json`` for ``iterations`` iterations."""
+def cli_seconds(iterations: int) -> tuple[float, float]:
+    """(wall, CPU) seconds of ``rehab-dashboard simulate --json`` for ``iterations``
+    iterations; the CPU time is the command's user + system time, both of its threads."""
     cmd = [sys.executable, "-m", "rehab_dashboard", "simulate", "--scenario",
            "paper-variable-force", "--json", "--set",
            f"session.iterations={iterations}"]  # fmt: skip
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, env=env)
-    return time.perf_counter() - t0
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime
+    return wall, cpu
 
 
 def machine() -> str:
@@ -210,9 +216,11 @@ def main() -> None:
 
     cli_seconds(8)
     # the fastest of three runs each: a difference of two medians is swamped by a shared machine
-    short = min(cli_seconds(8) for _ in range(3))
-    long = min(cli_seconds(408) for _ in range(3))
+    runs8 = [cli_seconds(8) for _ in range(3)]
+    runs408 = [cli_seconds(408) for _ in range(3)]
+    short, long = min(r[0] for r in runs8), min(r[0] for r in runs408)
     marginal = (long - short) / 50
+    marginal_cpu = (min(r[1] for r in runs408) - min(r[1] for r in runs8)) / 50
 
     figures: dict[str, Any] = {
         "machine": machine(),
@@ -261,6 +269,7 @@ def main() -> None:
         },
         "cli_marginal_ms_per_session": {
             "cli": marginal * 1e3,
+            "cli_cpu": marginal_cpu * 1e3,
             "runs_s": [short, long],
             "baseline_in_process": session * 1e3,
             "ratio": marginal / session,
@@ -304,8 +313,9 @@ def main() -> None:
         f"bare interpreter with numpy and scipy {r['baseline_bare_interpreter']:.2f} s"
     )
     c = f["cli_marginal_ms_per_session"]
-    print(f"command line, marginal per 8-iteration session {c['cli']:.2f} ms (target <= 5 ms; "
-          f"8 and 408 iterations: {c['runs_s'][0]:.2f} s, {c['runs_s'][1]:.2f} s); in-process "
+    print(f"command line, marginal per 8-iteration session {c['cli']:.2f} ms wall, "
+          f"{c['cli_cpu']:.2f} ms CPU of both threads (target <= 5 ms; fastest runs of 8 and 408 "
+          f"iterations: {c['runs_s'][0]:.2f} s, {c['runs_s'][1]:.2f} s); in-process "
           f"{c['baseline_in_process']:.2f} ms, ratio {c['ratio']:.2f} x")  # fmt: skip
 
 
