@@ -101,8 +101,8 @@ def keep_heap_small() -> bool:
     32 MB, and the trim threshold to twice that: after a tab's first page (plotly's 4.8 MB
     script) every allocation below that size comes from the heap, where what is freed stays in
     the process. Measured with
-    ``benchmarks/bench_load.py`` (thirty tabs): the server held 845 MB with them connected and
-    185 MB more than before once they had left; with the threshold fixed, 439 MB and 34 MB."""
+    ``benchmarks/bench_load.py`` (thirty tabs): once they had all left, the server held 185 MB
+    more than before they came; with the thresholds fixed, 36 MB more."""
     if _LIBC is None or not hasattr(_LIBC, "mallopt"):
         return False
     mmap = _LIBC.mallopt(_M_MMAP_THRESHOLD, MMAP_THRESHOLD)
