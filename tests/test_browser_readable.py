@@ -150,6 +150,12 @@ CANVAS_TICKS = """(root) => {
 }"""
 
 
+FIRST_CHART_X_MAX = """() => Object.values(window.__viserTestpoints.uplots)
+  .find(t => t.chart.root === document.querySelector('.uplot')).chart.scales.x.max"""
+"""The x range's end of the first chart on the page (the one dragged), by its element: a chart
+rebuilt for new options is registered again, at the end of the page's list."""
+
+
 def overlaps(boxes: list[dict[str, Any]], tol: float = 1.0) -> list[tuple[str, str]]:
     """Pairs of texts whose boxes overlap by more than ``tol`` px in both directions."""
     found = []
@@ -276,16 +282,12 @@ def test_no_text_overlaps_in_any_panel(
         chart = page.locator(".uplot").first
         box = chart.locator(".u-over").bounding_box()
         assert box is not None
-        before = page.evaluate(
-            "() => Object.values(window.__viserTestpoints.uplots)[0].chart.scales.x.max"
-        )
+        before = page.evaluate(FIRST_CHART_X_MAX)
         page.mouse.move(box["x"] + box["width"] * 0.3, box["y"] + box["height"] / 2)
         page.mouse.down()
         page.mouse.move(box["x"] + box["width"] * 0.5, box["y"] + box["height"] / 2, steps=5)
         page.mouse.up()
-        after = page.evaluate(
-            "() => Object.values(window.__viserTestpoints.uplots)[0].chart.scales.x.max"
-        )
+        after = page.evaluate(FIRST_CHART_X_MAX)
         assert after < before, "a drag did not zoom the uPlot chart"
 
         # The Fuzzy rules tab: table, surface, membership functions.

@@ -200,8 +200,12 @@ def test_rule_table_fits_the_sidebar_and_is_edited_by_two_clicks(open_page) -> N
 
 def test_playback_cursor_follows_every_few_frames(open_page) -> None:
     page, session = open_page()
+    # the first trace chart, found by its title (a chart rebuilt for new options is registered
+    # again, at the end of the page's list)
     cursor = """() => {
-      const ups = Object.values((window.__viserTestpoints || {}).uplots || {});
+      const ups = Object.values((window.__viserTestpoints || {}).uplots || {}).filter(t =>
+        ((t.chart.root.querySelector('.u-title') || {}).textContent || '')
+          .startsWith('interaction torque F'));
       if (!ups.length) return null;
       const d = ups[0].chart.data, now = d[d.length - 1];
       for (let i = 0; i < now.length; i++) if (Number.isFinite(now[i])) return d[0][i];
@@ -224,8 +228,11 @@ def test_playback_cursor_follows_every_few_frames(open_page) -> None:
 # -- serve --library ------------------------------------------------------------------------------
 @pytest.fixture
 def library_server(warmed: Config, tmp_path: Path) -> Iterator[Any]:
-    """``library_server(mode)``: a dashboard with the Sessions tab on a library in ``tmp_path``."""
+    """``library_server(mode)``: a dashboard with the Sessions tab on a library in ``tmp_path``;
+    the pages opened on them (:func:`_open`) are closed after the test, before the servers stop
+    (a page left open keeps drawing, and reconnecting, for the rest of the run)."""
     servers: list[Dashboard] = []
+    _CONTEXTS.clear()
 
     def _start(mode: str) -> Dashboard:
         gui_sessions.configure(store_path=tmp_path / "library.sqlite3", library=mode)
@@ -234,13 +241,21 @@ def library_server(warmed: Config, tmp_path: Path) -> Iterator[Any]:
         return d
 
     yield _start
+    for context in _CONTEXTS:
+        context.close()
+    _CONTEXTS.clear()
     for d in servers:
         d.stop()
     gui_sessions.configure(store_path=None)
 
 
+_CONTEXTS: list[Any] = []
+"""The browser contexts :func:`_open` made (closed by :func:`library_server`)."""
+
+
 def _open(browser: Any, dash: Dashboard) -> Any:
     context = browser.new_context(viewport={"width": 1280, "height": 800}, accept_downloads=True)
+    _CONTEXTS.append(context)
     page = context.new_page()
     page.goto(dash.url)
     page.get_by_role("button", name="Play", exact=True).wait_for(timeout=60000)
