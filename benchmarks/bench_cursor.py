@@ -42,7 +42,9 @@ TARGET_MS = 100.0
 RECORD = """() => {
   window.__cursor = [];
   const step = () => {
-    const ups = Object.values((window.__viserTestpoints || {}).uplots || {});
+    const ups = Object.values((window.__viserTestpoints || {}).uplots || {}).filter(t =>
+      ((t.chart.root.querySelector('.u-title') || {}).textContent || '')
+        .startsWith('interaction torque F'));  // by title: a rebuilt chart moves in the list
     if (ups.length) {
       const d = ups[0].chart.data, now = d[d.length - 1];
       let x = null;
