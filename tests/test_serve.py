@@ -181,6 +181,12 @@ def test_serve_takes_a_token_or_none() -> None:
         (["--token", "a b"], "--token"),
         (["--token", "short"], "--token"),
         (["--allow-origin", "evil"], "--allow-origin"),
+        (["--student-token", "student-1"], "--student-token: only with --classroom"),
+        (
+            ["--classroom", "--token", "same-token", "--student-token", "same-token"],
+            "--student-token: the same as --token",
+        ),
+        (["--classroom", "--no-token"], "--no-token: not allowed with --classroom"),
         (
             ["--host", "0.0.0.0", "--no-token"],
             "--no-token: not allowed with --host 0.0.0.0; a dashboard that listens beyond",
@@ -380,27 +386,3 @@ def test_serve_classroom_prints_two_addresses_and_the_students_qr_code(tmp_path)
         assert served.stop(signal.SIGINT) == 0
     finally:
         served.kill()
-
-
-@pytest.mark.parametrize(
-    ("args", "message"),
-    [
-        (["--student-token", "student-1"], "--student-token: only with --classroom"),
-        (
-            ["--classroom", "--token", "same-token", "--student-token", "same-token"],
-            "--student-token: the same as --token",
-        ),
-        (["--classroom", "--no-token"], "--no-token: not allowed with --classroom"),
-    ],
-)
-def test_serve_classroom_refuses_bad_tokens_in_one_line(args: list[str], message: str) -> None:
-    p = subprocess.run(
-        [sys.executable, "-m", "rehab_dashboard", "serve", *args],
-        capture_output=True,
-        text=True,
-        timeout=60,
-        cwd=ROOT,
-    )
-    assert p.returncode == 2, p.stderr
-    assert message in p.stderr and "Traceback" not in p.stderr
-    assert len(p.stderr.strip().splitlines()) == 1

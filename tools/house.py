@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import ast
 import sys
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
 
 __all__ = [
@@ -213,18 +213,25 @@ def layer_of(module: str, package: str = PACKAGE) -> str | None:
     return parts[1] if len(parts) > 1 and parts[1] in LAYERS else None
 
 
-def layer_graph(graph: Mapping[str, Iterable[str]]) -> dict[str, set[str]]:
-    """``{layer: the other layers its modules import}``."""
-    out: dict[str, set[str]] = {layer: set() for layer in LAYERS}
+def _part_graph(
+    graph: Mapping[str, Iterable[str]], names: Iterable[str], part_of: Callable[[str], str | None]
+) -> dict[str, set[str]]:
+    """``{part: the other parts its modules import}``, a part being what ``part_of`` names."""
+    out: dict[str, set[str]] = {name: set() for name in names}
     for module, imported in graph.items():
-        src = layer_of(module)
+        src = part_of(module)
         if src is None:
             continue
         for other in imported:
-            dst = layer_of(other)
+            dst = part_of(other)
             if dst is not None and dst != src:
                 out[src].add(dst)
     return out
+
+
+def layer_graph(graph: Mapping[str, Iterable[str]]) -> dict[str, set[str]]:
+    """``{layer: the other layers its modules import}``."""
+    return _part_graph(graph, LAYERS, layer_of)
 
 
 def module_lines(root: Path = ROOT, package: str = PACKAGE) -> dict[str, int]:
@@ -245,16 +252,7 @@ def room_of(module: str, package: str = PACKAGE) -> str | None:
 
 def room_graph(graph: Mapping[str, Iterable[str]]) -> dict[str, set[str]]:
     """``{room: the other dashboard rooms its modules import}``."""
-    out: dict[str, set[str]] = {room: set() for room in ROOMS}
-    for module, imported in graph.items():
-        src = room_of(module)
-        if src is None:
-            continue
-        for other in imported:
-            dst = room_of(other)
-            if dst is not None and dst != src:
-                out[src].add(dst)
-    return out
+    return _part_graph(graph, ROOMS, room_of)
 
 
 def rooms(graph: Mapping[str, Iterable[str]]) -> str:
