@@ -58,7 +58,7 @@ from rehab_dashboard.dashboard.server.internals import check_internals, upgrade_
 from rehab_dashboard.dashboard.server.pool import DEFAULT_MAX_STEPS, RecomputePool
 from rehab_dashboard.dashboard.server.recall import Recall, TabMemory
 from rehab_dashboard.dashboard.session import SessionState
-from rehab_dashboard.dashboard.tabs.classroom import Classroom, Member
+from rehab_dashboard.dashboard.tabs.classroom import Classroom, Member, place_camera
 from rehab_dashboard.dashboard.tabs.classroom_tab import ClassroomTab
 from rehab_dashboard.library.scenarios import scenario_config
 from rehab_dashboard.reporting.figures import (
@@ -132,10 +132,7 @@ def _restore(client: viser.ClientHandle, gui: DashboardGui, memory: TabMemory) -
     gui.player.iteration.value = max(1, min(memory.iteration, memory.config.session.iterations))
     gui.player.time.value = memory.time
     if memory.camera is not None:
-        position, look_at = memory.camera
-        with client.atomic():
-            client.camera.position = position
-            client.camera.look_at = look_at
+        place_camera(client, *memory.camera)
 
 
 @dataclass

@@ -41,6 +41,7 @@ __all__ = [
     "HandIn",
     "Member",
     "lock_message",
+    "place_camera",
 ]
 
 log = logging.getLogger(__name__)
@@ -281,7 +282,7 @@ class Classroom:
         with self._lock:
             self._presenter.camera = (position, look_at)
         for m in self.followers():
-            self._submit(m, lambda m: _camera(m.client, position, look_at))
+            self._submit(m, lambda m: place_camera(m.client, position, look_at))
 
     def _catch_up(self, member: Member) -> None:
         """Show a follower the presenter's view as it is now."""
@@ -299,7 +300,7 @@ class Classroom:
             member.gui.player.pause()
             _set(member.gui.player.time, t)
         if camera is not None:
-            _camera(member.client, *camera)
+            place_camera(member.client, *camera)
 
     def _submit(self, member: Member, job: Callable[[Member], object]) -> None:
         def run() -> None:
@@ -382,7 +383,8 @@ def _set(handle: Any, value: Any) -> None:
         handle.value = value
 
 
-def _camera(client: viser.ClientHandle, position: Any, look_at: Any) -> None:
+def place_camera(client: viser.ClientHandle, position: Any, look_at: Any) -> None:
+    """Put a tab's 3D camera at ``position`` looking at ``look_at`` [m], in one message batch."""
     with client.atomic():
         client.camera.position = position
         client.camera.look_at = look_at
