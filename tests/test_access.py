@@ -64,7 +64,8 @@ def _status(url: str, **headers: str) -> int:
         with urllib.request.urlopen(request, timeout=10) as r:
             return int(r.status)
     except urllib.error.HTTPError as exc:
-        return int(exc.code)
+        with exc:  # an HTTPError holds the response's socket open until closed
+            return int(exc.code)
 
 
 def _raw(port: int, request: str) -> tuple[int, bytes]:

@@ -116,8 +116,9 @@ def test_serve_answers_http_and_stops_on_sigint(wire_client) -> None:
             assert r.headers["Referrer-Policy"] == "no-referrer"
         with pytest.raises(urllib.error.HTTPError) as refused:
             urllib.request.urlopen(f"http://127.0.0.1:{port}/", timeout=10)
-        assert refused.value.code == 403
-        assert b"access link" in refused.value.read()
+        with refused.value:  # an HTTPError holds the response's socket open until closed
+            assert refused.value.code == 403
+            assert b"access link" in refused.value.read()
         assert not _port_is_free(port)
         client = wire_client("ws" + url.removeprefix("http").removesuffix("/"))
         deadline = time.monotonic() + 30
@@ -382,7 +383,8 @@ def test_serve_classroom_prints_two_addresses_and_the_students_qr_code(tmp_path)
                 assert r.status == 200 and "/t/" in r.url
         with pytest.raises(urllib.error.HTTPError) as refused:
             urllib.request.urlopen(f"http://127.0.0.1:{port}/another-token-3/", timeout=10)
-        assert refused.value.code == 403
+        with refused.value:
+            assert refused.value.code == 403
         assert served.stop(signal.SIGINT) == 0
     finally:
         served.kill()
