@@ -56,6 +56,25 @@ SPECIAL_NUMBERS = [
     10**4000,
 ]
 
+HOSTILE_TEXTS = [
+    "9" * 5000,
+    "-" + "9" * 5000,
+    "9" * 4301,
+    "1" + "0" * 400,
+    "1e99999",
+    "a\x00b",
+    "\x00",
+    "x\x1b]0;title\x07",
+    "\u202e",
+    "/dev/zero",
+    "/dev/urandom",
+    "/proc/self/environ",
+    "x" * 5000,
+]
+"""Texts that once reached an internal error or a hang somewhere: over-long whole numbers (Python
+refuses to convert more than 4,300 digits), NUL bytes (no system call takes them), terminal
+escapes, endless devices."""
+
 scalars = st.one_of(
     st.none(),
     st.booleans(),
@@ -67,6 +86,7 @@ scalars = st.one_of(
     st.text(max_size=30),
     st.sampled_from(["12", "nan", "inf", "none", "true", "", " ", "1e400", "NB", "\x00", "0x10"]),
     st.text(min_size=200, max_size=2000),
+    st.sampled_from(HOSTILE_TEXTS),
 )
 values = st.recursive(
     scalars,

@@ -40,7 +40,9 @@ def make_cohort(directory: Path) -> Path:
 
 
 @pytest.fixture
-def tab(tmp_path: Path) -> Iterator[CohortTab]:
+def tab(tmp_path: Path, warmed: object) -> Iterator[CohortTab]:
+    """A Cohort tab on a real server; ``warmed``: the kernels are compiled first, without a
+    time limit (a cold numba cache takes minutes), so ``wait_idle`` times only the session."""
     server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
     state = SessionState(scenario_config("paper-variable-force"))
     try:

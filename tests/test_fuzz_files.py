@@ -6,27 +6,61 @@ from __future__ import annotations
 
 import functools
 import json
+import os
+import shutil
 import subprocess
 import sys
 import tempfile
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-from fuzz import PROFILE, check_outcome, deep, library_bytes, run_cli, scalars, toml_value, values
+import pytest
+from fuzz import (
+    HOSTILE_TEXTS,
+    PROFILE,
+    check_outcome,
+    deep,
+    library_bytes,
+    run_cli,
+    scalars,
+    toml_value,
+    values,
+)
 from hypothesis import given
 from hypothesis import strategies as st
 
 from rehab_dashboard.core.config import Config, ConfigError
 from rehab_dashboard.library.cohort_spec import load_spec
 from rehab_dashboard.library.fis import fis_text
+from rehab_dashboard.library.loaders import FILE_KEYS
 
 KEYS = sorted(Config().to_flat())
+LIST_KEYS = [k for k in KEYS if isinstance(Config().get(k), list | tuple)]
+"""Every key whose value is a list (the state, the terms, the rules)."""
+PATH_KEYS = list(FILE_KEYS)
+"""Every key whose value names a file."""
 FAST = ["--set", "session.iterations=1"]
 TARGET = ["--target", "constant", "--amplitude", "1"]
+_ROOT: list[Path] = []
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _one_folder() -> Iterator[None]:
+    """Every file a case writes goes into one folder, removed after the module (hypothesis runs
+    hundreds of cases: one folder each would stay behind in the system's temporary folder)."""
+    root = Path(tempfile.mkdtemp(prefix="fuzz-"))
+    _ROOT.append(root)
+    yield
+    _ROOT.remove(root)
+    _library.cache_clear()
+    shutil.rmtree(root, ignore_errors=True)
 
 
 def _tmp() -> Path:
-    return Path(tempfile.mkdtemp(prefix="fuzz-"))
+    if not _ROOT:  # a case run on its own, outside pytest's fixtures
+        _ROOT.append(Path(tempfile.mkdtemp(prefix="fuzz-")))
+    return Path(tempfile.mkdtemp(dir=_ROOT[-1]))
 
 
 @functools.cache
@@ -82,9 +116,43 @@ def test_any_value_of_any_key_in_a_toml_config(key: str, value: Any) -> None:
 
 
 @PROFILE
-@given(key=st.one_of(st.sampled_from(KEYS), st.text(max_size=40)), text=st.text(max_size=60))
+@given(
+    key=st.one_of(st.sampled_from(KEYS), st.text(max_size=40), st.sampled_from(HOSTILE_TEXTS)),
+    text=st.one_of(st.text(max_size=60), st.sampled_from(HOSTILE_TEXTS)),
+)
 def test_any_text_of_any_key_on_the_command_line(key: str, text: str) -> None:
     check_outcome(*run_cli(["simulate", "--json", *FAST, "--set", f"{key}={text}"]))
+
+
+@pytest.mark.parametrize("key", LIST_KEYS)
+def test_every_list_key_with_hostile_items(key: str) -> None:
+    n = len(Config().get(key))
+    group, name = key.split(".", 1)
+    for item in HOSTILE_TEXTS:
+        for first in (item, json.dumps(item)):  # as typed, and as a quoted text
+            items = ", ".join([first, *["0"] * (n - 1)])
+            code, err = run_cli(["simulate", "--json", *FAST, "--set", f"{key}=[{items}]"])
+            check_outcome(code, err)
+            assert code == 2, (key, item[:20], err[-300:])
+            assert "\x1b" not in err.splitlines()[-1]
+            path = _tmp() / "c.json"
+            path.write_text(f'{{"{group}": {{"{name}": [{items}]}}}}', encoding="utf-8")
+            code, err = run_cli(["simulate", "--config", str(path), "--json", *FAST])
+            check_outcome(code, err)
+
+
+@pytest.mark.parametrize("key", PATH_KEYS)
+def test_every_path_key_with_hostile_paths(key: str) -> None:
+    folder = _tmp()
+    os.mkfifo(folder / "pipe")
+    group, name = key.split(".", 1)
+    for path in [*HOSTILE_TEXTS, str(folder / "pipe"), str(folder), str(folder / "missing")]:
+        code, err = run_cli(["simulate", "--json", *FAST, "--set", f"{key}={path}"])
+        check_outcome(code, err)
+        assert code == 2, (key, path[:30], err[-300:])  # nothing there is a URDF or a .fis
+        config = folder / "c.json"
+        config.write_text(json.dumps({group: {name: path}}), encoding="utf-8")
+        check_outcome(*run_cli(["simulate", "--config", str(config), "--json", *FAST]))
 
 
 @PROFILE
@@ -162,7 +230,7 @@ HEADERS = ["t", "q1", "q2", "F1", "F2", "repetition", "qdot1", "qdot2", "Fkd1", 
 cells = st.one_of(
     st.floats(allow_nan=True, allow_infinity=True).map(repr),
     st.integers(-3, 1000).map(str),
-    st.sampled_from(["", " ", "nan", "1e400", "x", '"', "1,2", "#"]),
+    st.sampled_from(["", " ", "nan", "1e400", "x", '"', "1,2", "#", "9" * 5000, "\x00"]),
     st.text(max_size=12),
 )
 

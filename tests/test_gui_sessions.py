@@ -31,7 +31,8 @@ def _private_default_library(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) ->
 
 # -- in process: a real server stands in for the client (same gui API, no notifications) ---------
 @pytest.fixture
-def tab(tmp_path: Path) -> Iterator[SessionsTab]:
+def tab(tmp_path: Path, warmed: object) -> Iterator[SessionsTab]:
+    """A Sessions tab on a real server (``warmed``: compiled first, without a time limit)."""
     server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
     state = SessionState(scenario_config("paper-variable-force"))
     gui_sessions.configure(store_path=tmp_path / "lib.sqlite3")
@@ -128,7 +129,7 @@ def test_uploads(tab: SessionsTab, tmp_path: Path) -> None:
         tab.load(row.id)
 
 
-def test_two_tabs_saving_at_once_both_land(tmp_path: Path) -> None:
+def test_two_tabs_saving_at_once_both_land(tmp_path: Path, warmed: object) -> None:
     server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
     store = SessionStore(tmp_path / "shared.sqlite3")
     states = [SessionState(scenario_config("paper-variable-force")) for _ in range(2)]
@@ -260,7 +261,7 @@ def test_save_load_compare_in_the_browser(
 
 
 def test_library_file_is_made_by_the_first_save_and_a_broken_one_is_reported(
-    tmp_path: Path,
+    tmp_path: Path, warmed: object
 ) -> None:
     server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
     state = SessionState(scenario_config("paper-variable-force"))
@@ -321,7 +322,7 @@ def test_a_poisoned_summary_is_refused_and_nothing_is_saved(
     assert tab.store_path.read_bytes() == before
 
 
-def test_library_modes_per_tab_and_read_only(tmp_path: Path) -> None:
+def test_library_modes_per_tab_and_read_only(tmp_path: Path, warmed: object) -> None:
     server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
     state = SessionState(scenario_config("paper-variable-force"))
     shared = tmp_path / "shared.sqlite3"
@@ -362,7 +363,9 @@ def test_library_modes_per_tab_and_read_only(tmp_path: Path) -> None:
         server.stop()
 
 
-def test_default_name_follows_the_preset_and_the_time_of_the_save(tmp_path: Path) -> None:
+def test_default_name_follows_the_preset_and_the_time_of_the_save(
+    tmp_path: Path, warmed: object
+) -> None:
     server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
     state = SessionState(scenario_config("paper-variable-force"))
     try:

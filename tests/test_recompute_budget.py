@@ -32,7 +32,7 @@ def test_integrator_steps_count_iterations_samples_substeps_and_controllers() ->
     assert integrator_steps(START, ["ilic"]) == 8000
 
 
-def test_a_config_over_the_servers_budget_is_refused_naming_its_keys() -> None:
+def test_a_config_over_the_servers_budget_is_refused_naming_its_keys(warmed: object) -> None:
     heavy = START.with_overrides(HEAVY)
     with pytest.raises(ConfigError) as exc:
         check_steps(heavy, DEFAULT_MAX_STEPS)
@@ -71,7 +71,7 @@ def test_should_stop_ends_a_session_between_iterations() -> None:
         run_session(START, should_stop=stop, parallel=False)  # one controller after the other
 
 
-def test_a_newer_edit_cancels_the_running_recompute() -> None:
+def test_a_newer_edit_cancels_the_running_recompute(warmed: object) -> None:
     pool = RecomputePool(1, name="budget-test")
     state = SessionState(START, pool=pool)
     outcomes: list[Outcome] = []
@@ -94,7 +94,7 @@ def test_a_newer_edit_cancels_the_running_recompute() -> None:
         pool.close()
 
 
-def test_closing_a_session_stops_its_running_recompute() -> None:
+def test_closing_a_session_stops_its_running_recompute(warmed: object) -> None:
     pool = RecomputePool(1, name="budget-test")
     state = SessionState(START.with_overrides(LONG), pool=pool)
     try:

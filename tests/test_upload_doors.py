@@ -172,3 +172,31 @@ def test_meshes_resolve_only_inside_the_chosen_folder(tmp_path: Path) -> None:
 def test_a_urdf_naming_a_system_file_draws_without_reading_it(name: str) -> None:
     model = load_arm_model(_with_mesh(name), mesh_dir="/")
     assert _files_read(model) == set()
+
+
+def test_a_urdf_with_too_many_shapes_is_not_drawn(connect) -> None:
+    from rehab_dashboard.library.urdf import MAX_SHAPES, UrdfError
+
+    visual = f"<visual>{CYLINDER}</visual>"
+    many = ARM.replace("</link>", visual * MAX_SHAPES + "</link>", 1).encode()
+    with pytest.raises(UrdfError, match=f"visual shapes to draw; allowed: at most {MAX_SHAPES}"):
+        load_arm_model(many)
+    _, s = connect()
+    robot = s.state.config.robot
+    s.gui.open_urdf("many.urdf", many)
+    assert f"allowed: at most {MAX_SHAPES}" in status(s)
+    assert s.state.config.robot == robot
+
+
+def test_a_sessions_record_of_a_urdf_path_reads_no_file(connect, tmp_path: Path) -> None:
+    """A loaded session names its URDF by the path it was read from; the server draws only its
+    own start URDF and this tab's uploads, and reads nothing else (not on the recompute pool)."""
+    path = tmp_path / "arm.urdf"
+    path.write_text(ARM, encoding="utf-8")
+    _, s = connect()
+    config = s.state.config.with_overrides({"robot.urdf": str(path)})
+    s.state.load(config)
+    assert s.state.wait_idle(20)
+    wait_until(lambda: s.gui.shown is not None and s.gui.shown.config.robot.urdf == str(path))
+    assert s.gui.scene.urdf is None  # the plain links: the file was not read
+    assert str(path) not in s.gui._urdf_models

@@ -27,7 +27,8 @@ def _private_default_library(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) ->
 
 
 @pytest.fixture
-def served(tmp_path: Path) -> Iterator[tuple[viser.ViserServer, SessionsTab]]:
+def served(tmp_path: Path, warmed: object) -> Iterator[tuple[viser.ViserServer, SessionsTab]]:
+    """A Sessions tab on a real server (``warmed``: compiled first, without a time limit)."""
     server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
     state = SessionState(scenario_config("paper-variable-force"))
     gui_sessions.configure(store_path=tmp_path / "lib.sqlite3")
@@ -124,7 +125,7 @@ def test_direct_calls_with_too_much_content_are_refused(served) -> None:
     assert all("allowed: up to 50 MB" in b for b in bodies)
 
 
-def test_a_library_over_the_set_size_warns(tmp_path: Path) -> None:
+def test_a_library_over_the_set_size_warns(tmp_path: Path, warmed: object) -> None:
     server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
     state = SessionState(scenario_config("paper-variable-force"))
     path = tmp_path / "lib.sqlite3"

@@ -189,3 +189,18 @@ def test_show_config_reports_the_values_from_the_urdf(tmp_path: Path) -> None:
         "rehab-dashboard: error: robot.urdf: file '/nonexistent': cannot read: No such file or "
         "directory"
     ]
+
+
+def test_show_config_keeps_the_file_name_of_a_long_urdf_path(tmp_path, capsys) -> None:
+    """A checkout or a file deep in folders: the table cuts the path's middle, not its end."""
+    from rehab_dashboard.cli.main import main
+
+    deep = tmp_path.joinpath(*["a-rather-long-folder-name"] * 6)
+    deep.mkdir(parents=True)
+    path = deep / "arm.urdf"
+    path.write_text(DEFAULT_URDF.read_text(encoding="utf-8"), encoding="utf-8")
+    assert main(["simulate", "--show-config", "--set", f"robot.urdf={path}"]) == 0
+    row = next(r for r in capsys.readouterr().out.splitlines() if r.startswith("robot.urdf "))
+    shown = row.split()[1]
+    assert len(shown) == 40 and shown.startswith(str(path)[:13]) and "…" in shown
+    assert shown.endswith("-long-folder-name/arm.urdf"), row
