@@ -53,6 +53,7 @@ from rehab_dashboard.dashboard.server.address import (
     is_loopback_name,
     lan_address,
 )
+from rehab_dashboard.dashboard.server.callbacks import elastic_callbacks
 from rehab_dashboard.dashboard.server.guards import guard_gui_updates, release_memory, tune_process
 from rehab_dashboard.dashboard.server.internals import check_internals, upgrade_request
 from rehab_dashboard.dashboard.server.pool import DEFAULT_MAX_STEPS, RecomputePool
@@ -216,6 +217,12 @@ class Dashboard:
                 self.access, host=host, port=port, label=TITLE, verbose=False
             )
         except BaseException:
+            self.pool.close()
+            raise
+        try:
+            elastic_callbacks(self.server)  # callback threads end when idle (server.callbacks)
+        except BaseException:
+            self.server.stop()
             self.pool.close()
             raise
         try:

@@ -26,10 +26,12 @@ from viser import _messages
 from rehab_dashboard.dashboard.server.internals import speed_up_handles
 
 __all__ = [
+    "HEAP_ARENAS",
     "MMAP_THRESHOLD",
     "RELEASE_AFTER_S",
     "RELEASE_LATEST_S",
     "TRIM_THRESHOLD",
+    "bound_heap",
     "closing_ok",
     "guard_gui_updates",
     "keep_heap_small",
@@ -107,6 +109,20 @@ def keep_heap_small() -> bool:
         return False
     mmap = _LIBC.mallopt(_M_MMAP_THRESHOLD, MMAP_THRESHOLD)
     return bool(mmap and _LIBC.mallopt(_M_TRIM_THRESHOLD, TRIM_THRESHOLD))
+
+
+_M_ARENA_MAX = -8
+HEAP_ARENAS = 2
+"""The most heap arenas glibc may make for the server's threads (by default 8 per core: with a
+callback thread per tab, 20 tabs left 160 MB in freed but fragmented arenas)."""
+
+
+def bound_heap(arenas: int = HEAP_ARENAS) -> bool:
+    """Make the threads made from now on share at most ``arenas`` glibc heap arenas, so the heap
+    that closed sessions free can go back to the system; False where malloc is not glibc's."""
+    if _LIBC is None or not hasattr(_LIBC, "mallopt"):
+        return False
+    return bool(_LIBC.mallopt(_M_ARENA_MAX, arenas))
 
 
 RELEASE_AFTER_S = 1.0
@@ -230,8 +246,10 @@ def closing_ok(client: viser.ClientHandle) -> Iterator[None]:
 
 
 def tune_process() -> None:
-    """What a dashboard server sets once, before its first tab: :func:`keep_heap_small`, and
+    """What a dashboard server sets once, before its first tab: :func:`keep_heap_small`,
+    :func:`bound_heap`, and
     viser's handles doing once per class what they did at every assignment
     (:func:`~rehab_dashboard.dashboard.server.internals.speed_up_handles`)."""
     keep_heap_small()
+    bound_heap()
     speed_up_handles()
