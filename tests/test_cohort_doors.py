@@ -91,6 +91,16 @@ def _children(pid: int) -> list[int]:
     return out
 
 
+def _descendants(pid: int) -> list[int]:
+    """Its children, theirs, and so on (a fork server's workers are its grandchildren)."""
+    out, todo = [], [pid]
+    while todo:
+        kids = _children(todo.pop())
+        out += kids
+        todo += kids
+    return out
+
+
 def _alive(pid: int) -> bool:
     try:
         state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
@@ -101,13 +111,16 @@ def _alive(pid: int) -> bool:
 
 @pytest.mark.slow
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
-def test_killing_the_parent_leaves_no_worker_and_no_temporary_file(tmp_path: Path) -> None:
+@pytest.mark.parametrize("scheduler", ["local", "dask"])
+def test_killing_the_parent_leaves_no_worker_and_no_temporary_file(
+    tmp_path: Path, scheduler: str
+) -> None:
     spec = tmp_path / "spec.toml"
     spec.write_text(SLOW_SPEC.format(n=40), encoding="utf-8")
     out = tmp_path / "run"
-    proc = _start_cli(spec, out, "--workers", "2")
+    proc = _start_cli(spec, out, "--workers", "2", "--scheduler", scheduler)
     wait_for(lambda: _chunks(out) >= 3 or proc.poll() is not None)
-    workers = _children(proc.pid)
+    workers = _descendants(proc.pid)
     assert len(workers) >= 2, workers  # the worker processes (and the pool's helpers)
     os.kill(proc.pid, signal.SIGKILL)  # the parent only, as `kill -9 PID` does
     try:
