@@ -65,6 +65,8 @@ class WireClient:
         self._outbox: asyncio.Queue[bytes] | None = None
         self._loop: asyncio.AbstractEventLoop | None = None
         self.bytes_received = 0
+        self.close_code: int | None = None
+        """The code the server closed the connection with (None while it is open)."""
         self._thread = threading.Thread(target=lambda: asyncio.run(self._main()), daemon=True)
         self._thread.start()
         if not self._open.wait(10.0):
@@ -92,13 +94,14 @@ class WireClient:
             self._outbox = asyncio.Queue()
             self._open.set()
             while not self._stop.is_set():
-                while not self._outbox.empty():
-                    await ws.send(self._outbox.get_nowait())
                 try:
+                    while not self._outbox.empty():
+                        await ws.send(self._outbox.get_nowait())
                     data = await asyncio.wait_for(ws.recv(), timeout=0.05)
                 except TimeoutError:
                     continue
-                except websockets.ConnectionClosed:
+                except websockets.ConnectionClosed as closed:
+                    self.close_code = closed.rcvd.code if closed.rcvd is not None else 1006
                     return
                 self.bytes_received += len(data)
 

@@ -5,6 +5,7 @@ the person serving chose (an upload reads none)."""
 
 from __future__ import annotations
 
+import contextlib
 import html
 import os
 import time
@@ -12,10 +13,16 @@ import uuid
 from pathlib import Path
 from typing import Any
 
+import msgspec
 import pytest
 import trimesh
+import viser
 from conftest import wait_until
+from websockets.exceptions import ConnectionClosed
+from websockets.sync.client import connect as connect_ws
+from websockets.typing import Subprotocol
 
+from rehab_dashboard.dashboard.server.access import MAX_MESSAGE_BYTES
 from rehab_dashboard.dashboard.server.uploads import CLIENT_MAX_BYTES, DEFAULT_MAX_BYTES
 from rehab_dashboard.library.urdf import load_arm_model
 from rehab_dashboard.library.urdf_meshes import mesh_resolver
@@ -69,6 +76,25 @@ def test_the_urdf_and_fis_buttons_refuse_a_large_file_before_any_part(connect) -
         wait_until(lambda w=what: f"{w} 'big' is 2.0 MB; allowed: up to 1 MB" in status(s))
     time.sleep(0.2)
     assert states(s) == {}
+
+
+def test_one_message_over_the_limit_closes_its_connection_and_no_other(connect, dashboard) -> None:
+    """A message is limited before it is held (viser lets websockets take 50 MB in one)."""
+    client, s = connect()
+    begun = start(s.gui.urdf_upload, 600_000, 1, name="unknown")
+    client.send(part(begun, 0, b"x" * 600_000))  # an upload's part (512 KB) passes
+    time.sleep(0.5)
+    assert client.close_code is None and s.client.client_id in dashboard.sessions
+    protocol = [Subprotocol(f"viser-v{viser.__version__}")]
+    with connect_ws(dashboard.ws_url, subprotocols=protocol, max_size=None) as ws:
+        with contextlib.suppress(ConnectionClosed):  # the server may close while it is sent
+            ws.send(msgspec.msgpack.encode(part(begun, 0, b"x" * MAX_MESSAGE_BYTES)))
+        with pytest.raises(ConnectionClosed) as closed:
+            while True:
+                ws.recv(timeout=20)
+    assert closed.value.rcvd is not None and closed.value.rcvd.code == 1009  # "message too big"
+    time.sleep(0.5)
+    assert client.close_code is None and s.client.client_id in dashboard.sessions
 
 
 def test_an_input_that_is_not_an_upload_button_is_limited_too(connect) -> None:

@@ -65,6 +65,7 @@ from websockets.http11 import Request, Response
 from rehab_dashboard.dashboard.server.address import is_loopback_name
 
 __all__ = [
+    "MAX_MESSAGE_BYTES",
     "PROBE_HEADER",
     "AccessPolicy",
     "Admitted",
@@ -340,6 +341,13 @@ class AccessPolicy:
         return self._probed.wait(1.0)  # set before the answer was sent, when the check ran
 
 
+MAX_MESSAGE_BYTES = 16 * 2**20
+"""The largest message a client may send [bytes]; a larger one closes its connection (1009)
+before it is held. viser asks websockets for 50 MB; what a page sends at most is the 3D view as
+PNG for a picture (at most 1920 × 1920 RGBA: under 15 MB even incompressible) or an upload's
+512 KB part, so 16 MB passes both and one message can no longer hold 50 MB of the server."""
+
+
 @contextmanager
 def _serve_guarded_by(policy: AccessPolicy) -> Iterator[list[bool]]:
     used: list[bool] = []
@@ -347,6 +355,7 @@ def _serve_guarded_by(policy: AccessPolicy) -> Iterator[list[bool]]:
 
     def serve(*args: Any, **kwargs: Any) -> Any:
         kwargs["process_request"] = policy.wrap(kwargs.get("process_request"))
+        kwargs["max_size"] = MAX_MESSAGE_BYTES
         used.append(True)
         return original(*args, **kwargs)
 
