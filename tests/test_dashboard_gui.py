@@ -6,13 +6,16 @@ then waits for the session's worker and checks the plots, the scene and the stat
 
 from __future__ import annotations
 
+import html
 import time
 
 import numpy as np
 import pytest
 
 from rehab_dashboard.core.config import DEFAULT_RULES, Config
+from rehab_dashboard.core.controllers import CONTROLLER_NAMES
 from rehab_dashboard.dashboard.app import Dashboard
+from rehab_dashboard.dashboard.panel.controls import SHOW_CONTROLLERS
 from rehab_dashboard.dashboard.panel.rules import cell_option
 from rehab_dashboard.library.scenarios import scenario_config
 
@@ -472,6 +475,28 @@ def test_show_switches_every_label_colour_and_column(connect) -> None:
             assert "is hidden (Controller ▸ Show: both, to compare)" in comparison
         else:
             assert "Against traditional control: ILIC's torque error is" in comparison
+
+
+def test_the_status_line_names_a_danger_by_what_is_on_screen(connect) -> None:
+    """A safety flag passed by a controller that Show hides is still said, and said to be
+    hidden: the line never reads as a verdict on the traces drawn."""
+    _, s = connect()
+    g = s.gui
+    s.state.edit({"session.torque_limit": 20.0, "controller.kp": 100.0})
+    _settle(s)
+    over = [
+        n for n, run in g.shown.runs.items() if any(m.torque_limit_exceeded for m in run.metrics)
+    ]
+    assert over, "the edit was meant to pass the safety flag"
+    for mode in ("ILIC", "traditional", "both", "ILIC"):
+        g.show.value = mode
+        text = html.unescape(g.status_text)
+        assert "safety limit exceeded" in text
+        named = text.split("safety limit exceeded: ")[1].split(" |τ|")[0]
+        hidden = [n for n in BOTH_RUNS if n not in SHOW_CONTROLLERS[mode]]
+        first = next(n for n in sorted(over, key=lambda n: n in hidden))
+        want = CONTROLLER_NAMES[first] + (" (not shown)" if first in hidden else "")
+        assert named == want, (mode, text)
 
 
 def _control(g, key: str):

@@ -58,7 +58,7 @@ from rehab_dashboard.dashboard.panel.status import (
 from rehab_dashboard.dashboard.panel.summary import config_line, summary_html
 from rehab_dashboard.dashboard.scene.arm import ArmScene
 from rehab_dashboard.dashboard.server.guards import closing_ok
-from rehab_dashboard.dashboard.session import Outcome, SessionState
+from rehab_dashboard.dashboard.session import Outcome, SessionState, classify
 from rehab_dashboard.library.scenarios import scenario_config
 from rehab_dashboard.reporting.figures import membership_figure, surface_figure
 
@@ -109,6 +109,7 @@ class DashboardGui(FilesMixin, PlaybackMixin):
         self._lock = threading.RLock()
         self._rendered = 0
         self._shown: SessionResult | None = None
+        self._outcome: Outcome | None = None
         self._controllers: tuple[str, ...] = SHOW_CONTROLLERS["both"]
         self._closed = False
         self._busy_timer: threading.Timer | None = None
@@ -312,7 +313,19 @@ class DashboardGui(FilesMixin, PlaybackMixin):
     def _show_changed(self, _ev: Any) -> None:
         self._controllers = SHOW_CONTROLLERS.get(str(self.show.value), SHOW_CONTROLLERS["both"])
         with self._lock:
+            if self._outcome is not None:
+                self.status.content = self._status_line(self._outcome)
             self._render_all()
+
+    def _status_line(self, outcome: Outcome) -> str:
+        """The status line of a result, its controllers named as Show has them (a danger of
+        one not on screen is said, and said to be hidden)."""
+        message = outcome.message
+        if outcome.result is not None and outcome.status in ("diverged", "limit"):
+            plain = classify(outcome.result)[1]  # what the session said, before any suffix
+            if message.startswith(plain):
+                message = classify(outcome.result, self._controllers)[1] + message[len(plain) :]
+        return status_html(message, outcome.status)
 
     # -- results ----------------------------------------------------------------------------
     def _on_busy(self, busy: bool) -> None:
@@ -344,7 +357,8 @@ class DashboardGui(FilesMixin, PlaybackMixin):
             self._rendered = outcome.generation
             self._shown = outcome.shown
             with self.client.atomic():  # status, traces and convergence arrive together
-                self.status.content = status_html(outcome.message, outcome.status)
+                self._outcome = outcome
+                self.status.content = self._status_line(outcome)
                 if outcome.rolled_back and not self.bindings.pending:  # a half-typed value is
                     self.bindings.write_all(self.state.config)  # put back once typing pauses
                 self.feedback.result(outcome)

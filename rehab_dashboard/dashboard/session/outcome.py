@@ -6,7 +6,7 @@ flag exceeded. No viser or plotly here.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
@@ -52,18 +52,36 @@ class Outcome:
         return self.status in ("done", "limit")
 
 
-def classify(result: SessionResult) -> tuple[Status, str]:
-    """The status and status-line message of a result."""
-    for name, run in result.runs.items():
+def classify(result: SessionResult, shown: Sequence[str] | None = None) -> tuple[Status, str]:
+    """The status and status-line message of a result.
+
+    Args:
+        result: The session computed.
+        shown: The controllers on screen (Controller ▸ Show), None for all. A controller that
+            diverged or passed the safety limit is named whether shown or not (the danger is
+            real either way), those on screen first; one not on screen is said to be hidden, so
+            the line never reads as if it were about the traces drawn.
+    """
+    names = list(result.runs)
+    if shown is not None:
+        names.sort(key=lambda n: n not in shown)
+
+    def who(name: str) -> str:
+        hidden = shown is not None and name not in shown
+        return CONTROLLER_NAMES[name] + (" (not shown)" if hidden else "")
+
+    for name in names:
+        run = result.runs[name]
         if run.diverged:
-            return "diverged", f"{CONTROLLER_NAMES[name]} diverged at iteration {run.diverged_at}"
+            return "diverged", f"{who(name)} diverged at iteration {run.diverged_at}"
     limit = result.config.session.torque_limit
-    for name, run in result.runs.items():
+    for name in names:
+        run = result.runs[name]
         for m in run.metrics:
             if m.torque_limit_exceeded:
                 peak = max(x.peak_torque for x in run.metrics)
                 return "limit", (
-                    f"safety limit exceeded: {CONTROLLER_NAMES[name]} |τ| reaches {peak:.0f} N·m "
+                    f"safety limit exceeded: {who(name)} |τ| reaches {peak:.0f} N·m "
                     f"> {limit:g} N·m from iteration {m.k}"
                 )
     if result.elapsed_s is None:
