@@ -64,6 +64,12 @@ TEXT_BOXES = """(root) => {
     const box = clip(t, t.getBoundingClientRect());
     if (box) out.push({text, box, px: parseFloat(getComputedStyle(t).fontSize), plot: true});
   }
+  // a figure's toolbar (shown on hover or always): its buttons must not cover a title
+  for (const g of root.querySelectorAll('.modebar-group')) {
+    if (getComputedStyle(g).display === 'none') continue;
+    const box = clip(g, g.getBoundingClientRect());
+    if (box) out.push({text: 'toolbar', box, px: 99, plot: false});
+  }
   const walker = document.createTreeWalker(root, NodeFilter.SHOW_TEXT);
   while (walker.nextNode()) {
     const n = walker.currentNode, el = n.parentElement;

@@ -65,7 +65,7 @@ SORTS = {
 }
 """The *Sort patients by* options: (controller, column of the run summary); the controllers are
 named as everywhere else (ILIC, traditional)."""
-_SMALL = {"height": None, "font": {"size": 12}, "margin": {"l": 56, "r": 12, "t": 64, "b": 40}}
+_SMALL = {"height": None, "font": {"size": 12}, "margin": {"l": 56, "r": 12, "t": 84, "b": 40}}
 
 
 def add_cohort_tab(

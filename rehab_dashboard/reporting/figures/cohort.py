@@ -16,12 +16,16 @@ from rehab_dashboard.library.cohort_stats import (
     run_summary,
     ttr_by_recovery,
 )
+from rehab_dashboard.reporting.figures._base import title_block
 from rehab_dashboard.reporting.figures.report import REPORT_LAYOUT
 from rehab_dashboard.reporting.style import COLOURS, colour, run_name
 
 __all__ = ["cohort_figures", "fractions_figure", "outcome_figure", "ttr_figure"]
 
-_LAYOUT = REPORT_LAYOUT | {"legend": {"orientation": "h", "y": -0.18}}
+_LAYOUT = REPORT_LAYOUT | {
+    "legend": {"orientation": "h", "y": -0.18},
+    "margin": REPORT_LAYOUT["margin"] | {"t": 84},  # the title below the toolbar (title_block)
+}
 
 
 def outcome_figure(summary: pd.DataFrame, spec: CohortSpec, *, stacked: bool = False) -> go.Figure:
@@ -32,7 +36,7 @@ def outcome_figure(summary: pd.DataFrame, spec: CohortSpec, *, stacked: bool = F
     rows, cols = (2, 1) if stacked else (1, 2)
     fig = make_subplots(rows=rows, cols=cols, subplot_titles=titles, vertical_spacing=0.16)
     fig.update_layout(
-        title={"text": f"Outcomes of {numbered(spec.patients, 'patient')}", "x": 0.01}, **_LAYOUT
+        title=title_block(f"Outcomes of {numbered(spec.patients, 'patient')}"), **_LAYOUT
     )
     for name in spec.controllers:
         runs = summary[(summary["controller"] == name) & ~summary["diverged"]]
@@ -73,7 +77,7 @@ def fractions_figure(summary: pd.DataFrame, spec: CohortSpec) -> go.Figure:
             )
         )
     fig.update_layout(
-        title={"text": f"Converged (last force RMS ≤ {ratio:g} × first) and diverged", "x": 0.01},
+        title=title_block(f"Converged (last force RMS ≤ {ratio:g} × first) and diverged"),
         barmode="group",
         yaxis={"range": [0, 1.1], "tickformat": ".0%"},
         **_LAYOUT,
@@ -89,7 +93,7 @@ def ttr_figure(table: pd.DataFrame, spec: CohortSpec, *, stacked: bool = False) 
     rows, cols = (len(names), 1) if stacked else (1, len(names))
     fig = make_subplots(rows=rows, cols=cols, subplot_titles=[run_name(n) for n in names],
                         vertical_spacing=0.16)  # fmt: skip
-    fig.update_layout(title={"text": "TTR over the iterations by recovery level", "x": 0.01},
+    fig.update_layout(title=title_block("TTR over the iterations by recovery level"),
                       **_LAYOUT)  # fmt: skip
     present = set(data["group"])
     groups = [g for g in recovery_groups() if g in present]
