@@ -213,13 +213,16 @@ def test_playback_cursor_follows_every_few_frames(open_page) -> None:
     }"""
     page.get_by_role("button", name="Play", exact=True).click()
     seen = set()
-    deadline = time.monotonic() + 6.0
-    while time.monotonic() < deadline:
+    start = time.monotonic()
+    while time.monotonic() - start < 20.0 and (len(seen) <= 15 or time.monotonic() - start < 3):
         seen.add(page.evaluate(cursor))
         time.sleep(0.05)
+    elapsed = time.monotonic() - start
     page.get_by_role("button", name="Pause", exact=True).click()
-    # The 2 Hz redraw gave at most ~12 positions in 6 s; moved with the frames it gives many more.
+    # A 2 Hz redraw gives 2 positions a second; moved with the frames it gives many more (a
+    # loaded machine draws fewer frames, so the positions are counted until there are 16).
     assert len(seen) > 15, sorted(x for x in seen if x is not None)
+    assert len(seen) / elapsed > 3.0, (len(seen), elapsed)
     time.sleep(0.5)
     t = session.gui.player.t
     page.wait_for_function(f"() => Math.abs(({cursor})() - {t}) < 1e-9", timeout=10000)
