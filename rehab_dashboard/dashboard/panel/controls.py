@@ -15,6 +15,7 @@ from typing import Any
 import viser
 
 from rehab_dashboard.core.config import LAWS, SCENARIOS, Config
+from rehab_dashboard.core.simulation import SessionResult
 from rehab_dashboard.dashboard.panel.bindings import (
     Bindings,
     Control,
@@ -22,6 +23,7 @@ from rehab_dashboard.dashboard.panel.bindings import (
     key_hint,
     key_label,
 )
+from rehab_dashboard.library.replay import RECORDED, is_recording
 
 __all__ = [
     "SHOW_CONTROLLERS",
@@ -31,6 +33,7 @@ __all__ = [
     "Handle",
     "build_controller_tab",
     "build_patient_tab",
+    "runs_shown",
 ]
 
 Handle = Any
@@ -145,6 +148,14 @@ SHOW_OPTIONS = ("both", "ILIC", "traditional")
 """What the plots and the 3D view show."""
 
 SHOW_CONTROLLERS = {"both": ("ilic", "impedance"), "ILIC": ("ilic",), "traditional": ("impedance",)}
+
+
+def runs_shown(result: SessionResult | None, show: str) -> tuple[str, ...]:
+    """The runs drawn: a recording's own (whatever *Show* says: it has no controllers), else
+    the controllers *Show* picks (``both``, ``ILIC``, ``traditional``)."""
+    if is_recording(result):
+        return (RECORDED,)
+    return SHOW_CONTROLLERS.get(show, SHOW_CONTROLLERS["both"])
 
 
 def build_controller_tab(gui: viser.GuiApi, b: Bindings, config: Config) -> Handle:

@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING
 
 from rehab_dashboard.core.limb import spasm_active
 from rehab_dashboard.dashboard.scene.arm import motion_from_traces
+from rehab_dashboard.library.replay import is_recording
 
 if TYPE_CHECKING:
     import threading
@@ -87,7 +88,7 @@ class PlaybackMixin:
             self.scene.set_motion(None)
             return
         lp = shown.config.limb
-        spasm = spasm_active(lp, k)
+        spasm = spasm_active(lp, k) and not is_recording(shown)  # a log says no spasm
         other = traces[1] if len(traces) > 1 else None
         with self.client.atomic():
             self.scene.set_motion(

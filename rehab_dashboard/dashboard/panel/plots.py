@@ -30,6 +30,7 @@ import viser
 
 from rehab_dashboard.core.simulation import SessionResult
 from rehab_dashboard.dashboard.panel.exports import chart_png_html
+from rehab_dashboard.library.replay import RECORDED, fkd_label
 from rehab_dashboard.reporting.figures import (
     CHARTS,
     JOINTS,
@@ -84,14 +85,20 @@ def heading_html(text: str) -> str:
 
 
 def convergence_heading_html(controllers: Sequence[str]) -> str:
-    """The title and the shared legend of the convergence charts."""
+    """The title and the shared legend of the convergence charts (a recording's: its
+    evaluation over the repetitions)."""
+    title = (
+        "the recording's evaluation over its repetitions"
+        if RECORDED in controllers
+        else "convergence over the iterations"
+    )
     swatches = " ".join(
         f"<span style='color:{colour(name)};font-weight:600'>━ {html.escape(run_name(name))}</span>"
         for name in controllers
     )
     return (
         f"<div id='rehab-convergence-heading' style='font-size:{FONT_PX}px;padding:8px 0 2px'>"
-        f"<div style='font-size:{TITLE_PX}px;font-weight:600'>convergence over the iterations"
+        f"<div style='font-size:{TITLE_PX}px;font-weight:600'>{title}"
         f"</div>{swatches} · a title's second measure dashed ·"
         f" <span style='color:{COLOURS['cursor']}'>┆ iteration shown</span>"
         " · shaded: the spasm iteration · drag to zoom, double-click to reset</div>"
@@ -248,7 +255,10 @@ class PlotsPanel:
             handle.data = trace_data(
                 self._result, self._k, chart, self._controllers, self._joint, cursor=self._t
             )
-            opts = trace_options(chart, self._controllers, self._joint, self._missing)
+            opts = trace_options(
+                chart, self._controllers, self._joint, self._missing,
+                target=fkd_label(self._result),
+            )  # fmt: skip
             self._apply(chart.key, handle, opts)
         if heading:
             self.heading.content = heading_html(self.heading_text)

@@ -21,6 +21,7 @@ from rehab_dashboard.core.config import DEFAULT_RULES, Config
 from rehab_dashboard.core.recovery import LABELS, firing_strengths
 from rehab_dashboard.core.simulation import SessionResult
 from rehab_dashboard.dashboard.panel.controls import Bindings, Control
+from rehab_dashboard.library.replay import judged_run
 from rehab_dashboard.reporting.figures import PLOT_CONFIG, membership_figure, surface_figure
 from rehab_dashboard.reporting.style import LABEL_COLOURS, LABEL_TEXT
 
@@ -228,14 +229,8 @@ class RuleEditor:
         ``surface`` is False, the surface (``terms``: the config's ``fuzzy`` group; see
         :meth:`render_surface`)."""
         strengths = None
-        run = result.runs.get("ilic") if result is not None else None
-        fuzzy = result is not None and result.config.fuzzy.enabled
-        if (
-            run is not None
-            and fuzzy
-            and selected is not None
-            and 2 <= selected <= len(run.iterations)
-        ):
+        run = judged_run(result)  # ILIC's adapted iterations, or a recording's repetitions
+        if run is not None and selected is not None and 2 <= selected <= len(run.iterations):
             m = run.metrics[selected - 1]
             strengths = firing_strengths(m.x_t, m.x_f, terms=terms)
         with self._lock:

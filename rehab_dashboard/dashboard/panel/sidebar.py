@@ -38,6 +38,7 @@ from rehab_dashboard.dashboard.panel.controls import (
     SHOW_CONTROLLERS,
     build_controller_tab,
     build_patient_tab,
+    runs_shown,
 )
 from rehab_dashboard.dashboard.panel.exports import send_view_png
 from rehab_dashboard.dashboard.panel.feedback import Feedback
@@ -55,7 +56,7 @@ from rehab_dashboard.dashboard.panel.status import (
     rollback_message,
     status_html,
 )
-from rehab_dashboard.dashboard.panel.summary import config_line, summary_html
+from rehab_dashboard.dashboard.panel.summary import config_line, result_line, summary_html
 from rehab_dashboard.dashboard.scene.arm import ArmScene
 from rehab_dashboard.dashboard.server.guards import closing_ok
 from rehab_dashboard.dashboard.session import Outcome, SessionState
@@ -163,9 +164,11 @@ class DashboardGui(FilesMixin, PlaybackMixin):
         self.panel.dock_right()
         self.panel.set_width(500)
         plots_tab = self.panel.add_tab("Plots")
+        self.extensions: list[object] = []  # what each extension tab made (e.g. *Sessions*)
         for add_tab in extensions:
             try:
                 made = add_tab(client, state, self.tabs)
+                self.extensions.append(made)
                 add_wide = getattr(made, "add_wide", None)
                 if callable(add_wide):
                     add_wide(self.panel)
@@ -310,8 +313,8 @@ class DashboardGui(FilesMixin, PlaybackMixin):
         self._edit(self.rules.control.read(), self.rules.control)
 
     def _show_changed(self, _ev: Any) -> None:
-        self._controllers = SHOW_CONTROLLERS.get(str(self.show.value), SHOW_CONTROLLERS["both"])
         with self._lock:
+            self._controllers = runs_shown(self._shown, str(self.show.value))
             self._render_all()
 
     # -- results ----------------------------------------------------------------------------
@@ -343,6 +346,8 @@ class DashboardGui(FilesMixin, PlaybackMixin):
                 return
             self._rendered = outcome.generation
             self._shown = outcome.shown
+            self._controllers = runs_shown(self._shown, str(self.show.value))
+            self.show.disabled = self._controllers == ("recorded",)  # a log has no controllers
             with self.client.atomic():  # status, traces and convergence arrive together
                 self.status.content = status_html(outcome.message, outcome.status)
                 if outcome.rolled_back and not self.bindings.pending:  # a half-typed value is
@@ -373,10 +378,7 @@ class DashboardGui(FilesMixin, PlaybackMixin):
     def _render_plots(self) -> None:
         self.plots.show(self._shown, self.player.k, self._controllers, self.player.t)
         self._render_rules()
-        shown = self._shown
-        self.config_note.content = config_line(
-            shown.config if shown is not None else None, self._base_config(shown)
-        )
+        self.config_note.content = result_line(self._shown, self._base_config(self._shown))
 
     def _base_config(self, shown: SessionResult | None) -> Config:
         """The preset a result's config is compared with (the start config for a file)."""

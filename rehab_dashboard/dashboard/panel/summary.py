@@ -26,6 +26,8 @@ from rehab_dashboard.core.controllers import CONTROLLER_NAMES
 from rehab_dashboard.core.glossary import MEASURE_HELP
 from rehab_dashboard.core.simulation import IterationMetrics, SessionResult
 from rehab_dashboard.dashboard.panel.bindings import format_value, key_info, shown_value
+from rehab_dashboard.library.evaluation import next_amplitude
+from rehab_dashboard.library.replay import RECORDED, RecordedResult, is_recording
 from rehab_dashboard.reporting.verdict import Verdict, verdict
 
 __all__ = [
@@ -33,6 +35,8 @@ __all__ = [
     "VERDICT_STYLE",
     "config_line",
     "edit_text",
+    "recording_summary_html",
+    "result_line",
     "summary_html",
     "verdict_html",
 ]
@@ -140,10 +144,72 @@ def _limit_line(cfg: Config, m: IterationMetrics) -> list[str]:
     ]
 
 
+_RECORDED_ROWS = (
+    ("force error RMS", "force_rms", "N·m", ".3f"),
+    ("force error band", "force_band", "N·m", ".3f"),
+    ("position error RMS", "position_rms", "rad", ".4f"),
+    ("TTR", "ttr", "1", ".3f"),
+    ("F̄ (mean |F|)", "mean_force", "N·m", ".3f"),
+    ("x_T", "x_t", "1", "+.3f"),
+    ("x_F", "x_f", "1", "+.3f"),
+    ("Δε", "delta_epsilon", "1", "+.3f"),
+    ("ε", "epsilon", "1", "+.3f"),
+    ("target A_k", "target_amplitude", "N·m", ".3f"),
+)
+"""The rows of a recording's card: its measures and its evaluation (design sections 9, 10)."""
+
+_INPUT_HELP = {
+    "x_t": "ΔTTR against the repetition before, normalised to ±1: the rules' first input",
+    "x_f": "relative ΔF̄ against the repetition before, normalised to ±1: the rules' second input",
+    "delta_epsilon": "the rules' output Δε before the limits (design section 9)",
+}
+
+
+def recording_summary_html(result: SessionResult, k: int) -> str:
+    """The card for repetition ``k`` of a recording: what was measured and what the rules
+    recommend after it, with the target for the next repetition; no verdict on the robot's
+    torque, which a log does not have (said in the card)."""
+    run = result.runs[RECORDED]
+    n = len(run.iterations)
+    m = run.iterations[min(max(k, 1), n) - 1].metrics
+    name = f" {result.name!r}" if isinstance(result, RecordedResult) else ""
+    cell = "padding:1px 6px;text-align:right;white-space:nowrap"
+    rows = []
+    for label, attr, unit, spec in _RECORDED_ROWS:
+        v = getattr(m, attr)
+        text = format(v, spec) if v is not None and math.isfinite(v) else "—"
+        words = html.escape(MEASURE_HELP.get(attr) or _INPUT_HELP[attr])
+        rows.append(
+            f"<tr data-measure='{attr}'><td style='padding:1px 6px;cursor:help' tabindex='0' "
+            f"title='{words}'>{html.escape(label)} <span style='color:#777'>[{unit}]</span></td>"
+            f"<td style='{cell}'>{text}</td></tr>"
+        )
+    after = next_amplitude(m)
+    note = (
+        "A recording: no controller was simulated, and the robot's torque τ was not recorded, "
+        "so there is no safety verdict on it."
+    )
+    return (
+        "<div id='rehab-summary' style='font-size:12px;line-height:1.35;padding:0 16px 4px 4px'>"
+        f"<div style='font-weight:600'>Repetition {m.k} of {n} · recording"
+        f"{html.escape(name)}</div>"
+        f"<div id='rehab-verdict' style='margin:2px 0 4px'><div id='rehab-verdict-recording' "
+        f"data-level='info' style='{VERDICT_STYLE['info']};padding:2px 6px;margin:2px 0;"
+        f"border-radius:2px'>{html.escape(note)}</div></div>"
+        "<table style='border-collapse:collapse;width:100%'>"
+        f"<tr><th></th><th style='{cell}'>recorded</th></tr>{''.join(rows)}</table>"
+        f"<div id='rehab-next-target' style='margin-top:3px'>next target after repetition {m.k}: "
+        f"<b>{after:.3f} N·m</b></div></div>"
+    )
+
+
 def summary_html(result: SessionResult | None, k: int, controllers: Sequence[str]) -> str:
-    """The card for iteration ``k`` of ``result`` (the controllers shown as columns)."""
+    """The card for iteration ``k`` of ``result`` (the controllers shown as columns; a
+    recording's card: :func:`recording_summary_html`)."""
     if result is None:
         return "<div id='rehab-summary' style='font-size:12px'>No result yet.</div>"
+    if is_recording(result):
+        return recording_summary_html(result, k)
     names = [n for n in ("ilic", "impedance") if n in result.runs]
     metrics = {n: _metrics(result, n, k) for n in names}
     shown = [n for n in names if n in controllers or len(controllers) == 0]
@@ -199,6 +265,18 @@ def edit_text(key: str, value: Any, base: Any = None) -> str:
     unit = key_info(key).unit
     after = "" if unit in ("", "1") or unit.startswith("mixed") else f" {unit}"
     return f"{label} = {shown_value(value)}{after if value is not None else ''}"
+
+
+def result_line(shown: SessionResult | None, base: Config) -> str:
+    """Which result is on screen: a recording by its name, target and rules, else the config
+    it belongs to (:func:`config_line`)."""
+    if not isinstance(shown, RecordedResult):
+        return config_line(shown.config if shown is not None else None, base)
+    return (
+        "<div id='rehab-config' style='font-size:11px;color:#37474f;overflow-wrap:anywhere'>"
+        f"Result on screen: <b>recording {html.escape(shown.name)!s}</b>; "
+        f"{html.escape(shown.judged_by(), quote=False)}</div>"
+    )
 
 
 def config_line(shown: Config | None, base: Config, *, limit: int = 4) -> str:

@@ -230,6 +230,15 @@ class SessionState:
         self._notify(self._config_listeners, outcome.config)
         self._notify(self._outcome_listeners, mine)
 
+    def show(self, result: SessionResult, message: str) -> None:
+        """Put a result made elsewhere on screen with no recompute (a recording played back):
+        its config becomes this session's, refused as :meth:`load` refuses one."""
+        self._check_iterations(result.config)
+        with self._cond:
+            self._check_permit(self._config.diff(result.config))
+        self.adopt(Outcome(generation=0, config=result.config, status="done", message=message,
+                           result=result, shown=result, superseded=False))  # fmt: skip
+
     def _check_permit(self, changes: Mapping[str, Any]) -> None:
         if changes and self.permit is not None:
             message = self.permit(changes)

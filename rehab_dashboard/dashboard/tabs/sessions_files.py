@@ -24,6 +24,7 @@ from rehab_dashboard.core.words import numbered
 from rehab_dashboard.dashboard.server.uploads import too_large
 from rehab_dashboard.dashboard.session import SessionState
 from rehab_dashboard.library.io import session_from_bytes, session_from_result
+from rehab_dashboard.library.replay import RecordedResult
 from rehab_dashboard.library.store import SessionStore, StoreError
 
 if TYPE_CHECKING:
@@ -189,6 +190,9 @@ class FilesMixin:
     def refresh(self, select: int | None = None) -> list[StoredSession]:
         raise NotImplementedError
 
+    def play(self, saved: SavedSession) -> RecordedResult:
+        raise NotImplementedError
+
     # -- files in --------------------------------------------------------------------------------
     def upload_session(self, filename: str, content: bytes) -> None:
         """What *Open session file* does: :meth:`open_file`, a refusal notified."""
@@ -204,12 +208,10 @@ class FilesMixin:
             raise ValueError(too_large("session file", filename, len(content), MAX_UPLOAD_BYTES))
         saved = session_from_bytes(content, source=filename or "upload")
         if saved.kind == "recording":
-            row = self._writable("A recording").save(saved, on_conflict="rename")
-            self.refresh(select=row.id)
-            self._notify(
-                "Recording added",
-                f"{row.name!r} is in the library: compare it, or download its report.",
-            )
+            if self.mode != "read-only":
+                row = self._writable("A recording").save(saved, on_conflict="rename")
+                self.refresh(select=row.id)
+            self.play(saved)  # says so
             return saved
         self._load_config(saved)
         self._notify("Opened", f"{saved.name!r} ({saved.config.scenario}) is on screen.")
@@ -288,7 +290,10 @@ class FilesMixin:
     def current_session(self) -> SavedSession:
         """The session on screen, with the name and note typed in the tab."""
         result = self.current_result()
-        return session_from_result(result, self._save_name(), note=self.note.value)
+        recording = result.saved.recording if isinstance(result, RecordedResult) else None
+        return session_from_result(
+            result, self._save_name(), note=self.note.value, recording=recording
+        )
 
     def send_current_file(self) -> None:
         """Send the session on screen as a session file download."""

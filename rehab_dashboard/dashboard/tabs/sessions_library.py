@@ -12,9 +12,10 @@ from typing import TYPE_CHECKING, Any
 
 import viser
 
-from rehab_dashboard.dashboard.tabs.sessions_files import safe_filename
+from rehab_dashboard.dashboard.tabs.sessions_files import safe_filename, set_value
 from rehab_dashboard.dashboard.tabs.sessions_view import diff_html
 from rehab_dashboard.library.compare import Comparison, compare
+from rehab_dashboard.library.replay import RECORDED, RecordedResult, play_recording
 from rehab_dashboard.library.store import StoreError
 from rehab_dashboard.reporting.figures import PLOT_CONFIG, convergence_overlay, traces_overlay
 from rehab_dashboard.reporting.tables import metric_diff_table
@@ -62,6 +63,9 @@ class LibraryMixin:
     diff: Any
     convergence_plot: Any
     trace_plot: Any
+    name: Any
+    note: Any
+    iteration: Any
     compare_note: Any = None
     """The sidebar's line saying where the comparison is drawn (with a plots panel)."""
     _wide: Any = None
@@ -120,10 +124,23 @@ class LibraryMixin:
         """Load a saved session into the dashboard."""
         saved = self._saved(sid)
         if saved.kind == "recording":
-            raise StoreError(f"{saved.name!r} is a recording: compare it or download its report")
+            self.play(saved)
+            return saved
         self._load_config(saved)
         self._notify("Loaded", f"{saved.name!r} ({saved.config.scenario}) is on screen.")
         return saved
+
+    def play(self, saved: SavedSession) -> RecordedResult:
+        """Put a recording in the player: the arm moves along its q, the plots show its traces
+        and its evaluation, the iteration slider steps its repetitions
+        (:func:`~rehab_dashboard.library.replay.play_recording`); no recompute."""
+        shown = play_recording(saved)
+        self.state.show(shown, shown.status_line())
+        set_value(self.name, saved.name)
+        set_value(self.note, saved.note)
+        set_value(self.iteration, len(shown.runs[RECORDED].iterations))
+        self._notify("Loaded", f"{saved.name!r} is in the player: {shown.status_line()}.")
+        return shown
 
     def rename(self, sid: int | None, new_name: str) -> StoredSession:
         """Rename a saved session."""
@@ -205,7 +222,10 @@ class LibraryMixin:
             raise ValueError(f"Compare iteration: {iteration} must be 1 or more")
         saved = self._saved(sid)
         if a is None:
-            a_label, a_result = "current", self.current_result()
+            a_result = self.current_result()
+            a_label = "current"
+            if isinstance(a_result, RecordedResult):
+                a_label = f"current: recording {a_result.name}"
         else:
             first = self._saved(a)
             a_label, a_result = first.name, first.result()

@@ -36,6 +36,7 @@ from numpy.typing import NDArray
 
 from rehab_dashboard.core.limb import spasm_active
 from rehab_dashboard.core.simulation import SessionResult
+from rehab_dashboard.library.replay import RECORDED, is_recording
 from rehab_dashboard.reporting.figures._cache import per_result
 from rehab_dashboard.reporting.figures._uplot import (
     AXIS,
@@ -121,6 +122,8 @@ def convergence_extras(result: SessionResult | None) -> Extras:
     """The :class:`Extras` of ``result``."""
     if result is None:
         return Extras()
+    if is_recording(result):  # a log says neither when a spasm was nor what τ the motor gave
+        return Extras()
     lp = result.config.limb
     n = result.config.session.iterations
     ks = lp.spasm_iteration
@@ -134,7 +137,8 @@ def _second(metric: str) -> str:
 
 
 def _metrics_of(chart: ConvergenceChart, name: str) -> tuple[tuple[str, str], ...]:
-    return tuple((m, d) for m, d in chart.metrics if m != "epsilon" or name == "ilic")
+    adapts = name in ("ilic", RECORDED)  # ε: ILIC's adapted target, a recording's recommended
+    return tuple((m, d) for m, d in chart.metrics if m != "epsilon" or adapts)
 
 
 def _decade_text(v: float) -> str:

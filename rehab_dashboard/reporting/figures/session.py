@@ -32,6 +32,7 @@ from rehab_dashboard.core.recovery import (
     membership_curves,
 )
 from rehab_dashboard.core.simulation import SessionResult
+from rehab_dashboard.library.replay import judged_run
 from rehab_dashboard.reporting.figures._base import (
     FONT,
     LEGEND,
@@ -205,9 +206,8 @@ def surface_figure(
         }
     ]
     note = ""
-    run = result.runs.get("ilic") if result else None
-    adapting = result is not None and result.config.fuzzy.enabled
-    if run is not None and adapting and len(run.iterations) >= 2:
+    run = judged_run(result)  # ILIC's adapted iterations, or a recording's repetitions
+    if run is not None and len(run.iterations) >= 2:
         ms = run.metrics[1:]
         # Numbers only on the first, the last and the selected point (crowded paths stay
         # readable); every point names its iteration on hover.
@@ -244,7 +244,7 @@ def surface_figure(
     elif result is not None:
         note = (
             "adaptation off (Controller tab): no path"
-            if not adapting
+            if run is None
             else "the path needs two iterations"
         )
     layout = {

@@ -29,6 +29,7 @@ from numpy.typing import NDArray
 
 from rehab_dashboard.core.limb import spasm_active
 from rehab_dashboard.core.simulation import ControllerRun, SessionResult, Trace
+from rehab_dashboard.library.replay import RECORDED, RecordedResult, is_recording
 from rehab_dashboard.reporting.figures._cache import per_result
 from rehab_dashboard.reporting.figures._uplot import (
     AXIS,
@@ -44,6 +45,7 @@ __all__ = [
     "JOINTS",
     "TRACE_POINTS",
     "Chart",
+    "chart_title",
     "envelope",
     "iteration_csv",
     "iteration_trace",
@@ -97,34 +99,50 @@ def _series_of(chart: str, trace: Trace, j: int) -> list[NDArray[Any]]:
     return [trace.qdot[:, j]]
 
 
-def _series_options(chart: str, name: str) -> list[dict[str, Any]]:
+def _series_options(chart: str, name: str, target: str = "F_kd") -> list[dict[str, Any]]:
     label, col = run_name(name), colour(name)
     if chart == "F":
+        fkd = target if name == RECORDED else f"{target} {label}"
         return [
             line_series(label, col),
-            line_series(f"F_kd {label}", col, width=1.0, dash=[6, 4]),
+            line_series(fkd, col, width=1.0, dash=[6, 4]),
         ]
     return [line_series(label, col)]
 
 
+def chart_title(chart: Chart, controllers: Sequence[str]) -> str:
+    """A chart's title; a recording's names the recording (and says it has no τ)."""
+    if RECORDED not in controllers:
+        return chart.title
+    if chart.key == "tau":
+        return "recording: robot torque τ (not recorded)"
+    return f"recording: {chart.title}"
+
+
 def trace_options(
-    chart: Chart, controllers: Sequence[str], joint: int, missing: Sequence[str] = ()
+    chart: Chart,
+    controllers: Sequence[str],
+    joint: int,
+    missing: Sequence[str] = (),
+    *,
+    target: str = "F_kd",
 ) -> dict[str, Any]:
     """uPlot options of ``chart`` (everything but the data) for ``controllers`` and ``joint``
     (1 or 2): constant while the controllers, the joint and the ``missing`` controllers (those
     without data for the iteration shown: their series are hidden, so their NaN do not reach
-    uPlot's y range) stay."""
+    uPlot's y range) stay. ``target`` names a recording's F_kd line
+    (:func:`~rehab_dashboard.library.replay.fkd_label`: the file's, or a stated one)."""
     series: list[dict[str, Any]] = [{"label": "t [s]"}]
     for name in controllers:
-        own = _series_options(chart.key, name)
-        if name in missing:
+        own = _series_options(chart.key, name, target)
+        if name in missing or (name == RECORDED and chart.key == "tau"):  # a log has no τ
             own = [{**s, "show": False} for s in own]
         series += own
     if chart.key == "speed":
         series.append(line_series("desired q̇_d", COLOURS["desired"], width=1.0, dash=[3, 3]))
     series.append(cursor_series("now"))
     return {
-        "title": f"{chart.title} · {JOINTS[joint - 1]}",
+        "title": f"{chart_title(chart, controllers)} · {JOINTS[joint - 1]}",
         "series": tuple(series),
         "axes": (
             {**AXIS, "label": "t [s]", "size": 42, "labelGap": 2},
@@ -156,7 +174,9 @@ def envelope(
     out = []
     for y in ys:
         yb = blocks(y)
-        lo, hi = np.nanargmin(yb, axis=1), np.nanargmax(yb, axis=1)
+        gap = np.isnan(yb)  # a bucket of NaN only (a recording has no τ) stays NaN
+        lo = np.argmin(np.where(gap, np.inf, yb), axis=1)
+        hi = np.argmax(np.where(gap, -np.inf, yb), axis=1)
         rows = np.arange(buckets)
         first = np.where(lo <= hi, yb[rows, lo], yb[rows, hi])
         last = np.where(lo <= hi, yb[rows, hi], yb[rows, lo])
@@ -233,7 +253,12 @@ def missing_controllers(
 
 
 def trace_heading(result: SessionResult | None, k: int, controllers: Sequence[str]) -> str:
-    """The line above the charts: ``iteration k = 3``, what has no data, and the spasm."""
+    """The line above the charts: ``iteration k = 3``, what has no data, and the spasm; for a
+    recording, ``recording 'name': repetition k = 3 of 12`` (a log says no spasm)."""
+    if result is not None and is_recording(result) and RECORDED in controllers:
+        name = f" {result.name!r}" if isinstance(result, RecordedResult) else ""
+        n = len(result.runs[RECORDED].iterations)
+        return f"recording{name}: repetition k = {k} of {n}"
     text = f"iteration k = {k}"
     missing = [run_name(name) for name in missing_controllers(result, k, controllers)]
     if missing:
