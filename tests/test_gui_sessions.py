@@ -125,8 +125,9 @@ def test_uploads(tab: SessionsTab, tmp_path: Path) -> None:
     assert "next target" in tab.notifications[-1][1]
     tab.upload_csv_log("broken.csv", b"t,q1\n0,1\n")
     assert "missing columns q2, F1, F2" in tab.notifications[-1][1]
-    with pytest.raises(StoreError, match="recording"):
-        tab.load(row.id)
+    tab.load(row.id)  # a recording is played back, not recomputed
+    assert tab.state.result is not None and set(tab.state.result.runs) == {"recorded"}
+    assert tab.notifications[-1][1] == "'clinic' is in the player: a recording of 12 repetitions."
 
 
 def test_two_tabs_saving_at_once_both_land(tmp_path: Path, warmed: object) -> None:

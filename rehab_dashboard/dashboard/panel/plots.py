@@ -87,21 +87,24 @@ def heading_html(text: str) -> str:
 def convergence_heading_html(controllers: Sequence[str]) -> str:
     """The title and the shared legend of the convergence charts (a recording's: its
     evaluation over the repetitions)."""
+    recorded = RECORDED in controllers
     title = (
         "the recording's evaluation over its repetitions"
-        if RECORDED in controllers
+        if recorded
         else "convergence over the iterations"
     )
     swatches = " ".join(
         f"<span style='color:{colour(name)};font-weight:600'>━ {html.escape(run_name(name))}</span>"
         for name in controllers
     )
+    shown = "repetition shown" if recorded else "iteration shown"
+    spasm = "" if recorded else " · shaded: the spasm iteration"  # a log says no spasm
     return (
         f"<div id='rehab-convergence-heading' style='font-size:{FONT_PX}px;padding:8px 0 2px'>"
-        f"<div style='font-size:{TITLE_PX}px;font-weight:600'>{title}"
+        f"<div style='font-size:{TITLE_PX}px;font-weight:600'>{html.escape(title)}"
         f"</div>{swatches} · a title's second measure dashed ·"
-        f" <span style='color:{COLOURS['cursor']}'>┆ iteration shown</span>"
-        " · shaded: the spasm iteration · drag to zoom, double-click to reset</div>"
+        f" <span style='color:{COLOURS['cursor']}'>┆ {shown}</span>"
+        f"{spasm} · drag to zoom, double-click to reset</div>"
     )
 
 
@@ -248,10 +251,15 @@ class PlotsPanel:
 
     def _set_traces(self, *, heading: bool = True) -> None:
         """New data for the charts, and their options where those changed (other controllers,
-        another joint, a controller without data)."""
+        another joint, a controller without data); a recording's τ chart is hidden (no τ)."""
         self._missing = missing_controllers(self._result, self._k, self._controllers)
         for chart in CHARTS:
             handle = self.charts[chart.key]
+            drawn = chart.key != "tau" or RECORDED not in self._controllers  # a log has no τ
+            if handle.visible != drawn:
+                handle.visible = self.png[chart.key].visible = drawn
+            if not drawn:
+                continue
             handle.data = trace_data(
                 self._result, self._k, chart, self._controllers, self._joint, cursor=self._t
             )

@@ -273,7 +273,8 @@ def result_line(shown: SessionResult | None, base: Config) -> str:
     if not isinstance(shown, RecordedResult):
         return config_line(shown.config if shown is not None else None, base)
     return (
-        "<div id='rehab-config' style='font-size:11px;color:#37474f;overflow-wrap:anywhere'>"
+        "<div id='rehab-config' style='font-size:11px;color:#37474f;overflow-wrap:anywhere;"
+        "padding-right:14px'>"
         f"Result on screen: <b>recording {html.escape(shown.name)!s}</b>; "
         f"{html.escape(shown.judged_by(), quote=False)}</div>"
     )

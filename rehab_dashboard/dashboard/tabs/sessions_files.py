@@ -174,6 +174,8 @@ class FilesMixin:
     csv_import: CsvImport
 
     _auto_name: str
+    play: Callable[[SavedSession], RecordedResult]
+    """Put a recording in the player (:class:`~.sessions_library.LibraryMixin`)."""
 
     def _need_store(self) -> SessionStore:
         raise NotImplementedError
@@ -188,9 +190,6 @@ class FilesMixin:
         raise NotImplementedError
 
     def refresh(self, select: int | None = None) -> list[StoredSession]:
-        raise NotImplementedError
-
-    def play(self, saved: SavedSession) -> RecordedResult:
         raise NotImplementedError
 
     # -- files in --------------------------------------------------------------------------------

@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING, Any
 
 import viser
 
+from rehab_dashboard.core.words import numbered
 from rehab_dashboard.dashboard.tabs.sessions_files import safe_filename, set_value
 from rehab_dashboard.dashboard.tabs.sessions_view import diff_html
 from rehab_dashboard.library.compare import Comparison, compare
@@ -139,7 +140,8 @@ class LibraryMixin:
         set_value(self.name, saved.name)
         set_value(self.note, saved.note)
         set_value(self.iteration, len(shown.runs[RECORDED].iterations))
-        self._notify("Loaded", f"{saved.name!r} is in the player: {shown.status_line()}.")
+        n = numbered(len(shown.runs[RECORDED].iterations), "repetition")
+        self._notify("Loaded", f"{saved.name!r} is in the player: a recording of {n}.")
         return shown
 
     def rename(self, sid: int | None, new_name: str) -> StoredSession:

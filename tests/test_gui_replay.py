@@ -1,0 +1,140 @@
+"""A recording in the player, on a real dashboard server: the imported sample is loaded from the
+Sessions tab, stepped with the iteration slider and compared, and what a person reads (the
+status line, the headings, the chart data, the card, the 3D pose) is the recording's."""
+
+from __future__ import annotations
+
+import html
+from collections.abc import Callable, Iterator
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rehab_dashboard.core.config import Config
+from rehab_dashboard.core.simulation import run_session
+from rehab_dashboard.dashboard.app import Dashboard
+from rehab_dashboard.dashboard.panel.status import status_html
+from rehab_dashboard.dashboard.tabs import sessions as gui_sessions
+from rehab_dashboard.dashboard.tabs.sessions import SessionsTab, add_sessions_tab
+from rehab_dashboard.dashboard.tabs.sessions_view import CURRENT, option
+from rehab_dashboard.library.importer import write_recording_csv
+from rehab_dashboard.library.replay import RECORDED, RecordedResult
+from rehab_dashboard.library.scenarios import scenario_config
+from rehab_dashboard.library.store import ENV_STORE
+
+SAMPLE = Path(__file__).resolve().parents[1] / "examples" / "clinic-sample.csv"
+STATUS = (
+    "recording 'clinic-sample': 12 repetitions from clinic-sample.csv, played as recorded "
+    "(no controller was simulated)"
+)
+
+
+@pytest.fixture(autouse=True)
+def _private_default_library(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv(ENV_STORE, str(tmp_path / "default.sqlite3"))
+
+
+@pytest.fixture
+def dashboard(warmed: Config, tmp_path: Path) -> Iterator[Dashboard]:
+    """The dashboard of ``conftest.py`` with the Sessions tab, on a library of this test's."""
+    gui_sessions.configure(store_path=tmp_path / "library.sqlite3")
+    d = Dashboard(warmed, port=0, extensions=[add_sessions_tab], plotly_after_s=0.0)
+    yield d
+    d.stop()
+    gui_sessions.configure(store_path=None)
+
+
+def _unreduced(data: tuple[np.ndarray, ...]) -> list[np.ndarray]:
+    """A trace chart's series without the cursor's two inserted samples."""
+    keep = np.isnan(data[-1])
+    return [np.asarray(a)[keep] for a in data[:-1]]
+
+
+def test_the_sample_plays_steps_and_compares(
+    connect: Callable[[], tuple[object, object]], tmp_path: Path, wait_until: Callable
+) -> None:
+    _, session = connect()
+    gui = session.gui  # type: ignore[attr-defined]
+    tab = next(e for e in gui.extensions if isinstance(e, SessionsTab))
+    simulated = tab.save_current()  # the preset on screen (paper-variable-force)
+    other = run_session(scenario_config("recovering-patient").with_overrides({"session.seed": 3}))
+    log = write_recording_csv(other.ilic, tmp_path / "other.csv")
+    tab.upload_csv_log("other.csv", log.read_bytes())
+    tab.upload_csv_log("clinic-sample.csv", SAMPLE.read_bytes())  # what the upload does
+    row = next(e for e in tab.entries if e.name == "clinic-sample")
+    assert tab.pick.value == option(row)
+    tab.load_button.value = True  # a click on *Load into dashboard*
+    shown = wait_until(lambda: isinstance(gui.shown, RecordedResult) and gui.shown)
+    reps = shown.saved.recording.repetitions
+
+    # what a person reads: a recording, never a controller
+    assert gui.status_text == status_html(STATUS, "done")
+    assert tab.notifications[-1] == (
+        "Loaded",
+        "'clinic-sample' is in the player: a recording of 12 repetitions.",
+    )
+    assert "recording clinic-sample" in gui.config_note.content
+    assert gui.player.iteration.max == 12 and not gui.player.iteration.disabled
+    assert gui.show.disabled  # Controller ▸ Show has no controllers to pick from
+    assert gui.plots.heading_text == "recording 'clinic-sample': repetition k = 1 of 12"
+    f_chart = gui.plots.charts["F"]
+    assert f_chart.title == "recording: interaction torque F; target F_kd - - · joint 1 (shoulder)"
+    assert [s["label"] for s in f_chart.series] == ["t [s]", "recorded", "F_kd in the file", "now"]
+    assert not gui.plots.charts["tau"].visible  # a log has no robot torque τ
+    assert all(gui.plots.charts[c].visible for c in ("F", "pos", "speed"))
+    heading = gui.plots.convergence_heading.content
+    assert "the recording&#x27;s evaluation over its repetitions" in heading
+    assert "ILIC" not in heading and "traditional" not in heading
+    x, f, fkd = _unreduced(f_chart.data)
+    np.testing.assert_array_equal(x, reps[0].t)
+    np.testing.assert_array_equal(f, reps[0].F[:, 0])
+    np.testing.assert_array_equal(fkd, reps[0].Fkd[:, 0])
+
+    # the slider steps the repetitions: plots, card, 3D view
+    for k in (5, 12):
+        gui.player.iteration.value = k  # as a drag ends
+        rep, m = reps[k - 1], shown.runs[RECORDED].iterations[k - 1].metrics
+        assert gui.plots.heading_text == f"recording 'clinic-sample': repetition k = {k} of 12"
+        x, f, fkd = _unreduced(gui.plots.charts["F"].data)
+        np.testing.assert_array_equal(f, rep.F[:, 0])
+        np.testing.assert_array_equal(fkd, rep.Fkd[:, 0])
+        card = html.unescape(gui.summary.content)
+        assert f"Repetition {k} of 12 · recording 'clinic-sample'" in card
+        assert f">{m.ttr:.3f}</td>" in card and f">{m.target_amplitude:.3f}</td>" in card
+        np.testing.assert_array_equal(gui.scene.motion.q, rep.q)
+        np.testing.assert_array_equal(gui.scene.motion.F, rep.F)
+        gui.player.time.value = 0.5  # the scrubber: the arm at the recorded q of t = 0.5 s
+        i = int(np.argmin(np.abs(rep.t - 0.5)))
+        assert gui.scene.q == (float(rep.q[i, 0]), float(rep.q[i, 1]))
+    eps = next(h for p, h in gui.plots.convergence.items() if h.title.startswith("target change"))
+    k_axis, values = np.asarray(eps.data[0]), np.asarray(eps.data[1])
+    at = [int(np.flatnonzero(k_axis == k)[0]) for k in range(1, 13)]
+    np.testing.assert_array_equal(values[at], shown.runs[RECORDED].metric("epsilon"))
+
+    # compared with a simulated session, then with another recording
+    tab.compare_a.value = CURRENT
+    tab.compare_with.value = option(simulated)
+    tab.iteration.value = 8
+    tab.compare_button.value = True
+    cmp = tab.comparison
+    assert cmp is not None and cmp.a_label == "current: recording clinic-sample"
+    assert [(p.a_run, p.b_run) for p in cmp.pairs] == [(RECORDED, "ilic")]
+    assert "A: current: recording clinic-sample (solid) against B: " in html.unescape(
+        tab.diff.content
+    )
+    second = next(e for e in tab.entries if e.name == "other")
+    tab.compare_with.value = option(second)
+    tab.compare_button.value = True
+    assert [(p.a_run, p.b_run) for p in tab.comparison.pairs] == [(RECORDED, RECORDED)]
+    np.testing.assert_array_equal(
+        tab.comparison.pairs[0].trace_b.F, other.ilic.iterations[7].trace.F
+    )
+    assert tab.save_current().kind == "recording"  # saved as what it is, not as a simulation
+
+    # an edit simulates again: the controllers come back, and the status says so
+    session.state.edit({"controller.kp": 11.0})  # type: ignore[attr-defined]
+    wait_until(lambda: gui.shown is not None and "ilic" in gui.shown.runs)
+    assert "done in" in gui.status_text and not gui.show.disabled
+    assert gui.plots.charts["tau"].visible
+    assert gui.plots.heading_text.startswith("iteration k = ")
