@@ -9,11 +9,13 @@ The dashboard calls :func:`add_sessions_tab` for every browser tab (see
 * **Save this session**: name and note, *Save to library* (a taken name gets `` (2)``), *Download
   session file*, *Download HTML report*, *Download CSV (zip)* (metrics and traces, units in the
   headers), *Open session file* (an upload: a simulated session is loaded into the dashboard, a
-  recording goes to the library), *Import recorded CSV* (judged by its own Fkd columns, else by
-  the target stated in *Target of a log*; evaluated and saved to the library);
+  recording goes to the library and plays in the player), *Import recorded CSV* (judged by its
+  own Fkd columns, else by the target stated in *Target of a log*; evaluated and saved to the
+  library);
 * **Library**: a search box, the saved sessions with date, scenario and headline metrics, the one
-  picked: *Load into dashboard*, *Rename*, *Delete* (asks first), *Download its file*, *Download
-  its report*;
+  picked: *Load into dashboard* (a recording plays back as recorded:
+  :func:`~rehab_dashboard.library.replay.play_recording`), *Rename*, *Delete* (asks first),
+  *Download its file*, *Download its report*;
 * **Compare**: A (the session on screen, or a saved one) against a saved B, at an iteration: the
   config differences, the convergence curves and the force traces of that iteration overlaid,
   drawn in a *Comparison* tab of the plots panel (wider than the sidebar); *Download comparison

@@ -1,6 +1,7 @@
 """The files of the *Sessions* tab. Out: the session on screen as a file, a report or CSV, the
 last comparison's report, and a per-tab library as a library file. In: a session file (a
-simulation is loaded, a recording goes to the library) and a recorded CSV (evaluated, saved).
+simulation is loaded, a recording goes to the library and plays) and a recorded CSV (evaluated,
+saved).
 
 A mixin of :class:`~rehab_dashboard.dashboard.tabs.sessions.SessionsTab`. Also where a per-tab
 library lives: a RAM-backed folder when the system has one (``/dev/shm``), else the temporary
@@ -202,7 +203,8 @@ class FilesMixin:
         self._guarded(lambda: self.import_csv(filename, content))
 
     def open_file(self, filename: str, content: bytes) -> SavedSession:
-        """An uploaded session file: a simulation is loaded, a recording saved to the library."""
+        """An uploaded session file: a simulation is loaded; a recording is saved to the library
+        (unless it is read-only) and played back."""
         if len(content) > MAX_UPLOAD_BYTES:
             raise ValueError(too_large("session file", filename, len(content), MAX_UPLOAD_BYTES))
         saved = session_from_bytes(content, source=filename or "upload")
@@ -287,7 +289,8 @@ class FilesMixin:
         return run_session(cfg)
 
     def current_session(self) -> SavedSession:
-        """The session on screen, with the name and note typed in the tab."""
+        """The session on screen, with the name and note typed in the tab (a recording played
+        back stays a recording, with its repetitions)."""
         result = self.current_result()
         recording = result.saved.recording if isinstance(result, RecordedResult) else None
         return session_from_result(
