@@ -1,6 +1,7 @@
 """The files of the *Sessions* tab. Out: the session on screen as a file, a report or CSV, the
 last comparison's report, and a per-tab library as a library file. In: a session file (a
-simulation is loaded, a recording goes to the library) and a recorded CSV (evaluated, saved).
+simulation is loaded, a recording goes to the library and plays) and a recorded CSV (evaluated,
+saved).
 
 A mixin of :class:`~rehab_dashboard.dashboard.tabs.sessions.SessionsTab`. Also where a per-tab
 library lives: a RAM-backed folder when the system has one (``/dev/shm``), else the temporary
@@ -24,6 +25,7 @@ from rehab_dashboard.core.words import numbered
 from rehab_dashboard.dashboard.server.uploads import too_large
 from rehab_dashboard.dashboard.session import SessionState
 from rehab_dashboard.library.io import session_from_bytes, session_from_result
+from rehab_dashboard.library.replay import RecordedResult
 from rehab_dashboard.library.store import SessionStore, StoreError
 
 if TYPE_CHECKING:
@@ -173,6 +175,8 @@ class FilesMixin:
     csv_import: CsvImport
 
     _auto_name: str
+    play: Callable[[SavedSession], RecordedResult]
+    """Put a recording in the player (:class:`~.sessions_library.LibraryMixin`)."""
 
     def _need_store(self) -> SessionStore:
         raise NotImplementedError
@@ -199,17 +203,16 @@ class FilesMixin:
         self._guarded(lambda: self.import_csv(filename, content))
 
     def open_file(self, filename: str, content: bytes) -> SavedSession:
-        """An uploaded session file: a simulation is loaded, a recording saved to the library."""
+        """An uploaded session file: a simulation is loaded; a recording is saved to the library
+        (unless it is read-only) and played back."""
         if len(content) > MAX_UPLOAD_BYTES:
             raise ValueError(too_large("session file", filename, len(content), MAX_UPLOAD_BYTES))
         saved = session_from_bytes(content, source=filename or "upload")
         if saved.kind == "recording":
-            row = self._writable("A recording").save(saved, on_conflict="rename")
-            self.refresh(select=row.id)
-            self._notify(
-                "Recording added",
-                f"{row.name!r} is in the library: compare it, or download its report.",
-            )
+            if self.mode != "read-only":
+                row = self._writable("A recording").save(saved, on_conflict="rename")
+                self.refresh(select=row.id)
+            self.play(saved)  # says so
             return saved
         self._load_config(saved)
         self._notify("Opened", f"{saved.name!r} ({saved.config.scenario}) is on screen.")
@@ -286,9 +289,13 @@ class FilesMixin:
         return run_session(cfg)
 
     def current_session(self) -> SavedSession:
-        """The session on screen, with the name and note typed in the tab."""
+        """The session on screen, with the name and note typed in the tab (a recording played
+        back stays a recording, with its repetitions)."""
         result = self.current_result()
-        return session_from_result(result, self._save_name(), note=self.note.value)
+        recording = result.saved.recording if isinstance(result, RecordedResult) else None
+        return session_from_result(
+            result, self._save_name(), note=self.note.value, recording=recording
+        )
 
     def send_current_file(self) -> None:
         """Send the session on screen as a session file download."""
