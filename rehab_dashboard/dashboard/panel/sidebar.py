@@ -9,15 +9,11 @@ Layout (per browser tab, built on the client's own GUI and scene, so tabs never 
 * the 3D view (:class:`~rehab_dashboard.dashboard.scene.arm.ArmScene`).
 
 Edits go to :class:`~rehab_dashboard.dashboard.session.SessionState`, which recomputes off the GUI
-thread;
-its outcome comes back here (on the session's worker thread) and redraws plots and scene together.
-A refused value (:class:`~rehab_dashboard.core.config.ConfigError`, or a spasm window that leaves
-the period) is put back in its widget with a notification naming the key, the text typed and the
-allowed range. A run that diverges or fails keeps the last good result on screen and *rolls the
-fields back* to its config, with a notification listing what was put back: the fields always
-describe the result on screen, and a line under the status says which config that is (the preset
-and its edits). Above the plots, a summary card reads the iteration on screen
-(:mod:`rehab_dashboard.dashboard.panel.summary`).
+thread; its outcome comes back here and redraws plots and scene together. A refused value is put
+back in its widget with a notification naming the key, the text typed and the allowed range. A
+run that diverges or fails keeps the last good result on screen and *rolls the fields back* to
+its config: the fields always describe the result on screen (a line under the status names that
+config). A summary card above the plots reads the iteration on screen (:mod:`.summary`).
 """
 
 from __future__ import annotations
@@ -52,6 +48,7 @@ from rehab_dashboard.dashboard.panel.rules import RuleEditor
 from rehab_dashboard.dashboard.panel.status import (
     CURSOR_HZ,
     check_window,
+    outcome_status_html,
     refusal,
     rollback_message,
     status_html,
@@ -59,7 +56,7 @@ from rehab_dashboard.dashboard.panel.status import (
 from rehab_dashboard.dashboard.panel.summary import config_line, result_line, summary_html
 from rehab_dashboard.dashboard.scene.arm import ArmScene
 from rehab_dashboard.dashboard.server.guards import closing_ok
-from rehab_dashboard.dashboard.session import Outcome, SessionState, classify
+from rehab_dashboard.dashboard.session import Outcome, SessionState
 from rehab_dashboard.library.scenarios import scenario_config
 from rehab_dashboard.reporting.figures import membership_figure, surface_figure
 
@@ -317,18 +314,8 @@ class DashboardGui(FilesMixin, PlaybackMixin):
         with self._lock:
             self._controllers = runs_shown(self._shown, str(self.show.value))
             if self._outcome is not None:
-                self.status.content = self._status_line(self._outcome)
+                self.status.content = outcome_status_html(self._outcome, self._controllers)
             self._render_all()
-
-    def _status_line(self, outcome: Outcome) -> str:
-        """The status line of a result, its controllers named as Show has them (a danger of
-        one not on screen is said, and said to be hidden)."""
-        message = outcome.message
-        if outcome.result is not None and outcome.status in ("diverged", "limit"):
-            plain = classify(outcome.result)[1]  # what the session said, before any suffix
-            if message.startswith(plain):
-                message = classify(outcome.result, self._controllers)[1] + message[len(plain) :]
-        return status_html(message, outcome.status)
 
     # -- results ----------------------------------------------------------------------------
     def _on_busy(self, busy: bool) -> None:
@@ -363,7 +350,7 @@ class DashboardGui(FilesMixin, PlaybackMixin):
             self.show.disabled = self._controllers == ("recorded",)  # a log has no controllers
             with self.client.atomic():  # status, traces and convergence arrive together
                 self._outcome = outcome
-                self.status.content = self._status_line(outcome)
+                self.status.content = outcome_status_html(outcome, self._controllers)
                 if outcome.rolled_back and not self.bindings.pending:  # a half-typed value is
                     self.bindings.write_all(self.state.config)  # put back once typing pauses
                 self.feedback.result(outcome)

@@ -7,17 +7,19 @@ Pure functions returning text or HTML for
 from __future__ import annotations
 
 import html
+from collections.abc import Sequence
 from typing import Any
 
 from rehab_dashboard.core.config import Config, ConfigError
 from rehab_dashboard.core.config.texts import key_label
 from rehab_dashboard.dashboard.panel.bindings import format_value, shown_value
 from rehab_dashboard.dashboard.panel.player import PERIOD
-from rehab_dashboard.dashboard.session import Outcome
+from rehab_dashboard.dashboard.session import Outcome, classify
 
 __all__ = [
     "CURSOR_HZ",
     "check_window",
+    "outcome_status_html",
     "refusal",
     "rollback_message",
     "status_html",
@@ -97,3 +99,19 @@ def rollback_message(outcome: Outcome) -> str:
         for k, (tried, back) in sorted(outcome.rolled_back.items())
     ]
     return f"{outcome.message}. The fields are back at the result on screen: {'; '.join(items)}."
+
+
+def outcome_status_html(outcome: Outcome, controllers: Sequence[str]) -> str:
+    """The status line of a result, its controllers named as Show has them: a danger of one not
+    on screen is said, and said to be hidden (:func:`~.session.outcome.classify`).
+
+    Args:
+        outcome: The recompute whose line it is.
+        controllers: The controllers on screen (Controller ▸ Show).
+    """
+    message = outcome.message
+    if outcome.result is not None and outcome.status in ("diverged", "limit"):
+        plain = classify(outcome.result)[1]  # what the session said, before any suffix
+        if message.startswith(plain):
+            message = classify(outcome.result, controllers)[1] + message[len(plain) :]
+    return status_html(message, outcome.status)
