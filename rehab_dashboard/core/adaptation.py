@@ -25,7 +25,8 @@ __all__ = ["AdaptationStep", "TargetAdapter", "normalised_force", "recovery_inpu
 
 
 def normalised_force(p: FuzzyParams, mean_force: float, amplitude: float) -> float:
-    """F̄' = F̄ / A_k (or the paper's raw F̄ when ``fuzzy.force_normalised`` is off).
+    """F̄' = F̄ / A_k, ``mean_force`` F̄ over ``amplitude`` A_k (or the paper's raw F̄ when
+    ``fuzzy.force_normalised`` of ``p`` is off).
 
     Design section 9; ``mean_force``, ``amplitude`` [N·m].
     """
@@ -38,7 +39,8 @@ def recovery_inputs(
     """(x_T, x_F, Δε) after an iteration with ``ttr`` and F̄' ``force``, the one before ``prev``.
 
     ΔTTR = TTR_k − TTR_{k−1} and ΔF̄_rel = (F̄'_k − F̄'_{k−1}) / F̄'_{k−1} (0 when F̄'_{k−1} is 0),
-    normalised by ``fuzzy.ttr_scale`` and ``fuzzy.force_scale``; Δε from the rules.
+    normalised by ``fuzzy.ttr_scale`` and ``fuzzy.force_scale``; Δε from the rules. ``p`` is the
+    fuzzy group (scales, rules, terms), ``prev`` = (TTR_{k−1}, F̄'_{k−1}), ``ttr`` in [0, 1].
 
     Design section 9.
     """
@@ -75,6 +77,7 @@ class TargetAdapter:
     """The state of the fuzzy adaptation across a session's iterations."""
 
     params: FuzzyParams
+    """The fuzzy group: the rules, their terms, the input scales and the amplitude limits."""
     nominal: float
     """The therapist's nominal amplitude A_0 [N·m]."""
     amplitude: float = field(init=False)
@@ -85,7 +88,8 @@ class TargetAdapter:
         self.amplitude = self.nominal
 
     def update(self, ttr: float, mean_force: float) -> AdaptationStep:
-        """Read iteration k's TTR and F̄ (measured with the current amplitude) and step."""
+        """Read iteration k's ``ttr`` (TTR, in [0, 1]) and ``mean_force`` (F̄ [N·m], measured with
+        the current amplitude) and step."""
         p = self.params
         current = normalised_force(p, mean_force, self.amplitude)
         if self._prev is None:

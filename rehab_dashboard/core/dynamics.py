@@ -78,7 +78,8 @@ class Robot(NamedTuple):
 
 
 def robot_array(p: RobotParams) -> Robot:
-    """The robot's parameters as a :class:`Robot` record (float64 fields).
+    """The robot's parameters ``p`` (the config's ``robot`` group) as a :class:`Robot` record
+    (float64 fields).
 
     Design section 2; lengths [m], masses [kg], inertias [kg·m²], g [m/s²].
     """
@@ -87,7 +88,7 @@ def robot_array(p: RobotParams) -> Robot:
 
 @njit(cache=True)
 def mass(q2: float, p: Robot) -> tuple[float, float, float]:
-    """(m11, m12, m22) of M(q) (paper section 3).
+    """(m11, m12, m22) of M(q) (paper section 3) for the robot ``p``.
 
     Eq. 4, design section 2; ``q2`` [rad].
     """
@@ -96,7 +97,7 @@ def mass(q2: float, p: Robot) -> tuple[float, float, float]:
 
 @njit(cache=True)
 def mass_of_cos(c2: float, p: Robot) -> tuple[float, float, float]:
-    """:func:`mass` from cos q2 (when the caller has it already).
+    """:func:`mass` from ``c2`` = cos q2 (when the caller has it already), for the robot ``p``.
 
     Eq. 4, design section 2.
     """
@@ -109,7 +110,7 @@ def mass_of_cos(c2: float, p: Robot) -> tuple[float, float, float]:
 
 @njit(cache=True)
 def coriolis(q2: float, qd1: float, qd2: float, p: Robot) -> tuple[float, float, float]:
-    """(c11, c12, c21) of C(q, q̇); c22 = 0 (paper section 3).
+    """(c11, c12, c21) of C(q, q̇) for the robot ``p``; c22 = 0 (paper section 3).
 
     Eq. 4, design section 2; ``q2`` [rad], ``qd1``, ``qd2`` = q̇ [rad/s].
     """
@@ -118,7 +119,7 @@ def coriolis(q2: float, qd1: float, qd2: float, p: Robot) -> tuple[float, float,
 
 @njit(cache=True)
 def coriolis_of_sin(s2: float, qd1: float, qd2: float, p: Robot) -> tuple[float, float, float]:
-    """:func:`coriolis` from sin q2 (when the caller has it already).
+    """:func:`coriolis` from ``s2`` = sin q2 (when the caller has it already), for the robot ``p``.
 
     Eq. 4, design section 2; ``qd1``, ``qd2`` = q̇ [rad/s].
     """
@@ -128,7 +129,7 @@ def coriolis_of_sin(s2: float, qd1: float, qd2: float, p: Robot) -> tuple[float,
 
 @njit(cache=True)
 def gravity(q1: float, q2: float, p: Robot) -> tuple[float, float]:
-    """G(q) (paper section 3), gravity acting in the plane of motion.
+    """G(q) (paper section 3) of the robot ``p``, gravity acting in the plane of motion.
 
     Eq. 4, design section 2; ``q1``, ``q2`` [rad]; G in N·m.
     """
@@ -137,7 +138,8 @@ def gravity(q1: float, q2: float, p: Robot) -> tuple[float, float]:
 
 @njit(cache=True)
 def gravity_of_cos(c1: float, c12: float, p: Robot) -> tuple[float, float]:
-    """:func:`gravity` from cos q1 and cos(q1 + q2) (when the caller has them already).
+    """:func:`gravity` from ``c1`` = cos q1 and ``c12`` = cos(q1 + q2) (when the caller has them
+    already), for the robot ``p``.
 
     Eq. 4, design section 2; G in N·m.
     """
@@ -146,7 +148,7 @@ def gravity_of_cos(c1: float, c12: float, p: Robot) -> tuple[float, float]:
 
 
 def mass_matrix(q: np.ndarray, p: Robot) -> np.ndarray:
-    """M(q) as a 2×2 array.
+    """M(q) of the robot ``p`` as a 2×2 array.
 
     Eq. 4, design section 2; ``q`` [rad].
     """
@@ -155,7 +157,7 @@ def mass_matrix(q: np.ndarray, p: Robot) -> np.ndarray:
 
 
 def coriolis_matrix(q: np.ndarray, qd: np.ndarray, p: Robot) -> np.ndarray:
-    """C(q, q̇) as a 2×2 array.
+    """C(q, q̇) of the robot ``p`` as a 2×2 array.
 
     Eq. 4, design section 2; ``q`` [rad], ``qd`` = q̇ [rad/s].
     """
@@ -164,7 +166,7 @@ def coriolis_matrix(q: np.ndarray, qd: np.ndarray, p: Robot) -> np.ndarray:
 
 
 def gravity_vector(q: np.ndarray, p: Robot) -> np.ndarray:
-    """G(q) as a 2-vector.
+    """G(q) of the robot ``p`` as a 2-vector.
 
     Eq. 4, design section 2; ``q`` [rad]; G in N·m.
     """
@@ -174,8 +176,8 @@ def gravity_vector(q: np.ndarray, p: Robot) -> np.ndarray:
 def forward_kinematics(q: np.ndarray, p: Robot) -> tuple[np.ndarray, np.ndarray]:
     """Elbow and hand positions in the plane of motion, ``(..., 2)`` arrays [horizontal, up].
 
-    ``q`` may be ``(2,)`` or ``(n, 2)`` (or any ``(..., 2)``). Each sample is
-    :func:`elbow_hand_of_trig`.
+    ``q`` may be ``(2,)`` or ``(n, 2)`` (or any ``(..., 2)``); ``p`` is the robot. Each sample
+    is :func:`elbow_hand_of_trig`.
 
     The links of design section 2; ``q`` [rad]; positions in m.
     """
@@ -187,7 +189,7 @@ def forward_kinematics(q: np.ndarray, p: Robot) -> tuple[np.ndarray, np.ndarray]
 def hand_velocity(q: np.ndarray, qdot: np.ndarray, p: Robot) -> np.ndarray:
     """The hand's velocity J(q) q̇ in the plane, ``(..., 2)`` for ``(..., 2)`` q and q̇.
 
-    Each sample is :func:`hand_velocity_of_trig`.
+    Each sample is :func:`hand_velocity_of_trig`; ``p`` is the robot.
 
     The links of design section 2; ``q`` [rad], ``qdot`` [rad/s]; in m/s.
     """
@@ -197,7 +199,7 @@ def hand_velocity(q: np.ndarray, qdot: np.ndarray, p: Robot) -> np.ndarray:
 def hand_motion(q: np.ndarray, qdot: np.ndarray, p: Robot) -> tuple[np.ndarray, np.ndarray]:
     """(hand position, hand velocity) of ``(..., 2)`` q and q̇: :func:`forward_kinematics`'s
     hand and :func:`hand_velocity`, the same values, from one evaluation of the links' sines
-    and cosines.
+    and cosines; ``p`` is the robot.
 
     The links of design section 2; ``q`` [rad], ``qdot`` [rad/s]; in m and m/s.
     """
@@ -226,7 +228,7 @@ def link_trig(q1: float, q2: float) -> tuple[float, float, float, float]:
 
 @njit(cache=True, inline="always")
 def shifted_sincos(s: float, c: float, q: float, delta: float) -> tuple[float, float]:
-    """(sin(q + δ), cos(q + δ)) for ``delta`` = δ, given s = sin q and c = cos q.
+    """(sin(q + δ), cos(q + δ)) for ``delta`` = δ, given ``s`` = sin q and ``c`` = cos q.
 
     For |δ| ≤ :data:`SHIFT_MAX`: sin(q + δ) = s + (c sin δ − s (1 − cos δ)) and cos(q + δ) =
     c − (s sin δ + c (1 − cos δ)), sin δ to δ⁷/7! and 1 − cos δ to δ⁸/8!; otherwise the C
@@ -251,7 +253,8 @@ def elbow_hand_of_trig(
     c1: float, s1: float, c12: float, s12: float, p: Robot
 ) -> tuple[float, float, float, float]:
     """(elbow x, elbow y, hand x, hand y): the elbow l1 [cos q1, sin q1] and the hand, the elbow
-    plus l2 [cos(q1+q2), sin(q1+q2)], from :func:`link_trig`.
+    plus l2 [cos(q1+q2), sin(q1+q2)], from :func:`link_trig`'s ``c1``, ``s1`` (cos, sin q1) and
+    ``c12``, ``s12`` (cos, sin (q1 + q2)), for the robot ``p``.
 
     The forward kinematics of design section 2; positions in m.
     """
@@ -263,7 +266,8 @@ def elbow_hand_of_trig(
 def hand_velocity_of_trig(
     c1: float, s1: float, c12: float, s12: float, qd1: float, qd2: float, p: Robot
 ) -> tuple[float, float]:
-    """The hand's velocity J(q) q̇ from :func:`link_trig` and q̇.
+    """The hand's velocity J(q) q̇ of the robot ``p``, from :func:`link_trig`'s ``c1``, ``s1``
+    (cos, sin q1), ``c12``, ``s12`` (cos, sin (q1 + q2)) and q̇.
 
     The links of design section 2; ``qd1``, ``qd2`` = q̇ [rad/s]; in m/s.
     """

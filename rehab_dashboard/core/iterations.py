@@ -66,13 +66,30 @@ def run_iterations(
 ) -> tuple[int, int]:
     """Run the iterations k = 1 … N of one controller (eq. 4–6, design sections 7, 8, 10).
 
-    Iteration k has the limb ``limb`` with ``rom[k−1]``, ``effort[k−1]`` and ``spasm[k−1]``, the
-    draws ``draws[k−1]`` and noise ``noise[k−1]``, and writes its samples to row k−1 of
-    ``stack``, its measures to ``measures[k−1]`` (:data:`POOLED` columns) and whether its
-    learning was frozen to ``frozen[k−1]``. ``signals`` are the times t [s], q_d [rad] and
-    q̇_d [rad/s] of the period. ILIC's memory (``learns``) starts at zero and carries over;
-    ``stop_tol`` [N·m] is the learning stop's tolerance. Returns (iterations completed, samples
-    of the diverged iteration that stopped them, or 0).
+    Iteration k runs :func:`run_trial` with the limb of iteration k and that iteration's draws,
+    and writes its samples, its measures and whether its learning was frozen to row k−1 of
+    ``stack``, ``measures`` and ``frozen``. ILIC's memory starts at zero and carries over.
+    Returns (iterations completed, samples of the diverged iteration that stopped them, or 0).
+
+    Args:
+        trial: the settings of an iteration (its ``learn`` is set per iteration here).
+        robot: the robot.
+        limb: the limb; its ``rom``, ``effort`` and ``spasm`` are replaced per iteration.
+        rom: the fraction of the range of motion reached at each iteration, ``(N,)`` [1].
+        effort: the voluntary effort at each iteration, ``(N,)`` [1].
+        spasm: whether each iteration has a spasm, ``(N,)``.
+        gains: the controller's gains.
+        table: :func:`~rehab_dashboard.core.kernel.time_table`'s inputs of the period.
+        x0: the start state S(0) = [q1, q̇1, q2, q̇2] of every iteration [rad, rad/s].
+        draws: the disturbance draws d_m,n, ``(N, n)``.
+        noise: the encoder noise, ``(N, n, 2)`` [rad], or ``(N, 0, 2)`` for none.
+        stack: the samples of every iteration, each field ``(N, n, 2)`` or ``(N, n)``.
+        learns: whether the controller learns (ILIC): its memory carries over and the learning
+            stop applies.
+        stop_tol: the learning stop's tolerance (:func:`should_stop`) [N·m].
+        signals: the times t [s], q_d [rad] and q̇_d [rad/s] of the period's samples.
+        measures: filled with each iteration's measures, ``(N, POOLED)`` (:data:`POOLED`).
+        frozen: filled with whether each iteration's learning was frozen, ``(N,)``.
     """
     t, qd, qd_dot = signals
     n = draws.shape[1]

@@ -126,14 +126,23 @@ class Samples(NamedTuple):
     """
 
     q: np.ndarray
+    """Joint angles, ``(n, 2)`` [rad]."""
     qdot: np.ndarray
+    """Joint speeds, ``(n, 2)`` [rad/s]."""
     F: np.ndarray
+    """Measured interaction torque, ``(n, 2)`` [N·m]."""
     Fkd: np.ndarray
+    """Target interaction torque F_kd, ``(n, 2)`` [N·m]."""
     tau: np.ndarray
+    """Control torque τ, ``(n, 2)`` [N·m]."""
     w: np.ndarray
+    """Impedance error w (eq. 14), ``(n, 2)`` [mixed (eq. 3)]."""
     wdot: np.ndarray
+    """Its rate ẇ (eq. 15), ``(n, 2)`` [mixed (eq. 3)]."""
     sigma: np.ndarray
+    """σ̂_k used at each sample (eq. 6; 0 for the impedance controller), ``(n,)``."""
     saturated: np.ndarray
+    """1 where the joint's command was clipped at the actuator limit, else 0, ``(n, 2)``."""
 
 
 class TrialEnd(NamedTuple):
@@ -153,7 +162,8 @@ def empty_samples(n: int) -> Samples:
 
 
 def empty_memory(n: int, *, zeros: bool = False) -> Memory:
-    """A learning memory σ̂, ς̂ (eq. 6) of ``n`` samples (zeros: the first iteration's)."""
+    """A learning memory σ̂, ς̂ (eq. 6) of ``n`` samples, uninitialised or, with ``zeros``, the
+    first iteration's (zeros)."""
     make = np.zeros if zeros else np.empty
     return Memory(sigma=make(n), ff=make((n, 2)))
 
@@ -161,7 +171,11 @@ def empty_memory(n: int, *, zeros: bool = False) -> Memory:
 def time_table(
     samples: int, dt: float, substeps: int, kind: int, spasm_start: float, spasm_duration: float
 ) -> TimeTable:
-    """The inputs (design sections 3, 4) at every half sub-step t_i = i h/2, h = Δt/substeps [s].
+    """The inputs (design sections 3, 4) at every half sub-step t_i = i h/2, h = Δt/substeps [s],
+    of an iteration of ``samples`` control samples, ``dt`` = Δt [s] apart, each integrated in
+    ``substeps`` sub-steps; ``kind`` is the target's code
+    (:func:`~rehab_dashboard.core.reference.target_code`), ``spasm_start`` and
+    ``spasm_duration`` [s] place the spasm within the iteration.
 
     q_d, q̇_d, q̈_d (:func:`~rehab_dashboard.core.reference.desired_trajectory`), the target
     profile p(t) and ṗ(t) (F_kd = A_k p) and the spasm's raised-cosine weight w(t)
@@ -200,10 +214,12 @@ def run_trial(
 ) -> TrialEnd:
     """Run one iteration (eq. 4, design sections 5, 7, 8); fill ``out`` and ``next_memory``.
 
-    ``table`` is :func:`time_table`'s; ``x0`` the state S(0) = [q1, q̇1, q2, q̇2]; ``draws``
-    the disturbance draws d_m,n of this iteration, ``noise`` the encoder noise (samples × 2, or
-    0 × 2 for none); ``memory`` is ILIC's σ̂_{k−1}, ς̂_{k−1}. Returns the samples recorded, the
-    energy E_k = Σ ½(wᵀK_P w + ẇᵀMẇ) Δt and whether the iteration diverged.
+    ``trial`` holds the iteration's settings, ``robot``, ``limb`` and ``gains`` the robot, the limb
+    and the controller's gains; ``table`` is :func:`time_table`'s; ``x0`` the state
+    S(0) = [q1, q̇1, q2, q̇2]; ``draws`` the disturbance draws d_m,n of this iteration, ``noise``
+    the encoder noise (samples × 2, or 0 × 2 for none); ``memory`` is ILIC's σ̂_{k−1}, ς̂_{k−1}.
+    Returns the samples recorded, the energy E_k = Σ ½(wᵀK_P w + ẇᵀMẇ) Δt and whether the
+    iteration diverged.
     """
     n_samples = draws.shape[0]
     s1, s2, s3, s4 = x0[0], x0[1], x0[2], x0[3]  # the plant's state [q1, q̇1, q2, q̇2]

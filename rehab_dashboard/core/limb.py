@@ -75,7 +75,8 @@ class LimbState:
 
 
 def recovery_level(p: LimbParams, k: int, iterations: int) -> float | None:
-    """r of iteration k (1-based): constant, or linear from ``recovery`` to ``recovery_end``.
+    """r of iteration ``k`` (1-based) of ``iterations``: constant, or linear from ``recovery`` to
+    ``recovery_end`` of the limb group ``p`` (None when neither is set).
 
     Design section 4.
     """
@@ -87,7 +88,7 @@ def recovery_level(p: LimbParams, k: int, iterations: int) -> float | None:
 
 
 def spasm_active(p: LimbParams, k: int) -> bool:
-    """Whether iteration k (1-based) has a spasm (design section 4).
+    """Whether iteration ``k`` (1-based) has a spasm, for the limb group ``p`` (design section 4).
 
     It does when ``limb.spasm_iteration`` is k (0 is none), the window has a positive length and
     the gain is not 1 (a gain of 1 changes nothing). The kernel, the 3D view and the figures all
@@ -97,7 +98,8 @@ def spasm_active(p: LimbParams, k: int) -> bool:
 
 
 def limb_state(p: LimbParams, k: int, iterations: int) -> LimbState:
-    """rom, effort and spasm of iteration k (1-based).
+    """rom, effort and spasm of iteration ``k`` (1-based) of ``iterations``, for the limb group
+    ``p``.
 
     Design section 4: rom = 0.4 + 0.6 r, e = r.
     """
@@ -107,7 +109,8 @@ def limb_state(p: LimbParams, k: int, iterations: int) -> LimbState:
 
 
 def limb_model(p: LimbParams, state: LimbState) -> Limb:
-    """The kernel's record of the limb in one iteration (rest posture q_c from ``limb.rest1/2``).
+    """The kernel's record of the limb group ``p`` in one iteration, as :func:`limb_state` gives
+    its ``state`` (rest posture q_c from ``limb.rest1/2``).
 
     Design section 4.
     """
@@ -165,7 +168,8 @@ def interaction_torque(
     """F per joint [N·m] given the time-dependent inputs at one instant.
 
     ``d``/``dd`` are q_d and q̇_d, ``f0`` the nominal target F_0d(t), ``spasm`` the raised-cosine
-    weight w(t) of the spasm window (used only when this iteration has a spasm).
+    weight w(t) of the spasm window (used only when this iteration has a spasm), ``limb`` the
+    kernel's record of the limb (:func:`limb_model`).
 
     Design section 4; ``q1``, ``q2``, ``d1``, ``d2`` [rad], ``qd1``, ``qd2``, ``dd1``, ``dd2``
     [rad/s], ``f0`` [N·m].

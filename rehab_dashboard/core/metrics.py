@@ -47,19 +47,32 @@ class TrialMeasures:
     """The measures of one iteration computed from its traces."""
 
     force_rms: float
+    """√mean(e_F²), e_F = F_kd − F, both joints pooled [N·m]."""
     force_max: float
+    """max |e_F| [N·m]."""
     force_band: float
+    """max |e_F| for t ≥ :data:`BAND_START` [N·m]."""
     position_rms: float
+    """√mean(X²), X = q_d − q [rad]."""
     speed_rms: float
+    """√mean(Ẋ²) [rad/s]."""
     ttr: float
+    """TTR = Σ‖q̇(t_n)‖ / Σ‖q̇_d(t_n)‖ [1]."""
     mean_force: float
+    """F̄ = mean |F| [N·m]."""
     peak_torque: float
+    """max |τ| [N·m]."""
     torque_rms: float
+    """√mean(τ²) [N·m]."""
     chatter: float
+    """mean |τ_n − τ_{n−1}| per step [N·m]."""
     saturation: float
     """Fraction of the samples at which a joint saturated (NaN when unknown)."""
     settling_time: float | None
+    """Settling time of a constant target [s] (:func:`settling`; None: never, or not constant)."""
     overshoot_pct: float | None
+    """Overshoot of a constant target [%] (:func:`settling`; None: never in the band, or not
+    constant)."""
 
 
 def settling(t: np.ndarray, f: np.ndarray, fkd: np.ndarray) -> tuple[float | None, float | None]:
@@ -181,7 +194,8 @@ def measure_trial(
     """The measures of one iteration from ``(n,)`` time and ``(n, 2)`` traces.
 
     ``saturated`` is 1 where a joint's command was clipped at the actuator limit and 0 elsewhere
-    ``(n, 2)``; None (or NaN in it) when that is not known, as in a recording.
+    ``(n, 2)``; None (or NaN in it) when that is not known, as in a recording. With
+    ``constant_target`` the settling time and the overshoot are measured (else None).
 
     Design section 10; ``t`` [s], ``q``, ``qd`` = q_d [rad], ``qdot``, ``qd_dot`` [rad/s], ``f``,
     ``fkd``, ``tau`` [N·m].
@@ -202,7 +216,8 @@ def trial_measures(
     pooled: Sequence[float], saturation: float, settle: float | None, over: float | None
 ) -> TrialMeasures:
     """The :class:`TrialMeasures` of :func:`pooled_sums`' ``pooled`` values, the saturated
-    fraction and :func:`settling`'s settling time and overshoot.
+    fraction ``saturation`` and :func:`settling`'s settling time ``settle`` [s] and overshoot
+    ``over`` [%].
 
     Design section 10.
     """
@@ -215,7 +230,8 @@ def trial_measures(
 
 
 def saturated_fraction(saturated: np.ndarray | None) -> float:
-    """Fraction of the samples (rows) at which any joint saturated; NaN when unknown.
+    """Fraction of the samples (rows) of ``saturated`` (1 where a joint's command was clipped,
+    ``(n, 2)``) at which any joint saturated; NaN when unknown (None, or NaN in it).
 
     A measure beside those of design section 10.
     """
@@ -227,7 +243,8 @@ def saturated_fraction(saturated: np.ndarray | None) -> float:
 
 @njit(cache=True, nogil=True)
 def saturated_rows(saturated: np.ndarray) -> float:
-    """The rows of ``(n, j)`` with any entry above ½, over n; NaN if any entry is not finite.
+    """The rows of ``saturated`` ``(n, j)`` with any entry above ½, over n; NaN if any entry is
+    not finite.
 
     The saturated fraction, beside the measures of design section 10.
 

@@ -71,7 +71,8 @@ def limb_force_row(
     table: TimeTable, i: int, q1: float, qd1: float, q2: float, qd2: float, limb: Limb,
     nominal: float,
 ) -> tuple[float, float]:  # fmt: skip
-    """The limb's F with the time-dependent parts read from row ``i`` of the time table.
+    """The limb's F with the time-dependent parts read from row ``i`` of the time table
+    ``table``, for the kernel's record of the limb ``limb`` and the nominal amplitude ``nominal``.
 
     Design section 4; ``q1``, ``q2`` [rad], ``qd1``, ``qd2`` [rad/s], ``nominal`` [N·m].
     """
@@ -86,7 +87,8 @@ def acceleration(
     qd1: float, qd2: float, s1: float, c1: float, s2: float, c2: float, uf1: float, uf2: float,
     robot: Robot,
 ) -> tuple[float, float]:  # fmt: skip
-    """q̈ = M⁻¹ (u + F − C q̇ − G) from q̇, sin and cos of q1 and q2, and u + F (``uf1, uf2``).
+    """q̈ = M⁻¹ (u + F − C q̇ − G) of the robot ``robot``, from q̇, ``s1``, ``c1`` = sin, cos q1,
+    ``s2``, ``c2`` = sin, cos q2, and ``uf1``, ``uf2`` = u + F per joint [N·m].
 
     Eq. 4; ``qd1``, ``qd2`` = q̇ [rad/s].
     """
@@ -118,7 +120,9 @@ def step(
     table: TimeTable, i: int, q1: float, v1: float, q2: float, v2: float, u1: float, u2: float,
     h: float, robot: Robot, limb: Limb, nominal: float, integrator: int,
 ) -> tuple[float, float, float, float]:  # fmt: skip
-    """The state after ``h`` with the input u held; table rows i, i+1, i+2 are t, t+h/2, t+h.
+    """The state after ``h`` with the input ``u1``, ``u2`` = u = τ + τ_d [N·m] held; rows ``i``,
+    i+1, i+2 of the time table ``table`` are t, t+h/2, t+h. ``robot`` and ``limb`` are the
+    kernel's records, ``integrator`` :data:`RK4` or :data:`SEMI_IMPLICIT_EULER`.
 
     Eq. 4, design section 8; ``q1``, ``q2`` [rad], ``v1``, ``v2`` [rad/s], ``h`` [s],
     ``nominal`` [N·m].
@@ -136,7 +140,9 @@ def step_from(
     s1: float, c1: float, s2: float, c2: float, u1: float, u2: float, h: float, robot: Robot,
     limb: Limb, nominal: float, integrator: int,
 ) -> tuple[float, float, float, float]:  # fmt: skip
-    """:func:`step` given the acceleration (a1, a2) and sin and cos of q1 and q2 at its start.
+    """:func:`step` given the acceleration ``a1``, ``a2`` [rad/s²] and ``s1``, ``c1`` = sin, cos q1
+    and ``s2``, ``c2`` = sin, cos q2 at its start; ``table``, ``i``, ``u1``, ``u2`` [N·m],
+    ``robot``, ``limb`` and ``integrator`` as for :func:`step`.
 
     Eq. 4, design section 8; ``q1``, ``q2`` [rad], ``v1``, ``v2`` [rad/s], ``h`` [s],
     ``nominal`` [N·m].

@@ -32,7 +32,7 @@ _TWO_PI = 2.0 * math.pi
 
 
 def target_code(kind: str) -> int:
-    """The kernel's code of a target profile name (``constant`` or ``sinusoidal``).
+    """The kernel's code of the target profile ``kind`` (``constant`` or ``sinusoidal``).
 
     Design section 3.
     """
@@ -53,7 +53,7 @@ def desired_trajectory(t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarra
 def target_profile(t: np.ndarray, kind: str) -> tuple[np.ndarray, np.ndarray]:
     """The profile p(t) of F_kd = A_k p and its rate ṗ(t), ``(n,)`` each.
 
-    1 and 0 for the constant target; sin 2πt and 2π cos 2πt for the sinusoidal one.
+    1 and 0 for the ``kind`` ``constant``; sin 2πt and 2π cos 2πt for ``sinusoidal``.
 
     Design section 3; ``t`` [s].
     """
@@ -63,7 +63,7 @@ def target_profile(t: np.ndarray, kind: str) -> tuple[np.ndarray, np.ndarray]:
 
 
 def target_trajectory(t: np.ndarray, kind: str, amplitude: float) -> np.ndarray:
-    """F_kd as an ``(n, 2)`` array.
+    """F_kd = A_k p(t) as an ``(n, 2)`` array, for the target ``kind`` (:func:`target_profile`).
 
     Design section 3; ``t`` [s], ``amplitude`` [N·m].
     """

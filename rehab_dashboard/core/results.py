@@ -114,13 +114,21 @@ class IterationMetrics:
     """The measures of one iteration of one controller (design section 10)."""
 
     k: int = _unit("1")
+    """The iteration, 1-based."""
     force_rms: float = _unit("N·m")
+    """√mean(e_F²), e_F = F_kd − F, both joints pooled [N·m]."""
     force_max: float = _unit("N·m")
+    """max |e_F| [N·m]."""
     force_band: float = _unit("N·m")
+    """max |e_F| after the start-up transient, t ≥ 0.1 s [N·m]."""
     position_rms: float = _unit("rad")
+    """√mean(X²), X = q_d − q [rad]."""
     speed_rms: float = _unit("rad/s")
+    """√mean(Ẋ²) [rad/s]."""
     ttr: float = _unit("1")
+    """Trajectory tracking ratio Σ‖q̇(t_n)‖ / Σ‖q̇_d(t_n)‖ (design section 9)."""
     mean_force: float = _unit("N·m")
+    """F̄ = mean |F| [N·m]."""
     epsilon: float = _unit("1")
     """Change of the target applied after this iteration (0 without adaptation)."""
     target_amplitude: float = _unit("N·m")
@@ -132,10 +140,14 @@ class IterationMetrics:
     torque_rms: float = _unit("N·m")
     """√mean(τ²) over the samples and joints [N·m]."""
     chatter: float = _unit("N·m")
+    """mean |τ_n − τ_{n−1}| per step [N·m]."""
     saturation: float = _unit("1")
     """Fraction of the samples at which a joint saturated at ``robot.torque_max``."""
     settling_time: float | None = _unit("s")
+    """Last entry into the ±5 % band around a constant F_kd [s] (None: never, or not constant)."""
     overshoot_pct: float | None = _unit("%")
+    """Largest excursion from a constant F_kd once in the band [% of |F_kd|] (None: never in the
+    band, or not constant)."""
     recovery: float | None = _unit("1")
     """The patient's recovery level r in this iteration (None when rom/effort are set directly)."""
     spasm: bool | None = _unit("1")
@@ -172,7 +184,8 @@ class IterationMetrics:
 
 
 def metric_unit(key: str) -> str:
-    """The unit of a per-iteration measure (a field of :class:`IterationMetrics`), ``"1"`` if none.
+    """The unit of the per-iteration measure ``key`` (a field of :class:`IterationMetrics`),
+    ``"1"`` if none.
 
     Read from the field's metadata, where each measure is declared.
 
@@ -182,7 +195,7 @@ def metric_unit(key: str) -> str:
 
 
 def trace_unit(name: str) -> str:
-    """The unit of a per-sample signal (a field of :class:`Trace`).
+    """The unit of the per-sample signal ``name`` (a field of :class:`Trace`).
 
     Design section 7 (every controller reports τ, w, ẇ, σ̂ per sample) and 8.
     """
@@ -207,8 +220,11 @@ class Iteration:
     """One iteration: its traces and its measures."""
 
     k: int
+    """The iteration, 1-based."""
     trace: Trace
+    """Its samples."""
     metrics: IterationMetrics
+    """Its measures."""
 
 
 @dataclass(frozen=True)
@@ -235,7 +251,8 @@ class ControllerRun:
         return [it.metrics for it in self.iterations]
 
     def metric(self, name: str) -> np.ndarray:
-        """One measure over the iterations, ``(k,)`` (None becomes NaN)."""
+        """The measure ``name`` (a field of :class:`IterationMetrics`) over the iterations,
+        ``(k,)`` (None becomes NaN)."""
         vals = [getattr(m, name) for m in self.metrics]
         return np.array([math.nan if v is None else v for v in vals], dtype=float)
 
@@ -253,7 +270,9 @@ class SessionResult:
     """A session: the config it ran and one :class:`ControllerRun` per controller."""
 
     config: Config
+    """The config the session ran."""
     runs: dict[str, ControllerRun]
+    """``{controller: run}``, ``ilic`` and ``impedance``."""
     elapsed_s: float | None
     """Wall time of the computation [s] (None when unknown, as for a recording)."""
 

@@ -148,7 +148,7 @@ class _Frozen:
 
 
 def samples_per_iteration(cfg: Config) -> int:
-    """Control samples in one period.
+    """Control samples in one period of a session of ``cfg``.
 
     Design sections 1 and 5: T = 1 s at 1 kHz gives 1000.
     """
@@ -176,7 +176,8 @@ def run_session(
     parallel: bool = True,
     should_stop: Callable[[], bool] | None = None,
 ) -> SessionResult:
-    """Run ``cfg.session.iterations`` iterations of each of ``controllers``, all on the same draws.
+    """Run the session ``cfg``: ``session.iterations`` iterations of each of ``controllers``
+    (``ilic``, ``impedance``), all on the same draws.
 
     ``should_stop``, when given, is asked before every iteration; when it answers True the run
     ends with :class:`Cancelled` (a newer edit, a server stopping).

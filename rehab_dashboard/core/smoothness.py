@@ -122,10 +122,13 @@ def sparc(
     threshold: float = SPARC_AMPLITUDE_THRESHOLD,
     pad_level: int = SPARC_PAD_LEVEL,
 ) -> float:
-    """The spectral arc length of a speed profile sampled at ``fs`` Hz (≤ 0; NaN if undefined).
+    """The spectral arc length of the speed profile ``speed`` ``(n,)`` [m/s] sampled at ``fs`` Hz
+    (≤ 0; NaN if undefined).
 
     NaN when there are fewer than 2 samples, a non-finite sample, no motion (all zero), or no
-    spectral amplitude up to ``cutoff`` reaching ``threshold``. :func:`sparc_rows` of one row.
+    spectral amplitude up to ``cutoff`` reaching ``threshold`` (relative to the peak). The FFT
+    is zero-padded to 2**``pad_level`` times the next power of two of n. :func:`sparc_rows` of
+    one row.
 
     Balasubramanian et al. 2015, eqs. 2–3; ``fs``, ``cutoff`` [Hz].
     """
@@ -143,7 +146,8 @@ def sparc_rows(
     pad_level: int = SPARC_PAD_LEVEL,
     pruned: bool | None = None,
 ) -> np.ndarray:
-    """:func:`sparc` of each row of ``(rows, n)`` speed profiles sampled at ``fs`` Hz, ``(rows,)``.
+    """:func:`sparc` of each row of ``speed``, ``(rows, n)`` speed profiles [m/s] sampled at
+    ``fs`` Hz, ``(rows,)``; ``threshold`` and ``pad_level`` as for :func:`sparc`.
 
     The frequency axis and its cut-off are shared; each row has its own spectrum and adaptive
     cut-off. ``pruned`` chooses the spectrum at the bins up to ``cutoff`` only
@@ -196,7 +200,8 @@ def _lowpass(dt: float, cutoff: float) -> tuple[np.ndarray, bool]:
 def ldlj(
     velocity: np.ndarray, dt: float, *, cutoff: float = LDLJ_CUTOFF_HZ, edge: float = LDLJ_EDGE
 ) -> float:
-    """The log dimensionless jerk of a velocity ``(n,)`` or ``(n, d)`` sampled every ``dt`` s.
+    """The log dimensionless jerk of ``velocity`` ``(n,)`` or ``(n, d)`` [m/s] sampled every
+    ``dt`` s.
 
     The velocity low-passed at ``cutoff`` (zero lag), the peak speed and the jerk integral from
     ``edge`` after the first sample to ``edge`` before the last (see the module's notes). NaN
@@ -212,7 +217,8 @@ def ldlj(
 def ldlj_rows(
     velocity: np.ndarray, dt: float, *, cutoff: float = LDLJ_CUTOFF_HZ, edge: float = LDLJ_EDGE
 ) -> np.ndarray:
-    """:func:`ldlj` of each row of ``(rows, n)`` or ``(rows, n, d)`` velocities, ``(rows,)``.
+    """:func:`ldlj` of each row of ``velocity``, ``(rows, n)`` or ``(rows, n, d)`` velocities
+    [m/s], ``(rows,)``.
 
     Balasubramanian et al. 2015, eq. 5; ``dt``, ``edge`` [s], ``cutoff`` [Hz].
     """
@@ -225,7 +231,7 @@ def ldlj_rows(
 
 
 def path_length(x: np.ndarray) -> float:
-    """Σ‖x_{n+1} − x_n‖ of a path ``(n, d)``; :func:`path_length_rows` of one row.
+    """Σ‖x_{n+1} − x_n‖ of the path ``x`` ``(n, d)``; :func:`path_length_rows` of one row.
 
     Reported beside the measures of design section 10.
     """
@@ -233,7 +239,7 @@ def path_length(x: np.ndarray) -> float:
 
 
 def path_length_rows(x: np.ndarray) -> np.ndarray:
-    """:func:`path_length` of each row of ``(rows, n, d)`` paths, ``(rows,)``.
+    """:func:`path_length` of each row of ``x``, ``(rows, n, d)`` paths, ``(rows,)``.
 
     Reported beside the measures of design section 10.
     """
@@ -246,14 +252,17 @@ class HandSmoothness:
     """The clinical measures of one iteration."""
 
     sparc: float
+    """Spectral arc length of the hand speed (≤ 0; NaN if undefined) [1]."""
     ldlj: float
+    """Log dimensionless jerk of the hand (NaN if undefined) [1]."""
     path_length_ratio: float
+    """The hand's path length over the desired path's [1]."""
 
 
 def desired_length(qd: np.ndarray, robot: Robot) -> float:
     """The length of the desired hand path [m]: :func:`path_length` of the forward kinematics of
-    the desired joint path ``qd`` [rad] ``(n, 2)`` (design section 3), the denominator of the path
-    length ratio."""
+    the desired joint path ``qd`` [rad] ``(n, 2)`` (design section 3) of the robot ``robot``, the
+    denominator of the path length ratio."""
     _, desired = forward_kinematics(qd, robot)
     return path_length(desired)
 
@@ -292,7 +301,8 @@ def hand_smoothness_rows(
     wanted: float | None = None,
 ) -> list[HandSmoothness]:
     """:func:`hand_smoothness` of each row of ``(rows, n, 2)`` q and q̇, all at the times ``t``
-    ``(n,)`` and against the one desired path ``qd`` ``(n, 2)``.
+    ``(n,)`` and against the one desired path ``qd`` ``(n, 2)``; ``robot`` and ``wanted`` as for
+    :func:`hand_smoothness`.
 
     Reported beside the measures of design section 10; ``t`` [s], ``q``, ``qd`` = q_d [rad],
     ``qdot`` [rad/s].

@@ -112,7 +112,8 @@ def zero_lag_lowpass(x: np.ndarray, c: np.ndarray) -> np.ndarray:
 
 @njit(cache=True, nogil=True)
 def zero_lag_lowpass_columns(x: np.ndarray, c: np.ndarray) -> np.ndarray:
-    """:func:`zero_lag_lowpass` of each column of ``(n, d)`` x, the columns side by side.
+    """:func:`zero_lag_lowpass` by the coefficients ``c`` of each column of ``x`` ``(n, d)``, the
+    columns side by side.
 
     The low-pass of the hand path before LDLJ (Balasubramanian et al. 2015, eq. 5,
     :mod:`.smoothness`).
@@ -147,8 +148,9 @@ def _gradient(x: np.ndarray, dt: float, out: np.ndarray) -> None:
 
 @njit(cache=True, nogil=True)
 def ldlj_row(v: np.ndarray, dt: float, c: np.ndarray, filtered: bool, edge: int) -> float:
-    """LDLJ of one velocity ``(n, d)`` sampled every ``dt`` s (Balasubramanian et al. 2015, eq.
-    5): each component low-passed (:func:`zero_lag_lowpass`, when ``filtered``), the jerk its
+    """LDLJ of one velocity ``v`` ``(n, d)`` [m/s] sampled every ``dt`` s (Balasubramanian et al.
+    2015, eq. 5): each component low-passed (:func:`zero_lag_lowpass` by the coefficients ``c``
+    of :func:`lowpass_coefficients`, when ``filtered``), the jerk its
     second derivative by central differences, −ln((t₂ − t₁)³ / v_peak² ∫ ‖jerk‖² dt) with the
     peak speed and the trapezoidal integral over samples ``edge`` … n − 1 − ``edge``. NaN when
     that leaves fewer than 3 samples, a sample is not finite, or there is no motion.
@@ -193,7 +195,7 @@ def ldlj_row(v: np.ndarray, dt: float, c: np.ndarray, filtered: bool, edge: int)
 
 @njit(cache=True, nogil=True)
 def path_length_row(x: np.ndarray) -> float:
-    """Σ‖x_{n+1} − x_n‖ of one path ``(n, d)``, the sum taken in order.
+    """Σ‖x_{n+1} − x_n‖ of one path ``x`` ``(n, d)``, the sum taken in order.
 
     The path length of :mod:`.smoothness`, beside the measures of design section 10.
     """
@@ -218,9 +220,10 @@ def hand_rows(
     edge: int,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(speed ``(rows, n)``, path length ``(rows,)``, LDLJ ``(rows,)``) of the hand for each row
-    of ``(rows, n, 2)`` q [rad] and q̇ [rad/s], in one pass per row: the hand path and velocity
-    J(q) q̇ (design section 2), :func:`path_length_row` of the path and :func:`ldlj_row` of the
-    velocity.
+    of ``q`` [rad] and ``qdot`` [rad/s], ``(rows, n, 2)`` each, of the robot ``p``, in one pass
+    per row: the hand path and velocity J(q) q̇ (design section 2), :func:`path_length_row` of
+    the path and :func:`ldlj_row` of the velocity, with its ``c``, ``filtered`` and ``edge``
+    (samples left out at each end).
 
     The measures of :mod:`.smoothness`, beside those of design section 10; ``dt`` [s].
     """

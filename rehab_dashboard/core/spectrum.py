@@ -69,7 +69,8 @@ def spectrum_tables(n: int, nfft: int, bins: int) -> SpectrumTables:
 
 @njit(cache=True, nogil=True)
 def pruned_spectrum(v: np.ndarray, tables: SpectrumTables) -> np.ndarray:
-    """|V(f_k)| of ``(n,)`` v zero-padded to the tables' N points, at the tables' first bins.
+    """|V(f_k)| of ``v`` ``(n,)`` zero-padded to the N points of ``tables``
+    (:func:`spectrum_tables`), at their first bins.
 
     SPARC's spectrum (Balasubramanian et al. 2015, eq. 2), the bins below its cut-off only;
     :func:`pruned_spectra` of one row.
@@ -80,7 +81,8 @@ def pruned_spectrum(v: np.ndarray, tables: SpectrumTables) -> np.ndarray:
 
 @njit(cache=True, nogil=True)
 def pruned_spectra(v: np.ndarray, rows: np.ndarray, tables: SpectrumTables) -> np.ndarray:
-    """:func:`pruned_spectrum` of the ``rows`` of ``(m, n)`` v, ``(len(rows), bins)``.
+    """:func:`pruned_spectrum` with ``tables`` of the ``rows`` of ``v`` ``(m, n)``,
+    ``(len(rows), bins)``.
 
     Up to :data:`GROUP` rows share each sweep over a block's twiddle factors, which then come
     from the cache once for all of them; each row's sums are those it has alone.
@@ -173,8 +175,9 @@ def spectral_arc(mag: np.ndarray, peak: float, freqs: np.ndarray, threshold: flo
 def sparc_pruned_rows(
     v: np.ndarray, rows: np.ndarray, tables: SpectrumTables, freqs: np.ndarray, threshold: float
 ) -> np.ndarray:
-    """:func:`spectral_arc` of :func:`pruned_spectrum` of the ``rows`` of ``(m, n)`` speeds v
-    (never negative, so the peak is V(0)) at the frequencies ``freqs`` [Hz], ``(len(rows),)``.
+    """:func:`spectral_arc` (with its ``threshold``) of :func:`pruned_spectrum` (with its
+    ``tables``) of the ``rows`` of ``v``, ``(m, n)`` speeds (never negative, so the peak is
+    V(0)) at the frequencies ``freqs`` [Hz], ``(len(rows),)``.
 
     Balasubramanian et al. 2015, eqs. 2–3.
     """

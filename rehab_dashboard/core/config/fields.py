@@ -70,12 +70,13 @@ def param(
     choices: tuple[str, ...] | None = None,
     optional: bool = False,
 ) -> Any:
-    """A dataclass field carrying its unit, range and description as metadata.
+    """A dataclass field with the value ``default`` carrying its ``unit`` (``"1"``: none) and its
+    description ``doc`` (one lower-case phrase) as metadata, and its range.
 
-    ``lo``/``hi`` (``lo_open``: ``lo`` excluded) bound a number, or each number of a list;
-    ``choices`` are a text's allowed values, or each label of a list of labels. The allowed text
-    of messages and tables (:func:`allowed_text`) and the checks come from these, one source.
-    Design section 12.
+    ``optional`` lets the key be none (off); ``lo``/``hi`` (``lo_open``: ``lo`` excluded) bound a
+    number, or each number of a list; ``choices`` are a text's allowed values, or each label of a
+    list of labels. The allowed text of messages and tables (:func:`allowed_text`) and the checks
+    come from these, one source. Design section 12.
     """
     meta = {
         "unit": unit,
@@ -98,10 +99,15 @@ class ParamInfo:
     what a person reads for it (:mod:`~rehab_dashboard.core.config.texts`)."""
 
     key: str
+    """The dotted key, ``group.name``."""
     value: Any
+    """The key's value in the config listed."""
     unit: str
+    """Its unit (``"1"``: a ratio; empty for a text)."""
     allowed: str
+    """Its allowed values, as a refusal names them (:func:`allowed_text`)."""
     doc: str
+    """Its description, from the field's metadata."""
     label: str = ""
     """The key's label (without its unit)."""
     help: str = ""
@@ -118,7 +124,8 @@ def _range_text(meta: Mapping[str, Any]) -> str:
 
 def allowed_text(meta: Mapping[str, Any], kind: type) -> str:
     """The allowed values of a parameter as printed in messages and tables, from its metadata
-    (design section 12)."""
+    ``meta`` (see :func:`param`) and the ``kind`` of its values (:func:`field_kind`); design
+    section 12."""
     if kind is tuple:
         n = meta["length"]
         if meta["choices"]:
@@ -155,8 +162,8 @@ class ParamGroup:
 
 
 def field_kind(f: dataclasses.Field[Any]) -> type:
-    """The type of a parameter's values (bool, int, float, str or tuple), from its default (design
-    section 12).
+    """The type of a parameter's values (bool, int, float, str or tuple), from the default of its
+    field ``f`` (design section 12).
     """
     default = f.default
     if isinstance(default, bool):
@@ -247,7 +254,8 @@ def _check_tuple(key: str, value: Any, f: dataclasses.Field[Any]) -> tuple[Any, 
 
 
 def check_rules(key: str, value: Any) -> tuple[str, ...]:
-    """Accept 25 labels (flat, 5×5 nested, or one string), case-insensitive.
+    """Accept 25 labels (flat, 5×5 nested, or one string), case-insensitive: ``value`` for the key
+    ``key`` (named in a refusal), as upper-case labels.
 
     The rule table of design section 9.
     """
@@ -311,7 +319,8 @@ def parse_value(
     allowed: str = "",
 ) -> Any:
     """Parse the text form of a value (as typed on a command line or in a dashboard field) for a
-    field of type ``kind``.
+    field of type ``kind``: ``text`` for the key ``key``. With ``optional``, ``none``, ``null`` or
+    nothing is None; with ``is_rules`` a list is kept as text, for :func:`check_rules`.
 
     Surrounding spaces are ignored; a number may use scientific notation (``1e-3``) and a single
     decimal comma (``45,5`` is 45.5); ``1_000`` is refused. An integer field refuses a fraction.

@@ -42,13 +42,21 @@ class Config:
     """A whole session's parameters; derive variants with :meth:`with_overrides`."""
 
     robot: RobotParams = field(default_factory=RobotParams)
+    """The two-link robot (``robot.*``)."""
     limb: LimbParams = field(default_factory=LimbParams)
+    """The impaired limb (``limb.*``)."""
     exercise: ExerciseParams = field(default_factory=ExerciseParams)
+    """The exercise: target and start (``exercise.*``)."""
     controller: ControllerParams = field(default_factory=ControllerParams)
+    """The controllers' gains and the ILIC law (``controller.*``)."""
     fuzzy: FuzzyParams = field(default_factory=FuzzyParams)
+    """The fuzzy adaptation of the target (``fuzzy.*``)."""
     sensing: SensingParams = field(default_factory=SensingParams)
+    """The force filter and the encoder noise (``sensing.*``)."""
     disturbance: DisturbanceParams = field(default_factory=DisturbanceParams)
+    """The disturbance torque τ_d (``disturbance.*``)."""
     session: SessionParams = field(default_factory=SessionParams)
+    """Iterations, seed, time step and integrator (``session.*``)."""
     scenario: str = "custom"
     """The scenario this config started from (informative only)."""
 
@@ -74,12 +82,14 @@ class Config:
     # -- building -------------------------------------------------------------------------
     @classmethod
     def from_flat(cls, values: Mapping[str, Any], *, scenario: str = "custom") -> Self:
-        """A config from the defaults and ``{"group.key": value}`` pairs."""
+        """A config from the defaults and the ``{"group.key": value}`` pairs ``values`` (text
+        parsed as on the command line), named ``scenario``."""
         return cls(scenario=scenario).with_overrides(values)
 
     @classmethod
     def from_mapping(cls, data: Mapping[str, Any], *, scenario: str | None = None) -> Self:
-        """A config from a nested mapping ``{"controller": {"kp": 12}, ...}`` (a TOML file).
+        """A config from a nested mapping ``data`` = ``{"controller": {"kp": 12}, ...}`` (a TOML
+        file), named ``scenario`` or else by the mapping's own ``scenario`` key.
 
         A file's values are taken as they are typed: a string where a number or a boolean belongs
         (``kp = "12"``) is refused, not converted (only the command line's ``--set`` parses text).
@@ -106,12 +116,13 @@ class Config:
         return cls(scenario=scenario or name)._with(flat, strict=True)
 
     def with_overrides(self, values: Mapping[str, Any]) -> Self:
-        """A copy with ``{"group.key": value}`` replaced; values may be strings (CLI form)."""
+        """A copy with the ``values`` ``{"group.key": value}`` replaced; values may be strings
+        (CLI form)."""
         return self._with(values, strict=False)
 
     def with_file_values(self, values: Mapping[str, Any]) -> Self:
-        """A copy with ``{"group.key": value}`` replaced, values as a file types them: a string
-        where a number or a boolean belongs is refused, not parsed."""
+        """A copy with the ``values`` ``{"group.key": value}`` replaced, as a file types them: a
+        string where a number or a boolean belongs is refused, not parsed."""
         return self._with(values, strict=True)
 
     def _with(self, values: Mapping[str, Any], *, strict: bool) -> Self:
@@ -150,12 +161,12 @@ class Config:
         return out
 
     def get(self, key: str) -> Any:
-        """The value of ``"group.key"``."""
+        """The value of the ``key`` ``"group.key"``."""
         group, name = _split_key(key)
         return getattr(getattr(self, group), name)
 
     def diff(self, other: Config) -> dict[str, tuple[Any, Any]]:
-        """Keys whose values differ: ``{key: (self's, other's)}``."""
+        """Keys whose values differ from ``other``'s: ``{key: (self's, other's)}``."""
         a, b = self.to_flat(), other.to_flat()
         return {k: (a[k], b[k]) for k in a if a[k] != b[k]}
 

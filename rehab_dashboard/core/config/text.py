@@ -12,7 +12,7 @@ ECHO_LIMIT = 80
 
 
 def echo(value: Any, limit: int = ECHO_LIMIT) -> str:
-    """``repr(value)`` for a message, cut to ``limit`` characters.
+    """The repr of ``value`` for a message, cut to ``limit`` characters.
 
     A whole number too long to print (Python refuses over 4,300 digits) is named by its length,
     and a list nested too deep to print is named as such: a refusal never fails while it is made
@@ -47,7 +47,7 @@ def cut_middle(text: str, limit: int = ECHO_LIMIT) -> str:
 
 
 def echo_path(path: str, limit: int = ECHO_LIMIT) -> str:
-    """``repr(path)`` for a message, cut in its middle to ``limit`` characters
+    """The repr of ``path`` for a message, cut in its middle to ``limit`` characters
     (:func:`cut_middle`; design section 12)."""
     return cut_middle(repr(str(path)), limit)
 

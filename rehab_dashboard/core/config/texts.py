@@ -213,7 +213,7 @@ def key_label(key: str) -> str:
 
 
 def field_label(key: str, unit: str) -> str:
-    """The label of a field of ``key``: its label and, when it has one, its unit in brackets
+    """The label of a field of ``key``: its label and, when it has one, its ``unit`` in brackets
     (``K_P [1/s²]``); a unit that is only a note (``mixed (eq. 3)``) is left to the help."""
     label = key_label(key)
     if unit in _NO_UNIT or unit.startswith("mixed") or "," in unit:
@@ -222,8 +222,8 @@ def field_label(key: str, unit: str) -> str:
 
 
 def help_text(key: str, unit: str, allowed: str) -> str:
-    """The help of ``key`` as the dashboard shows it on hover: the words, the unit, the allowed
-    values and the key (``limb.stiffness``, as ``--set`` and the files name it: design
+    """The help of ``key`` as the dashboard shows it on hover: the words, the ``unit``, the
+    ``allowed`` values and the key (``limb.stiffness``, as ``--set`` and the files name it: design
     section 12)."""
     text = KEY_TEXTS.get(key)
     words = text.help if text is not None else ""

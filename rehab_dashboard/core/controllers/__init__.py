@@ -151,7 +151,7 @@ def saturate(tau: float, limit: float) -> tuple[float, bool]:
 
 
 def controller_spec(name: str) -> ControllerSpec:
-    """The descriptor of a controller name; an unknown name raises :class:`ConfigError`.
+    """The descriptor of the controller ``name``; an unknown name raises :class:`ConfigError`.
 
     Design section 7.
     """
@@ -162,7 +162,7 @@ def controller_spec(name: str) -> ControllerSpec:
 
 
 def controller_code(name: str) -> int:
-    """The kernel's code of a controller name (``ilic`` or ``impedance``).
+    """The kernel's code of the controller ``name`` (``ilic`` or ``impedance``).
 
     Design section 7.
     """
@@ -170,7 +170,8 @@ def controller_code(name: str) -> int:
 
 
 def controller_gains(p: ControllerParams) -> Gains:
-    """The kernel's parameters of the controller, with the law's repairs switched on or off.
+    """The kernel's parameters of the controller group ``p``, with the law's repairs switched on
+    or off.
 
     The ladder :data:`~rehab_dashboard.core.config.LAWS` of design section 7: ``printed``
     (φ = sgn, s = ẇ, σ̂ unbounded, no ς̂), ``boundary-layer`` (R1 φ = sat(s/δ) and

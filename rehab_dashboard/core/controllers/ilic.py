@@ -38,14 +38,16 @@ def impedance_error(
     ẇ = M_d Ẋ − (Ḟ_kd − Ḟ) (eq. 15); X = q_d − q, F_e = F_kd − F. M_d is the coefficient on X
     in the printed order (K_d in the textbook order).
 
-    ``x`` [rad], ``x_dot`` [rad/s], ``fe`` [N·m], ``fkd_dot`` and ``f_dot`` [N·m/s].
+    ``x`` [rad], ``x_dot`` [rad/s], ``fe`` [N·m], ``fkd_dot`` and ``f_dot`` [N·m/s]; ``ctl`` the
+    gains (:func:`~rehab_dashboard.core.controllers.controller_gains`).
     """
     return ctl.a_x * x + ctl.cd * x_dot - fe, ctl.a_x * x_dot - (fkd_dot - f_dot)
 
 
 @njit(cache=True)
 def switching(s: float, ctl: Gains) -> float:
-    """φ(s): sgn(s) as printed, or the boundary layer sat(s/δ) (R1).
+    """φ(s) of the sliding variable ``s``: sgn(s) as printed, or the boundary layer sat(s/δ)
+    (R1) when the gains ``ctl`` say so.
 
     φ of eqs. 5–6, design section 7.
     """
@@ -106,14 +108,29 @@ def ilic_torque(
 ) -> tuple[float, float, float, float, float, bool, bool]:
     """τ of eq. 5 at one sample, and the memory (σ̂_k, ς̂_k) to keep for the next iteration.
 
-    ``sigma_prev`` is σ̂_{k−1}(t_n), ``ff1, ff2`` are ς̂_{k−1}(t_n). With ``learn`` false the
-    memory is frozen (the learning stop): σ̂_k = σ̂_{k−1}, ς̂_k = ς̂_{k−1}. ``torque_max`` is the
-    actuator limit per joint (``inf``: none): a joint whose command, with the memory grown as
-    eq. 6 says, is beyond it saturates; its learning terms do not grow at this sample, τ is
-    recomputed with the memory so held and clipped to ±τ_max.
+    With ``learn`` false the memory is frozen (the learning stop): σ̂_k = σ̂_{k−1},
+    ς̂_k = ς̂_{k−1}. A joint whose command, with the memory grown as eq. 6 says, is beyond
+    ``torque_max`` saturates; its learning terms do not grow at this sample, τ is recomputed
+    with the memory so held and clipped to ±τ_max.
     Returns (τ1, τ2, σ̂_k, ς̂_k1, ς̂_k2, saturated1, saturated2).
 
-    ``torque_max`` [N·m].
+    Args:
+        w1: w of joint 1 (:func:`impedance_error`) [mixed (eq. 3)].
+        w2: w of joint 2.
+        wd1: ẇ of joint 1 (eq. 15).
+        wd2: ẇ of joint 2.
+        m11: M(q)₁₁ (eq. 4) [kg·m²].
+        m12: M(q)₁₂ = M(q)₂₁ [kg·m²].
+        m22: M(q)₂₂ [kg·m²].
+        c11: C(q, q̇)₁₁ (eq. 4; c22 = 0) [kg·m²/s].
+        c12: C(q, q̇)₁₂ [kg·m²/s].
+        c21: C(q, q̇)₂₁ [kg·m²/s].
+        sigma_prev: σ̂_{k−1}(t_n), the last iteration's σ̂ at this sample.
+        ff1: ς̂_{k−1}(t_n) of joint 1, the feedforward learnt at this sample (R4) [1/s²].
+        ff2: ς̂_{k−1}(t_n) of joint 2 [1/s²].
+        ctl: the gains (:func:`~rehab_dashboard.core.controllers.controller_gains`).
+        learn: whether the memory grows at this sample (false after the learning stop).
+        torque_max: the actuator limit per joint (``inf``: none) [N·m].
     """
     lam = ctl.lam
     s1 = wd1 + lam * w1

@@ -43,12 +43,28 @@ def impedance_torque(
 ) -> tuple[float, float, bool, bool]:
     """(τ1, τ2, saturated1, saturated2) at one sample.
 
-    ``cq`` is C(q, q̇) q̇, ``g`` is G(q), ``f`` the measured F; ``torque_max`` the actuator limit
-    per joint (``inf``: none).
+    Eq. 1, design section 7.
 
-    Eq. 1, design section 7. Per joint: ``x`` [rad], ``xd`` [rad/s], ``qdd_d`` [rad/s²], ``fe``,
-    ``cq``, ``g``, ``f``, ``torque_max`` [N·m] (``x1 x2 xd1 xd2 qdd_d1 qdd_d2 fe1 fe2 cq1 cq2 g1 g2
-    f1 f2``).
+    Args:
+        x1: X = q_d − q of joint 1 [rad].
+        x2: X of joint 2 [rad].
+        xd1: Ẋ of joint 1 [rad/s].
+        xd2: Ẋ of joint 2 [rad/s].
+        fe1: F_e = F_kd − F of joint 1 [N·m].
+        fe2: F_e of joint 2 [N·m].
+        qdd_d1: q̈_d of joint 1 [rad/s²].
+        qdd_d2: q̈_d of joint 2 [rad/s²].
+        m11: M(q)₁₁ (eq. 4) [kg·m²].
+        m12: M(q)₁₂ = M(q)₂₁ [kg·m²].
+        m22: M(q)₂₂ [kg·m²].
+        cq1: (C(q, q̇) q̇)₁ [N·m].
+        cq2: (C(q, q̇) q̇)₂ [N·m].
+        g1: G(q)₁ [N·m].
+        g2: G(q)₂ [N·m].
+        f1: the measured interaction torque F of joint 1 [N·m].
+        f2: F of joint 2 [N·m].
+        ctl: the gains (:func:`~rehab_dashboard.core.controllers.controller_gains`).
+        torque_max: the actuator limit per joint (``inf``: none) [N·m].
     """
     inv = 1.0 / ctl.b_xdd  # the kernel's constant: a product per sample, not a division
     a1 = qdd_d1 - (fe1 - ctl.a_x * x1 - ctl.cd * xd1) * inv

@@ -96,7 +96,8 @@ __all__ = [
 def evaluate(
     x_t: ArrayLike, x_f: ArrayLike, rules: Any = DEFAULT_RULES, *, terms: Any = None
 ) -> Any:
-    """Δε ∈ [-0.5, 0.5] for normalised inputs x_T (ΔTTR) and x_F (ΔF̄), paper section 2.1.
+    """Δε ∈ [-0.5, 0.5] for normalised inputs ``x_t`` = x_T (ΔTTR) and ``x_f`` = x_F (ΔF̄), paper
+    section 2.1.
 
     Mamdani inference (AND = min, implication = min, aggregation = max, centroid) with the rule
     table ``rules`` (rows x_T, columns x_F; see :func:`validate_rules`). Inputs broadcast against
@@ -123,7 +124,9 @@ delta_epsilon = evaluate
 
 
 def firing_strengths(x_t: float, x_f: float, *, terms: Any = None) -> NDArray[np.float64]:
-    """(5, 5) firing strength min(μ_row(x_T), μ_col(x_F)) of every rule cell (rows x_T).
+    """(5, 5) firing strength min(μ_row(x_T), μ_col(x_F)) of every rule cell (rows x_T), for the
+    scalar inputs ``x_t``, ``x_f`` in [-1, 1] and the membership ``terms`` (as for
+    :func:`evaluate`).
 
     The strengths do not depend on the labels the cells conclude; see :func:`label_strengths`.
 
@@ -141,7 +144,9 @@ def firing_strengths(x_t: float, x_f: float, *, terms: Any = None) -> NDArray[np
 def label_strengths(
     x_t: float, x_f: float, rules: Any = DEFAULT_RULES, *, terms: Any = None
 ) -> NDArray[np.float64]:
-    """(5,) level at which each output term NB → PB is clipped: the max over its rule cells.
+    """(5,) level at which each output term NB → PB is clipped: the max over its rule cells, for
+    the scalar inputs ``x_t``, ``x_f``, the rule table ``rules`` and the ``terms`` (as for
+    :func:`evaluate`).
 
     Design section 9.
     """
@@ -154,7 +159,8 @@ def label_strengths(
 def control_surface(
     n: int = 101, rules: Any = DEFAULT_RULES, *, terms: Any = None
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-    """The control surface on an n×n grid of [-1, 1]²: ``(xs, ys, Z)``.
+    """The control surface of the rule table ``rules`` with the ``terms`` (as for :func:`evaluate`)
+    on an ``n`` × ``n`` grid of [-1, 1]²: ``(xs, ys, Z)``.
 
     ``xs`` are the x_F (ΔF̄) values, ``ys`` the x_T (ΔTTR) values and
     ``Z[i, j] = evaluate(x_t=ys[i], x_f=xs[j])``: rows follow ΔTTR like the rule table, and the
@@ -180,8 +186,8 @@ def membership_curves(
     """The terms for plotting: ``{"input": {"x": x, "NB": μ, ...}, "output": {...}}``.
 
     ``n`` points on each universe ([-1, 1] for the inputs, [-0.5, 0.5] for the output), μ from
-    :func:`skfuzzy.gaussmf`. ``"input"`` holds the ΔTTR terms, ``"force"`` those of ΔF̄ (the same
-    with the design's terms).
+    :func:`skfuzzy.gaussmf` of the ``terms`` (as for :func:`evaluate`). ``"input"`` holds the ΔTTR
+    terms, ``"force"`` those of ΔF̄ (the same with the design's terms).
 
     Design section 9.
     """
@@ -207,7 +213,8 @@ def normalise_inputs(
 ) -> tuple[Any, Any]:
     """``(x_T, x_F) = (clip(ΔTTR / ttr_scale, ±1), clip(ΔF̄_rel / force_scale, ±1))``.
 
-    Floats for scalar inputs, arrays otherwise.
+    ``d_ttr`` = ΔTTR and ``d_force_rel`` = ΔF̄_rel broadcast; ``ttr_scale``, ``force_scale``
+    (``fuzzy.*``, positive) map them on [-1, 1]. Floats for scalar inputs, arrays otherwise.
 
     Design section 9.
     """

@@ -230,7 +230,8 @@ def _centroids_parallel(cuts: Any, x: Any, mf: Any, peak: Any, wa: Any, wm: Any)
 
 
 def defuzzify(cuts: NDArray[np.float64], system: Sampled) -> NDArray[np.float64]:
-    """Centroid Δε of the aggregated output for each row of ``cuts`` (points × five terms).
+    """Centroid Δε of the aggregated output for each row of ``cuts`` (points × five terms), the
+    output terms sampled in ``system`` (:func:`.terms.sampled_system`).
 
     Design section 9.
     """

@@ -53,7 +53,8 @@ def _reference_system(rules: tuple[str, ...], terms: Terms = DEFAULT_TERMS) -> A
 def evaluate_reference(
     x_t: float, x_f: float, rules: Any = DEFAULT_RULES, *, terms: Any = None
 ) -> float:
-    """:func:`evaluate` for scalar inputs through ``skfuzzy.control`` (slow; for checking).
+    """:func:`evaluate` of the scalar inputs ``x_t``, ``x_f`` with the rule table ``rules`` and
+    the ``terms`` through ``skfuzzy.control`` (slow; for checking).
 
     Inputs are clipped to [-1, 1] (skfuzzy's ``clip_to_bounds``). The control system is built
     once per rule table.

@@ -91,11 +91,17 @@ class Terms(NamedTuple):
     """
 
     ttr_centres: tuple[float, ...]
+    """Centres of the x_T (ΔTTR) terms, on [-1, 1]."""
     ttr_sigmas: tuple[float, ...]
+    """Their standard deviations."""
     force_centres: tuple[float, ...]
+    """Centres of the x_F (ΔF̄) terms, on [-1, 1]."""
     force_sigmas: tuple[float, ...]
+    """Their standard deviations."""
     output_centres: tuple[float, ...]
+    """Centres of the Δε terms, on [-0.5, 0.5]."""
     output_sigmas: tuple[float, ...]
+    """Their standard deviations."""
 
 
 DEFAULT_TERMS = Terms(
@@ -106,7 +112,7 @@ DEFAULT_TERMS = Terms(
 
 
 def fuzzy_terms(p: FuzzyParams | Terms | None) -> Terms:
-    """The terms of a config's ``fuzzy`` group (``None``: the defaults).
+    """The terms of ``p``, a config's ``fuzzy`` group or :class:`Terms` (``None``: the defaults).
 
     Design section 9.
     """
@@ -131,9 +137,13 @@ class Sampled(NamedTuple):
     """Every term sampled on its universe, and the index of each output term's peak."""
 
     ttr: NDArray[np.float64]
+    """The x_T terms on :data:`INPUT_UNIVERSE`, ``(5, 2001)``."""
     force: NDArray[np.float64]
+    """The x_F terms on :data:`INPUT_UNIVERSE`, ``(5, 2001)``."""
     output: NDArray[np.float64]
+    """The Δε terms on :data:`OUTPUT_UNIVERSE`, ``(5, 1001)``."""
     peak: NDArray[np.int64]
+    """The sample of each output term's peak, ``(5,)``."""
 
 
 @functools.lru_cache(maxsize=16)
@@ -168,7 +178,7 @@ W_AREA, W_MOMENT = _centroid_weights(OUTPUT_UNIVERSE)
 
 
 def validate_rules(rules: Any) -> tuple[str, ...]:
-    """The 25 labels of a rule table, row-major (rows ΔTTR, columns ΔF̄, both NB → PB).
+    """The 25 labels of the rule table ``rules``, row-major (rows ΔTTR, columns ΔF̄, both NB → PB).
 
     Accepts 25 labels (flat), a 5×5 nested table or one whitespace/comma-separated string,
     case-insensitive. Raises :class:`ConfigError` naming ``fuzzy.rules`` otherwise.
@@ -186,7 +196,7 @@ def _codes(rules: tuple[str, ...]) -> NDArray[np.int64]:
 
 
 def rule_codes(rules: Any) -> NDArray[np.int64]:
-    """The term codes 0–4 (NB → PB) of a rule table, validated (design section 9)."""
+    """The term codes 0–4 (NB → PB) of the rule table ``rules``, validated (design section 9)."""
     if isinstance(rules, tuple) and len(rules) == 25 and all(r in LABELS for r in rules):
         return _codes(rules)
     return _codes(validate_rules(rules))
@@ -195,7 +205,8 @@ def rule_codes(rules: Any) -> NDArray[np.int64]:
 def inputs(
     x_t: ArrayLike, x_f: ArrayLike
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], tuple[int, ...]]:
-    """(x_T, x_F) broadcast, flattened and clipped to [-1, 1], and their shape (design section 9).
+    """(x_T, x_F) of ``x_t``, ``x_f`` broadcast, flattened and clipped to [-1, 1], and their shape
+    (design section 9).
 
     NaN raises ``ValueError``.
     """
@@ -209,7 +220,8 @@ def inputs(
 
 
 def input_memberships(x: NDArray[np.float64], mf: NDArray[np.float64]) -> NDArray[np.float64]:
-    """(points, 5) memberships of the input terms ``mf`` (sampled), interpolated as skfuzzy does.
+    """(points, 5) memberships of the inputs ``x`` ``(points,)`` in the input terms ``mf``
+    (sampled), interpolated as skfuzzy does.
 
     Design section 9.
     """
@@ -220,7 +232,9 @@ def input_memberships(x: NDArray[np.float64], mf: NDArray[np.float64]) -> NDArra
 
 
 def cuts(firing: NDArray[np.float64], codes: NDArray[np.int64]) -> NDArray[np.float64]:
-    """(points, 5) firing strength of each output term: the max over the cells that name it.
+    """(points, 5) firing strength of each output term: the max over the cells that name it, of
+    the rule cells' strengths ``firing`` ``(points, 25)`` and the rule table's ``codes``
+    (:func:`rule_codes`).
 
     Design section 9.
     """
