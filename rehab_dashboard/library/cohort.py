@@ -83,7 +83,8 @@ def _cell(value: Any) -> Any:
 
 
 def run_patients(spec: CohortSpec, patients: Sequence[int]) -> dict[str, list[Any]]:
-    """The metric rows of some patients as columns (see the module docstring); no traces.
+    """The metric rows of the ``patients`` (their indices 0 … n − 1) of the cohort ``spec`` as
+    columns (see the module docstring); no traces.
 
     Rows come in the order patient, controller (the spec's order), k.
     """

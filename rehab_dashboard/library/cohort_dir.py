@@ -49,7 +49,8 @@ _CHUNK = re.compile(r"p(\d{8})-(\d{8})\.parquet")
 
 
 def chunk_frame(spec: CohortSpec, first: int, stop: int) -> pd.DataFrame:
-    """The rows of patients ``first … stop − 1`` as a typed DataFrame (one task's result)."""
+    """The rows of patients ``first`` … ``stop`` − 1 of the cohort ``spec`` as a typed DataFrame
+    (one task's result)."""
     cols = run_patients(spec, range(first, stop))
     frame = pd.DataFrame(cols)
     types: dict[str, str] = {"patient": "int64", "k": "int64", "diverged": "bool"}
@@ -58,12 +59,13 @@ def chunk_frame(spec: CohortSpec, first: int, stop: int) -> pd.DataFrame:
 
 
 def chunk_name(first: int, stop: int) -> str:
-    """The chunk file of patients ``first … stop − 1``: ``p<first>-<last>.parquet``."""
+    """The chunk file of patients ``first`` … ``stop`` − 1: ``p<first>-<last>.parquet``."""
     return f"p{first:08d}-{stop - 1:08d}.parquet"
 
 
 def done_patients(out: str | Path) -> list[tuple[int, int]]:
-    """The ``(first, stop)`` patient ranges held by the chunk files of a cohort directory."""
+    """The ``(first, stop)`` patient ranges held by the chunk files of the cohort directory
+    ``out``."""
     chunks = Path(out) / "chunks"
     ranges = []
     if chunks.is_dir():
@@ -75,7 +77,8 @@ def done_patients(out: str | Path) -> list[tuple[int, int]]:
 
 
 def missing_ranges(total: int, done: Sequence[tuple[int, int]], size: int) -> list[tuple[int, int]]:
-    """The patients not in ``done``, cut into chunks of at most ``size`` consecutive ones."""
+    """The patients 0 … ``total`` − 1 not in ``done``, cut into chunks of at most ``size``
+    consecutive ones."""
     covered = [False] * total
     for first, stop in done:
         for i in range(first, min(stop, total)):
@@ -104,8 +107,8 @@ def parquet_writer(frame: pd.DataFrame) -> Callable[[IO[bytes]], None]:
 
 
 def write_atomic(path: Path, write: Callable[[IO[bytes]], Any]) -> None:
-    """``write`` a file of the directory so that it is whole or absent, and nothing temporary
-    stays behind if the process is killed
+    """``write`` the file ``path`` of the directory so that it is whole or absent, and nothing
+    temporary stays behind if the process is killed
     (:func:`~rehab_dashboard.library.files.write_atomic`)."""
     files.write_atomic(path, write, "--out")
 
@@ -128,7 +131,8 @@ def _is_ours(found: Any) -> bool:
 
 def prepare_dir(out: Path, spec: CohortSpec, text: str | None, *, resume: bool) -> None:
     """Make ``out`` a cohort directory for ``spec`` (manifest, spec.toml, chunks/), or check that
-    it is one when resuming; ConfigError says why not, before anything is written.
+    it is one when resuming; ConfigError says why not, before anything is written. ``text`` is
+    the spec file's text, copied as spec.toml (None: the spec written out).
 
     Written only into a new or empty folder, or, with ``resume``, into a folder this command
     made (its manifest, naming the same spec); a folder holding anything else is refused,
@@ -229,7 +233,8 @@ def spec_toml(spec: CohortSpec) -> str:
 
 
 def assemble(frames: Sequence[pd.DataFrame], spec: CohortSpec) -> pd.DataFrame:
-    """The chunks' rows in patient order; refuses a table with a patient missing or twice."""
+    """The rows of the chunks ``frames`` in patient order; refuses a table with a patient of
+    ``spec`` missing or twice."""
     table = pd.concat(frames, ignore_index=True) if frames else chunk_frame(spec, 0, 0)
     table = table.sort_values("patient", kind="stable").reset_index(drop=True)
     patients = table["patient"].drop_duplicates().tolist()
@@ -241,7 +246,8 @@ def assemble(frames: Sequence[pd.DataFrame], spec: CohortSpec) -> pd.DataFrame:
 
 
 def read_chunks(out: str | Path, spec: CohortSpec) -> pd.DataFrame:
-    """The rows of every chunk file of a cohort directory, in patient order, checked complete."""
+    """The rows of every chunk file of the cohort directory ``out``, in patient order, checked
+    complete against ``spec``."""
     base = Path(out) / "chunks"
     frames = [_read_parquet(base / chunk_name(a, b)) for a, b in done_patients(out)]
     return assemble(frames, spec)
@@ -253,7 +259,7 @@ def _read_parquet(path: Path) -> pd.DataFrame:
 
 
 def read_cohort(out: str | Path) -> tuple[CohortSpec, pd.DataFrame]:
-    """A finished cohort directory: its spec (from the manifest) and its table."""
+    """The finished cohort directory ``out``: its spec (from the manifest) and its table."""
     d = files.check_path(out, "cohort", ConfigError)
     if not (d / MANIFEST).exists():
         raise ConfigError(f"cohort: {echo(str(d))} holds no cohort (no {MANIFEST})")

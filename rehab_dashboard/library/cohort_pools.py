@@ -63,7 +63,10 @@ def _worker_start(parent: int | None) -> None:
 
 
 class LocalPool:
-    """This machine's cores: worker processes (or threads), each running chunks."""
+    """This machine's cores: ``workers`` worker processes (or threads), each running chunks.
+
+    ``mode`` is ``processes`` or ``threads`` (``local_mode`` of :func:`make_pool`).
+    """
 
     def __init__(self, workers: int, mode: str) -> None:
         from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
@@ -93,11 +96,11 @@ class LocalPool:
             )
 
     def submit(self, spec: CohortSpec, first: int, stop: int) -> Any:
-        """Start the chunk of patients ``first … stop − 1``; its future."""
+        """Start the chunk of patients ``first`` … ``stop`` − 1 of ``spec``; its future."""
         return self.executor.submit(chunk_frame, spec, first, stop)
 
     def completed(self, futures: set[Any]) -> Iterator[Any]:
-        """The futures as they finish."""
+        """The ``futures`` as they finish."""
         pending = set(futures)
         while pending:
             done, pending = wait(pending, return_when=FIRST_COMPLETED)
@@ -129,7 +132,7 @@ class DaskPool:
         self._spec: Any = None
 
     def submit(self, spec: CohortSpec, first: int, stop: int) -> Any:
-        """Start the chunk of patients ``first … stop − 1``; its future."""
+        """Start the chunk of patients ``first`` … ``stop`` − 1 of ``spec``; its future."""
         if self._spec is None:
             self._spec = self.client.scatter(spec, broadcast=True)
         return self.client.submit(
@@ -138,7 +141,7 @@ class DaskPool:
         )  # fmt: skip
 
     def completed(self, futures: set[Any]) -> Iterator[Any]:
-        """The futures as they finish."""
+        """The ``futures`` as they finish."""
         from distributed import as_completed
 
         yield from as_completed(futures)
@@ -153,7 +156,8 @@ class DaskPool:
 
 
 def make_pool(scheduler: str, workers: int, local_mode: str) -> LocalPool | DaskPool:
-    """The pool named by ``--scheduler``: ``local``, ``dask`` or ``tcp://HOST:PORT``."""
+    """The pool of ``workers`` named by ``scheduler`` (``--scheduler``): ``local``, ``dask`` or
+    ``tcp://HOST:PORT``; ``local_mode`` is ``processes`` or ``threads`` (``local`` only)."""
     if scheduler == "local":
         if local_mode not in ("processes", "threads"):
             raise ConfigError(f"local_mode: {local_mode!r} is not allowed; allowed: processes | "

@@ -20,7 +20,7 @@ def _width(stream: IO[str]) -> dict[str, Any]:
 
 
 class Progress:
-    """Patients done, rate and time left on ``stream``.
+    """Patients done (``done`` at the start) of ``total``, rate and time left on ``stream``.
 
     A tqdm bar when ``bar`` (the stream is a terminal and not quiet); otherwise one line each
     time another 10 % is done.

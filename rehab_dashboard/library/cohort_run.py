@@ -71,7 +71,8 @@ LOCAL_MODE = "processes"
 
 
 class CohortInterrupted(KeyboardInterrupt):
-    """Ctrl-C during a run: the finished chunks are kept; ``done`` of ``total`` patients."""
+    """Ctrl-C during a run: the finished chunks are kept; ``done`` of ``total`` patients, in the
+    directory ``out`` (None: none, the rows are lost)."""
 
     def __init__(self, done: int, total: int, out: Path | None) -> None:
         self.done, self.total, self.out = done, total, out
@@ -110,8 +111,12 @@ def run_cohort(
     :class:`~rehab_dashboard.library.cohort.CohortSpec`.
     With ``out``, the rows stream into that directory as chunks finish and the outputs listed in
     the module docstring are written there; ``resume`` continues a run stopped there. ``workers``
-    defaults to the cores of this machine (``local``, ``dask``). Progress goes to ``stream``
-    (stderr): a bar on a terminal unless ``quiet``, else a line every 10 %. Ctrl-C raises
+    defaults to the cores of this machine; ``scheduler`` is ``local``, ``dask`` or
+    ``tcp://HOST:PORT`` (see the module docstring) and ``local_mode`` how ``local`` runs its
+    workers (:data:`LOCAL_MODE`). ``chunk_size`` patients go to one task (None: about eight
+    chunks per worker, at most 64 patients each). Progress goes to ``stream`` (stderr): a bar on
+    a terminal unless ``quiet``, else a line every 10 %. ``report``, when given, writes the HTML
+    report from the table, the spec and the path ``out``/report.html. Ctrl-C raises
     :class:`CohortInterrupted` after keeping the finished chunks.
     """
     parsed, text = _as_spec(spec)

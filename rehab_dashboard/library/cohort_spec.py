@@ -130,7 +130,7 @@ class CohortSpec:
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> CohortSpec:
-        """Back from :meth:`to_dict` (a cohort directory's ``manifest.json``)."""
+        """Back from :meth:`to_dict`'s ``data`` (a cohort directory's ``manifest.json``)."""
         vary = tuple(
             Vary(**{**v, "values": tuple(v.get("values", ()))}) for v in data["vary"]
         )  # fmt: skip
@@ -147,7 +147,8 @@ class CohortSpec:
 
 # -- parsing ---------------------------------------------------------------------------------------
 def load_spec(path: str | Path) -> tuple[CohortSpec, str]:
-    """The spec in a TOML file and the file's text; a bad one raises :class:`ConfigError`."""
+    """The spec in the TOML file ``path`` and the file's text; a bad one raises
+    :class:`ConfigError`."""
     p = Path(path)
     where = f"spec: {echo(str(p))}"
     text = decode_text(read_limited(p, MAX_CONFIG_BYTES, "spec: file"), where)
@@ -176,7 +177,8 @@ def _number(where: str, value: Any) -> float:
 
 
 def parse_spec(data: Mapping[str, Any], *, root: str | Path = ".") -> CohortSpec:
-    """A :class:`CohortSpec` from the spec's tables; ``config`` paths are relative to ``root``.
+    """A :class:`CohortSpec` from the spec's tables ``data``; ``config`` paths are relative to
+    ``root``.
 
     Refuses, in one line naming the key: an unknown key, a bound or value outside the config
     key's allowed range (the config's own message), ``n`` < 1, a bad distribution.
@@ -317,12 +319,14 @@ def _parse_vary(key: str, rule: Any, base: Config) -> Vary:
 
 # -- patients --------------------------------------------------------------------------------------
 def patient_rng(seed: int, i: int) -> np.random.Generator:
-    """Patient i's generator: the i-th child of ``SeedSequence(seed)``."""
+    """Patient ``i``'s generator: the i-th child of ``SeedSequence(seed)`` of the cohort's
+    ``seed``."""
     return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(i,)))
 
 
 def patient_values(spec: CohortSpec, i: int) -> dict[str, Any]:
-    """Patient i's ``{config key: value}``: ``session.seed`` and every varied key."""
+    """Patient ``i``'s ``{config key: value}`` in the cohort ``spec``: ``session.seed`` and every
+    varied key."""
     if not 0 <= i < spec.patients:
         raise ConfigError(f"patient: {i} is out of range; allowed: [0, {spec.patients - 1}]")
     rng = patient_rng(spec.seed, i)
@@ -350,6 +354,7 @@ def patient_values(spec: CohortSpec, i: int) -> dict[str, Any]:
 
 
 def patient_config(spec: CohortSpec, i: int) -> Config:
-    """Patient i's whole config: the base with its values (:func:`patient_values`)."""
+    """Patient ``i``'s whole config: the base of ``spec`` with its values
+    (:func:`patient_values`)."""
     cfg = spec.base.with_overrides(patient_values(spec, i))
     return dataclasses.replace(cfg, scenario=f"{spec.name} patient {i}")

@@ -38,7 +38,8 @@ RECOVERY_BINS = (0.0, 0.25, 0.5, 0.75, 1.0)
 
 
 def run_summary(table: pd.DataFrame, spec: CohortSpec) -> pd.DataFrame:
-    """One row per patient × controller (see the module docstring)."""
+    """One row per patient × controller of the cohort ``table`` of ``spec`` (see the module
+    docstring)."""
     keys = list(spec.keys)
     g = table.groupby(["patient", "controller"], sort=True)
     first = g.nth(0).set_index(["patient", "controller"])
@@ -57,7 +58,8 @@ def run_summary(table: pd.DataFrame, spec: CohortSpec) -> pd.DataFrame:
 
 
 def fractions(summary: pd.DataFrame) -> pd.DataFrame:
-    """Per controller: runs, converged and diverged fractions [1]."""
+    """Per controller: runs, converged and diverged fractions [1], from :func:`run_summary`'s
+    ``summary``."""
     g = summary.groupby("controller", sort=False)
     return pd.DataFrame(
         {"runs": g.size(), "converged": g["converged"].mean(), "diverged": g["diverged"].mean()}
@@ -71,7 +73,8 @@ def recovery_groups() -> tuple[str, ...]:
 
 
 def recovery_group(r: float) -> str:
-    """The label of recovery level r's group (``r 0.25–0.5``), or ``r not set``."""
+    """The label of the group of the recovery level ``r`` (``r 0.25–0.5``), or ``r not set``
+    (None or NaN)."""
     if r is None or not math.isfinite(r):
         return "r not set"
     edges = RECOVERY_BINS
@@ -82,7 +85,8 @@ def recovery_group(r: float) -> str:
 
 
 def ttr_by_recovery(table: pd.DataFrame) -> pd.DataFrame:
-    """Columns controller, group, k, median TTR, patients (diverged iterations left out)."""
+    """Columns controller, group, k, median TTR, patients of the cohort ``table`` (diverged
+    iterations left out)."""
     first = table[table["k"] == 1].set_index(["patient", "controller"])["recovery"]
     groups = first.map(recovery_group)
     rows = table.join(groups.rename("group"), on=["patient", "controller"])
@@ -95,7 +99,8 @@ def ttr_by_recovery(table: pd.DataFrame) -> pd.DataFrame:
 
 
 def sensitivity(summary: pd.DataFrame, spec: CohortSpec) -> pd.DataFrame:
-    """Spearman ρ of each varied numeric key with each outcome, per controller.
+    """Spearman ρ of each varied numeric key of ``spec`` with each outcome of
+    :func:`run_summary`'s ``summary``, per controller.
 
     Index: the varied keys; columns: ``(controller, outcome)``. NaN where the key is not numeric
     (a choice of names), does not vary, or too few runs remain.

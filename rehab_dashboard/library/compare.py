@@ -53,9 +53,13 @@ class ConfigChange:
     """One key whose value differs between the two sides."""
 
     key: str
+    """The config key (or ``scenario``)."""
     a: Any
+    """Its value on side A."""
     b: Any
+    """Its value on side B."""
     unit: str
+    """Its unit (empty when it has none)."""
 
 
 @dataclass(frozen=True)
@@ -63,15 +67,19 @@ class RunPair:
     """A run of side A against the matching run of side B."""
 
     a_run: str
+    """Side A's run: ``ilic``, ``impedance`` or ``recorded``."""
     b_run: str
+    """Side B's matching run."""
     k_a: np.ndarray
     """Iteration numbers of side A, ``(n_a,)``."""
     k_b: np.ndarray
+    """Iteration numbers of side B, ``(n_b,)``."""
     curves: dict[str, tuple[np.ndarray, np.ndarray]]
     """``{metric: (values of A per iteration, values of B)}``."""
     trace_a: Trace | None
     """Side A's traces of the chosen iteration (None if it has no such iteration)."""
     trace_b: Trace | None
+    """Side B's traces of the chosen iteration (None if it has no such iteration)."""
 
     @property
     def title(self) -> str:
@@ -84,13 +92,19 @@ class Comparison:
     """What the CLI prints and the dashboard and report plot."""
 
     a_label: str
+    """The name of side A (a file, a saved session, a scenario)."""
     b_label: str
+    """The name of side B."""
     a_config: Config
+    """Side A's config."""
     b_config: Config
+    """Side B's config."""
     iteration: int
     """The iteration whose traces are compared."""
     config_changes: tuple[ConfigChange, ...]
+    """The keys whose values differ (and the scenario, when it does)."""
     pairs: tuple[RunPair, ...]
+    """Each run of A with its matching run of B."""
 
 
 def _pairing(a: SessionResult, b: SessionResult) -> list[tuple[str, str]]:
@@ -124,7 +138,8 @@ def compare(
     *,
     iteration: int | None = None,
 ) -> Comparison:
-    """Compare two computed sessions; ``iteration`` defaults to the last one both have."""
+    """Compare two computed sessions, ``a`` named ``a_label`` and ``b`` named ``b_label``;
+    ``iteration`` (the traces compared) defaults to the last one both have."""
     pairs_named = _pairing(a, b)
     if iteration is None:
         counts = [min(len(a.runs[x].iterations), len(b.runs[y].iterations)) for x, y in pairs_named]
@@ -184,7 +199,7 @@ def _trace_summary(tr: Trace | None) -> dict[str, float | None] | None:
 
 
 def comparison_dict(cmp: Comparison) -> dict[str, Any]:
-    """The JSON form of ``compare --json``."""
+    """The JSON form of ``compare --json`` of the comparison ``cmp``."""
     return {
         "a": cmp.a_label,
         "b": cmp.b_label,
@@ -220,7 +235,8 @@ def _fmt(v: Any) -> str:
 
 
 def format_comparison(cmp: Comparison) -> str:
-    """A plain-text report: the config changes, then each run's measures per iteration."""
+    """A plain-text report of ``cmp``: the config changes, then each run's measures per
+    iteration."""
     lines = [f"A: {cmp.a_label}", f"B: {cmp.b_label}", ""]
     if cmp.config_changes:
         rows = [(c.key, _fmt(c.a), _fmt(c.b), c.unit) for c in cmp.config_changes]

@@ -81,7 +81,7 @@ ALIASES = {
 
 
 def split_header(cell: str) -> tuple[str, str | None] | None:
-    """A header cell ``name [unit]`` or ``name (unit)`` as ``(name, unit)`` (unit None when it
+    """The header ``cell`` ``name [unit]`` or ``name (unit)`` as ``(name, unit)`` (unit None when it
     states none), or None when the cell opens a bracket it does not close at its end.
 
     One pass over the cell: a header of any length costs time in proportion to it.
@@ -147,7 +147,8 @@ def normal_unit(unit: str) -> str:
 
 
 def unit_factor(kind: str, unit: str, where: str) -> float:
-    """The factor to SI of ``unit`` for a ``kind`` of column; CSVImportError if not known."""
+    """The factor to SI of ``unit`` for a ``kind`` of column (``time``, ``angle``, ``speed``,
+    ``torque``); CSVImportError, naming the column ``where``, if not known."""
     table = {"time": TIME_UNITS, "angle": ANGLE_UNITS, "speed": SPEED_UNITS, "torque": TORQUE_UNITS}
     units = table[kind]
     u = normal_unit(unit)
@@ -159,7 +160,7 @@ def unit_factor(kind: str, unit: str, where: str) -> float:
 
 
 def canonical_name(name: str) -> str | None:
-    """The column a header name gives (``q̇1``, ``dq1`` → ``qdot1``), or None if none."""
+    """The column the header ``name`` gives (``q̇1``, ``dq1`` → ``qdot1``), or None if none."""
     n = name.strip().lower().replace("\u0307", "dot").replace("_", "").replace(" ", "")
     n = n.replace("-", "")
     return ALIASES.get(n)

@@ -40,7 +40,8 @@ __all__ = ["parse_recording", "read_recording"]
 
 
 def read_recording(path: str | Path, options: ImportOptions | None = None) -> Recording:
-    """Read and check a CSV log (see the module's docstring for its format)."""
+    """Read and check the CSV log at ``path`` (see the module's docstring for its format), with
+    the ``options`` of :func:`parse_recording`."""
     opts = options or ImportOptions()
     p = check_path(path, "CSV log", CSVImportError)
     with open_regular(p, "CSV log", CSVImportError) as fh:
@@ -63,7 +64,8 @@ def _check_size(size: int, opts: ImportOptions, source: str) -> None:
 def parse_recording(
     data: bytes, *, source: str = "CSV", options: ImportOptions | None = None
 ) -> Recording:
-    """Check and convert the bytes of a CSV log to a :class:`Recording` in SI units."""
+    """Check and convert the bytes ``data`` of a CSV log, named ``source`` in messages, to a
+    :class:`Recording` in SI units, read with ``options`` (None: the defaults)."""
     opts = options or ImportOptions()
     _check_size(len(data), opts, source)
     try:

@@ -38,7 +38,8 @@ RECORDED = "recorded"
 
 
 def evaluate_recording(recording: Recording, cfg: Config) -> SessionResult:
-    """The recovery evaluation of every repetition, as a session with one run, ``recorded``.
+    """The recovery evaluation of every repetition of ``recording``, as a session with one run,
+    ``recorded``, under the config ``cfg``.
 
     Uses ``cfg.fuzzy`` (rules, scales, limits) whether or not ``fuzzy.enabled`` is set, the
     file's F_kd for the target where it has them, else ``cfg.exercise`` (the stated target).
@@ -103,7 +104,8 @@ def evaluate_recording(recording: Recording, cfg: Config) -> SessionResult:
 
 
 def next_amplitude(m: IterationMetrics) -> float:
-    """A_{k+1} = (1 + ε_k) A_k [N·m], the target recommended after iteration ``m.k``.
+    """A_{k+1} = (1 + ε_k) A_k [N·m], the target recommended after the iteration whose measures
+    are ``m`` (iteration ``m.k``).
 
     Design section 9 (ε is the change applied after the amplitude limits).
     """
@@ -111,5 +113,6 @@ def next_amplitude(m: IterationMetrics) -> float:
 
 
 def next_target(result: SessionResult) -> float:
-    """The amplitude recommended for the repetition after the last one [N·m]."""
+    """The amplitude recommended for the repetition after the last one of ``result`` (the
+    evaluation of a recording) [N·m]."""
     return next_amplitude(result.runs[RECORDED].iterations[-1].metrics)

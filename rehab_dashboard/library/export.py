@@ -25,7 +25,8 @@ def _cell(v: Any) -> Any:
 
 
 def write_metrics_csv(run: ControllerRun, path: str | Path) -> Path:
-    """One row per iteration, one column per measure, ``name [unit]`` headers."""
+    """Write to ``path`` the measures of ``run``: one row per iteration, one column per measure,
+    ``name [unit]`` headers."""
     rows = [m.to_dict() for m in run.metrics]
     keys = list(rows[0]) if rows else list(METRIC_UNITS)
 
@@ -38,7 +39,8 @@ def write_metrics_csv(run: ControllerRun, path: str | Path) -> Path:
 
 
 def write_traces_csv(run: ControllerRun, path: str | Path) -> Path:
-    """Every sample of every iteration: a ``k`` column, then ``t [s]``, ``q1 [rad]``, ..."""
+    """Write to ``path`` every sample of every iteration of ``run``: a ``k`` column, then
+    ``t [s]``, ``q1 [rad]``, ..."""
 
     def write(w: Any) -> None:
         header_done = False
@@ -55,7 +57,8 @@ def write_traces_csv(run: ControllerRun, path: str | Path) -> Path:
 
 
 def write_csv_dir(result: SessionResult, directory: str | Path) -> list[Path]:
-    """Write ``metrics_<controller>.csv`` and ``traces_<controller>.csv`` into ``directory``."""
+    """Write ``metrics_<controller>.csv`` and ``traces_<controller>.csv`` of each run of
+    ``result`` into ``directory``."""
     d = check_out_dir(directory, "--csv")
     try:
         d.mkdir(parents=True, exist_ok=True)

@@ -52,7 +52,8 @@ __all__ = [
 
 
 def check_path(path: str | os.PathLike[str], what: str, error: type[Exception]) -> Path:
-    """``path`` as a :class:`~pathlib.Path`; refuses an empty path and one with a NUL byte."""
+    """``path`` as a :class:`~pathlib.Path`; refuses an empty path and one with a NUL byte (an
+    ``error`` naming ``what``)."""
     text = os.fspath(path)
     if "\x00" in text:
         raise error(f"{what}: {echo(text)} holds a NUL byte; allowed: a path without NUL bytes")
@@ -67,7 +68,8 @@ def _q(path: str | os.PathLike[str]) -> str:
 
 
 def kind_of(mode: int) -> str:
-    """What a file of this ``st_mode`` is, for a refusal ("a FIFO", "a character device")."""
+    """What a file of the ``st_mode`` ``mode`` is, for a refusal ("a FIFO", "a character
+    device")."""
     for test, name in (
         (stat.S_ISDIR, "a directory"),
         (stat.S_ISCHR, "a character device"),
@@ -90,7 +92,8 @@ def _size(n: int) -> str:
 def open_regular(
     path: str | os.PathLike[str], what: str, error: type[Exception] = ConfigError
 ) -> IO[bytes]:
-    """``path`` opened for reading, refused unless it is a regular file (see the module)."""
+    """``path`` opened for reading, refused unless it is a regular file (see the module; an
+    ``error`` naming ``what``)."""
     p = check_path(path, what, error)
     flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_NOCTTY", 0)
     try:
@@ -117,7 +120,8 @@ def read_regular(
     *,
     allow_more: bool = False,
 ) -> bytes:
-    """At most ``limit`` bytes of the regular file ``path``; a larger file is refused.
+    """At most ``limit`` bytes of the regular file ``path``; a larger file is refused (an
+    ``error`` naming ``what``).
 
     With ``allow_more`` the first ``limit + 1`` bytes are returned instead (the caller decides).
     """
@@ -135,7 +139,8 @@ def check_target(
     path: str | os.PathLike[str], what: str, error: type[Exception] = ConfigError
 ) -> Path:
     """The real path a writer may write ``path`` to: a regular file (through symbolic links) or
-    a new path in an existing folder; anything else is refused in one line, naming ``what``."""
+    a new path in an existing folder; anything else is refused in one line, naming ``what``
+    (an ``error``)."""
     p = check_path(path, what, error)
     real = Path(os.path.realpath(p))
     try:
@@ -173,9 +178,9 @@ def check_out_dir(
     *,
     writable: bool = True,
 ) -> Path:
-    """An output folder: an existing folder, or a new path whose nearest existing parent is a
-    folder (that this process may write into, unless not ``writable``; the writer makes the
-    rest); refused in one line."""
+    """The output folder ``path``: an existing folder, or a new path whose nearest existing
+    parent is a folder (that this process may write into, unless not ``writable``; the writer
+    makes the rest); refused in one line naming ``what``, as an ``error``."""
     p = check_path(path, what, error)
     probe = Path(os.path.abspath(p))
     while True:
@@ -269,9 +274,11 @@ def write_atomic(
     what: str,
     error: type[Exception] = ConfigError,
 ) -> Path:
-    """Write ``path`` by ``write(file)`` (a binary file) so that it is whole or as it was.
+    """Write ``path`` by ``write``, called with the new file (binary), so that it is whole or as
+    it was.
 
-    The target is checked by :func:`check_target` first; see the module for the rest. Returns
+    The target is checked by :func:`check_target` first (``what``, ``error``); see the module
+    for the rest. Returns
     ``path`` (as a :class:`~pathlib.Path`).
     """
     given = check_path(path, what, error)
@@ -331,7 +338,8 @@ def write_text_atomic(
     *,
     encoding: str = "utf-8",
 ) -> Path:
-    """:func:`write_atomic` of ``text`` in ``encoding``."""
+    """:func:`write_atomic` of ``text`` in ``encoding`` at ``path`` (``what``, ``error`` as for
+    :func:`write_atomic`)."""
     data = text.encode(encoding)
     return write_atomic(path, lambda fh: fh.write(data), what, error)
 
@@ -342,8 +350,8 @@ def write_csv_atomic(
     what: str,
     error: type[Exception] = ConfigError,
 ) -> Path:
-    """:func:`write_atomic` of a UTF-8 CSV file: ``rows(writer)`` writes it with a
-    :func:`csv.writer`."""
+    """:func:`write_atomic` of a UTF-8 CSV file at ``path``: ``rows``, called with a
+    :func:`csv.writer`, writes it (``what``, ``error`` as for :func:`write_atomic`)."""
 
     def write(fh: IO[bytes]) -> None:
         text = io.TextIOWrapper(fh, encoding="utf-8", newline="")

@@ -72,7 +72,7 @@ def _num(x: float) -> str:
 
 
 def fis_text(p: FuzzyParams, *, name: str = "rehab_recovery") -> str:
-    """The MATLAB .fis text of the fuzzy system of ``p`` (its rules and terms)."""
+    """The MATLAB .fis text of the fuzzy system of ``p`` (its rules and terms), named ``name``."""
     lines = [
         "[System]",
         f"Name='{name}'",
@@ -97,7 +97,8 @@ def fis_text(p: FuzzyParams, *, name: str = "rehab_recovery") -> str:
 
 
 def write_fis(p: FuzzyParams, path: str | Path) -> Path:
-    """Write :func:`fis_text` to ``path``; refuses an unwritable path in one line."""
+    """Write :func:`fis_text` of the fuzzy group ``p`` to ``path``; refuses an unwritable path in
+    one line."""
     return write_text_atomic(path, fis_text(p), "--export-fis", FisError, encoding="ascii")
 
 
@@ -115,8 +116,9 @@ class _Refusal(Exception):
 
 
 def fis_values(data: bytes | str, *, source: str = ".fis") -> dict[str, Any]:
-    """``fuzzy.rules`` and the term parameters of a .fis text; :class:`FisError` if unusable (a
-    text over :data:`MAX_BYTES` is refused before it is read)."""
+    """``fuzzy.rules`` and the term parameters of the .fis text ``data``; :class:`FisError`,
+    naming ``source``, if unusable (a text over :data:`MAX_BYTES` is refused before it is
+    read)."""
     if len(data) > MAX_BYTES:
         raise FisError(
             f"fuzzy.fis: {cut(source)}: {len(data) / 2**20:.1f} MB; allowed: at most "

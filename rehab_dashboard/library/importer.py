@@ -90,10 +90,12 @@ def import_csv(
     options: ImportOptions | None = None,
     target: tuple[str, float] | None = None,
 ) -> tuple[SavedSession, SessionResult]:
-    """Read, check and evaluate a log; the session to save and its evaluation.
+    """Read, check and evaluate the log at ``path``; the session to save and its evaluation.
 
-    ``cfg`` gives the fuzzy rules and the robot; the target is the file's F_kd, else ``target``
-    = (profile, amplitude [N·m]) stated by the user, else :class:`MissingTarget`.
+    The session is named ``name`` (None: after the file) with the ``note``; ``options`` say how to
+    read the log (:class:`~rehab_dashboard.library.csv_format.ImportOptions`). ``cfg`` gives the
+    fuzzy rules and the robot; the target is the file's F_kd, else ``target`` =
+    (profile, amplitude [N·m]) stated by the user, else :class:`MissingTarget`.
     """
     recording = read_recording(path, options)
     return _finish(recording, cfg, name or Path(path).stem, note, target)
@@ -109,7 +111,8 @@ def import_bytes(
     options: ImportOptions | None = None,
     target: tuple[str, float] | None = None,
 ) -> tuple[SavedSession, SessionResult]:
-    """As :func:`import_csv`, for the bytes of an upload."""
+    """As :func:`import_csv` (``cfg``, ``name``, ``note``, ``options``, ``target``), for the bytes
+    ``data`` of an upload named ``source``."""
     recording = parse_recording(data, source=source, options=options)
     return _finish(recording, cfg, name or Path(source).stem, note, target)
 
@@ -130,7 +133,8 @@ def _finish(
 
 # -- writing (the same format, e.g. from a simulated run) ------------------------------------------
 def write_recording_csv(run: ControllerRun, path: str | Path) -> Path:
-    """Write a run's iterations in the import format, SI units stated in the header."""
+    """Write the iterations of ``run`` to ``path`` in the import format, SI units stated in the
+    header."""
     header = [
         "t [s]", "q1 [rad]", "q2 [rad]", "qdot1 [rad/s]", "qdot2 [rad/s]",
         "F1 [N·m]", "F2 [N·m]", "Fkd1 [N·m]", "Fkd2 [N·m]", "repetition",

@@ -24,9 +24,9 @@ FILE_KEYS = ("robot.urdf", "fuzzy.fis")
 
 
 def expand_file_keys(values: Mapping[str, Any]) -> dict[str, Any]:
-    """``{"group.key": value}`` with each ``robot.urdf`` / ``fuzzy.fis`` path replaced by the
-    values read from that file (raises :class:`~rehab_dashboard.core.config.ConfigError`, one
-    line)."""
+    """The ``values`` ``{"group.key": value}`` with each ``robot.urdf`` / ``fuzzy.fis`` path
+    replaced by the values read from that file (raises
+    :class:`~rehab_dashboard.core.config.ConfigError`, one line)."""
     read: dict[str, Any] = {}
     for key in FILE_KEYS:
         path = values.get(key)

@@ -85,7 +85,7 @@ def has_target_columns(recording: Recording) -> bool:
 
 
 def repetition_amplitude(t: np.ndarray, fkd: np.ndarray, profile: str) -> float:
-    """A_k of one repetition's F_kd ``(n, 2)`` [N·m] for a ``profile`` (design section 3).
+    """A_k of one repetition's F_kd ``fkd`` ``(n, 2)`` [N·m] for a ``profile`` (design section 3).
 
     ``constant``: the median of F_kd; ``sinusoidal``: the least-squares A of A·sin 2πt, ``t``
     [s] from the repetition's first sample; ``recorded``: the largest |F_kd|.
@@ -108,7 +108,8 @@ def _follows(t: np.ndarray, fkd: np.ndarray, profile: str) -> bool:
 
 
 def recorded_target(recording: Recording, cfg: Config) -> RecordedTarget:
-    """The target of ``recording``: from its F_kd columns, else ``cfg.exercise`` (the stated one).
+    """The target of ``recording``: from its F_kd columns, else the ``exercise`` group of ``cfg``
+    (the stated one).
 
     Refuses (:class:`~rehab_dashboard.library.csv_format.CSVImportError`) a repetition whose
     F_kd is 0 throughout: no amplitude to rescale.
@@ -134,7 +135,7 @@ def recorded_target(recording: Recording, cfg: Config) -> RecordedTarget:
 def with_stated_target(
     recording: Recording, cfg: Config, target: tuple[str, float] | None
 ) -> Config:
-    """``cfg`` with the recording's target in ``exercise.target`` and ``exercise.amplitude``.
+    """``cfg`` with the target of ``recording`` in ``exercise.target`` and ``exercise.amplitude``.
 
     From the file's F_kd when it has them (``target`` is then not used; a target of another
     shape keeps the config's profile); else ``target`` = (profile, nominal amplitude [N·m]),
@@ -159,7 +160,7 @@ def with_stated_target(
 
 
 def describe_rules(cfg: Config) -> str:
-    """Which fuzzy rules judged the recording: the default table, or an edited one."""
+    """Which fuzzy rules of ``cfg`` judged the recording: the default table, or an edited one."""
     fis = f" (read from {cfg.fuzzy.fis})" if cfg.fuzzy.fis else ""
     if tuple(cfg.fuzzy.rules) == tuple(DEFAULT_RULES):
         return f"the default rule table{fis}"

@@ -48,3 +48,4 @@ class Recording:
     qdot_recorded: bool
     """Whether q̇ came from the file (else from differences of q)."""
     repetitions: tuple[RecordedRepetition, ...]
+    """The repetitions, in the file's order."""

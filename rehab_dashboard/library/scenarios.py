@@ -36,7 +36,7 @@ def scenario_config(name: str) -> Config:
 
 
 def load_config(path: str | Path) -> Config:
-    """A config from a TOML or JSON file (a session file's ``config`` is also accepted).
+    """A config from the TOML or JSON file ``path`` (a session file's ``config`` is also accepted).
 
     Read strictly (:mod:`~rehab_dashboard.library.strict_read`): at most
     :data:`~rehab_dashboard.library.strict_read.MAX_CONFIG_BYTES` (a session file may be as large

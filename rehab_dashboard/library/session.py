@@ -59,8 +59,9 @@ def now_iso() -> str:
 
 
 def check_name(name: Any, where: str) -> str:
-    """``name`` without surrounding blanks, or SessionFileError if it is not a session's name:
-    a non-empty string of at most :data:`MAX_NAME` characters, none of them a control one."""
+    """``name`` without surrounding blanks, or SessionFileError naming ``where`` if it is not a
+    session's name: a non-empty string of at most :data:`MAX_NAME` characters, none of them a
+    control one."""
     if not isinstance(name, str) or not name.strip():
         raise SessionFileError(f"{where}: a session needs a non-empty name")
     if len(name) > MAX_NAME:
@@ -75,14 +76,21 @@ class SavedSession:
     """The content of a session file."""
 
     name: str
+    """The session's name (:func:`check_name`)."""
     config: Config
+    """The config it ran (or judged a recording with)."""
     note: str = ""
+    """The therapist's note."""
     created: str = field(default_factory=now_iso)
     """When the session was made, ISO 8601."""
     kind: str = "simulation"
+    """``simulation`` or ``recording``."""
     recording: Recording | None = None
+    """The recorded repetitions of a ``recording`` session (None for a simulation)."""
     software_version: str = __version__
+    """The version of rehab-dashboard that wrote the file."""
     schema_version: int = SCHEMA_VERSION
+    """The version of the file's layout (:data:`SCHEMA_VERSION`)."""
     summary: Mapping[str, Any] = field(default_factory=dict)
     """Headline metrics per run (see :func:`~rehab_dashboard.library.summary.summarise`)."""
     results_sha256: str | None = None
@@ -143,7 +151,9 @@ def session_from_result(
     created: str | None = None,
     recording: Recording | None = None,
 ) -> SavedSession:
-    """A session file for a computed session, with its summary and fingerprint."""
+    """A session file named ``name`` for the computed session ``result``, with its summary and
+    fingerprint; ``note`` and ``created`` (None: now) as in :class:`SavedSession`, and the
+    ``recording`` it evaluated, if any."""
     saved = SavedSession(
         name=check_name(name, "name"),
         config=result.config,
@@ -156,7 +166,8 @@ def session_from_result(
 
 
 def recording_document(rec: Recording) -> dict[str, Any]:
-    """The ``recording`` object of a session file: the repetitions' samples as lists."""
+    """The ``recording`` object of a session file for ``rec``: the repetitions' samples as
+    lists."""
     reps = []
     for r in rec.repetitions:
         d: dict[str, Any] = {"k": r.k, "first_row": r.first_row, "t": r.t.tolist()}

@@ -56,14 +56,15 @@ _OPTIONAL_SIGNALS = ("Fkd1", "Fkd2")
 
 
 def load_session(path: str | Path) -> SavedSession:
-    """Read and check a session file; :class:`SessionFileError` names what is wrong."""
+    """Read and check the session file ``path``; :class:`SessionFileError` names what is wrong."""
     p = Path(path)
     data = read_limited(p, MAX_FILE_BYTES, "session file", SessionFileError)
     return session_from_bytes(data, source=str(p))
 
 
 def session_from_bytes(data: bytes | str, *, source: str = "session file") -> SavedSession:
-    """Parse and check the text of a session file (an upload, a library row, a file)."""
+    """Parse and check the text ``data`` of a session file (an upload, a library row, a file),
+    named ``source`` in messages."""
     if isinstance(data, bytes):
         if len(data) > MAX_FILE_BYTES:
             raise SessionFileError(
@@ -235,7 +236,8 @@ def _recording_from(doc: Mapping[str, Any], where: str) -> Recording:
 
 
 def check_summary(summary: Any, where: str) -> dict[str, Any]:
-    """``summary`` if it has the shape :func:`summarise` writes, else SessionFileError.
+    """``summary`` if it has the shape :func:`summarise` writes, else SessionFileError naming
+    ``where``.
 
     An object of runs (``ilic``, ``impedance``, ``recorded``), each an object of headline values:
     finite numbers or null; ``k``, ``iterations`` and ``diverged_at`` whole numbers ≥ 0.

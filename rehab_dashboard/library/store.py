@@ -92,7 +92,8 @@ __all__ = [
 
 
 class SessionStore:
-    """A session library file; every method opens, uses and closes its own connection."""
+    """The session library file ``path`` (None: :func:`default_store_path`); every method
+    opens, uses and closes its own connection."""
 
     def __init__(self, path: str | Path | None = None) -> None:
         self.path = check_store_path(path if path is not None else default_store_path())
@@ -305,7 +306,8 @@ class SessionStore:
             return _get(con, sid)
 
     def rename(self, ref: str | int, new_name: str) -> StoredSession:
-        """Give a saved session a new name (the session file inside is updated too)."""
+        """Give the saved session ``ref`` (a name or an id) the name ``new_name`` (the session
+        file inside is updated too)."""
         new = check_store_name(new_name)
         with self._write() as con:
             row = self._find(con, ref, "id, name, note, document, sha256")
@@ -323,7 +325,7 @@ class SessionStore:
             return _get(con, sid)
 
     def set_note(self, ref: str | int, note: str) -> StoredSession:
-        """Replace a saved session's note."""
+        """Replace the note of the saved session ``ref`` (a name or an id) by ``note``."""
         _check_note(note)
         with self._write() as con:
             row = self._find(con, ref, "id, name, note, document, sha256")
@@ -339,7 +341,7 @@ class SessionStore:
             return _get(con, sid)
 
     def delete(self, ref: str | int) -> StoredSession:
-        """Remove a saved session; returns the row removed."""
+        """Remove the saved session ``ref`` (a name or an id); returns the row removed."""
         with self._write() as con:
             row = row_entry(self._find(con, ref, COLUMNS))
             con.execute("DELETE FROM sessions WHERE id = ?", (row.id,))

@@ -75,7 +75,8 @@ SIDECARS = ("-wal", "-shm", "-journal")
 def check_store_path(path: str | Path, what: str = "--store") -> Path:
     """``path`` as a library file: a regular file or a new path (its folder is made when
     missing), and so are SQLite's files beside it; a device node (``/dev/zero``), a FIFO, a
-    directory is refused before SQLite opens anything (it would leave ``/dev/zero-journal``)."""
+    directory is refused, naming ``what``, before SQLite opens anything (it would leave
+    ``/dev/zero-journal``)."""
     p = files.check_path(path, what, StoreError)
     files.check_out_dir(p.parent, what, StoreError, writable=False)
     for suffix in ("", *SIDECARS):
@@ -100,14 +101,23 @@ class StoredSession:
     """One row of the library, without the session file itself."""
 
     id: int
+    """The row's id in the library."""
     name: str
+    """The session's name (unique in the library)."""
     note: str
+    """The therapist's note."""
     created: str
+    """When the session was made, ISO 8601."""
     saved: str
+    """When it was last written to the library, ISO 8601."""
     scenario: str
+    """The scenario its config started from."""
     kind: str
+    """``simulation`` or ``recording``."""
     iterations: int
+    """``session.iterations`` of its config."""
     summary: dict[str, Any]
+    """Headline metrics per run (:func:`~rehab_dashboard.library.summary.summarise`)."""
     size: int
     """Length of the stored session file [bytes, compressed; characters in a version 1 row]."""
 
@@ -128,8 +138,9 @@ def check_store_name(name: str) -> str:
 
 
 def row_entry(r: Any) -> StoredSession:
-    """A row as a :class:`StoredSession`; ValueError or TypeError for a damaged one. A summary
-    that is not one :func:`~rehab_dashboard.library.io.check_summary` accepts reads as empty."""
+    """The row ``r`` as a :class:`StoredSession`; ValueError or TypeError for a damaged one. A
+    summary that is not one :func:`~rehab_dashboard.library.io.check_summary` accepts reads as
+    empty."""
     sid, name, note, created, saved, scenario, kind, iterations, summary, size = r
     for field_name, value in (
         ("name", name),

@@ -65,7 +65,8 @@ def read_limited(
     allow_more: bool = False,
 ) -> bytes:
     """At most ``limit`` bytes of the regular file ``path``; a larger file (or an endless one, a
-    device, a FIFO) is refused (:func:`~rehab_dashboard.library.files.read_regular`).
+    device, a FIFO) is refused, an ``error`` naming ``what``
+    (:func:`~rehab_dashboard.library.files.read_regular`).
 
     With ``allow_more`` the first ``limit + 1`` bytes are returned instead (the caller decides).
     """
@@ -73,7 +74,8 @@ def read_limited(
 
 
 def decode_text(data: bytes, where: str, error: type[Exception] = ConfigError) -> str:
-    """UTF-8 text without a byte-order mark; other bytes are refused with their offset."""
+    """``data`` as UTF-8 text without a byte-order mark; other bytes are refused with their offset
+    (an ``error`` naming ``where``)."""
     try:
         return data.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
@@ -107,7 +109,8 @@ def _refuse_constant(where: str, error: type[Exception]) -> Any:
 
 
 def parse_json(text: str, where: str, error: type[Exception] = ConfigError) -> Any:
-    """JSON with duplicate keys, non-finite constants and deep nesting refused."""
+    """The JSON ``text`` parsed, duplicate keys, non-finite constants and deep nesting refused
+    (an ``error`` naming ``where``)."""
     try:
         doc = json.loads(
             text,
@@ -129,7 +132,8 @@ _LONG_INT = re.compile(rf"[0-9_]{{{MAX_DIGITS + 1},}}")
 
 
 def parse_toml(text: str, where: str, error: type[Exception] = ConfigError) -> dict[str, Any]:
-    """TOML (the parser refuses duplicates) with over-long numbers and deep nesting refused."""
+    """The TOML ``text`` parsed (the parser refuses duplicates), over-long numbers and deep
+    nesting refused (an ``error`` naming ``where``)."""
     try:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -164,7 +168,8 @@ def _toml_reason(exc: Exception, text: str) -> str:
 
 
 def check_depth(doc: Any, where: str, error: type[Exception] = ConfigError) -> None:
-    """Refuse a parsed document whose lists and tables nest deeper than :data:`MAX_DEPTH`."""
+    """Refuse the parsed document ``doc`` if its lists and tables nest deeper than
+    :data:`MAX_DEPTH` (an ``error`` naming ``where``)."""
     stack: list[tuple[Any, int]] = [(doc, 1)]
     while stack:
         node, depth = stack.pop()

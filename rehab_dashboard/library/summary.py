@@ -47,7 +47,8 @@ SUMMARY_COUNTS = ("k", "iterations", "diverged_at")
 
 
 def results_digest(result: SessionResult) -> str:
-    """SHA-256 over every metric and every trace sample of every run (exact bits)."""
+    """SHA-256 over every metric and every trace sample of every run of ``result`` (exact
+    bits)."""
     h = hashlib.sha256()
     for name in sorted(result.runs):
         run = result.runs[name]
@@ -60,7 +61,8 @@ def results_digest(result: SessionResult) -> str:
 
 
 def summarise(result: SessionResult) -> dict[str, Any]:
-    """``{run: {metric: value of the last iteration, ..., "diverged_at": k | None}}``."""
+    """``{run: {metric: value of the last iteration, ..., "diverged_at": k | None}}`` of each
+    run of ``result``."""
     out: dict[str, Any] = {}
     for name, run in result.runs.items():
         row: dict[str, Any] = {"iterations": len(run.iterations), "diverged_at": run.diverged_at}

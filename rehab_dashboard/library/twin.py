@@ -53,7 +53,8 @@ DEFAULT_FIT = ("stiffness", "damping", "rom", "effort")
 
 
 def parse_fit_keys(text: str | Sequence[str] | None) -> tuple[str, ...]:
-    """``"stiffness,rom"``, ``["limb.damping"]``, ``"rest"`` (both joints) or ``"all"`` as keys.
+    """The keys of ``text``: ``"stiffness,rom"``, ``["limb.damping"]``, ``"rest"`` (both joints)
+    or ``"all"`` (None: :data:`DEFAULT_FIT`).
 
     Refuses an unknown name in one line (:class:`TwinError`).
     """
@@ -84,8 +85,11 @@ class TwinRepetition:
     """The estimates from one repetition alone."""
 
     k: int
+    """The repetition's number in the recording."""
     stats: FitStats
+    """The fit of this repetition alone."""
     warnings: tuple[str, ...]
+    """What to mistrust in it, in plain words."""
 
 
 @dataclass(frozen=True)
@@ -93,16 +97,21 @@ class TwinFit:
     """A twin fitted to a recording (see the module docstring)."""
 
     source: str
+    """The recording's file name."""
     keys: tuple[str, ...]
+    """The limb's keys estimated, without ``limb.`` (``stiffness``, ``rom``)."""
     target: RecordedTarget
+    """The recording's target (from its F_kd, or as stated)."""
     stats: FitStats
     """The fit of the whole recording."""
     warnings: tuple[str, ...]
+    """What to mistrust in the fit, in plain words."""
     identifiable: tuple[str, ...]
     """The keys this recording can tell (no warning about them)."""
     repetitions: tuple[TwinRepetition, ...]
     """Per repetition (``per_repetition``), else empty."""
     bursts: tuple[Burst, ...]
+    """The stiffness bursts (spasms) found fitting per repetition, else empty."""
     config: Config
     """The twin: the config with the estimates (and what the file says) in it."""
     notes: tuple[str, ...]
@@ -114,12 +123,14 @@ class TwinFit:
     """The fit's time [s]."""
 
     def estimate(self, key: str) -> Any:
-        """The :class:`~rehab_dashboard.library.twin_model.Estimate` of ``limb.<key>``."""
+        """The :class:`~rehab_dashboard.library.twin_model.Estimate` of ``limb.<key>`` (``key``
+        with or without ``limb.``)."""
         name = key.removeprefix("limb.")
         return self.stats.estimates[self.keys.index(name)]
 
     def session(self, name: str | None = None) -> SavedSession:
-        """The twin as a session file (``simulate --config`` and ``cohort`` read it)."""
+        """The twin as a session file named ``name`` (None: ``twin of <file>``; ``simulate
+        --config`` and ``cohort`` read it)."""
         lines = [f"twin fitted to {self.source}:"]
         for e in self.stats.estimates:
             unit = "" if e.unit == "1" else f" {e.unit}"

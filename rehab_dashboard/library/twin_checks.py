@@ -119,7 +119,8 @@ def _speeds(rec: Recording) -> None:
 
 
 def check_for_fit(rec: Recording, keys: Sequence[str]) -> None:
-    """Refuse (:class:`TwinError`, one line) a recording no limb can be fitted to."""
+    """Refuse (:class:`TwinError`, one line) a recording ``rec`` no limb can be fitted to, or
+    too short for the ``keys`` to estimate."""
     _finite(rec)
     n = sum(rep.t.size for rep in rec.repetitions)
     need = max(MIN_FIT_SAMPLES, 10 * len(keys))

@@ -51,15 +51,23 @@ class RepData:
     """One repetition ready for the model: the recorded signals and the exercise's inputs."""
 
     k: int
+    """The repetition's number in the recording."""
     t: np.ndarray
+    """Time from the repetition's first sample, ``(n,)`` [s] (block means, as every signal)."""
     q: np.ndarray
+    """Recorded joint angles, ``(n, 2)`` [rad]."""
     qdot: np.ndarray
+    """Recorded joint speeds, ``(n, 2)`` [rad/s]."""
     F: np.ndarray
+    """Recorded interaction torque, ``(n, 2)`` [N·m]."""
     qd: np.ndarray
+    """Desired joint angles q_d, ``(n, 2)`` [rad]."""
     qd_dot: np.ndarray
+    """Desired joint speeds q̇_d, ``(n, 2)`` [rad/s]."""
     f0: np.ndarray
     """The nominal target F_0d(t) [N·m] (what the effort multiplies)."""
     spasm: np.ndarray
+    """The spasm's raised-cosine weight w(t), ``(n,)`` [1]."""
     limb: Limb
     """The limb of this repetition from the config (recovery schedule, spasm), before the fit."""
     noise_q: np.ndarray
@@ -69,7 +77,8 @@ class RepData:
 
 
 def bounds(key: str) -> tuple[float, float, str]:
-    """(low, high, unit) of ``limb.<key>``: the config's own allowed range."""
+    """(low, high, unit) of ``limb.<key>`` (``key`` without ``limb.``): the config's own allowed
+    range."""
     f = next(f for f in dataclasses.fields(LimbParams) if f.name == key)
     return float(f.metadata["lo"]), float(f.metadata["hi"]), str(f.metadata["unit"])
 
@@ -112,7 +121,8 @@ def prepare(
     *,
     block_s: float | None = BLOCK_S,
 ) -> list[RepData]:
-    """Every repetition with q_d, q̇_d, F_0d and the config's limb of that repetition.
+    """Every repetition of ``recording`` with q_d, q̇_d, F_0d (from the ``target``) and the limb
+    of ``cfg`` at that repetition.
 
     Every signal, recorded and desired, is averaged over consecutive blocks of ``block_s``
     (None: every sample as it is). The model is linear in the signals, so the blocks' mean torque
@@ -156,12 +166,14 @@ def _limb(rep: RepData, keys: Sequence[str], x: Sequence[float] | np.ndarray) ->
 
 
 def model_torque(rep: RepData, keys: Sequence[str], x: Sequence[float] | np.ndarray) -> np.ndarray:
-    """F ``(n, 2)`` [N·m] of the limb with ``keys`` set to ``x`` (design section 4)."""
+    """F ``(n, 2)`` [N·m] of the limb of the repetition ``rep`` with ``keys`` set to ``x``
+    (design section 4)."""
     return limb_torques(rep.q, rep.qdot, rep.qd, rep.qd_dot, rep.f0, rep.spasm, _limb(rep, keys, x))
 
 
 def columns(rep: RepData, keys: Sequence[str], x: np.ndarray) -> np.ndarray:
-    """∂F/∂θ_j ``(n, 2, p)``: F(θ_j = 1) − F(θ_j = 0), exact since F is affine in each θ_j."""
+    """∂F/∂θ_j ``(n, 2, p)`` of the repetition ``rep`` at ``x`` (the values of the ``keys`` θ):
+    F(θ_j = 1) − F(θ_j = 0), exact since F is affine in each θ_j."""
     cols: list[np.ndarray] = []
     for j in range(len(keys)):
         one, zero = x.copy(), x.copy()

@@ -33,12 +33,15 @@ class Estimate:
     key: str
     """``limb.stiffness`` etc."""
     value: float
+    """The estimate, in ``unit``."""
     se: float
     """Standard error (inf when the recording cannot tell it)."""
     low: float
+    """The low end of the 95 % interval."""
     high: float
-    """The 95 % interval."""
+    """The 95 % interval's high end."""
     unit: str
+    """The key's unit (``"1"``: none)."""
     at_bound: bool
     """Whether the estimate sits on an end of the config's allowed range."""
 
@@ -48,15 +51,21 @@ class FitStats:
     """A least-squares fit and its statistics."""
 
     keys: tuple[str, ...]
+    """The keys estimated, without ``limb.``."""
     x: np.ndarray
+    """The estimates, ``(p,)``, in the keys' units."""
     cov: np.ndarray
+    """Their covariance, ``(p, p)`` (inf on the diagonal for a key the fit cannot tell)."""
     estimates: tuple[Estimate, ...]
+    """Each key's estimate with its standard error and interval."""
     correlation: np.ndarray
+    """The estimates' correlation matrix, ``(p, p)``."""
     rms: tuple[float, float]
     """RMS residual per joint [N·m]."""
     r2: tuple[float, float]
     """R² per joint."""
     samples: int
+    """The (block-mean) samples fitted, per joint."""
     rho: float
     """Lag-1 autocorrelation of the weighted residuals."""
     widen: float
@@ -103,7 +112,9 @@ def solve(
     *,
     sigma: np.ndarray | None = None,
 ) -> FitStats:
-    """The least-squares estimate of ``keys`` from ``reps`` and its statistics.
+    """The least-squares estimate of ``keys`` from ``reps`` and its statistics, from the start
+    ``x0`` (the config's values; :func:`~rehab_dashboard.library.twin_start.initial_guess`
+    refines it).
 
     ``sigma``: the noise level per joint [N·m] to weight by; None: from a first, unweighted pass.
     """

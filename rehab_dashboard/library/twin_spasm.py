@@ -80,7 +80,7 @@ def _local_stiffness(rep: RepData, keys: Sequence[str], x: np.ndarray) -> np.nda
 
 
 def with_spasm(rep: RepData, start: float, duration: float) -> RepData:
-    """``rep`` with a spasm window [``start``, ``start + duration``] [s] in its limb."""
+    """``rep`` with a spasm window from ``start`` lasting ``duration`` [s] in its limb."""
     limb = rep.limb._replace(spasm=True, spasm_start=start, spasm_duration=duration)
     return replace(rep, limb=limb, spasm=spasm_weights(rep.t, start, duration))
 
@@ -92,7 +92,9 @@ def _cost(stats: FitStats) -> float:
 def find_bursts(
     fits: Sequence[FitStats], reps: Sequence[RepData], keys: Sequence[str], sigma: np.ndarray
 ) -> list[Burst]:
-    """The stiffness bursts of a per-repetition fit (see the module docstring)."""
+    """The stiffness bursts of a per-repetition fit: ``fits`` of each of ``reps`` alone, of the
+    ``keys``, weighted by the whole fit's residual ``sigma`` per joint [N·m] (see the module
+    docstring)."""
     if "stiffness" not in keys or len(fits) < 3:
         return []
     j = list(keys).index("stiffness")

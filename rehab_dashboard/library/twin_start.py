@@ -75,7 +75,8 @@ def _rom_candidates(
 def initial_guess(
     reps: Sequence[RepData], keys: Sequence[str], base: np.ndarray, weights: np.ndarray
 ) -> np.ndarray:
-    """A start for the least squares, from the model's linear parts.
+    """A start for the least squares of ``keys`` from ``reps``, from the model's linear parts,
+    each joint's residual scaled by ``weights`` ``(2,)`` (1/σ_j [1/(N·m)], or ones).
 
     For a given rom, F is linear in K, B and e, and in K·q_c (or q_c, K fixed): a bounded linear
     least squares gives them. rom itself is tried at its value in ``base`` and at the values a

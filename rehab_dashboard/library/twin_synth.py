@@ -38,7 +38,7 @@ def synthetic_recording(
     ``rate_hz``: the logger's rate (None: every control sample); ``angle_noise`` [rad] (None:
     ``sensing.encoder_noise``, what the controller's encoders see), ``speed_noise`` [rad/s] and
     ``torque_noise`` [N·m]: standard deviations of the logger's white noise, drawn from
-    ``numpy.random.default_rng(seed)``.
+    ``numpy.random.default_rng`` of ``seed``.
     """
     run = run_session(cfg, ["ilic"]).ilic
     rng = np.random.default_rng(seed)

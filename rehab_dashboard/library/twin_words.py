@@ -30,7 +30,7 @@ _NAMES = {"stiffness": "stiffness", "damping": "damping", "rom": "range of motio
 
 
 def label(key: str) -> str:
-    """The plain name of ``limb.<key>`` (``range of motion`` for ``rom``)."""
+    """The plain name of ``limb.<key>`` (``range of motion`` for the ``key`` ``rom``)."""
     return _NAMES[key.removeprefix("limb.")]
 
 
@@ -39,7 +39,8 @@ def _num(x: float) -> str:
 
 
 def deflection(reps: Sequence[RepData], stats: FitStats) -> float:
-    """RMS of q_h − q at the estimate [rad]: how far the robot held the limb off its own path."""
+    """RMS of q_h − q over ``reps`` at the estimate ``stats`` [rad]: how far the robot held the
+    limb off its own path."""
     keys, x = list(stats.keys), list(stats.x)
     unit = dict(zip(keys, x, strict=True)) | {"stiffness": 1.0, "damping": 0.0, "effort": 0.0}
     ks, xs = list(unit), list(unit.values())
@@ -59,7 +60,8 @@ def no_spasm(r: RepData) -> RepData:
 def judge(
     stats: FitStats, reps: Sequence[RepData], target: RecordedTarget
 ) -> tuple[list[str], tuple[str, ...]]:
-    """The warnings of a fit, and the keys it can tell (identifiable)."""
+    """The warnings of the fit ``stats`` of ``reps`` with the ``target``, and the keys it can
+    tell (identifiable)."""
     words: list[str] = []
     told = []
     values = dict(zip(stats.keys, stats.x, strict=True))

@@ -86,9 +86,10 @@ def read_urdf(path: str | Path) -> dict[str, Any]:
 
 
 def urdf_values(data: bytes, *, source: str = "URDF") -> dict[str, Any]:
-    """The ``robot.*`` values (masses, lengths, centres of mass, inertias) of a URDF text.
+    """The ``robot.*`` values (masses, lengths, centres of mass, inertias) of the URDF text
+    ``data``.
 
-    Raises :class:`UrdfError` naming ``robot.urdf``, the source and the reason; a text over
+    Raises :class:`UrdfError` naming ``robot.urdf``, the ``source`` and the reason; a text over
     :data:`MAX_URDF_BYTES` is refused before it is parsed.
     """
     if len(data) > MAX_URDF_BYTES:
@@ -109,22 +110,23 @@ class _Refusal(Exception):
 
 @dataclass(frozen=True)
 class ArmModel:
-    """A checked URDF ready to draw: the yourdfpy model and where its shoulder goes.
-
-    ``rotation`` turns the URDF's base frame so that link 1 at q = 0 points along +x and the
-    shoulder's axis along −y (the scene's convention); ``shoulder`` is the shoulder joint's
-    position in the base frame; ``joints`` the names of (shoulder, elbow).
-    """
+    """A checked URDF ready to draw: the yourdfpy model and where its shoulder goes."""
 
     urdf: Any
+    """The yourdfpy model, with its scene graph."""
     rotation: np.ndarray
+    """Turns the URDF's base frame so that link 1 at q = 0 points along +x and the shoulder's
+    axis along −y (the scene's convention), ``(3, 3)``."""
     shoulder: np.ndarray
+    """The shoulder joint's position in the base frame, ``(3,)`` [m]."""
     joints: tuple[str, str]
+    """The names of (shoulder, elbow)."""
 
 
 def load_arm_model(data: bytes, *, source: str = "URDF", mesh_dir: str = "") -> ArmModel:
-    """:func:`urdf_values`' checks, then the model with its scene graph for drawing; meshes are
-    read only from ``mesh_dir`` (:func:`mesh_resolver`; none for an upload)."""
+    """:func:`urdf_values`' checks of ``data`` (named ``source``), then the model with its scene
+    graph for drawing; meshes are read only from ``mesh_dir`` (:func:`mesh_resolver`; none for
+    an upload)."""
     urdf_values(data, source=source)
     robot = _parse(data, source)
     shapes = sum(len(link.visuals or ()) for link in robot.links)
