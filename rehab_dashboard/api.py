@@ -35,6 +35,13 @@ def make_config(
 
     Overrides come as a mapping ``{"controller.kp": 12}`` or as keywords with a double
     underscore for the dot, ``controller__kp=12``. Bad values raise :class:`ConfigError`.
+
+    Args:
+        scenario: a scenario's name (``paper-variable-force``); None with no ``file``: the
+            defaults.
+        file: a TOML or JSON config file (or a session file) to start from instead.
+        overrides: ``{"group.key": value}`` to set (text is parsed as ``--set`` parses it).
+        **keys: more overrides, ``group__key=value``; they win over ``overrides``.
     """
     if scenario is not None and file is not None:
         raise ConfigError("make_config: give a scenario or a file, not both")
@@ -60,10 +67,17 @@ def import_recording(
 ) -> tuple[Any, Any]:
     """A recorded CSV log evaluated: ``(session, result)``, as ``rehab-dashboard import`` does.
 
-    The target is the file's Fkd1/Fkd2; a log without them needs ``target`` (``"constant"`` or
-    ``"sinusoidal"``) and ``amplitude`` [N·m]. ``config`` gives the fuzzy rules and the robot
-    (default: the defaults); ``units`` are :class:`ImportOptions` fields (``angle_unit="deg"``).
     ``next_target(result)`` of :mod:`rehab_dashboard.library.importer` is the recommendation.
+
+    Args:
+        path: the CSV log.
+        target: the target's profile, ``"constant"`` or ``"sinusoidal"``, for a log without
+            Fkd1/Fkd2 columns (else the file's F_kd is the target); needs ``amplitude``.
+        amplitude: the stated target's nominal amplitude [N·m].
+        config: the fuzzy rules and the robot (None: the defaults).
+        name: the session's name (None: the file's name without its suffix).
+        **units: :class:`ImportOptions` fields, for columns whose header states no unit
+            (``angle_unit="deg"``).
     """
     from rehab_dashboard.library.importer import ImportOptions, import_csv
 
@@ -87,11 +101,19 @@ def fit_twin(
 ) -> Any:
     """A patient twin fitted to a recording, as ``rehab-dashboard fit`` does (a ``TwinFit``).
 
-    ``recording``: a CSV log's path, a recording's session file (``.json``), or a
-    :class:`~rehab_dashboard.library.recording.Recording`. ``fit``: what to estimate
-    (``"stiffness,rom"``, ``["damping"]``, ``"all"``; default stiffness, damping, rom and
-    effort); ``config`` the rest of the limb, the robot and the controller (default: the
-    defaults). ``.session()`` is the twin as a session file, ``.to_dict()`` the numbers.
+    ``.session()`` is the twin as a session file, ``.to_dict()`` the numbers.
+
+    Args:
+        recording: a CSV log's path, a recording's session file (``.json``), or a
+            :class:`~rehab_dashboard.library.recording.Recording`.
+        fit: what to estimate (``"stiffness,rom"``, ``["damping"]``, ``"all"``; None: stiffness,
+            damping, rom and effort).
+        per_repetition: also fit each repetition alone, and look for stiffness bursts.
+        config: the rest of the limb, the robot and the controller (None: the defaults).
+        target: the target's profile, ``"constant"`` or ``"sinusoidal"``, for a log without
+            Fkd1/Fkd2 columns; needs ``amplitude``.
+        amplitude: the stated target's nominal amplitude [N·m].
+        **units: :class:`ImportOptions` fields for a CSV log (``angle_unit="deg"``).
     """
     from rehab_dashboard.library.importer import ImportOptions, read_recording
     from rehab_dashboard.library.io import load_session
@@ -120,7 +142,12 @@ def run_cohort(spec: Any, **options: Any) -> Any:
     """A cohort's table as a pandas DataFrame; see :func:`cohort_run.run_cohort`.
 
     ``rd.run_cohort("spec.toml", out="runs/a", scheduler="dask")``; pandas loads on first use.
-    With ``out``, the directory also gets ``report.html`` (``report=False`` leaves it out).
+
+    Args:
+        spec: a cohort spec file, its parsed tables, or a ``CohortSpec``.
+        **options: the keywords of :func:`cohort_run.run_cohort` (``out``, ``scheduler``,
+            ``workers``, ``resume``, ...); with ``out`` the directory also gets ``report.html``,
+            unless ``report=False``.
     """
     from rehab_dashboard.library.cohort_run import run_cohort as run
     from rehab_dashboard.reporting.cohort_report import write_cohort_report
@@ -130,14 +157,25 @@ def run_cohort(spec: Any, **options: Any) -> Any:
 
 
 def evaluate_fuzzy(x_t: Any, x_f: Any, rules: Any = None) -> Any:
-    """Δε of the fuzzy rules at normalised (x_T, x_F), scalars or arrays (paper section 2.1)."""
+    """Δε of the fuzzy rules at normalised (x_T, x_F), scalars or arrays (paper section 2.1).
+
+    Args:
+        x_t: x_T, the normalised change of TTR, in [-1, 1] (clipped); a number or an array.
+        x_f: x_F, the normalised relative change of F̄, broadcast against ``x_t``.
+        rules: the rule table, 25 labels (None: the design's).
+    """
     from rehab_dashboard.core.recovery import DEFAULT_RULES, evaluate
 
     return evaluate(x_t, x_f, DEFAULT_RULES if rules is None else rules)
 
 
 def control_surface(n: int = 41, rules: Any = None) -> Any:
-    """``(xs, ys, Z)``: Δε of the rules on an n×n grid; see :func:`recovery.control_surface`."""
+    """``(xs, ys, Z)``: Δε of the rules on an n×n grid; see :func:`recovery.control_surface`.
+
+    Args:
+        n: the grid's points per axis, at least 2.
+        rules: the rule table, 25 labels (None: the design's).
+    """
     from rehab_dashboard.core.recovery import DEFAULT_RULES
     from rehab_dashboard.core.recovery import control_surface as surface
 
