@@ -11,7 +11,12 @@ with angles in rad from the horizontal, q = [q1, q2] (q2 relative to link 1), an
     G   = [(m1 lc1 + m2 l1) g cos q1 + m2 lc2 g cos(q1 + q2),  m2 lc2 g cos(q1 + q2)]
 
 as printed, with c22 = 0 (missing in the paper's text). Ṁ − 2C is skew-symmetric (the paper's
-property A2, garbled in print as an equality).
+property A2, garbled in print as an equality). The g of G is the gravity in the plane of motion,
+g·cos β with β = ``robot.gravity_tilt`` the plane's tilt from vertical (design section 2a: 0 for
+the paper's arm, where it is g itself, to the bit), set once in :func:`robot_array`.
+
+A robot read from a file keeps these coordinates; its joint angles map onto them per joint,
+q = s·q_file + φ (:func:`file_angles` the inverse, design section 2a).
 
 The scalar functions are compiled with numba so the simulation kernel can call them; they are
 also callable from Python. Robot parameters travel as one named record, :class:`Robot` (see
@@ -35,6 +40,7 @@ __all__ = [
     "coriolis_matrix",
     "coriolis_of_sin",
     "elbow_hand_of_trig",
+    "file_angles",
     "forward_kinematics",
     "gravity",
     "gravity_of_cos",
@@ -46,6 +52,7 @@ __all__ = [
     "mass",
     "mass_matrix",
     "mass_of_cos",
+    "plane_gravity",
     "robot_array",
     "shifted_sincos",
 ]
@@ -74,15 +81,46 @@ class Robot(NamedTuple):
     I2: float
     """Inertia of link 2 about its centre of mass [kg·m²]."""
     g: float
-    """Gravity, in the plane of motion [m/s²]."""
+    """Gravity in the plane of motion, g·cos β (:func:`plane_gravity`) [m/s²]."""
+
+
+def plane_gravity(g: float, tilt: float) -> float:
+    """g_eff = g·cos β: the part of gravity in a plane of motion tilted β from vertical.
+
+    Design section 2a (G(q) of eq. 4 uses it where section 3 has g); β = 0 gives g exactly
+    (cos 0 = 1), β = π/2 gives 0.
+
+    Args:
+        g: Gravity [m/s²].
+        tilt: The plane's tilt β from vertical [rad], in [0, π/2].
+    """
+    return 0.0 if tilt == math.pi / 2 else float(g) * math.cos(float(tilt))
 
 
 def robot_array(p: RobotParams) -> Robot:
     """The robot's parameters as a :class:`Robot` record (float64 fields).
 
-    Design section 2; lengths [m], masses [kg], inertias [kg·m²], g [m/s²].
+    Design sections 2 and 2a; lengths [m], masses [kg], inertias [kg·m²], g [m/s²] the gravity
+    in the plane of motion (:func:`plane_gravity` of ``robot.g`` and ``robot.gravity_tilt``).
     """
-    return Robot(*(float(getattr(p, f)) for f in Robot._fields))
+    values = {f: float(getattr(p, f)) for f in Robot._fields}
+    values["g"] = plane_gravity(p.g, p.gravity_tilt)
+    return Robot(**values)
+
+
+def file_angles(q: np.ndarray, p: RobotParams) -> np.ndarray:
+    """The robot file's joint angles q_file = s·(q − φ) of the model's ``(..., 2)`` angles q.
+
+    Design section 2a: q = s·q_file + φ per joint, s = ``robot.joint_signs`` (±1, so it is its
+    own inverse) and φ = ``robot.joint_offsets``; the paper's arm has s = 1, φ = 0.
+
+    Args:
+        q: The model's joint angles (from the horizontal; joint 2 from link 1), ``(..., 2)``
+            [rad].
+        p: The robot's parameters (``joint_signs``, ``joint_offsets``).
+    """
+    signs = np.asarray(p.joint_signs, dtype=float)
+    return signs * (np.asarray(q, dtype=float) - np.asarray(p.joint_offsets, dtype=float))
 
 
 @njit(cache=True)

@@ -1,29 +1,25 @@
 """The robot as URDF: a user's two-link arm read into the ``robot.*`` parameters.
 
 :func:`urdf_values` parses a URDF with ``yourdfpy`` and returns the values of the model of paper
-section 3 (eq. 4; design section 2) it describes:
+section 3 (eq. 4; design sections 2 and 2a) it describes, through
+:func:`~rehab_dashboard.library.urdf_arm.read_arm`:
 
-* ``robot.m1``, ``robot.m2``: the masses of the links moved by the first and second joint;
-* ``robot.l1``: the distance from the first joint's axis to the second's (the second joint's
-  origin), ``robot.l2``: from the second joint's axis to the hand (the origin of the one fixed
-  joint that hangs from the second link);
-* ``robot.lc1``, ``robot.lc2``: the distance from each joint's axis to its link's centre of mass
-  (the inertial origin), measured along the link;
-* ``robot.I1``, ``robot.I2``: each link's moment of inertia about the axis through its centre of
-  mass parallel to its joint axis (``aᵀ R I Rᵀ a`` with the inertial frame's rotation R), which is
-  what the model's m11 = m1 lc1² + I1 + ... needs (the inertia about the joint axis itself is
-  I + m lc², by the parallel-axis theorem).
+* ``robot.m1 m2 l1 lc1 lc2 I1 I2``: each body's mass (every link fixed to a moving joint's child
+  counts), link 1's length (shoulder axis to elbow axis), each centre of mass along its link
+  and the inertia about the axis through it parallel to the joint axis;
+* ``robot.l2``: to the hand, a frame fixed on link 2's line (a leaf link, or Drake's
+  ``<frame>``), else the far end of link 2's box, cylinder or sphere shapes, else not set (the
+  config's value stays; the dynamics do not need it);
+* ``robot.gravity_tilt`` β, ``robot.joint_offsets`` φ and ``robot.joint_signs`` s: where the
+  plane of motion lies (gravity g·cos β in it) and how the file's joint angles map onto the
+  model's, q = s·q_file + φ. Fixed joints above the shoulder (a mount under ``world``, turned or
+  not) are composed; gravity acts along −z of the root link, as in ROS and MuJoCo.
 
-Gravity stays ``robot.g``: URDF does not carry it; it acts along −z of the base frame, as in ROS
-and MuJoCo. Components along a joint axis (offsets out of the plane of motion) do not enter the
-planar model and are ignored.
-
-The model is a planar two-link arm with angles from the horizontal, so a file is refused, with one
-line saying why, unless it has exactly two revolute joints (other movable joints are refused) in a
-chain, with parallel axes pointing the same way and horizontal; both links horizontal at q = 0
-and the second continuing the first; a positive angle raising the arm; both links with an
-inertial, a positive mass and non-negative inertia; each centre of mass on its link's line; one
-fixed joint marking the hand, and no mass beyond the second link.
+``continuous`` joints are revolute joints without limits (the model reads no limits). What the
+file rounds is taken as exact and logged as one warning line; what goes beyond the tolerances,
+and anything else the model cannot be (a third moving joint, a prismatic one, axes not
+parallel), is refused with one line naming the joint or link. A ``.xacro`` file is expanded
+first (:mod:`~rehab_dashboard.library.urdf_xacro`, with ``robot.xacro_args``).
 
 ``robot.urdf`` records the file the values came from (its absolute path). Reading is the I/O
 layer's job (:mod:`rehab_dashboard.library.loaders`); the config holds the values.
@@ -34,7 +30,6 @@ from __future__ import annotations
 import io
 import logging
 import warnings
-from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -43,7 +38,9 @@ import numpy as np
 
 from rehab_dashboard.core.config import ConfigError
 from rehab_dashboard.library.files import check_path, read_regular
+from rehab_dashboard.library.urdf_arm import ArmReading, Refusal, read_arm
 from rehab_dashboard.library.urdf_meshes import mesh_resolver
+from rehab_dashboard.library.urdf_xacro import expand_xacro, is_xacro
 
 __all__ = [
     "DEFAULT_URDF",
@@ -52,6 +49,7 @@ __all__ = [
     "ArmModel",
     "UrdfError",
     "load_arm_model",
+    "read_description",
     "read_urdf",
     "urdf_values",
 ]
@@ -68,288 +66,211 @@ log = logging.getLogger(__name__)
 MAX_SHAPES = 64
 """The most visual shapes a URDF may ask the dashboard to draw (the paper's arm has 4; 8,000
 took 1.8 s to build here, and every one is a scene node sent to each browser)."""
-_TOL = 1e-6
-"""Tolerance of the geometric checks (parallel axes, horizontal links) [1 or m]."""
+_XACRO_NS = "ros.org/wiki/xacro"
+"""Elements in this namespace (``<xacro:property>``, ``<xacro:macro>``) are xacro's."""
 
 
 class UrdfError(ConfigError):
     """A URDF that does not describe the planar two-link arm; the message says why."""
 
 
-def read_urdf(path: str | Path) -> dict[str, Any]:
-    """The ``robot.*`` values of the URDF file at ``path`` (with ``robot.urdf`` set to it)."""
+def read_description(path: str | Path, xacro_args: str = "") -> bytes:
+    """The URDF text of the file at ``path``: as it is, or expanded when it is a ``.xacro``
+    (with ``xacro_args``, ``robot.xacro_args``'s ``NAME:=VALUE`` pairs).
+
+    Args:
+        path: The URDF or xacro file.
+        xacro_args: The xacro arguments (ignored for a URDF).
+    """
     p = check_path(path, "robot.urdf", UrdfError)
     data = read_regular(p, MAX_URDF_BYTES, "robot.urdf: file", UrdfError)
+    if not is_xacro(p):
+        return data
+    text = data.decode("utf-8", errors="replace")
+    return expand_xacro(p, text, xacro_args, UrdfError)
+
+
+def read_urdf(path: str | Path, xacro_args: str = "") -> dict[str, Any]:
+    """The ``robot.*`` values of the URDF (or xacro) file at ``path``, with ``robot.urdf`` set to
+    it (and ``robot.xacro_args`` to ``xacro_args`` for a xacro).
+
+    Args:
+        path: The URDF or xacro file.
+        xacro_args: ``robot.xacro_args``, the arguments a xacro is expanded with.
+    """
+    data = read_description(path, xacro_args)
     values = urdf_values(data, source=str(path))
-    values["robot.urdf"] = str(p.resolve())
+    values["robot.urdf"] = str(Path(path).resolve())
+    if is_xacro(path):
+        values["robot.xacro_args"] = xacro_args
     return values
 
 
 def urdf_values(data: bytes, *, source: str = "URDF") -> dict[str, Any]:
-    """The ``robot.*`` values (masses, lengths, centres of mass, inertias) of a URDF text.
+    """The ``robot.*`` values (masses, lengths, centres of mass, inertias, the plane's tilt and
+    the joints' offsets and senses) of a URDF text; what was rounded, ignored or chosen is
+    logged in one warning line, and where l2 came from in another (an info line when the file
+    marks the hand).
 
     Raises :class:`UrdfError` naming ``robot.urdf``, the source and the reason; a text over
     :data:`MAX_URDF_BYTES` is refused before it is parsed.
+
+    Design section 2a.
+
+    Args:
+        data: The URDF text.
+        source: The file's name, for messages.
     """
+    reading = _reading(data, source)
+    level = logging.INFO if "hand frame" in reading.l2_source else logging.WARNING
+    log.log(level, "robot.urdf: %s: %s", source, reading.l2_source)
+    if reading.notes:
+        log.warning("robot.urdf: %s: rounded or ignored: %s", source, "; ".join(reading.notes))
+    return dict(reading.values)
+
+
+def _reading(data: bytes, source: str) -> ArmReading:
     if len(data) > MAX_URDF_BYTES:
         raise UrdfError(
             f"robot.urdf: {source}: {len(data) / 2**20:.1f} MB; allowed: at most "
             f"{MAX_URDF_BYTES / 2**20:g} MB"
         )
-    robot = _parse(data, source)
+    robot, frames = _parse(data, source)
     try:
-        return _arm_values(robot)
-    except _Refusal as exc:
+        return read_arm(robot, frames)
+    except Refusal as exc:
         raise UrdfError(f"robot.urdf: {source}: {exc}") from None
-
-
-class _Refusal(Exception):
-    pass
 
 
 @dataclass(frozen=True)
 class ArmModel:
     """A checked URDF ready to draw: the yourdfpy model and where its shoulder goes.
 
-    ``rotation`` turns the URDF's base frame so that link 1 at q = 0 points along +x and the
-    shoulder's axis along −y (the scene's convention); ``shoulder`` is the shoulder joint's
-    position in the base frame; ``joints`` the names of (shoulder, elbow).
+    ``rotation`` turns the URDF's root frame so that the model's horizontal in the plane of
+    motion is +x, the shoulder's axis −y and the plane's up +z (the scene's convention);
+    ``shoulder`` is the shoulder joint's position in the root frame; ``joints`` the names of
+    (shoulder, elbow); ``offsets`` and ``signs`` map the model's angles onto the file's,
+    q_file = s·(q − φ) (design section 2a).
     """
 
     urdf: Any
     rotation: np.ndarray
     shoulder: np.ndarray
     joints: tuple[str, str]
+    offsets: tuple[float, float] = (0.0, 0.0)
+    signs: tuple[float, float] = (1.0, 1.0)
 
 
 def load_arm_model(data: bytes, *, source: str = "URDF", mesh_dir: str = "") -> ArmModel:
     """:func:`urdf_values`' checks, then the model with its scene graph for drawing; meshes are
-    read only from ``mesh_dir`` (:func:`mesh_resolver`; none for an upload)."""
-    urdf_values(data, source=source)
-    robot = _parse(data, source)
+    read only from ``mesh_dir`` (:func:`mesh_resolver`; none for an upload).
+
+    Args:
+        data: The URDF text (a xacro expanded already, :func:`read_description`).
+        source: The file's name, for messages.
+        mesh_dir: The folder meshes are read from (empty: none).
+    """
+    reading = _reading(data, source)
+    robot, _ = _parse(data, source)
     shapes = sum(len(link.visuals or ()) for link in robot.links)
     if shapes > MAX_SHAPES:
         raise UrdfError(
             f"robot.urdf: {source}: {shapes} visual shapes to draw; allowed: at most {MAX_SHAPES}"
         )
-    a, b = (j for j in robot.joints if j.type != "fixed")
-    if a.parent == b.child:
-        a, b = b, a
-    t_b1 = _origin(a.origin)
-    axis = _unit(a.axis, "axis")
-    ax1 = t_b1[:3, :3] @ axis
-    elbow = _origin(b.origin)[:3, 3]
-    d1 = t_b1[:3, :3] @ (elbow - (elbow @ axis) * axis)
-    d1 = d1 / np.linalg.norm(d1)
-    source_frame = np.stack([d1, -ax1, np.cross(d1, -ax1)], axis=1)
     import yourdfpy
 
-    quiet = logging.getLogger("yourdfpy")
-    level = quiet.level
-    quiet.setLevel(logging.CRITICAL)
-    try:
-        with warnings.catch_warnings(), np.errstate(all="ignore"):
-            warnings.simplefilter("ignore")
+    with _quiet():
+        try:
             model = yourdfpy.URDF(
                 robot=robot,
                 build_scene_graph=True,
                 load_meshes=True,
                 filename_handler=mesh_resolver(mesh_dir),
             )
-    except Exception as exc:  # a geometry or colour trimesh cannot build
-        raise UrdfError(f"robot.urdf: {source}: cannot be drawn: {exc}") from None
-    finally:
-        quiet.setLevel(level)
-    return ArmModel(model, source_frame.T, t_b1[:3, 3].copy(), (a.name, b.name))
+        except Exception as exc:  # a geometry or colour trimesh cannot build
+            raise UrdfError(f"robot.urdf: {source}: cannot be drawn: {exc}") from None
+    offsets = reading.values["robot.joint_offsets"]
+    signs = reading.values["robot.joint_signs"]
+    return ArmModel(model, reading.rotation, reading.shoulder, reading.joints,
+                    (float(offsets[0]), float(offsets[1])),
+                    (float(signs[0]), float(signs[1])))  # fmt: skip
 
 
-def _parse(data: bytes, source: str) -> Any:
+class _quiet:
+    """yourdfpy logs and warns about what it skips; the checks here say what matters."""
+
+    def __enter__(self) -> None:
+        self._logger = logging.getLogger("yourdfpy")
+        self._level = self._logger.level
+        self._logger.setLevel(logging.CRITICAL)
+        self._warnings = warnings.catch_warnings()
+        self._warnings.__enter__()
+        warnings.simplefilter("ignore")
+        self._err = np.errstate(all="ignore")
+        self._err.__enter__()
+
+    def __exit__(self, *exc: object) -> None:
+        self._err.__exit__(*exc)
+        self._warnings.__exit__(*exc)
+        self._logger.setLevel(self._level)
+
+
+def _parse(data: bytes, source: str) -> tuple[Any, list[tuple[str, str, np.ndarray]]]:
+    """yourdfpy's robot of a URDF text, and its Drake ``<frame>`` elements (name, link, pose).
+
+    A default XML namespace (Drake's ``xmlns="http://drake.mit.edu"``) is dropped; a link that
+    joints name but the file never declares (``world``) is declared, empty."""
     from lxml import etree
 
     try:
         root = etree.fromstring(data, parser=etree.XMLParser(resolve_entities=False))
     except etree.XMLSyntaxError as exc:
         raise UrdfError(f"robot.urdf: {source}: not well-formed XML: {exc}") from None
+    for el in root.iter():
+        if not isinstance(el.tag, str):
+            continue
+        if el.tag.startswith("{"):
+            namespace, _, local = el.tag[1:].partition("}")
+            if _XACRO_NS in namespace:
+                raise UrdfError(
+                    f"robot.urdf: {source}: holds xacro elements (<xacro:{local}>); allowed: "
+                    "a URDF, or a .xacro file given by its path (it is expanded)"
+                )
+            el.tag = local
     if root.tag != "robot":
         raise UrdfError(f"robot.urdf: {source}: the root element is <{root.tag}>, not <robot>")
+    etree.cleanup_namespaces(root)
+    declared = {el.get("name") for el in root.findall("link")}
+    for parent in root.findall("joint/parent"):
+        name = parent.get("link")
+        if name and name not in declared:
+            etree.SubElement(root, "link", name=name)
+            declared.add(name)
+    frames = []
+    for el in root.findall("frame"):
+        import trimesh.transformations as tra
+
+        try:
+            xyz = [float(v) for v in (el.get("xyz") or "0 0 0").split()]
+            rpy = [float(v) for v in (el.get("rpy") or "0 0 0").split()]
+            pose = tra.compose_matrix(translate=xyz, angles=rpy)
+        except ValueError:
+            raise UrdfError(
+                f"robot.urdf: {source}: frame {el.get('name')!r}: xyz and rpy are not 3 numbers "
+                "each"
+            ) from None
+        frames.append((str(el.get("name")), str(el.get("link")), pose))
+        root.remove(el)
     import yourdfpy
 
-    quiet = logging.getLogger("yourdfpy")
-    level = quiet.level
-    quiet.setLevel(logging.CRITICAL)
-    try:
-        with warnings.catch_warnings(), np.errstate(all="ignore"):
-            warnings.simplefilter("ignore")  # NaN origins: refused by the checks that follow
+    with _quiet():
+        try:
             urdf = yourdfpy.URDF.load(
-                io.BytesIO(data), build_scene_graph=False, load_meshes=False, mesh_dir=""
+                io.BytesIO(etree.tostring(root)),
+                build_scene_graph=False,
+                load_meshes=False,
+                mesh_dir="",
             )
-    except Exception as exc:  # yourdfpy raises many kinds on malformed elements
-        raise UrdfError(f"robot.urdf: {source}: not a readable URDF: {exc}") from None
-    finally:
-        quiet.setLevel(level)
-    return urdf.robot
-
-
-def _unit(v: Any, what: str) -> np.ndarray:
-    a = np.asarray(v if v is not None else (1.0, 0.0, 0.0), dtype=float)
-    if a.shape != (3,):
-        raise _Refusal(f"{what} has {a.size} numbers; allowed: 3 (x y z)")
-    n = float(np.linalg.norm(a))
-    if not np.isfinite(n) or n == 0.0:
-        raise _Refusal(f"{what} has no direction; allowed: three finite numbers, not all 0")
-    return a / n
-
-
-def _origin(m: Any) -> np.ndarray:
-    t = np.eye(4) if m is None else np.asarray(m, dtype=float)
-    if t.shape != (4, 4) or not np.isfinite(t).all():
-        raise _Refusal("an origin is not 3 finite numbers xyz and 3 rpy; allowed: finite numbers")
-    return t
-
-
-def _arm_values(robot: Any) -> dict[str, Any]:
-    joints = list(robot.joints)
-    links: Mapping[str, Any] = {link.name: link for link in robot.links}
-    movable = [j for j in joints if j.type != "fixed"]
-    other = [j for j in movable if j.type != "revolute"]
-    if other:
-        j = other[0]
-        raise _Refusal(f"joint {j.name!r} is {j.type}; the arm has two revolute joints only")
-    if len(movable) != 2:
-        raise _Refusal(
-            f"{len(movable)} revolute joints; the arm needs exactly two (shoulder, elbow)"
-        )
-    a, b = movable
-    if a.parent == b.child:
-        a, b = b, a
-    if b.parent != a.child:
-        raise _Refusal(
-            f"joints {a.name!r} and {b.name!r} are not a chain: {b.name!r} hangs from "
-            f"{b.parent!r}, not from {a.child!r}"
-        )
-    link1, link2 = links.get(a.child), links.get(b.child)
-    if link1 is None or link2 is None:
-        raise _Refusal(f"link {a.child if link1 is None else b.child!r} is not defined")
-
-    t_b1 = _origin(a.origin)  # base → link 1 frame at q = 0
-    t_12 = _origin(b.origin)  # link 1 → link 2 frame at q = 0
-    r_b1, r_12 = t_b1[:3, :3], t_12[:3, :3]
-    ax1 = _unit(a.axis, f"the axis of {a.name!r}")  # in link 1's frame
-    ax2 = _unit(b.axis, f"the axis of {b.name!r}")  # in link 2's frame
-    if np.linalg.norm(r_12 @ ax2 - ax1) > _TOL:
-        raise _Refusal(
-            f"the axes of {a.name!r} and {b.name!r} are not parallel (and the same way round); "
-            "the arm moves in one plane"
-        )
-    up = np.array([0.0, 0.0, 1.0])
-    if abs(float((r_b1 @ ax1) @ up)) > _TOL:
-        raise _Refusal(
-            f"the axis of {a.name!r} is not horizontal; the arm moves in a vertical plane "
-            "(gravity along −z)"
-        )
-
-    def in_plane(v: np.ndarray, axis: np.ndarray) -> np.ndarray:
-        return v - (v @ axis) * axis
-
-    p1 = in_plane(t_12[:3, 3], ax1)
-    l1 = float(np.linalg.norm(p1))
-    if l1 <= _TOL:
-        raise _Refusal(f"{b.name!r} sits on the axis of {a.name!r}: link 1 has no length")
-    d1 = p1 / l1
-    d1_world = r_b1 @ d1
-    if abs(float(d1_world @ up)) > _TOL:
-        raise _Refusal(
-            f"at q = 0 link {link1.name!r} is not horizontal; angles are from the horizontal"
-        )
-    if float(np.cross(r_b1 @ ax1, d1_world) @ up) < 0:
-        raise _Refusal(
-            f"a positive angle of {a.name!r} lowers the arm; reverse its axis "
-            "(angles rise from the horizontal)"
-        )
-
-    tips = [j for j in joints if j.type == "fixed" and j.parent == link2.name]
-    if len(tips) != 1:
-        raise _Refusal(
-            f"link {link2.name!r} has {len(tips)} fixed child joints; it needs one, marking the "
-            "hand (its origin gives l2)"
-        )
-    tip = tips[0]
-    p2 = in_plane(_origin(tip.origin)[:3, 3], ax2)
-    l2 = float(np.linalg.norm(p2))
-    if l2 <= _TOL:
-        raise _Refusal(
-            f"the hand {tip.name!r} sits on the axis of {b.name!r}: link 2 has no length"
-        )
-    d2 = p2 / l2
-    if np.linalg.norm(r_12 @ d2 - d1) > _TOL:
-        raise _Refusal(
-            f"at q = 0 link {link2.name!r} does not continue link {link1.name!r}; the elbow "
-            "angle is relative to link 1"
-        )
-    _no_mass_beyond(joints, links, link2.name, tip.child)
-
-    out: dict[str, Any] = {}
-    for i, (link, axis, d, length) in enumerate(((link1, ax1, d1, l1), (link2, ax2, d2, l2)), 1):
-        m, lc, inertia = _inertial(link, axis, d)
-        out[f"robot.m{i}"] = m
-        out[f"robot.l{i}"] = length
-        out[f"robot.lc{i}"] = lc
-        out[f"robot.I{i}"] = inertia
-    return out
-
-
-def _inertial(link: Any, axis: np.ndarray, direction: np.ndarray) -> tuple[float, float, float]:
-    """(mass, distance of the centre of mass along the link, inertia about the parallel axis)."""
-    inertial = link.inertial
-    if inertial is None or inertial.mass is None:
-        raise _Refusal(f"link {link.name!r} has no <inertial> (mass and inertia)")
-    mass = float(inertial.mass)
-    if not np.isfinite(mass) or mass <= 0:
-        raise _Refusal(f"link {link.name!r} has mass {mass:g} kg; it must be positive")
-    tensor = np.asarray(
-        inertial.inertia if inertial.inertia is not None else np.zeros((3, 3)), dtype=float
-    )
-    if not np.all(np.isfinite(tensor)) or np.any(np.diag(tensor) < 0):
-        raise _Refusal(
-            f"link {link.name!r} has a negative inertia (ixx, iyy, izz = "
-            f"{', '.join(f'{v:g}' for v in np.diag(tensor))} kg·m²)"
-        )
-    frame = _origin(inertial.origin)
-    com = frame[:3, 3]
-    com = com - (com @ axis) * axis
-    lc = float(com @ direction)
-    off = float(np.linalg.norm(com - lc * direction))
-    if off > _TOL:
-        raise _Refusal(
-            f"the centre of mass of {link.name!r} is {off:g} m off the link's line; the model "
-            "needs it on the line from joint to joint"
-        )
-    if lc < 0:
-        raise _Refusal(
-            f"the centre of mass of {link.name!r} is behind its joint (lc = {lc:g} m); "
-            "allowed: on the link, lc >= 0"
-        )
-    rot = frame[:3, :3]
-    about = float(axis @ (rot @ tensor @ rot.T) @ axis)
-    if about < 0:
-        raise _Refusal(f"link {link.name!r} has a negative inertia {about:g} kg·m² about its axis")
-    return mass, lc, about
-
-
-def _no_mass_beyond(joints: list[Any], links: Mapping[str, Any], link2: str, hand: str) -> None:
-    """Refuse mass in the hand or in anything hanging from link 2 (the model has two bodies)."""
-    children: dict[str, list[str]] = {}
-    for j in joints:
-        children.setdefault(j.parent, []).append(j.child)
-    todo = list(children.get(link2, []))
-    while todo:
-        name = todo.pop()
-        link = links.get(name)
-        inertial = link.inertial if link is not None else None
-        if inertial is not None and inertial.mass is not None and float(inertial.mass) > 0:
-            where = "the hand" if name == hand else "a link beyond link 2"
-            raise _Refusal(
-                f"{where} {name!r} carries {float(inertial.mass):g} kg; the model has two "
-                f"bodies: put it into the inertial of {link2!r}"
-            )
-        todo.extend(children.get(name, []))
+        except Exception as exc:  # yourdfpy raises many kinds on malformed elements
+            raise UrdfError(f"robot.urdf: {source}: not a readable URDF: {exc}") from None
+    return urdf.robot, frames

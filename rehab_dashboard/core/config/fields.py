@@ -67,13 +67,15 @@ def param(
     lo: float | None = None,
     hi: float | None = None,
     lo_open: bool = False,
-    choices: tuple[str, ...] | None = None,
+    choices: tuple[Any, ...] | None = None,
     optional: bool = False,
+    allowed: str | None = None,
 ) -> Any:
     """A dataclass field carrying its unit, range and description as metadata.
 
     ``lo``/``hi`` (``lo_open``: ``lo`` excluded) bound a number, or each number of a list;
-    ``choices`` are a text's allowed values, or each label of a list of labels. The allowed text
+    ``choices`` are a text's allowed values, or each label (or number) of a list; ``allowed``
+    replaces a text's "a file path, or empty" in messages and tables. The allowed text
     of messages and tables (:func:`allowed_text`) and the checks come from these, one source.
     Design section 12.
     """
@@ -85,6 +87,7 @@ def param(
         "lo_open": lo_open,
         "choices": choices,
         "optional": optional,
+        "allowed": allowed,
         "length": len(default) if isinstance(default, list | tuple) else None,
     }
     if isinstance(default, list | tuple):
@@ -122,14 +125,16 @@ def allowed_text(meta: Mapping[str, Any], kind: type) -> str:
     if kind is tuple:
         n = meta["length"]
         if meta["choices"]:
-            return f"{n} of " + " ".join(meta["choices"])
+            return f"{n} of " + " ".join(
+                c if isinstance(c, str) else _fmt(c) for c in meta["choices"]
+            )
         return f"{n} numbers in {_range_text(meta)}"
     if meta["choices"]:
         return " | ".join(meta["choices"])
     if kind is bool:
         return "true | false"
     if kind is str:
-        return "a file path, or empty"
+        return meta.get("allowed") or "a file path, or empty"
     text = _range_text(meta)
     if meta["optional"]:
         text += " or none"
@@ -242,6 +247,8 @@ def _check_tuple(key: str, value: Any, f: dataclasses.Field[Any]) -> tuple[Any, 
         too_low = lo is not None and (v <= lo if meta["lo_open"] else v < lo)
         if too_low or (hi is not None and v > hi):
             raise ConfigError(f"{key}[{i}]: {echo(v)} is out of range; allowed: {item}")
+        if meta["choices"] and v not in meta["choices"]:
+            raise ConfigError(f"{key}[{i}]: {echo(v)} is not allowed; allowed: {allowed}")
         out.append(float(v))
     return tuple(out)
 

@@ -71,12 +71,25 @@ class RobotParams(_Group):
                    hi=100.0)  # fmt: skip
     I2: float = _p(0.05, "kg·m²", "inertia of link 2 about its centre of mass", lo=I_FLOOR,
                    hi=100.0)  # fmt: skip
-    g: float = _p(9.81, "m/s²", "gravity, acting in the plane of motion", lo=0.0, hi=30.0)
+    g: float = _p(9.81, "m/s²", "gravity (in the plane of motion: g·cos(gravity_tilt))", lo=0.0,
+                  hi=30.0)  # fmt: skip
+    gravity_tilt: float = _p(0.0, "rad", "tilt β of the plane of motion from vertical (π/2: "
+                             "horizontal, no gravity in it)", lo=0.0, hi=math.pi / 2)  # fmt: skip
     torque_max: float | None = _p(
         None, "N·m", "actuator limit: |τ| per joint saturates here, learning held (none: off)",
         lo=FLOOR, hi=1e6, optional=True,
     )  # fmt: skip
     urdf: str = _p("", "", "URDF the values above were read from (a record; see urdf.py)")
+    xacro_args: str = _p("", "", "arguments of a xacro robot.urdf: NAME:=VALUE, space-separated",
+                         allowed="NAME:=VALUE pairs separated by spaces, or empty")  # fmt: skip
+    joint_offsets: tuple[float, ...] = _p(
+        (0.0, 0.0), "rad", "φ per joint: q = s·q_file + φ, from a robot file",
+        lo=-math.pi, hi=math.pi,
+    )  # fmt: skip
+    joint_signs: tuple[float, ...] = _p(
+        (1.0, 1.0), "1", "s per joint: +1 if the file's joint axis turns the model's way, else −1",
+        choices=(-1.0, 1.0),
+    )  # fmt: skip
 
 
 @dataclass(frozen=True)

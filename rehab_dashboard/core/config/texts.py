@@ -46,14 +46,28 @@ _TEXTS = {
                    "of mass. Raising it needs more torque to speed the link up or slow it down."),
     "robot.I2": _t("Link 2 inertia I2", "How hard the forearm link is to turn, about its centre "
                    "of mass. Raising it needs more torque to speed the link up or slow it down."),
-    "robot.g": _t("Gravity g", "Gravity in the plane the arm moves in: 9.81 for a vertical plane "
-                  "on Earth, 0 for a horizontal one. Raising it makes the motors hold up more."),
+    "robot.g": _t("Gravity g", "Gravity: 9.81 on Earth. The arm feels g·cos(tilt) in the plane "
+                  "it moves in (all of it in a vertical plane, none in a horizontal one). Raising "
+                  "it makes the motors hold up more."),
+    "robot.gravity_tilt": _t("Plane tilt β", "How far the plane the arm moves in leans from "
+                             "vertical: 0 for an arm moving up and down, π/2 (1.5708) for one "
+                             "moving on a table, with no gravity to hold up. Read from a robot "
+                             "file's mounting."),
     "robot.torque_max": _t("Actuator limit τ_max", "The most torque each motor can give: the "
                            "command is cut off there, and learning pauses while it is. Empty: "
                            "no limit. Lowering it spares the patient strong pushes but can slow "
                            "or stop the tracking."),
     "robot.urdf": _t("Robot file (URDF)", "The robot description file the values above were "
                      "read from: a record of where they came from."),
+    "robot.xacro_args": _t("xacro arguments", "The arguments a xacro robot file is expanded "
+                           "with, as NAME:=VALUE pairs separated by spaces (as xacro takes them)."),
+    "robot.joint_offsets": _t("Joint offsets φ", "The angle of each link from the horizontal "
+                              "(joint 1) or from link 1 (joint 2) when the robot file's joint "
+                              "reads 0: the model's angle is s·(the file's angle) + φ. Read "
+                              "from the file; the 3D view draws the file's robot through it."),
+    "robot.joint_signs": _t("Joint senses s", "+1 where the robot file's joint axis turns the "
+                            "way the model's angle grows, −1 where it turns the other way. "
+                            "Read from the file."),
     # -- limb (design section 4) -------------------------------------------------------------
     "limb.stiffness": _t("Limb stiffness K", "How stiff the patient's joints are: the torque the "
                          "limb pushes back with per radian it is moved off its own path. Raising "
