@@ -123,18 +123,15 @@ def test_mass_matrix_and_gravity_equal_mujocos(tmp_path: Path) -> None:
 @pytest.mark.parametrize(
     ("kwargs", "reason"),
     [
-        ({"types": ("revolute", "prismatic")}, "is prismatic"),
-        ({"types": ("revolute", "continuous")}, "is continuous"),
-        ({"axes": ("0 -1 0", "0 0 1")}, "not parallel"),
-        ({"axes": ("0 -1 0", "0 1 0")}, "not parallel"),
-        ({"axes": ("0 0 1", "0 0 1")}, "not horizontal"),
-        ({"axes": ("0 1 0", "0 1 0")}, "lowers the arm"),
-        ({"drop_inertial": 1}, "has no <inertial>"),
-        ({"m": (1.0, -2.0)}, "mass -2 kg"),
+        ({"types": ("revolute", "prismatic")}, "joint 'elbow' is prismatic"),
+        (
+            {"axes": ("0 -1 0", "0 0 1")},
+            "the axes of 'shoulder' and 'elbow' are 1.57 rad from parallel",
+        ),
+        ({"axes": ("0 -1 0", "0 -1 0.01")}, "are 0.01 rad from parallel"),
+        ({"drop_inertial": 1}, "link 'fore' (with what is fixed to it) has no mass"),
+        ({"m": (1.0, -2.0)}, "link 'fore' has mass -2 kg"),
         ({"principal": ((0.004, -0.031, 0.029), (0.003, 0.018, 0.017))}, "negative inertia"),
-        ({"elbow_origin": "0.42 0 0.05"}, "not horizontal"),
-        ({"hand_mass": 0.5}, "carries 0.5 kg"),
-        ({"extra": SECOND_HAND}, "2 fixed child joints"),
     ],
 )
 def test_refusals_say_what_is_wrong(kwargs: dict, reason: str) -> None:
@@ -144,9 +141,51 @@ def test_refusals_say_what_is_wrong(kwargs: dict, reason: str) -> None:
     assert reason in msg and msg.startswith("robot.urdf: bad.urdf: ") and "\n" not in msg
 
 
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        {"types": ("continuous", "continuous")},  # a revolute joint without limits
+        {"axes": ("0 -1 0", "0 1 0")},  # the elbow turns the other way: s2 = -1
+        {"axes": ("0 1 0", "0 1 0")},  # the arm seen from its other side
+        {"axes": ("0 0 1", "0 0 1"), "com": ((0.17, 0), (0.21, 0)), "elbow_origin": "0.42 0 0"},
+        {"hand_mass": 0.5},  # a hand with mass belongs to link 2's body
+        {"extra": SECOND_HAND},  # two frames on link 2: the farther one is the hand
+        {"axes": ("0 -1 0", "0 -1 0.00005")},  # 5e-5 rad from parallel: taken as parallel
+    ],
+)
+def test_arms_once_refused_are_read_as_mujoco_reads_them(kwargs: dict) -> None:
+    from test_urdf_files import worst_difference
+
+    text = arm_urdf(**kwargs).encode()
+    dm, dc, dg, cfg = worst_difference(text)
+    bound = 1e-9 if "0.00005" not in str(kwargs) else 1e-3
+    assert max(dm, dc, dg) < bound, (kwargs, dm, dc, dg)
+
+
+def test_the_hand_and_the_elbow_sense_are_read() -> None:
+    values = urdf_values(arm_urdf(axes=("0 -1 0", "0 1 0"), hand_mass=0.5).encode())
+    assert values["robot.joint_signs"] == (1.0, -1.0)
+    assert values["robot.m2"] == pytest.approx(0.7 + 0.5)
+    assert values["robot.l2"] == pytest.approx(0.37)
+    flat = arm_urdf(axes=("0 0 1", "0 0 1"), com=((0.17, 0), (0.21, 0)), elbow_origin="0.42 0 0")
+    flat = urdf_values(flat.encode())
+    assert flat["robot.gravity_tilt"] == pytest.approx(math.pi / 2)
+
+
+def test_rounding_is_reported_in_one_warning_line(caplog) -> None:
+    text = arm_urdf(axes=("0 -1 0", "0 -1 0.00005")).encode()
+    with caplog.at_level("WARNING", logger="rehab_dashboard.library.urdf"):
+        urdf_values(text, source="arm.urdf")
+    lines = [r.getMessage() for r in caplog.records if r.levelname == "WARNING"]
+    assert lines == [
+        "robot.urdf: arm.urdf: rounded or ignored: the axes of 'shoulder' and 'elbow': 5e-05 rad "
+        "from parallel, taken as parallel"
+    ]
+
+
 def test_centre_of_mass_off_the_link_is_refused() -> None:
     text = arm_urdf().replace('<origin xyz="0.17 0.013 0"', '<origin xyz="0.17 0.013 0.05"')
-    with pytest.raises(UrdfError, match="off the link's line"):
+    with pytest.raises(UrdfError, match="'upper' is 0.05 m off the line from joint 'shoulder'"):
         urdf_values(text.encode())
 
 

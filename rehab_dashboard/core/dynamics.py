@@ -26,6 +26,7 @@ also callable from Python. Robot parameters travel as one named record, :class:`
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import NamedTuple
 
 import numpy as np
@@ -108,7 +109,7 @@ def robot_array(p: RobotParams) -> Robot:
     return Robot(**values)
 
 
-def file_angles(q: np.ndarray, p: RobotParams) -> np.ndarray:
+def file_angles(q: np.ndarray, signs: Sequence[float], offsets: Sequence[float]) -> np.ndarray:
     """The robot file's joint angles q_file = s·(q − φ) of the model's ``(..., 2)`` angles q.
 
     Design section 2a: q = s·q_file + φ per joint, s = ``robot.joint_signs`` (±1, so it is its
@@ -117,10 +118,11 @@ def file_angles(q: np.ndarray, p: RobotParams) -> np.ndarray:
     Args:
         q: The model's joint angles (from the horizontal; joint 2 from link 1), ``(..., 2)``
             [rad].
-        p: The robot's parameters (``joint_signs``, ``joint_offsets``).
+        signs: s per joint (±1).
+        offsets: φ per joint [rad].
     """
-    signs = np.asarray(p.joint_signs, dtype=float)
-    return signs * (np.asarray(q, dtype=float) - np.asarray(p.joint_offsets, dtype=float))
+    s = np.asarray(signs, dtype=float)
+    return s * (np.asarray(q, dtype=float) - np.asarray(offsets, dtype=float))
 
 
 @njit(cache=True)

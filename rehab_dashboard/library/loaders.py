@@ -1,7 +1,8 @@
 """Files named by config keys, turned into config values: ``robot.urdf`` and ``fuzzy.fis``.
 
 The config holds values, never reads files. ``--set robot.urdf=PATH`` (and the dashboard's upload)
-passes through :func:`expand_file_keys`, which reads the URDF (:mod:`rehab_dashboard.library.urdf`)
+passes through :func:`expand_file_keys`, which reads the URDF (:mod:`rehab_dashboard.library.urdf`;
+a ``.xacro`` expanded with ``robot.xacro_args``)
 or the
 MATLAB .fis (:mod:`rehab_dashboard.library.fis`) and puts the values it describes, with the path
 recorded,
@@ -35,7 +36,8 @@ def expand_file_keys(values: Mapping[str, Any]) -> dict[str, Any]:
         if key == "robot.urdf":
             from rehab_dashboard.library.urdf import read_urdf
 
-            read.update(read_urdf(path.strip()))
+            args = values.get("robot.xacro_args")
+            read.update(read_urdf(path.strip(), args if isinstance(args, str) else ""))
         else:
             from rehab_dashboard.library.fis import read_fis
 

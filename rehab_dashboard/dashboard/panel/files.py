@@ -128,8 +128,7 @@ class FilesMixin:
         person serving chose, meshes from that folder only); None when there is none."""
         from pathlib import Path
 
-        from rehab_dashboard.library.files import read_regular
-        from rehab_dashboard.library.urdf import MAX_URDF_BYTES, load_arm_model
+        from rehab_dashboard.library.urdf import load_arm_model, read_description
 
         name = self._start.robot.urdf
         if not name:
@@ -137,7 +136,7 @@ class FilesMixin:
         if name not in self._urdf_models:
             model = None
             try:
-                data = read_regular(name, MAX_URDF_BYTES, "robot.urdf: file")
+                data = read_description(name, self._start.robot.xacro_args)
                 model = load_arm_model(data, source=name, mesh_dir=str(Path(name).parent))
             except ConfigError:  # an unreadable file draws the plain links; the values stay
                 log.warning("cannot draw %s; drawing the plain links", name, exc_info=True)

@@ -33,7 +33,7 @@ import viser
 from numpy.typing import NDArray
 
 from rehab_dashboard.core.config import RobotParams
-from rehab_dashboard.core.dynamics import forward_kinematics, robot_array
+from rehab_dashboard.core.dynamics import file_angles, forward_kinematics, robot_array
 from rehab_dashboard.core.reference import desired_trajectory
 from rehab_dashboard.dashboard.scene.geometry import ALONG_X as _ALONG_X
 from rehab_dashboard.dashboard.scene.geometry import ALONG_Y as _ALONG_Y
@@ -101,6 +101,8 @@ class ArmScene:
         self.urdf: Any = None
         """The ViserUrdf drawing the robot's links, when a URDF is set (:meth:`set_urdf`)."""
         self._urdf_order: tuple[int, int] = (0, 1)
+        self._urdf_map: tuple[tuple[float, float], tuple[float, float]] = ((1.0, 1.0), (0.0, 0.0))
+        """The drawn file's joint senses and offsets (q_file = s·(q − φ), design section 2a)."""
         self._build()
         self._layout()
         self.show_time(0.0)
@@ -292,6 +294,7 @@ class ArmScene:
         if model is None:
             return
         self.urdf, self._urdf_order = draw_urdf(self._scene, self._n("urdf"), model)
+        self._urdf_map = (model.signs, model.offsets)
         self.show_time(self.time)
 
     @property
@@ -351,7 +354,7 @@ class ArmScene:
         self.ghost_j2.wxyz = _joint_wxyz(float(qd[1]))
         if self.urdf is not None:
             cfg = np.zeros(2)
-            cfg[list(self._urdf_order)] = self.q
+            cfg[list(self._urdf_order)] = file_angles(self.q, *self._urdf_map)
             self.urdf.update_cfg(cfg)
         _, hand = forward_kinematics(np.asarray(q, dtype=float), self._p)
         h = plane_to_world(hand)
