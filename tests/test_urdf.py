@@ -157,7 +157,7 @@ def test_arms_once_refused_are_read_as_mujoco_reads_them(kwargs: dict) -> None:
     from test_urdf_files import worst_difference
 
     text = arm_urdf(**kwargs).encode()
-    dm, dc, dg, cfg = worst_difference(text)
+    dm, dc, dg, _ = worst_difference(text)
     bound = 1e-9 if "0.00005" not in str(kwargs) else 1e-3
     assert max(dm, dc, dg) < bound, (kwargs, dm, dc, dg)
 
@@ -185,7 +185,7 @@ def test_rounding_is_reported_in_one_warning_line(caplog) -> None:
 
 def test_centre_of_mass_off_the_link_is_refused() -> None:
     text = arm_urdf().replace('<origin xyz="0.17 0.013 0"', '<origin xyz="0.17 0.013 0.05"')
-    with pytest.raises(UrdfError, match="'upper' is 0.05 m off the line from joint 'shoulder'"):
+    with pytest.raises(UrdfError, match=r"'upper' is 0\.05 m off the line from joint 'shoulder'"):
         urdf_values(text.encode())
 
 

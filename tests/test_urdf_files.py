@@ -138,7 +138,8 @@ def test_mass_coriolis_and_gravity_equal_mujocos(name: str, text: bytes) -> None
 
 def test_the_mount_tilts_the_plane_and_turns_the_arm() -> None:
     """A roll of the world joint about x (the axes are y) tilts the plane by it; a pitch about y
-    turns link 1 in the plane (about the axis, so φ1 grows by it); vertical axes leave no gravity in it."""
+    turns link 1 in the plane (about the axis, so φ1 grows by it); vertical axes leave no gravity
+    in it."""
     roll = Config().with_overrides(urdf_values(mounted("0.3 0 0"))).robot
     pitch = Config().with_overrides(urdf_values(mounted("0 0.3 0"))).robot
     flat = Config().with_overrides(urdf_values(mounted("1.5707963267948966 0 0"))).robot
@@ -176,8 +177,8 @@ def test_xacro_arguments_are_passed(tmp_path: Path) -> None:
     from rehab_dashboard.library.urdf import read_urdf
 
     text = RRBOT_XACRO.read_text(encoding="utf-8")
-    text = text.replace('<xacro:property name="mass" value="1" />',
-                        '<xacro:arg name="mass" default="1"/><xacro:property name="mass" value="$(arg mass)" />')  # fmt: skip
+    arg = '<xacro:arg name="mass" default="1"/><xacro:property name="mass" value="$(arg mass)" />'
+    text = text.replace('<xacro:property name="mass" value="1" />', arg)
     pkg = tmp_path / "rrbot_description" / "urdf"
     pkg.mkdir(parents=True)
     for f in RRBOT_XACRO.parent.iterdir():

@@ -31,6 +31,7 @@ from typing import NamedTuple
 
 import numpy as np
 from numba import njit
+from numpy.typing import ArrayLike
 
 from rehab_dashboard.core.config import RobotParams
 
@@ -109,7 +110,7 @@ def robot_array(p: RobotParams) -> Robot:
     return Robot(**values)
 
 
-def file_angles(q: np.ndarray, signs: Sequence[float], offsets: Sequence[float]) -> np.ndarray:
+def file_angles(q: ArrayLike, signs: Sequence[float], offsets: Sequence[float]) -> np.ndarray:
     """The robot file's joint angles q_file = s·(q − φ) of the model's ``(..., 2)`` angles q.
 
     Design section 2a: q = s·q_file + φ per joint, s = ``robot.joint_signs`` (±1, so it is its
@@ -122,7 +123,8 @@ def file_angles(q: np.ndarray, signs: Sequence[float], offsets: Sequence[float])
         offsets: φ per joint [rad].
     """
     s = np.asarray(signs, dtype=float)
-    return s * (np.asarray(q, dtype=float) - np.asarray(offsets, dtype=float))
+    out: np.ndarray = s * (np.asarray(q, dtype=float) - np.asarray(offsets, dtype=float))
+    return out
 
 
 @njit(cache=True)

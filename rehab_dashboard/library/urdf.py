@@ -27,9 +27,11 @@ layer's job (:mod:`rehab_dashboard.library.loaders`); the config holds the value
 
 from __future__ import annotations
 
+import contextlib
 import io
 import logging
 import warnings
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -196,23 +198,18 @@ def load_arm_model(data: bytes, *, source: str = "URDF", mesh_dir: str = "") -> 
                     (float(signs[0]), float(signs[1])))  # fmt: skip
 
 
-class _quiet:
+@contextlib.contextmanager
+def _quiet() -> Iterator[None]:
     """yourdfpy logs and warns about what it skips; the checks here say what matters."""
-
-    def __enter__(self) -> None:
-        self._logger = logging.getLogger("yourdfpy")
-        self._level = self._logger.level
-        self._logger.setLevel(logging.CRITICAL)
-        self._warnings = warnings.catch_warnings()
-        self._warnings.__enter__()
-        warnings.simplefilter("ignore")
-        self._err = np.errstate(all="ignore")
-        self._err.__enter__()
-
-    def __exit__(self, *exc: object) -> None:
-        self._err.__exit__(*exc)
-        self._warnings.__exit__(*exc)
-        self._logger.setLevel(self._level)
+    logger = logging.getLogger("yourdfpy")
+    level = logger.level
+    logger.setLevel(logging.CRITICAL)
+    try:
+        with warnings.catch_warnings(), np.errstate(all="ignore"):
+            warnings.simplefilter("ignore")
+            yield
+    finally:
+        logger.setLevel(level)
 
 
 def _parse(data: bytes, source: str) -> tuple[Any, list[tuple[str, str, np.ndarray]]]:
