@@ -270,8 +270,20 @@ def _list_keys() -> list[tuple[str, dataclasses.Field]]:
         (f"{group}.{f.name}", f)
         for group, cls in GROUPS.items()
         for f in dataclasses.fields(cls)
-        if isinstance(f.default, tuple) and f.name != "rules"
+        if isinstance(f.default, tuple) and not f.metadata["choices"]
     ]
+
+
+def test_a_list_key_of_choices_takes_only_them() -> None:
+    """robot.joint_signs: each item -1 or 1 (design section 2a), said so when refused."""
+    row = next(r for r in param_table(Config()) if r.key == "robot.joint_signs")
+    assert row.allowed == "2 numbers, each -1 or 1"
+    assert Config().with_overrides({"robot.joint_signs": [1, -1]}).robot.joint_signs == (1.0, -1.0)
+    with pytest.raises(ConfigError) as refused:
+        Config().with_overrides({"robot.joint_signs": [1, 0.5]})
+    assert str(refused.value) == (
+        "robot.joint_signs[1]: 0.5 is not allowed; allowed: 2 numbers, each -1 or 1"
+    )
 
 
 @pytest.mark.parametrize(("key", "f"), _list_keys(), ids=lambda x: x if isinstance(x, str) else "")

@@ -124,10 +124,11 @@ def allowed_text(meta: Mapping[str, Any], kind: type) -> str:
     (design section 12)."""
     if kind is tuple:
         n = meta["length"]
-        if meta["choices"]:
-            return f"{n} of " + " ".join(
-                c if isinstance(c, str) else _fmt(c) for c in meta["choices"]
-            )
+        choices = meta["choices"]
+        if choices and all(isinstance(c, str) for c in choices):
+            return f"{n} of " + " ".join(choices)
+        if choices:
+            return f"{n} numbers, each " + " or ".join(_fmt(c) for c in choices)
         return f"{n} numbers in {_range_text(meta)}"
     if meta["choices"]:
         return " | ".join(meta["choices"])
