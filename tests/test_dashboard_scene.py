@@ -111,3 +111,45 @@ def test_error_colour_shows_sign_and_size() -> None:
     too_much = error_colour(-1.0, 1.0)
     assert too_little[0] > 200 and too_little[2] < 80
     assert too_much[2] > 200 and too_much[0] < 80
+
+
+@pytest.mark.parametrize("rpy", ["0 0 0", "0.3 -0.2 0.7"])
+def test_a_robot_file_is_drawn_in_its_own_joint_angles_where_the_model_is(server, rpy) -> None:
+    """The RRBot (links up at q = 0), mounted plain or turned: the drawn robot takes the file's
+    angles q_file = s·(q − φ), and its elbow and hand frames land where the model's are in the
+    plane of the 3D view (the base turned by the reading's rotation, the shoulder at the
+    scene's)."""
+    from pathlib import Path
+
+    from rehab_dashboard.library.urdf import load_arm_model, urdf_values
+
+    text = (Path(__file__).parent / "data" / "urdf" / "rrbot.urdf").read_bytes()
+    old = b'<origin rpy="0 0 0" xyz="0 0 0"/>\n    <parent link="world"/>'
+    text = text.replace(
+        old, f'<origin rpy="{rpy}" xyz="0.2 -0.1 0.4"/>\n    <parent link="world"/>'.encode()
+    )
+    cfg = scenario_config("paper-variable-force").with_overrides(urdf_values(text))
+    model = load_arm_model(text)
+    scene = ArmScene(server.scene, cfg.robot)
+    scene.set_urdf(model)
+    trace = run_session(cfg.with_overrides({"session.iterations": 1})).ilic.iterations[0].trace
+    scene.set_motion(motion_from_traces(trace, trace, cfg, 1, spasm=False))
+    for t in (0.1, 0.6):
+        scene.show_time(t)
+        q = np.asarray(scene.q)
+        expected = np.asarray(cfg.robot.joint_signs) * (q - np.asarray(cfg.robot.joint_offsets))
+        names = list(scene.urdf.get_actuated_joint_names())
+        drawn = [model.urdf.cfg[names.index(j)] for j in model.joints]
+        assert drawn == pytest.approx(expected, abs=1e-12)
+        for link, length in (("single_rrbot_link3", cfg.robot.l1),):
+            pose = model.urdf.get_transform(link)
+            p = model.rotation @ (pose[:3, 3] - model.shoulder)
+            assert (p[0], p[2]) == pytest.approx(
+                (length * math.cos(q[0]), length * math.sin(q[0])), abs=1e-9
+            )
+        hand = model.urdf.get_transform("single_rrbot_hokuyo_link")
+        p = model.rotation @ (hand[:3, 3] - model.shoulder)
+        x, z = scene.hand[0], scene.hand[2] - SHOULDER_HEIGHT
+        assert (p[0], p[2]) == pytest.approx(
+            (x, z), abs=1e-5
+        )  # the hand is rounded onto the line by 1.1e-6 m

@@ -282,7 +282,8 @@ class ArmScene:
 
         The limb, the ghost, the other arm and the torque arcs stay as they are. The URDF's base
         frame is turned so that its shoulder axis is the scene's −y and placed so that its
-        shoulder is the scene's, just behind the limb (``ROBOT_DEPTH``)."""
+        shoulder is the scene's, just behind the limb (``ROBOT_DEPTH``); its joints take the
+        file's own angles q_file = s·(q − φ) (design section 2a)."""
         from rehab_dashboard.dashboard.scene.urdf import draw_urdf
 
         if self.urdf is not None:
