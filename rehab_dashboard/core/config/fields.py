@@ -67,16 +67,18 @@ def param(
     lo: float | None = None,
     hi: float | None = None,
     lo_open: bool = False,
-    choices: tuple[str, ...] | None = None,
+    choices: tuple[Any, ...] | None = None,
     optional: bool = False,
+    allowed: str | None = None,
 ) -> Any:
     """A dataclass field with the value ``default`` carrying its ``unit`` (``"1"``: none) and its
     description ``doc`` (one lower-case phrase) as metadata, and its range.
 
     ``optional`` lets the key be none (off); ``lo``/``hi`` (``lo_open``: ``lo`` excluded) bound a
-    number, or each number of a list; ``choices`` are a text's allowed values, or each label of a
-    list of labels. The allowed text of messages and tables (:func:`allowed_text`) and the checks
-    come from these, one source. Design section 12.
+    number, or each number of a list; ``choices`` are a text's allowed values, or each label (or
+    number) of a list; ``allowed`` replaces a text's "a file path, or empty" in messages and
+    tables. The allowed text of messages and tables (:func:`allowed_text`) and the checks come
+    from these, one source. Design section 12.
     """
     meta = {
         "unit": unit,
@@ -86,6 +88,7 @@ def param(
         "lo_open": lo_open,
         "choices": choices,
         "optional": optional,
+        "allowed": allowed,
         "length": len(default) if isinstance(default, list | tuple) else None,
     }
     if isinstance(default, list | tuple):
@@ -128,15 +131,18 @@ def allowed_text(meta: Mapping[str, Any], kind: type) -> str:
     section 12."""
     if kind is tuple:
         n = meta["length"]
-        if meta["choices"]:
-            return f"{n} of " + " ".join(meta["choices"])
+        choices = meta["choices"]
+        if choices and all(isinstance(c, str) for c in choices):
+            return f"{n} of " + " ".join(choices)
+        if choices:
+            return f"{n} numbers, each " + " or ".join(_fmt(c) for c in choices)
         return f"{n} numbers in {_range_text(meta)}"
     if meta["choices"]:
         return " | ".join(meta["choices"])
     if kind is bool:
         return "true | false"
     if kind is str:
-        return "a file path, or empty"
+        return meta.get("allowed") or "a file path, or empty"
     text = _range_text(meta)
     if meta["optional"]:
         text += " or none"
@@ -249,6 +255,8 @@ def _check_tuple(key: str, value: Any, f: dataclasses.Field[Any]) -> tuple[Any, 
         too_low = lo is not None and (v <= lo if meta["lo_open"] else v < lo)
         if too_low or (hi is not None and v > hi):
             raise ConfigError(f"{key}[{i}]: {echo(v)} is out of range; allowed: {item}")
+        if meta["choices"] and v not in meta["choices"]:
+            raise ConfigError(f"{key}[{i}]: {echo(v)} is not allowed; allowed: {allowed}")
         out.append(float(v))
     return tuple(out)
 
