@@ -101,8 +101,9 @@ def is_recording(result: SessionResult | None) -> bool:
 
 
 def judged_run(result: SessionResult | None) -> ControllerRun | None:
-    """The run whose iterations the fuzzy rules judged, in order (design section 9): a
-    recording's repetitions, else ILIC's iterations when the adaptation is on; None otherwise."""
+    """The run of ``result`` whose iterations the fuzzy rules judged, in order (design
+    section 9): a recording's repetitions, else ILIC's iterations when the adaptation is on;
+    None otherwise."""
     if result is None:
         return None
     if RECORDED in result.runs:
@@ -111,8 +112,8 @@ def judged_run(result: SessionResult | None) -> ControllerRun | None:
 
 
 def fkd_label(result: SessionResult | None) -> str:
-    """What a recording's F_kd line is: the file's own, or the target stated for a log without
-    one (``F_kd`` for a simulation, whose target is the exercise's)."""
+    """What the F_kd line of ``result`` is: a recording's own, or the target stated for a log
+    without one (``F_kd`` for a simulation, whose target is the exercise's)."""
     if isinstance(result, RecordedResult):
         return "F_kd in the file" if result.target.from_file else "F_kd stated"
     return "F_kd"
