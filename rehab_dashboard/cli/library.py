@@ -28,6 +28,7 @@ from rehab_dashboard.cli.refs import (
     recompute,
     resolve,
 )
+from rehab_dashboard.core.controllers import LEARNER
 
 if TYPE_CHECKING:
     from rehab_dashboard.core.simulation import SessionResult
@@ -40,7 +41,7 @@ _PrintTable = Callable[["SessionResult", Any], None]
 
 
 def _headline(summary: dict[str, Any]) -> str:
-    run = summary.get("ilic") or summary.get("recorded") or {}
+    run = summary.get(LEARNER) or summary.get("recorded") or {}
     if not isinstance(run, dict) or not run:
         return ""
 

@@ -26,6 +26,7 @@ from rehab_dashboard.cli.common import (
 )
 from rehab_dashboard.core.config import Config, ConfigError, param_table
 from rehab_dashboard.core.config.fields import cut_middle, printable
+from rehab_dashboard.core.controllers import CONTROLLER_SPECS, CONTROLLERS
 from rehab_dashboard.core.errors import RehabError
 from rehab_dashboard.core.words import numbered
 
@@ -77,7 +78,7 @@ def _unit_label(key: str) -> str:
 
 def _print_table(result: Any, out: Any) -> None:
     cfg = result.config
-    title = {"ilic": f"ILIC ({cfg.controller.law} law)", "impedance": "traditional impedance"}
+    title = {n: s.heading.format(law=cfg.controller.law) for n, s in CONTROLLER_SPECS.items()}
     constant = cfg.exercise.target == "constant"
     hidden = set() if constant else {"settling_time", "overshoot_pct"}
     if cfg.robot.torque_max is None:
@@ -165,7 +166,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         return 0
     for note in cfg.notes():
         print(f"rehab-dashboard: note: {note}", file=sys.stderr)
-    controllers = ("ilic", "impedance") if args.controller == "both" else (args.controller,)
+    controllers = CONTROLLERS if args.controller == "both" else (args.controller,)
     result = run_session(cfg, controllers)
     if args.csv:
         from rehab_dashboard.library.export import write_csv_dir
@@ -256,7 +257,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("simulate", help="run a session headless and print its metrics")
     add_config_arguments(p, default_scenario="paper-variable-force")
-    p.add_argument("--controller", choices=("ilic", "impedance", "both"), default="both")
+    p.add_argument("--controller", choices=(*CONTROLLERS, "both"), default="both")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--csv", metavar="DIR", help="write metrics and traces as CSV into DIR")
     p.add_argument("--show-config", action="store_true", help="print every key, value and range")

@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from rehab_dashboard.core.config import Config, param_table
+from rehab_dashboard.core.controllers import CONTROLLERS, LEARNER
 from rehab_dashboard.core.simulation import METRIC_UNITS, SessionResult, Trace
 
 __all__ = [
@@ -95,7 +96,7 @@ class Comparison:
 
 def _pairing(a: SessionResult, b: SessionResult) -> list[tuple[str, str]]:
     def primary(r: SessionResult) -> str | None:
-        for name in ("ilic", "recorded"):
+        for name in (LEARNER, "recorded"):
             if name in r.runs:
                 return name
         return None
@@ -104,8 +105,7 @@ def _pairing(a: SessionResult, b: SessionResult) -> list[tuple[str, str]]:
     pa, pb = primary(a), primary(b)
     if pa and pb:
         pairs.append((pa, pb))
-    if "impedance" in a.runs and "impedance" in b.runs:
-        pairs.append(("impedance", "impedance"))
+    pairs += [(n, n) for n in CONTROLLERS if n != LEARNER and n in a.runs and n in b.runs]
     return pairs
 
 

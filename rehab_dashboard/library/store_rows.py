@@ -11,6 +11,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from rehab_dashboard.core.controllers import LEARNER
 from rehab_dashboard.core.errors import RehabError
 from rehab_dashboard.library import files
 from rehab_dashboard.library.session import MAX_NAME, SessionFileError
@@ -112,8 +113,10 @@ class StoredSession:
     """Length of the stored session file [bytes, compressed; characters in a version 1 row]."""
 
     def headline(self, run: str | None = None) -> dict[str, Any]:
-        """The last-iteration metrics of ``run`` (ILIC, or the recording, by default)."""
-        name = run or ("ilic" if "ilic" in self.summary else next(iter(self.summary), ""))
+        """The last-iteration metrics of ``run`` (by default the first learning controller's,
+        :data:`~rehab_dashboard.core.controllers.LEARNER`, or else the first run's: a
+        recording's)."""
+        name = run or (LEARNER if LEARNER in self.summary else next(iter(self.summary), ""))
         value = self.summary.get(name, {})
         return value if isinstance(value, dict) else {}
 

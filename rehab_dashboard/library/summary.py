@@ -15,6 +15,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from rehab_dashboard.core.controllers import CONTROLLERS
+
 if TYPE_CHECKING:
     from rehab_dashboard.core.simulation import SessionResult
 
@@ -40,8 +42,8 @@ SUMMARY_KEYS = (
     "overshoot_pct",
 )
 """The headline metrics of a session: those of each run's last iteration."""
-SUMMARY_RUNS = ("ilic", "impedance", "recorded")
-"""The runs a summary may name."""
+SUMMARY_RUNS = (*CONTROLLERS, "recorded")
+"""The runs a summary may name: every controller's and a recording's."""
 SUMMARY_COUNTS = ("k", "iterations", "diverged_at")
 """The entries of a summary's row that are whole numbers."""
 

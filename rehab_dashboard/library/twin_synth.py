@@ -14,6 +14,7 @@ import hashlib
 import numpy as np
 
 from rehab_dashboard.core.config import Config
+from rehab_dashboard.core.controllers import LEARNER
 from rehab_dashboard.core.simulation import run_session
 from rehab_dashboard.library.recording import RecordedRepetition, Recording
 from rehab_dashboard.library.scenarios import scenario_config
@@ -33,14 +34,15 @@ def synthetic_recording(
     speed_noise: float = 0.01,
     torque_noise: float = 0.01,
 ) -> Recording:
-    """The ILIC run of ``cfg`` logged with noise, as a :class:`Recording` (SI units).
+    """The run of ``cfg``'s first learning controller (ILIC, :data:`LEARNER`) logged with noise,
+    as a :class:`Recording` (SI units).
 
     ``rate_hz``: the logger's rate (None: every control sample); ``angle_noise`` [rad] (None:
     ``sensing.encoder_noise``, what the controller's encoders see), ``speed_noise`` [rad/s] and
     ``torque_noise`` [N·m]: standard deviations of the logger's white noise, drawn from
     ``numpy.random.default_rng(seed)``.
     """
-    run = run_session(cfg, ["ilic"]).ilic
+    run = run_session(cfg, [LEARNER]).runs[LEARNER]
     rng = np.random.default_rng(seed)
     sd_q = cfg.sensing.encoder_noise if angle_noise is None else angle_noise
     reps = []

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from rehab_dashboard.core.config.texts import key_label
 from rehab_dashboard.core.simulation import SessionResult
 from rehab_dashboard.library.compare import Comparison
 from rehab_dashboard.library.evaluation import next_target
@@ -74,7 +75,7 @@ def session_html(
             ("seed", cfg.session.seed),
             ("iterations", cfg.session.iterations),
             ("target", f"{cfg.exercise.target}, {cfg.exercise.amplitude:g} N·m"),
-            ("ILIC law", cfg.controller.law),
+            (key_label("controller.law"), cfg.controller.law),
             ("fuzzy adaptation", "on" if cfg.fuzzy.enabled else "off"),
         ]
     if saved is not None:

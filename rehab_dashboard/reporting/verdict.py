@@ -16,8 +16,12 @@ the card rounds it:
    to the exercise's path (position error RMS, in degrees), with the paper's figures of the same
    measure as the reference: the force bands of the variable-force experiment, the settling time
    of the constant-force one.
-3. **Comparison**: ILIC's force and position errors and peak torque against traditional
-   control's, as ratios; with one controller shown, it says the other is hidden.
+3. **Comparison**: the force and position errors and peak torque of each controller shown
+   against the baseline's (:data:`~rehab_dashboard.core.controllers.BASELINE`, traditional
+   control), as ratios; with the baseline or every other controller hidden, it says which is.
+
+Each controller is named as its registry entry says (its label, its name in a sentence:
+:class:`~rehab_dashboard.core.controllers.ControllerSpec`).
 """
 
 from __future__ import annotations
@@ -27,6 +31,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Literal
 
+from rehab_dashboard.core.controllers import BASELINE, CONTROLLER_SPECS, CONTROLLERS
 from rehab_dashboard.core.simulation import IterationMetrics, SessionResult
 from rehab_dashboard.reporting.reproduce.verdicts import PAPER_BAND, PAPER_SETTLING
 from rehab_dashboard.reporting.style import run_name
@@ -176,7 +181,7 @@ def _help(result: SessionResult, k: int, names: Sequence[str]) -> VerdictLine:
         f"({100 * share:.0f} % of its {amp:.2f} N·m) after 0.1 s, and the arm "
         f"{math.degrees(pos):.2f}° ({pos:.4f} rad) RMS from the exercise's path"
     )
-    if result.config.exercise.target == "sinusoidal":
+    if result.config.exercise.target == "sinusoidal" and name in PAPER_BAND:
         text += f" (paper, same measure: ±{PAPER_BAND[name]:g} N·m at iteration 8)"
     elif name in PAPER_SETTLING:
         settle = m.settling_time
@@ -199,31 +204,40 @@ def _times(a: float, b: float, more: str, less: str) -> str:
     return f"{r:.1f}× {more}" if r > 1 else f"{1 / r:.1f}× {less}"
 
 
+def _against(who: str, il: IterationMetrics, im: IterationMetrics) -> str:
+    """One controller's errors and peak torque (``il``) against the baseline's (``im``)."""
+    force = _times(im.force_rms, il.force_rms, "smaller", "larger")
+    position = _times(im.position_rms, il.position_rms, "smaller", "larger")
+    torque = _times(il.peak_torque, im.peak_torque, "larger", "smaller")
+    return (
+        f"{who}'s torque error is {force} "
+        f"({il.force_rms:.3f} vs {im.force_rms:.3f} N·m RMS), its position error {position} "
+        f"({il.position_rms:.4f} vs {im.position_rms:.4f} rad), its peak motor torque "
+        f"{torque} ({il.peak_torque:.1f} vs {im.peak_torque:.1f} N·m)"
+    )
+
+
 def _comparison(result: SessionResult, k: int, names: Sequence[str]) -> VerdictLine:
-    if "ilic" not in names or "impedance" not in names:
-        hidden = "traditional control" if "ilic" in names else "ILIC"
-        if not {"ilic", "impedance"} <= set(result.runs):
+    others = [n for n in names if n != BASELINE]
+    if BASELINE not in names or not others:
+        first = next(n for n in CONTROLLERS if n != BASELINE)
+        pair = {others[0] if others else first, BASELINE}
+        hidden = CONTROLLER_SPECS[BASELINE if others else first].prose
+        if not pair <= set(result.runs):
             return VerdictLine("comparison", "info", f"No run of {hidden} to compare with.")
         return VerdictLine(
             "comparison",
             "info",
             f"Comparison: {hidden} is hidden (Controller ▸ Show: both, to compare).",
         )
-    il, im = _metrics(result, "ilic", k), _metrics(result, "impedance", k)
-    if il is None or im is None:
-        return VerdictLine(
-            "comparison", "info", f"Iteration {k} did not complete for both controllers."
-        )
-    force = _times(im.force_rms, il.force_rms, "smaller", "larger")
-    position = _times(im.position_rms, il.position_rms, "smaller", "larger")
-    torque = _times(il.peak_torque, im.peak_torque, "larger", "smaller")
+    im = _metrics(result, BASELINE, k)
+    rows = [(n, _metrics(result, n, k)) for n in others]
+    if im is None or any(m is None for _, m in rows):
+        every = "both controllers" if len(names) == 2 else "every controller shown"
+        return VerdictLine("comparison", "info", f"Iteration {k} did not complete for {every}.")
+    parts = [_against(CONTROLLER_SPECS[n].prose, m, im) for n, m in rows if m is not None]
     return VerdictLine(
-        "comparison",
-        "info",
-        f"Against traditional control: ILIC's torque error is {force} "
-        f"({il.force_rms:.3f} vs {im.force_rms:.3f} N·m RMS), its position error {position} "
-        f"({il.position_rms:.4f} vs {im.position_rms:.4f} rad), its peak motor torque "
-        f"{torque} ({il.peak_torque:.1f} vs {im.peak_torque:.1f} N·m).",
+        "comparison", "info", f"Against {CONTROLLER_SPECS[BASELINE].prose}: {'; '.join(parts)}."
     )
 
 
@@ -234,8 +248,9 @@ def verdict(result: SessionResult, k: int, controllers: Sequence[str]) -> Verdic
     Args:
         result: the session on screen.
         k: the iteration on screen (1-based).
-        controllers: the controllers shown, ``("ilic", "impedance")`` or one of them.
+        controllers: the controllers shown (Controller ▸ Show: all of
+            :data:`~rehab_dashboard.core.controllers.CONTROLLERS` or one).
     """
-    names = [n for n in ("ilic", "impedance") if n in controllers and n in result.runs]
+    names = [n for n in CONTROLLERS if n in controllers and n in result.runs]
     return Verdict((_safety(result, k, names), _help(result, k, names),
                     _comparison(result, k, names)))  # fmt: skip

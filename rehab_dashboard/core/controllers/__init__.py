@@ -10,35 +10,47 @@ every 1 ms sample; its parameters travel as the named record :class:`Gains`
 - :mod:`.impedance`: traditional model-based impedance control, paper eq. 1 (the baseline).
 
 Both pass their command through the actuator limit ``robot.torque_max`` (not in the paper): τ_j is
-clipped to ±τ_max per joint (:func:`saturate`), and ILIC's learning terms of a joint that
+clipped to ±τ_max per joint (:func:`~.limit.saturate`), and ILIC's learning terms of a joint that
 saturates at a sample do not grow at that sample (conditional integration, anti-windup).
 
-Adding a controller: a module with its compiled torque, one :class:`ControllerSpec` in
-:data:`CONTROLLER_SPECS`, and its branch in the kernel
-(:func:`~rehab_dashboard.core.kernel.run_trial`).
+The registry is the one source of what the rest of the package says and does per controller: its
+labels, its colour, whether it learns (ε, the fuzzy adaptation, the recovery path), which one is
+the baseline the others are compared against, and the default order (:data:`CONTROLLERS`). No
+module outside this package, the kernel and the paper's reproduction names a controller
+(tests/test_controller_contract.py reads their source). Adding a controller: a module with its
+compiled torque, one :class:`ControllerSpec` in :data:`CONTROLLER_SPECS`, and its branch in the
+kernel (:func:`~rehab_dashboard.core.kernel.run_trial`).
+
+This module loads no compiled code (numba loads with the kernel), so commands and the dashboard
+read the registry at start for nothing.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import NamedTuple
-
-from numba import njit
+from typing import TYPE_CHECKING, NamedTuple
 
 from rehab_dashboard.core.config import LAWS, ConfigError, ControllerParams
 
+if TYPE_CHECKING:
+    from rehab_dashboard.core.controllers.limit import saturate
+
 __all__ = [
+    "BASELINE",
     "CONTROLLERS",
     "CONTROLLER_NAMES",
     "CONTROLLER_SPECS",
     "ILIC",
     "IMPEDANCE",
+    "LEARNER",
     "ControllerSpec",
     "Gains",
     "controller_code",
     "controller_gains",
     "controller_spec",
+    "learns",
+    "registry",
     "saturate",
 ]
 
@@ -56,7 +68,18 @@ class ControllerSpec:
     code: int
     """The kernel's code of the controller (:func:`~rehab_dashboard.core.kernel.run_trial`)."""
     learns: bool
-    """Whether it keeps a learning memory from one iteration to the next (and may be adapted)."""
+    """Whether it keeps a learning memory from one iteration to the next and is adapted between
+    them (the target scale ε and the fuzzy rules of paper eqs. 14–15 act on it)."""
+    baseline: bool
+    """Whether it is the one the others are compared against (exactly one is)."""
+    prose: str
+    """How a sentence names it (``traditional control``: "Against traditional control: ...")."""
+    description: str
+    """How a help text introduces it (``traditional impedance control``); capitalised, it titles
+    a report's figures of a controller that does not learn."""
+    heading: str
+    """The heading of its table in ``simulate``'s output; ``{law}`` stands for
+    ``controller.law``."""
     parameters: tuple[str, ...]
     """The config keys its law reads."""
     equations: str
@@ -70,39 +93,98 @@ _ILIC_KEYS = (
     "controller.stop_tol", "robot.torque_max",
 )  # fmt: skip
 
-CONTROLLER_SPECS: dict[str, ControllerSpec] = {
-    spec.name: spec
-    for spec in (
-        ControllerSpec(
-            name="ilic",
-            display_name="ILIC",
-            colour="#1f77b4",
-            code=0,
-            learns=True,
-            parameters=_ILIC_KEYS,
-            equations="eqs. 5–6, 14–15 with the repairs R1–R4 of design section 7",
-        ),
-        ControllerSpec(
-            name="impedance",
-            display_name="traditional",
-            colour="#ff7f0e",
-            code=1,
-            learns=False,
-            parameters=(*_IMPEDANCE_KEYS, "robot.torque_max"),
-            equations="eq. 1",
-        ),
-    )
-}
-"""The controllers, in the order of their kernel codes."""
+
+def registry(*specs: ControllerSpec) -> dict[str, ControllerSpec]:
+    """The registry of ``specs``, by name, in their order, once it is consistent: names and kernel
+    codes distinct, exactly one baseline, at least one controller that learns (a session's
+    adaptation and report read the first, :data:`LEARNER`).
+
+    Args:
+        specs: the controllers' descriptors, in the default order (results, figures, tables,
+            commands).
+
+    Raises:
+        ValueError: naming the descriptor and the rule it breaks.
+    """
+    out: dict[str, ControllerSpec] = {}
+    codes: set[int] = set()
+    for spec in specs:
+        if spec.name in out or spec.code in codes:
+            raise ValueError(f"controller {spec.name!r}: its name or code {spec.code} is taken")
+        out[spec.name] = spec
+        codes.add(spec.code)
+    baselines = [s.name for s in specs if s.baseline]
+    if len(baselines) != 1:
+        raise ValueError(f"controllers: exactly one baseline is needed, not {baselines}")
+    if not any(s.learns for s in specs):
+        raise ValueError("controllers: at least one must learn")
+    return out
+
+
+CONTROLLER_SPECS: dict[str, ControllerSpec] = registry(
+    ControllerSpec(
+        name="ilic",
+        display_name="ILIC",
+        colour="#1f77b4",
+        code=0,
+        learns=True,
+        baseline=False,
+        prose="ILIC",
+        description="ILIC (the learning controller)",
+        heading="ILIC ({law} law)",
+        parameters=_ILIC_KEYS,
+        equations="eqs. 5–6, 14–15 with the repairs R1–R4 of design section 7",
+    ),
+    ControllerSpec(
+        name="impedance",
+        display_name="traditional",
+        colour="#ff7f0e",
+        code=1,
+        learns=False,
+        baseline=True,
+        prose="traditional control",
+        description="traditional impedance control",
+        heading="traditional impedance",
+        parameters=(*_IMPEDANCE_KEYS, "robot.torque_max"),
+        equations="eq. 1",
+    ),
+)
+"""The controllers, in the default order (which is also the order of their kernel codes)."""
 
 CONTROLLERS = tuple(CONTROLLER_SPECS)
-"""Names of the controllers, in the order of their kernel codes."""
+"""Names of the controllers, in the default order: of a session's runs, figures, tables, the
+summary card's columns and the commands' choices."""
 CONTROLLER_NAMES = {name: spec.display_name for name, spec in CONTROLLER_SPECS.items()}
 """What a person reads for each controller."""
+BASELINE = next(name for name, spec in CONTROLLER_SPECS.items() if spec.baseline)
+"""The controller the others are compared against (the verdict's comparison, paper eq. 1)."""
+LEARNER = next(name for name, spec in CONTROLLER_SPECS.items() if spec.learns)
+"""The first controller that learns: the run a session's headline, recovery path and rule
+surface read when there is no recording."""
 ILIC = CONTROLLER_SPECS["ilic"].code
 """The kernel's code of ILIC."""
 IMPEDANCE = CONTROLLER_SPECS["impedance"].code
 """The kernel's code of the traditional impedance controller."""
+
+
+def learns(name: str) -> bool:
+    """Whether run ``name`` is of a controller that learns (has ε and the fuzzy adaptation); a
+    recorded run or an unknown name does not.
+
+    Args:
+        name: a run's name (a controller's, or ``recorded``).
+    """
+    spec = CONTROLLER_SPECS.get(name)
+    return spec is not None and spec.learns
+
+
+def __getattr__(name: str) -> object:
+    """:func:`~.limit.saturate` on first use, so that reading the registry loads no numba."""
+    if name == "saturate":
+        from rehab_dashboard.core.controllers.limit import saturate
+
+        return saturate
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 class Gains(NamedTuple):
@@ -134,22 +216,6 @@ class Gains(NamedTuple):
     """Whether the feedforward ς̂ is learnt and used (R4)."""
 
 
-@njit(cache=True)
-def saturate(tau: float, limit: float) -> tuple[float, bool]:
-    """(τ clipped to ±limit, whether it was beyond); ``limit = inf`` is no limit.
-
-    A non-finite τ passes through unchanged (the kernel then stops the iteration as diverged).
-
-    The actuator limit on the torques of design section 7 (not in the paper); ``tau``, ``limit``
-    [N·m].
-    """
-    if tau > limit:
-        return limit, True
-    if tau < -limit:
-        return -limit, True
-    return tau, False
-
-
 def controller_spec(name: str) -> ControllerSpec:
     """The descriptor of a controller name; an unknown name raises :class:`ConfigError`.
 
@@ -162,7 +228,7 @@ def controller_spec(name: str) -> ControllerSpec:
 
 
 def controller_code(name: str) -> int:
-    """The kernel's code of a controller name (``ilic`` or ``impedance``).
+    """The kernel's code of a controller name (one of :data:`CONTROLLERS`).
 
     Design section 7.
     """

@@ -23,7 +23,8 @@ import math
 
 from numba import njit
 
-from rehab_dashboard.core.controllers import Gains, saturate
+from rehab_dashboard.core.controllers import Gains
+from rehab_dashboard.core.controllers.limit import saturate
 
 __all__ = ["ilic_torque", "impedance_error", "switching"]
 

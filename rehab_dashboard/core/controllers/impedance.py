@@ -14,7 +14,8 @@ from __future__ import annotations
 
 from numba import njit
 
-from rehab_dashboard.core.controllers import Gains, saturate
+from rehab_dashboard.core.controllers import Gains
+from rehab_dashboard.core.controllers.limit import saturate
 
 __all__ = ["impedance_torque"]
 

@@ -15,6 +15,7 @@ from typing import Any
 import viser
 
 from rehab_dashboard.core.config import LAWS, SCENARIOS, Config
+from rehab_dashboard.core.controllers import CONTROLLER_NAMES, CONTROLLER_SPECS, CONTROLLERS
 from rehab_dashboard.dashboard.panel.bindings import (
     Bindings,
     Control,
@@ -141,10 +142,18 @@ _NOISE = ("disturbance.amplitude", "sensing.encoder_noise")
 _ORDERS = ("printed", "textbook")
 _SAFETY = ("session.torque_limit",)
 
-SHOW_OPTIONS = ("both", "ILIC", "traditional")
-"""What the plots and the 3D view show."""
+SHOW_OPTIONS = ("both", *CONTROLLER_NAMES.values())
+"""What the plots and the 3D view show: every registered controller (``both``), or one, by its
+label."""
 
-SHOW_CONTROLLERS = {"both": ("ilic", "impedance"), "ILIC": ("ilic",), "traditional": ("impedance",)}
+SHOW_CONTROLLERS = {"both": CONTROLLERS, **{v: (n,) for n, v in CONTROLLER_NAMES.items()}}
+"""The controllers each option of :data:`SHOW_OPTIONS` shows."""
+
+_SHOW_HINT = (
+    "Which controller the plots, the summary and the 3D view show: "
+    + ", ".join(spec.description for spec in CONTROLLER_SPECS.values())
+    + ", or both side by side."
+)
 
 
 def build_controller_tab(gui: viser.GuiApi, b: Bindings, config: Config) -> Handle:
@@ -153,8 +162,7 @@ def build_controller_tab(gui: viser.GuiApi, b: Bindings, config: Config) -> Hand
         "Show",
         options=SHOW_OPTIONS,
         initial_value="both",
-        hint="Which controller the plots, the summary and the 3D view show: ILIC (the learning "
-        "controller), traditional impedance control, or both side by side.",
+        hint=_SHOW_HINT,
     )
     b.simple("controller.law", _choice(gui, "controller.law", LAWS, config))
     _numbers(gui, b, config, _GAINS)

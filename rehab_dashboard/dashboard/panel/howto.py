@@ -11,6 +11,7 @@ from __future__ import annotations
 import html
 from typing import Any
 
+from rehab_dashboard.core.controllers import BASELINE, CONTROLLER_SPECS, CONTROLLERS
 from rehab_dashboard.core.glossary import MEASURE_HELP, TERMS
 from rehab_dashboard.reporting.style import FONT_PX
 
@@ -21,7 +22,8 @@ HOWTO_SECTIONS = (
         "3D view",
         "Solid arm: the robot with the patient's limb strapped to it (skin colour; red during a "
         "spasm). Blue wire frame: where the exercise wants the arm (q_d). Orange stick: the arm "
-        "under traditional control, when both controllers are shown. Arcs at the joints: the "
+        f"under {CONTROLLER_SPECS[CONTROLLERS[1]].prose}, when both controllers are shown. Arcs "
+        "at the joints: the "
         "interaction torque F (size |F|; green on target, red too little, blue too much). Purple: "
         "the hand's path so far; grey: the path asked for. Drag to turn the view, scroll to zoom; "
         "Save 3D view as PNG keeps a picture.",
@@ -32,7 +34,8 @@ HOWTO_SECTIONS = (
         "against the safety flag and the actuator limit, and whether a run diverged (red when a "
         "limit is passed). Then how well the patient is helped: how closely the interaction "
         "torque follows its target and the arm its path, beside the paper's figure of the same "
-        "measure. Last, the comparison with traditional control. The table under it holds the "
+        f"measure. Last, the comparison with {CONTROLLER_SPECS[BASELINE].prose}. The table under "
+        "it holds the "
         "numbers the lines quote; rest the pointer on a measure for its meaning.",
     ),
     (

@@ -28,6 +28,7 @@ from typing import Any
 
 import viser
 
+from rehab_dashboard.core.controllers import CONTROLLERS
 from rehab_dashboard.core.simulation import SessionResult
 from rehab_dashboard.dashboard.panel.exports import chart_png_html
 from rehab_dashboard.reporting.figures import (
@@ -127,7 +128,7 @@ class PlotsPanel:
         client: viser.ClientHandle,
         tab: viser.GuiTabHandle,
         *,
-        controllers: Sequence[str] = ("ilic", "impedance"),
+        controllers: Sequence[str] = CONTROLLERS,
     ) -> None:
         self.client = client
         self._tab = tab

@@ -18,6 +18,7 @@ import numpy as np
 import viser
 
 from rehab_dashboard.core.config import DEFAULT_RULES, Config
+from rehab_dashboard.core.controllers import LEARNER
 from rehab_dashboard.core.recovery import LABELS, firing_strengths
 from rehab_dashboard.core.simulation import SessionResult
 from rehab_dashboard.dashboard.panel.controls import Bindings, Control
@@ -228,7 +229,7 @@ class RuleEditor:
         ``surface`` is False, the surface (``terms``: the config's ``fuzzy`` group; see
         :meth:`render_surface`)."""
         strengths = None
-        run = result.runs.get("ilic") if result is not None else None
+        run = result.runs.get(LEARNER) if result is not None else None
         fuzzy = result is not None and result.config.fuzzy.enabled
         if (
             run is not None

@@ -5,9 +5,9 @@ peak |τ| (and the time at the actuator limit, when one is set), TTR and F̄ wit
 section 10); above them the verdict in three lines, safety first and red when breached
 (:func:`rehab_dashboard.reporting.verdict.verdict`, which quotes these numbers); below them an
 info line where a person would stumble: TTR above 1, F̄ against the target's amplitude (the mean
-of |sin| is 2/π ≈ 0.64), ILIC's lower TTR early in a recovering patient, and an ε held at 0
-because the target reached its limit (design section 9: the amplitude stays within
-[min_scale, max_scale] × the nominal one).
+of |sin| is 2/π ≈ 0.64), the learning controller's lower TTR than the baseline's early in a
+recovering patient, and an ε held at 0 because the target reached its limit (design section 9:
+the amplitude stays within [min_scale, max_scale] × the nominal one).
 
 :func:`config_line` says which config the result on screen belongs to. Pure functions of a
 result; no viser here.
@@ -22,7 +22,13 @@ from typing import Any
 
 from rehab_dashboard.core.config import SCENARIOS, Config
 from rehab_dashboard.core.config.texts import key_label
-from rehab_dashboard.core.controllers import CONTROLLER_NAMES
+from rehab_dashboard.core.controllers import (
+    BASELINE,
+    CONTROLLER_NAMES,
+    CONTROLLER_SPECS,
+    CONTROLLERS,
+    LEARNER,
+)
 from rehab_dashboard.core.glossary import MEASURE_HELP
 from rehab_dashboard.core.simulation import IterationMetrics, SessionResult
 from rehab_dashboard.dashboard.panel.bindings import format_value, key_info, shown_value
@@ -81,7 +87,7 @@ def _metrics(result: SessionResult, name: str, k: int) -> IterationMetrics | Non
 def _info_lines(result: SessionResult, k: int, shown: Sequence[str]) -> list[str]:
     cfg = result.config
     lines: list[str] = []
-    rows = {n: _metrics(result, n, k) if n in shown else None for n in ("ilic", "impedance")}
+    rows = {n: _metrics(result, n, k) if n in shown else None for n in CONTROLLERS}
     over = [  # above 1 as the card prints it (3 decimals)
         f"{CONTROLLER_NAMES[n]} {m.ttr:.3f}"
         for n, m in rows.items()
@@ -92,8 +98,8 @@ def _info_lines(result: SessionResult, k: int, shown: Sequence[str]) -> list[str
             f"TTR above 1 ({', '.join(over)}): the arm moved further than the path asks "
             "(TTR is the joints' path length over the desired path's)."
         )
-    il = rows["ilic"]
-    first = il if il is not None else rows["impedance"]
+    il = rows[LEARNER]
+    first = next((m for m in rows.values() if m is not None), None)
     if first is not None:
         amp = first.target_amplitude
         if cfg.exercise.target == "sinusoidal":
@@ -107,12 +113,13 @@ def _info_lines(result: SessionResult, k: int, shown: Sequence[str]) -> list[str
                 f"F̄ is the mean of |F|: a constant target of {amp:.2f} N·m followed exactly "
                 f"gives F̄ = {amp:.2f} N·m."
             )
-    im = rows["impedance"]
+    im = rows[BASELINE]
     if il is not None and im is not None and cfg.limb.recovery is not None and il.ttr < im.ttr:
         r = il.recovery
         at = f" (r = {r:.2f} here)" if r is not None else ""
         lines.append(
-            f"ILIC's TTR is lower ({il.ttr:.2f} vs {im.ttr:.2f}): it holds the interaction torque "
+            f"{CONTROLLER_SPECS[LEARNER].prose}'s TTR is lower ({il.ttr:.2f} vs {im.ttr:.2f}): "
+            "it holds the interaction torque "
             "at the target and lets a weak, stiff arm lag the path instead of pushing it along; "
             f"the gap closes as the patient recovers{at}."
         )
@@ -144,7 +151,7 @@ def summary_html(result: SessionResult | None, k: int, controllers: Sequence[str
     """The card for iteration ``k`` of ``result`` (the controllers shown as columns)."""
     if result is None:
         return "<div id='rehab-summary' style='font-size:12px'>No result yet.</div>"
-    names = [n for n in ("ilic", "impedance") if n in result.runs]
+    names = [n for n in CONTROLLERS if n in result.runs]
     metrics = {n: _metrics(result, n, k) for n in names}
     shown = [n for n in names if n in controllers or len(controllers) == 0]
     cell = "padding:1px 6px;text-align:right;white-space:nowrap"

@@ -27,6 +27,7 @@ import plotly.graph_objects as go
 import viser
 
 from rehab_dashboard.core.config import Config, ConfigError
+from rehab_dashboard.core.controllers import CONTROLLER_SPECS
 from rehab_dashboard.core.words import numbered
 from rehab_dashboard.dashboard.panel.notices import notifier
 from rehab_dashboard.dashboard.session import SessionState
@@ -58,13 +59,18 @@ _POINTER = (
     "(right).</p>"
 )
 SORTS = {
-    f"{run_name('ilic')} torque error RMS, last k": ("ilic", "force_rms_last"),
-    f"{run_name('ilic')} peak |τ|, last k": ("ilic", "peak_torque_last"),
-    f"{run_name('impedance')} torque error RMS, last k": ("impedance", "force_rms_last"),
+    **{
+        f"{run_name(name)} {words}, last k": (name, column)
+        for name, spec in CONTROLLER_SPECS.items()
+        for words, column in (
+            ("torque error RMS", "force_rms_last"),
+            *((("peak |τ|", "peak_torque_last"),) if spec.learns else ()),
+        )
+    },
     "patient index": ("", "patient"),
 }
-"""The *Sort patients by* options: (controller, column of the run summary); the controllers are
-named as everywhere else (ILIC, traditional)."""
+"""The *Sort patients by* options: (controller, column of the run summary); each controller's
+torque error RMS and, for one that learns, its peak |τ|, named as everywhere else."""
 _SMALL = {"height": None, "font": {"size": 12}, "margin": {"l": 56, "r": 12, "t": 84, "b": 40}}
 
 

@@ -13,6 +13,7 @@ import html
 from typing import Any
 
 from rehab_dashboard.core.config.texts import key_label
+from rehab_dashboard.core.controllers import LEARNER
 from rehab_dashboard.dashboard.panel.bindings import key_hint
 from rehab_dashboard.library.compare import Comparison
 from rehab_dashboard.library.store import StoredSession
@@ -57,7 +58,7 @@ def option_id(option: str) -> int | None:
 
 
 def _metric(summary: dict[str, Any], key: str, spec: str) -> str:
-    run = summary.get("ilic") or summary.get("recorded") or {}
+    run = summary.get(LEARNER) or summary.get("recorded") or {}
     v = run.get(key) if isinstance(run, dict) else None
     if isinstance(v, bool) or not isinstance(v, int | float):
         return "—"

@@ -34,6 +34,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from rehab_dashboard.core.controllers import learns
 from rehab_dashboard.core.limb import spasm_active
 from rehab_dashboard.core.simulation import SessionResult
 from rehab_dashboard.reporting.figures._cache import per_result
@@ -134,7 +135,7 @@ def _second(metric: str) -> str:
 
 
 def _metrics_of(chart: ConvergenceChart, name: str) -> tuple[tuple[str, str], ...]:
-    return tuple((m, d) for m, d in chart.metrics if m != "epsilon" or name == "ilic")
+    return tuple((m, d) for m, d in chart.metrics if m != "epsilon" or learns(name))
 
 
 def _decade_text(v: float) -> str:

@@ -22,6 +22,7 @@ import plotly.graph_objects as go
 from plotly.subplots import make_subplots
 
 from rehab_dashboard.core.adaptation import normalised_force, recovery_inputs
+from rehab_dashboard.core.controllers import CONTROLLER_SPECS, LEARNER
 from rehab_dashboard.core.recovery import control_surface
 from rehab_dashboard.core.simulation import ControllerRun, SessionResult, Trace
 from rehab_dashboard.reporting.style import COLOURS, FONT_PX, TITLE_PX, colour, run_name
@@ -190,9 +191,10 @@ def joint_figure(run: ControllerRun, joint: int, what: str, title: str) -> go.Fi
 def recovery_path(result: SessionResult) -> tuple[str, list[tuple[int, float, float, float]]]:
     """The run read by the recovery evaluation and its ``[(k, x_t, x_f, Δε), ...]`` for k ≥ 2.
 
-    With adaptation off the path is what the rules would have recommended (nothing was applied).
+    The run is the recording, or else the first controller that learns (:data:`LEARNER`). With
+    adaptation off the path is what the rules would have recommended (nothing was applied).
     """
-    name = "recorded" if "recorded" in result.runs else "ilic"
+    name = "recorded" if "recorded" in result.runs else LEARNER
     run = result.runs.get(name)
     if run is None or len(run.iterations) < 2:
         return name, []
@@ -253,8 +255,10 @@ def report_surface_figure(result: SessionResult, title: str) -> go.Figure:
 
 
 def session_figures(result: SessionResult) -> list[tuple[str, go.Figure, str]]:
-    """``[(section, figure, caption), ...]`` of a session report, in order."""
-    name = "recorded" if "recorded" in result.runs else "ilic"
+    """``[(section, figure, caption), ...]`` of a session report, in order: the recording's or
+    the first learning controller's figures, then the last iteration of each controller that does
+    not learn (the baseline's is the paper's figure 3 or 9)."""
+    name = "recorded" if "recorded" in result.runs else LEARNER
     out: list[tuple[str, go.Figure, str]] = []
     main = result.runs.get(name)
     label = run_name(name)
@@ -281,19 +285,22 @@ def session_figures(result: SessionResult) -> list[tuple[str, go.Figure, str]]:
             )
         )
         out.append(("force", iterations_figure(result, "Convergence over the iterations"), ""))
-    imp = result.runs.get("impedance")
-    if imp is not None and imp.iterations:
-        last = imp.iterations[-1]
+    for other, spec in CONTROLLER_SPECS.items():
+        run = result.runs.get(other)
+        if spec.learns or run is None or not run.iterations:
+            continue
+        last = run.iterations[-1]
+        title = spec.description[:1].upper() + spec.description[1:]
+        caption = "no learning: every iteration looks alike"
         out.append(
             (
                 "force",
                 force_tracking_figure(
-                    last.trace,
-                    f"Traditional impedance control: force tracking, iteration {last.k}",
-                    "impedance",
+                    last.trace, f"{title}: force tracking, iteration {last.k}", other
                 ),
-                f"{like} the paper's figure {3 if constant else 9} (no learning: every iteration "
-                "looks alike).",
+                f"{like} the paper's figure {3 if constant else 9} ({caption})."
+                if spec.baseline
+                else f"{caption[:1].upper()}{caption[1:]}.",
             )
         )
     if main is not None and main.iterations:

@@ -23,6 +23,7 @@ import numpy as np
 import plotly.graph_objects as go
 from numpy.typing import NDArray
 
+from rehab_dashboard.core.controllers import CONTROLLERS, LEARNER, learns
 from rehab_dashboard.core.limb import spasm_active
 from rehab_dashboard.core.recovery import (
     LABELS,
@@ -107,7 +108,8 @@ PANEL_SERIES: tuple[tuple[int, str, str], ...] = (
     (9, "peak_torque", "solid"),
     (10, "saturation", "solid"),
 )
-"""``(panel, metric, dash)`` of every measure drawn against k, per controller (ε for ILIC only)."""
+"""``(panel, metric, dash)`` of every measure drawn against k, per controller (ε: those that
+learn)."""
 
 
 def convergence_revision(result: SessionResult | None, controllers: Sequence[str]) -> str:
@@ -118,7 +120,7 @@ def convergence_revision(result: SessionResult | None, controllers: Sequence[str
 def convergence_figure(
     result: SessionResult | None,
     *,
-    controllers: Sequence[str] = ("ilic", "impedance"),
+    controllers: Sequence[str] = CONTROLLERS,
     selected: int | None = None,
 ) -> go.Figure:
     """The measures of every iteration against k, with a cursor at iteration ``selected``."""
@@ -134,7 +136,7 @@ def convergence_figure(
         label, col = run_name(name), colour(name)
         k = run.metric("k").astype(np.float32)
         for axis, metric, dash in PANEL_SERIES:
-            if metric == "epsilon" and name != "ilic":
+            if metric == "epsilon" and not learns(name):
                 continue
             y = run.metric(metric)
             if metric == "saturation":
@@ -185,7 +187,8 @@ def surface_figure(
     selected: int | None = None,
     terms: Any = None,
 ) -> go.Figure:
-    """The control surface Δε(x_F, x_T) of ``rules`` with the ILIC run's numbered path.
+    """The control surface Δε(x_F, x_T) of ``rules`` with the numbered path of the first learning
+    controller's run (:data:`LEARNER`).
 
     ``terms``: the membership terms (a config's ``fuzzy`` group; None: the design's)."""
     xs, ys, z = _surface(tuple(rules), fuzzy_terms(terms))
@@ -205,7 +208,7 @@ def surface_figure(
         }
     ]
     note = ""
-    run = result.runs.get("ilic") if result else None
+    run = result.runs.get(LEARNER) if result else None
     adapting = result is not None and result.config.fuzzy.enabled
     if run is not None and adapting and len(run.iterations) >= 2:
         ms = run.metrics[1:]
