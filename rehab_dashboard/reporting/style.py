@@ -100,8 +100,14 @@ METRIC_WORDS = {
 
 
 def run_name(run: str) -> str:
-    """What a person reads for run ``run`` (``ilic`` → ILIC)."""
-    return RUN_NAMES.get(run, run)
+    """What a person reads for run ``run`` (``ilic`` → ILIC): a controller's label as its
+    registry entry (:data:`CONTROLLER_SPECS`) has it at the call, ``recorded`` for a recording.
+
+    Args:
+        run: a run's name (a controller's, or ``recorded``); an unknown one is returned as is.
+    """
+    spec = CONTROLLER_SPECS.get(run)
+    return spec.display_name if spec is not None else RUN_NAMES.get(run, run)
 
 
 def colour(run: str) -> str:

@@ -24,7 +24,6 @@ from rehab_dashboard.core.config import SCENARIOS, Config
 from rehab_dashboard.core.config.texts import key_label
 from rehab_dashboard.core.controllers import (
     BASELINE,
-    CONTROLLER_NAMES,
     CONTROLLER_SPECS,
     CONTROLLERS,
     LEARNER,
@@ -32,6 +31,7 @@ from rehab_dashboard.core.controllers import (
 from rehab_dashboard.core.glossary import MEASURE_HELP
 from rehab_dashboard.core.simulation import IterationMetrics, SessionResult
 from rehab_dashboard.dashboard.panel.bindings import format_value, key_info, shown_value
+from rehab_dashboard.reporting.style import run_name
 from rehab_dashboard.reporting.verdict import Verdict, verdict
 
 __all__ = [
@@ -89,7 +89,7 @@ def _info_lines(result: SessionResult, k: int, shown: Sequence[str]) -> list[str
     lines: list[str] = []
     rows = {n: _metrics(result, n, k) if n in shown else None for n in CONTROLLERS}
     over = [  # above 1 as the card prints it (3 decimals)
-        f"{CONTROLLER_NAMES[n]} {m.ttr:.3f}"
+        f"{run_name(n)} {m.ttr:.3f}"
         for n, m in rows.items()
         if m and math.isfinite(m.ttr) and float(f"{m.ttr:.3f}") > 1.0
     ]
@@ -156,7 +156,7 @@ def summary_html(result: SessionResult | None, k: int, controllers: Sequence[str
     shown = [n for n in names if n in controllers or len(controllers) == 0]
     cell = "padding:1px 6px;text-align:right;white-space:nowrap"
     head = "".join(
-        f"<th style='{cell}'>{html.escape(CONTROLLER_NAMES[n])}</th>"
+        f"<th style='{cell}'>{html.escape(run_name(n))}</th>"
         for n in names
         if n in controllers or len(controllers) == 0
     )

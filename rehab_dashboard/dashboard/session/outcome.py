@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 from typing import Any, Literal
 
 from rehab_dashboard.core.config import Config
-from rehab_dashboard.core.controllers import CONTROLLER_NAMES
+from rehab_dashboard.core.controllers import CONTROLLER_SPECS
 from rehab_dashboard.core.simulation import SessionResult
 
 __all__ = ["Compute", "Outcome", "Status", "classify"]
@@ -68,7 +68,7 @@ def classify(result: SessionResult, shown: Sequence[str] | None = None) -> tuple
 
     def who(name: str) -> str:
         hidden = shown is not None and name not in shown
-        return CONTROLLER_NAMES[name] + (" (not shown)" if hidden else "")
+        return CONTROLLER_SPECS[name].display_name + (" (not shown)" if hidden else "")
 
     for name in names:
         run = result.runs[name]
