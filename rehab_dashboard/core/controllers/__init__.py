@@ -97,7 +97,7 @@ _ILIC_KEYS = (
 def registry(*specs: ControllerSpec) -> dict[str, ControllerSpec]:
     """The registry of ``specs``, by name, in their order, once it is consistent: names and kernel
     codes distinct, exactly one baseline, at least one controller that learns (a session's
-    adaptation and report read the first, :data:`LEARNER`).
+    adaptation and report read the first, :data:`LEARNER`). The controllers of design section 7.
 
     Args:
         specs: the controllers' descriptors, in the default order (results, figures, tables,
@@ -169,7 +169,7 @@ IMPEDANCE = CONTROLLER_SPECS["impedance"].code
 
 def learns(name: str) -> bool:
     """Whether run ``name`` is of a controller that learns (has ε and the fuzzy adaptation); a
-    recorded run or an unknown name does not.
+    recorded run or an unknown name does not (the learning law of design section 7).
 
     Args:
         name: a run's name (a controller's, or ``recorded``).
