@@ -23,6 +23,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from rehab_dashboard.core.controllers import LEARNER
 from rehab_dashboard.core.simulation import ControllerRun, SessionResult
 from rehab_dashboard.core.words import numbered
 from rehab_dashboard.library.evaluation import RECORDED, evaluate_recording
@@ -108,7 +109,7 @@ def judged_run(result: SessionResult | None) -> ControllerRun | None:
         return None
     if RECORDED in result.runs:
         return result.runs[RECORDED]
-    return result.runs.get("ilic") if result.config.fuzzy.enabled else None
+    return result.runs.get(LEARNER) if result.config.fuzzy.enabled else None
 
 
 def fkd_label(result: SessionResult | None) -> str:

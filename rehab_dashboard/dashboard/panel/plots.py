@@ -28,6 +28,7 @@ from typing import Any
 
 import viser
 
+from rehab_dashboard.core.controllers import CONTROLLERS
 from rehab_dashboard.core.simulation import SessionResult
 from rehab_dashboard.dashboard.panel.exports import chart_png_html
 from rehab_dashboard.library.replay import RECORDED, fkd_label
@@ -137,7 +138,7 @@ class PlotsPanel:
         client: viser.ClientHandle,
         tab: viser.GuiTabHandle,
         *,
-        controllers: Sequence[str] = ("ilic", "impedance"),
+        controllers: Sequence[str] = CONTROLLERS,
     ) -> None:
         self.client = client
         self._tab = tab

@@ -34,6 +34,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from rehab_dashboard.core.controllers import learns
 from rehab_dashboard.core.limb import spasm_active
 from rehab_dashboard.core.simulation import SessionResult
 from rehab_dashboard.library.replay import RECORDED, is_recording
@@ -137,7 +138,7 @@ def _second(metric: str) -> str:
 
 
 def _metrics_of(chart: ConvergenceChart, name: str) -> tuple[tuple[str, str], ...]:
-    adapts = name in ("ilic", RECORDED)  # ε: ILIC's adapted target, a recording's recommended
+    adapts = name == RECORDED or learns(name)  # ε: a learner's adapted target, a recording's
     return tuple((m, d) for m, d in chart.metrics if m != "epsilon" or adapts)
 
 
