@@ -12,7 +12,7 @@ shows (transport and backlog).
 
 It runs twice in the same process: the baseline (the traces' cursor sent every 0.5 s, the former
 2 Hz) and the dashboard's way, with every 3D frame
-(:data:`~rehab_dashboard.dashboard.panel.sidebar.CURSOR_HZ`).
+(:data:`~rehab_dashboard.dashboard.panel.status.CURSOR_HZ`).
 Target: p95 cursor age ≤ 100 ms.
 
 Run with ``python benchmarks/bench_cursor.py`` (``--seconds 8``).
@@ -32,7 +32,7 @@ from playwright.sync_api import sync_playwright
 
 from rehab_dashboard.dashboard.app import Dashboard, warm_up
 from rehab_dashboard.dashboard.panel.player import FPS
-from rehab_dashboard.dashboard.panel.sidebar import CURSOR_HZ
+from rehab_dashboard.dashboard.panel.status import CURSOR_HZ
 from rehab_dashboard.library.scenarios import scenario_config
 
 CHROMIUM = "/usr/bin/chromium"
@@ -64,7 +64,7 @@ def _measure(
     gui = session.gui
     sent: list[tuple[float, float]] = []  # (t, wall clock) of every pose sent
     lock = threading.Lock()
-    real_show, real_time = gui.scene.show_time, gui._time_changed
+    real_show, real_time = gui.scene.show_time, gui.player._on_time
     last = [0.0]
 
     def recording(t: float) -> None:
@@ -77,10 +77,10 @@ def _measure(
             gui.scene.show_time(t)
             if not playing or time.monotonic() - last[0] >= interval:
                 last[0] = time.monotonic()
-                gui._render_traces(t)
+                gui.playback.render_traces(t)
 
     gui.scene.show_time = recording  # type: ignore[method-assign]
-    gui.cursor_interval = interval
+    gui.playback.cursor_interval = interval
     if not mover:
         gui.player._on_time = baseline
     try:

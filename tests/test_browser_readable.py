@@ -25,9 +25,9 @@ from test_cohort_gui import make_cohort
 
 from rehab_dashboard.core.config import Config
 from rehab_dashboard.dashboard.app import Dashboard
-from rehab_dashboard.dashboard.tabs import sessions as gui_sessions
 from rehab_dashboard.dashboard.tabs.cohort import CohortTab, add_cohort_tab
 from rehab_dashboard.dashboard.tabs.sessions import SessionsTab, add_sessions_tab
+from rehab_dashboard.dashboard.tabs.sessions_store import LibrarySettings
 from rehab_dashboard.library.store import ENV_STORE
 
 pytestmark = pytest.mark.browser
@@ -212,19 +212,19 @@ def _scroll_panels(page: Any, fraction: float) -> None:
 @pytest.fixture
 def sessions_dashboard(warmed: Config, tmp_path: Path, monkeypatch) -> Iterator[Any]:
     monkeypatch.setenv(ENV_STORE, str(tmp_path / "default.sqlite3"))
-    gui_sessions.configure(store_path=tmp_path / "lib.sqlite3")
+    settings = LibrarySettings(tmp_path / "lib.sqlite3")
     tabs: list[SessionsTab] = []
     cohorts: list[CohortTab] = []
     lock = threading.Lock()
 
-    def add(client, state, group) -> SessionsTab:  # type: ignore[no-untyped-def]
-        made = add_sessions_tab(client, state, group)
+    def add(client, state, group, notes) -> SessionsTab:  # type: ignore[no-untyped-def]
+        made = add_sessions_tab(client, state, group, notes, settings=settings)
         with lock:
             tabs.append(made)
         return made  # the dashboard calls its add_wide() at once, add_plots() later
 
-    def add_cohort(client, state, group) -> CohortTab:  # type: ignore[no-untyped-def]
-        made = add_cohort_tab(client, state, group)
+    def add_cohort(client, state, group, notes) -> CohortTab:  # type: ignore[no-untyped-def]
+        made = add_cohort_tab(client, state, group, notes)
         with lock:
             cohorts.append(made)
         return made
@@ -234,7 +234,6 @@ def sessions_dashboard(warmed: Config, tmp_path: Path, monkeypatch) -> Iterator[
         yield d, tabs, cohorts
     finally:
         d.stop()
-        gui_sessions.configure(store_path=None)
 
 
 @pytest.mark.parametrize("size", SIZES, ids=lambda s: f"{s[0]}x{s[1]}")

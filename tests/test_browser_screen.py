@@ -75,7 +75,7 @@ def test_show_switches_every_legend_colour_and_column(open_page) -> None:
     ):
         _choose(page, "Show", mode)
         want = [[run_name(n), _rgb(colour(n))] for n in names]
-        _wait_for(lambda want=tuple(names): session.gui._controllers == want)
+        _wait_for(lambda want=tuple(names): session.gui.screen.controllers == want)
         expected = json.dumps([*want, ["now", _rgb("#d62728")]], separators=(",", ":"))
         page.wait_for_function(  # what the page draws, once the options have arrived
             f"""() => {{ const t = ({LEGENDS})().find(c => c.title.startsWith('robot torque'));

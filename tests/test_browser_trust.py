@@ -12,6 +12,7 @@ import json
 import re
 import time
 from collections.abc import Iterator
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -21,8 +22,8 @@ from playwright.sync_api import expect
 from rehab_dashboard.core.config import Config
 from rehab_dashboard.core.recovery import LABELS
 from rehab_dashboard.dashboard.app import Dashboard
-from rehab_dashboard.dashboard.tabs import sessions as gui_sessions
 from rehab_dashboard.dashboard.tabs.sessions import add_sessions_tab
+from rehab_dashboard.dashboard.tabs.sessions_store import LibrarySettings
 
 pytestmark = pytest.mark.browser
 
@@ -235,8 +236,8 @@ def library_server(warmed: Config, tmp_path: Path) -> Iterator[Any]:
     _CONTEXTS.clear()
 
     def _start(mode: str) -> Dashboard:
-        gui_sessions.configure(store_path=tmp_path / "library.sqlite3", library=mode)
-        d = Dashboard(warmed, port=0, extensions=[add_sessions_tab])
+        settings = LibrarySettings(tmp_path / "library.sqlite3", mode)
+        d = Dashboard(warmed, port=0, extensions=[partial(add_sessions_tab, settings=settings)])
         servers.append(d)
         return d
 
@@ -246,7 +247,6 @@ def library_server(warmed: Config, tmp_path: Path) -> Iterator[Any]:
     _CONTEXTS.clear()
     for d in servers:
         d.stop()
-    gui_sessions.configure(store_path=None)
 
 
 _CONTEXTS: list[Any] = []

@@ -418,15 +418,12 @@ def sessions_server(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Iterator
     server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
     states: list[Any] = []
     yield server, states
-    from rehab_dashboard.dashboard.tabs import sessions as gui_sessions
-
-    gui_sessions.configure(store_path=None)
     for s in states:
         s.close()
     server.stop()
 
 
-def _tab(sessions_server: Any, role: str, tab: str | None = None) -> Any:
+def _tab(sessions_server: Any, settings: Any, role: str, tab: str | None = None) -> Any:
     from rehab_dashboard.dashboard.session import SessionState
     from rehab_dashboard.dashboard.tabs.sessions import SessionsTab
     from rehab_dashboard.library.scenarios import scenario_config
@@ -435,49 +432,50 @@ def _tab(sessions_server: Any, role: str, tab: str | None = None) -> Any:
     state = SessionState(scenario_config("paper-variable-force"), role=role, tab=tab)
     states.append(state)
     assert state.wait_idle(30)
-    return SessionsTab(server, state)  # a real server stands in for the client
+    return SessionsTab(server, state, settings=settings)  # a real server stands in for the client
 
 
 def test_in_a_shared_library_a_student_changes_only_what_their_tab_saved(
     sessions_server: Any, tmp_path: Path
 ) -> None:
-    from rehab_dashboard.dashboard.tabs import sessions as gui_sessions
+    from rehab_dashboard.dashboard.tabs.sessions_store import LibrarySettings
     from rehab_dashboard.library.store import StoreError
 
-    gui_sessions.configure(store_path=tmp_path / "shared.sqlite3", library="shared")
-    teacher, ana, ben = (_tab(sessions_server, r) for r in ("teacher", "student", "student"))
+    shared = LibrarySettings(tmp_path / "shared.sqlite3", "shared")
+    teacher, ana, ben = (
+        _tab(sessions_server, shared, r) for r in ("teacher", "student", "student")
+    )
     mine = teacher.save_current()
     anas = ana.save_current()
     with pytest.raises(StoreError, match=rf"#{mine.id} was not saved from this tab"):
-        ana.delete(mine.id)
+        ana.actions.delete(mine.id)
     with pytest.raises(StoreError, match="only the sessions their own tab saved"):
-        ben.rename(anas.id, "not mine")
-    ana.rename(anas.id, "Ana's try")
-    teacher.rename(anas.id, "Ana, checked")  # the teacher may do all
+        ben.actions.rename(anas.id, "not mine")
+    ana.actions.rename(anas.id, "Ana's try")
+    teacher.actions.rename(anas.id, "Ana, checked")  # the teacher may do all
     ben.refresh()
     assert sorted(e.name for e in ben.entries) == sorted([mine.name, "Ana, checked"])
-    teacher.delete(anas.id)
+    teacher.actions.delete(anas.id)
     assert [e.id for e in teacher.refresh()] == [mine.id]
 
 
 def test_a_per_tab_library_survives_a_reload_and_opens_again_when_downloaded(
     sessions_server: Any, tmp_path: Path
 ) -> None:
-    from rehab_dashboard.dashboard.tabs import sessions as gui_sessions
-    from rehab_dashboard.dashboard.tabs.sessions_files import snapshot
+    from rehab_dashboard.dashboard.tabs.sessions_store import LibrarySettings, snapshot
 
-    gui_sessions.configure(library="per-tab")
+    per_tab = LibrarySettings(mode="per-tab")
     key = "p" * 22
-    first = _tab(sessions_server, "student", key)
+    first = _tab(sessions_server, per_tab, "student", key)
     saved = first.save_current()
-    again = _tab(sessions_server, "student", key)  # the same tab after a reload
+    again = _tab(sessions_server, per_tab, "student", key)  # the same tab after a reload
     assert [e.name for e in again.refresh()] == [saved.name]
-    assert _tab(sessions_server, "student", "q" * 22).refresh() == []  # another tab's is its own
-    assert _tab(sessions_server, "teacher", key).refresh() == []
+    assert _tab(sessions_server, per_tab, "student", "q" * 22).refresh() == []  # its own
+    assert _tab(sessions_server, per_tab, "teacher", key).refresh() == []
 
     # the downloaded library opens with --store ...
     download = tmp_path / "downloaded.sqlite"
-    download.write_bytes(snapshot(again.store.path))
+    download.write_bytes(snapshot(again.library.path))
     import subprocess
     import sys
 
@@ -490,10 +488,10 @@ def test_a_per_tab_library_survives_a_reload_and_opens_again_when_downloaded(
     assert listed.returncode == 0, listed.stderr
     assert saved.name in listed.stdout
     # ... and uploaded back into a tab, beside what that tab has
-    other = _tab(sessions_server, "student", "r" * 22)
+    other = _tab(sessions_server, per_tab, "student", "r" * 22)
     own = other.save_current()
-    assert other.open_library("downloaded.sqlite", download.read_bytes()) == 1
+    assert other.files.open_library("downloaded.sqlite", download.read_bytes()) == 1
     names = sorted(e.name for e in other.refresh())
     assert names == sorted([own.name, saved.name if saved.name != own.name else f"{own.name} (2)"])
     with pytest.raises(Exception, match="not a library file"):
-        other.open_library("notes.txt", b"hello")
+        other.files.open_library("notes.txt", b"hello")

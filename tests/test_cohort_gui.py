@@ -13,8 +13,8 @@ from playwright.sync_api import Browser, expect
 from rehab_dashboard.core.config import Config
 from rehab_dashboard.dashboard.app import Dashboard, extension_tabs
 from rehab_dashboard.dashboard.session import SessionState
-from rehab_dashboard.dashboard.tabs import sessions as gui_sessions
 from rehab_dashboard.dashboard.tabs.cohort import CohortTab, add_cohort_tab
+from rehab_dashboard.dashboard.tabs.sessions_store import LibrarySettings
 from rehab_dashboard.library.cohort import parse_spec, patient_config
 from rehab_dashboard.library.cohort_run import run_cohort
 from rehab_dashboard.library.scenarios import scenario_config
@@ -97,7 +97,7 @@ def test_refusals_leave_the_tab_as_it_was(tab: CohortTab, tmp_path: Path) -> Non
     tab.open_button.value = True
     before = tab.state.config
     tab.open_patient(3)
-    tab._guarded(lambda: tab.open_patient(12))
+    tab.guard.run(lambda: tab.open_patient(12))
     assert "12 is out of range; allowed: [0, 11]" in tab.notifications[-1][1]
     assert tab.state.config == patient_config(tab.spec, 3) != before  # type: ignore[arg-type]
 
@@ -105,13 +105,11 @@ def test_refusals_leave_the_tab_as_it_was(tab: CohortTab, tmp_path: Path) -> Non
 @pytest.fixture
 def full_dashboard(tmp_path: Path, warmed: Config, monkeypatch: pytest.MonkeyPatch):
     monkeypatch.setenv(ENV_STORE, str(tmp_path / "default.sqlite3"))
-    gui_sessions.configure(store_path=tmp_path / "lib.sqlite3")
-    d = Dashboard(warmed, port=0)
+    d = Dashboard(warmed, port=0, library=LibrarySettings(tmp_path / "lib.sqlite3"))
     try:
         yield d
     finally:
         d.stop()
-        gui_sessions.configure(store_path=None)
 
 
 @pytest.mark.browser

@@ -227,19 +227,22 @@ def test_one_update_stays_under_200_kb_on_the_wire(connect) -> None:
     assert 0 < sent < 200_000, sent
 
 
-def test_extension_tabs_get_client_state_and_tabs(warmed: Config, wire_client, wait_until) -> None:
+def test_extension_tabs_get_client_state_tabs_and_the_notifier(
+    warmed: Config, wire_client, wait_until
+) -> None:
     calls = []
 
-    def add_tab(client, state, tabs) -> None:
+    def add_tab(client, state, tabs, notes) -> None:
         with tabs.add_tab("Sessions"):
             client.gui.add_markdown("saved sessions")
-        calls.append((client, state))
+        calls.append((client, state, notes))
 
     d = Dashboard(warmed, port=0, extensions=[add_tab])
     try:
         wire_client(d.ws_url)
         session = wait_until(lambda: next(iter(d.sessions.values()), None), timeout=20.0)
-        assert calls == [(session.client, session.state)]
+        assert calls == [(session.client, session.state, session.gui.notes)]
+        assert session.gui.feedback.notes is session.gui.notes  # one slot for the whole tab
     finally:
         d.stop()
 
@@ -387,7 +390,7 @@ def test_fis_upload_sets_rules_and_terms_and_a_bad_one_is_refused(connect) -> No
     _, s = connect()
     g = s.gui
     membership = g.rules.membership._plotly_json_str
-    g.open_fis("clinic.fis", MATLAB_FIS.encode())
+    g.files.open_fis("clinic.fis", MATLAB_FIS.encode())
     _settle(s)
     fuzzy = s.state.config.fuzzy
     assert fuzzy.fis == "clinic.fis" and fuzzy.ttr_centres[0] == pytest.approx(-0.9)
@@ -395,7 +398,7 @@ def test_fis_upload_sets_rules_and_terms_and_a_bad_one_is_refused(connect) -> No
     assert g.rules.membership._plotly_json_str != membership
     # the .fis the tab downloads is the uploaded system
     assert fis_text(fuzzy) == fis_text(Config().with_overrides(fis_values(MATLAB_FIS)).fuzzy)
-    g.open_fis("sugeno.fis", MATLAB_FIS.replace("'mamdani'", "'sugeno'").encode())
+    g.files.open_fis("sugeno.fis", MATLAB_FIS.replace("'mamdani'", "'sugeno'").encode())
     assert "Sugeno" in g.status_text
     assert s.state.config.fuzzy == fuzzy  # what the user had is kept
 
@@ -406,7 +409,7 @@ def test_urdf_upload_sets_the_robot_and_draws_it(connect) -> None:
     _, s = connect()
     g = s.gui
     assert g.scene.urdf is None
-    g.open_urdf("mine.urdf", arm_urdf(m=(2.0, 0.8)).encode())
+    g.files.open_urdf("mine.urdf", arm_urdf(m=(2.0, 0.8)).encode())
     _settle(s)
     robot = s.state.config.robot
     assert robot.m1 == pytest.approx(2.0) and robot.l1 == pytest.approx(0.42)
@@ -416,7 +419,7 @@ def test_urdf_upload_sets_the_robot_and_draws_it(connect) -> None:
     assert g.shown is not None and g.shown.config.robot.m1 == pytest.approx(2.0)
     g.player.time.value = 0.4
     assert g.scene.q == pytest.approx(tuple(g.shown.ilic.iterations[g.player.k - 1].trace.q[400]))
-    g.open_urdf("bad.urdf", arm_urdf(types=("revolute", "prismatic")).encode())
+    g.files.open_urdf("bad.urdf", arm_urdf(types=("revolute", "prismatic")).encode())
     assert "prismatic" in g.status_text
     assert s.state.config.robot == robot
 
@@ -488,12 +491,12 @@ def test_typing_says_one_thing_once_typing_pauses(connect) -> None:
     said = len(g.feedback.notes.said)
     kp = _control(g, "controller.kp")
     for text in ("1", "10", "100"):
-        g._edit({"controller.kp": text}, kp, True)  # a keystroke, as the browser sends it
+        g.edits.edit({"controller.kp": text}, kp, True)  # a keystroke, as the browser sends it
         _settle(s)
         assert g.shown.config.controller.kp == float(text)  # drawn at once
         assert "safety limit exceeded" in g.status_text
     assert len(g.feedback.notes.said) == said  # nothing announced while typing
-    g._edit({"controller.kp": "100"}, kp, False)  # typing paused: the same value, for good
+    g.edits.edit({"controller.kp": "100"}, kp, False)  # typing paused: the same value, for good
     _settle(s)
     assert g.feedback.notes.said[said:] == [("Safety limit exceeded", s.state.outcome.message)]
 
@@ -502,14 +505,14 @@ def test_a_refusal_stays_under_its_field_until_it_takes_a_value(connect) -> None
     _, s = connect()
     g = s.gui
     kd = _control(g, "controller.kd")
-    g._edit({"controller.kd": "0"}, kd, False)
+    g.edits.edit({"controller.kd": "0"}, kd, False)
     note = g.bindings.refusals["controller.kd"]
     assert "⚠ K_d: '0' is out of range" in note  # the field's label and the text typed
     assert "allowed: [1e-06, 1000] (controller.kd)" in note
     assert g.feedback.notes.said[-1][0] == "Value not accepted"
-    g._edit({"controller.kp": "12"}, _control(g, "controller.kp"), False)  # another field
+    g.edits.edit({"controller.kp": "12"}, _control(g, "controller.kp"), False)  # another field
     _settle(s)
     assert "controller.kd" in g.bindings.refusals  # still there
-    g._edit({"controller.kd": "0.6"}, kd, False)
+    g.edits.edit({"controller.kd": "0.6"}, kd, False)
     _settle(s)
     assert "controller.kd" not in g.bindings.refusals and s.state.config.controller.kd == 0.6

@@ -15,8 +15,8 @@ from rehab_dashboard.core.config import Config, ConfigError
 from rehab_dashboard.core.simulation import run_session
 from rehab_dashboard.dashboard.app import Dashboard
 from rehab_dashboard.dashboard.session import SessionState
-from rehab_dashboard.dashboard.tabs import sessions as gui_sessions
 from rehab_dashboard.dashboard.tabs.sessions import NONE, SessionsTab, add_sessions_tab
+from rehab_dashboard.dashboard.tabs.sessions_store import LibrarySettings
 from rehab_dashboard.library.importer import write_recording_csv
 from rehab_dashboard.library.io import load_session, session_from_result
 from rehab_dashboard.library.scenarios import scenario_config
@@ -35,13 +35,13 @@ def tab(tmp_path: Path, warmed: object) -> Iterator[SessionsTab]:
     """A Sessions tab on a real server (``warmed``: compiled first, without a time limit)."""
     server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
     state = SessionState(scenario_config("paper-variable-force"))
-    gui_sessions.configure(store_path=tmp_path / "lib.sqlite3")
+    settings = LibrarySettings(store_path=tmp_path / "lib.sqlite3")
     try:
         assert state.wait_idle(30)
-        made = add_sessions_tab(server, state, server.gui.add_tab_group())  # type: ignore[arg-type]
+        group = server.gui.add_tab_group()
+        made = add_sessions_tab(server, state, group, settings=settings)  # type: ignore[arg-type]
         yield made
     finally:
-        gui_sessions.configure(store_path=None)
         state.close()
         server.stop()
 
@@ -59,7 +59,7 @@ def test_save_list_load(tab: SessionsTab) -> None:
     tab.state.edit({"controller.kp": 14.0})
     assert tab.state.wait_idle(30)
     monday = next(e for e in tab.entries if e.name == "Monday")
-    tab.load(monday.id)
+    tab.actions.load(monday.id)
     assert tab.state.config.controller.kp == 10.0
     assert tab.name.value == "Monday"
     assert tab.notifications[-1][0] == "Loaded"
@@ -75,7 +75,7 @@ def test_rename_delete_and_refusals(tab: SessionsTab) -> None:
     tab.rename_button.value = True
     assert tab.notifications[-1][0] == "Not done"
     assert "non-empty" in tab.notifications[-1][1]
-    tab.delete(row.id)
+    tab.actions.delete(row.id)
     assert tab.entries == [] and tab.pick.value == NONE
     tab.load_button.value = True
     assert "pick a saved session" in tab.notifications[-1][1]
@@ -85,21 +85,21 @@ def test_compare_current_with_saved(tab: SessionsTab) -> None:
     row = tab.save_current()
     tab.state.edit({"controller.kp": 14.0, "session.iterations": 6})
     assert tab.state.wait_idle(30)
-    cmp = tab.compare(row.id, 3)
+    cmp = tab.comparing.compare(row.id, 3)
     keys = {c.key for c in cmp.config_changes}
     assert keys == {"controller.kp", "session.iterations"}
     assert cmp.iteration == 3
-    assert "controller.kp" in tab.diff.content
-    assert tab.convergence_plot is None  # the dashboard adds the plotly figures later ...
+    assert "controller.kp" in tab.comparing.diff.content
+    assert tab.comparing.convergence_plot is None  # the dashboard adds the figures later ...
     tab.add_plots()  # ... and they show the comparison made before
-    fig = tab.convergence_plot.figure
+    fig = tab.comparing.convergence_plot.figure
     assert len(fig.data) == 8  # 2 runs × 2 sides × 2 metrics
-    assert len(tab.trace_plot.figure.data) == 8
+    assert len(tab.comparing.trace_plot.figure.data) == 8
     tab.get_comparison.value = True  # a download: no refusal
     assert tab.notifications[-1][0] == "Download"
     assert tab.notifications[-1][1].startswith("current_vs_")
     other = tab.save_current()
-    two = tab.compare(other.id, 2, a=row.id)  # two saved sessions
+    two = tab.comparing.compare(other.id, 2, a=row.id)  # two saved sessions
     assert two.a_label == row.name and two.b_label == other.name
     assert {c.key for c in two.config_changes} == {"controller.kp", "session.iterations"}
     tab.download_csv.value = True
@@ -110,23 +110,23 @@ def test_compare_current_with_saved(tab: SessionsTab) -> None:
 def test_uploads(tab: SessionsTab, tmp_path: Path) -> None:
     cfg = scenario_config("paper-constant-force")
     doc = session_from_result(run_session(cfg), "from a colleague", note="see k = 8")
-    tab.upload_session("colleague.json", doc.to_json().encode())
+    tab.files.upload_session("colleague.json", doc.to_json().encode())
     assert tab.state.config == cfg
     assert tab.name.value == "from a colleague"
     before = tab.state.config
-    tab.upload_session("bad.json", b'{"schema_version": 7, "software_version": "7"')
+    tab.files.upload_session("bad.json", b'{"schema_version": 7, "software_version": "7"')
     assert tab.notifications[-1][0] == "Not done"
     assert "bad.json" in tab.notifications[-1][1]
     assert tab.state.config == before  # nothing lost
     result = run_session(scenario_config("recovering-patient"))
     log = write_recording_csv(result.ilic, tmp_path / "clinic.csv")
-    row = tab.import_csv("clinic.csv", log.read_bytes())
+    row = tab.files.import_csv("clinic.csv", log.read_bytes())
     assert row.kind == "recording"
     assert "next target" in tab.notifications[-1][1]
-    tab.upload_csv_log("broken.csv", b"t,q1\n0,1\n")
+    tab.files.upload_csv_log("broken.csv", b"t,q1\n0,1\n")
     assert "missing columns q2, F1, F2" in tab.notifications[-1][1]
     with pytest.raises(StoreError, match="recording"):
-        tab.load(row.id)
+        tab.actions.load(row.id)
 
 
 def test_two_tabs_saving_at_once_both_land(tmp_path: Path, warmed: object) -> None:
@@ -164,13 +164,11 @@ def test_two_tabs_saving_at_once_both_land(tmp_path: Path, warmed: object) -> No
 @pytest.fixture
 def sessions_dashboard(tmp_path: Path, warmed: Config) -> Iterator[Dashboard]:
     """The dashboard with its installed extension tabs (the Sessions tab among them)."""
-    gui_sessions.configure(store_path=tmp_path / "lib.sqlite3")
-    d = Dashboard(warmed, port=0)
+    d = Dashboard(warmed, port=0, library=LibrarySettings(store_path=tmp_path / "lib.sqlite3"))
     try:
         yield d
     finally:
         d.stop()
-        gui_sessions.configure(store_path=None)
 
 
 def _text_input(page: Page, label: str):  # type: ignore[no-untyped-def]
@@ -237,7 +235,7 @@ def test_save_load_compare_in_the_browser(
         expect(page.get_by_text("is on screen")).to_be_visible(timeout=20_000)
         assert session.state.wait_idle(30)
         assert session.state.config.controller.kp == 10.0
-        saved = json.loads(SessionStore(gui_sessions.STORE_PATH).load(1).to_json())
+        saved = json.loads(SessionStore(tmp_path / "lib.sqlite3").load(1).to_json())
         assert saved["name"] == "last week"
 
         other = session_from_result(
@@ -269,14 +267,12 @@ def test_library_file_is_made_by_the_first_save_and_a_broken_one_is_reported(
     broken = tmp_path / "broken.sqlite3"
     broken.write_bytes(b"not a database, not at all" * 40)
     try:
-        gui_sessions.configure(store_path=path)
-        tab = SessionsTab(server, state)  # type: ignore[arg-type]
+        tab = SessionsTab(server, state, settings=LibrarySettings(path))  # type: ignore[arg-type]
         assert not path.exists()
         assert "No saved sessions yet" in tab.table.content
         tab.save_button.value = True
         assert path.exists() and [e.name for e in tab.entries] == [tab.name.value]
-        gui_sessions.configure(store_path=broken)
-        bad = SessionsTab(server, state)  # type: ignore[arg-type]
+        bad = SessionsTab(server, state, settings=LibrarySettings(broken))  # type: ignore[arg-type]
         # the damage is reported, the server's path never shown to the client
         assert "the shared library" in bad.table.content
         assert str(tmp_path) not in bad.table.content
@@ -285,7 +281,6 @@ def test_library_file_is_made_by_the_first_save_and_a_broken_one_is_reported(
         assert "the shared library" in bad.notifications[-1][1]
         assert str(tmp_path) not in bad.notifications[-1][1]
     finally:
-        gui_sessions.configure(store_path=None)
         state.close()
         server.stop()
 
@@ -309,17 +304,17 @@ def test_a_poisoned_summary_is_refused_and_nothing_is_saved(
         scenario_config("recovering-patient").with_overrides({"session.iterations": 2})
     )
     log = write_recording_csv(result.ilic, tmp_path / "clinic.csv")
-    row = tab.import_csv("clinic.csv", log.read_bytes())
-    doc = json.loads(tab._need_store().load(row.id).to_json())
-    tab._need_store().delete(row.id)
+    row = tab.files.import_csv("clinic.csv", log.read_bytes())
+    doc = json.loads(tab.library.need().load(row.id).to_json())
+    tab.library.need().delete(row.id)
     tab.refresh()
-    before = tab.store_path.read_bytes()
+    before = tab.library.path.read_bytes()
     doc["summary"] = summary
-    tab.upload_session("poisoned.json", json.dumps(doc).encode())
+    tab.files.upload_session("poisoned.json", json.dumps(doc).encode())
     title, body = tab.notifications[-1]
     assert title == "Not done" and names in body, body
     assert tab.entries == []
-    assert tab.store_path.read_bytes() == before
+    assert tab.library.path.read_bytes() == before
 
 
 def test_library_modes_per_tab_and_read_only(tmp_path: Path, warmed: object) -> None:
@@ -327,38 +322,36 @@ def test_library_modes_per_tab_and_read_only(tmp_path: Path, warmed: object) -> 
     state = SessionState(scenario_config("paper-variable-force"))
     shared = tmp_path / "shared.sqlite3"
     try:
-        gui_sessions.configure(store_path=shared, library="per-tab")
-        a = SessionsTab(server, state)  # type: ignore[arg-type]
-        b = SessionsTab(server, state)  # type: ignore[arg-type]
+        per_tab = LibrarySettings(shared, "per-tab")
+        a = SessionsTab(server, state, settings=per_tab)  # type: ignore[arg-type]
+        b = SessionsTab(server, state, settings=per_tab)  # type: ignore[arg-type]
         assert a.download_library.visible and a.save_button.visible
         a.save_button.value = True
         assert [e.name for e in a.entries] == [a.name.value] and not shared.exists()
         b.refresh_button.value = True
         assert b.entries == []  # the other tab's library is its own
-        assert a.store is not None and a.store.path != b.store_path
-        assert str(a.store.path) not in a.table.content
-        gui_sessions.configure(store_path=shared, library="shared")
-        writer = SessionsTab(server, state)  # type: ignore[arg-type]
+        assert a.library.store is not None and a.library.path != b.library.path
+        assert str(a.library.path) not in a.table.content
+        writer = SessionsTab(server, state, settings=LibrarySettings(shared))  # type: ignore[arg-type]
         writer.save_button.value = True
-        gui_sessions.configure(store_path=shared, library="read-only")
-        ro = SessionsTab(server, state)  # type: ignore[arg-type]
+        read_only = LibrarySettings(shared, "read-only")
+        ro = SessionsTab(server, state, settings=read_only)  # type: ignore[arg-type]
         assert not ro.save_button.visible and not ro.delete_button.visible
         assert not ro.rename_button.visible and not ro.upload_csv.visible
         assert len(ro.entries) == 1
         before = shared.read_bytes()
         for action in (
             ro.save_current,
-            lambda: ro.delete(ro.selected_id()),
-            lambda: ro.rename(ro.selected_id(), "x"),
+            lambda: ro.actions.delete(ro.selected_id()),
+            lambda: ro.actions.rename(ro.selected_id(), "x"),
         ):
             with pytest.raises(StoreError, match="read-only"):
                 action()
-        ro.load(ro.selected_id())  # loading and comparing stay
+        ro.actions.load(ro.selected_id())  # loading and comparing stay
         assert shared.read_bytes() == before
-        with pytest.raises(ConfigError, match="--library"):
-            gui_sessions.configure(library="open")
+        with pytest.raises(ConfigError, match="--library: 'open' is not a mode"):
+            LibrarySettings(mode="open")
     finally:
-        gui_sessions.configure(store_path=None)
         state.close()
         server.stop()
 
@@ -369,8 +362,8 @@ def test_default_name_follows_the_preset_and_the_time_of_the_save(
     server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
     state = SessionState(scenario_config("paper-variable-force"))
     try:
-        gui_sessions.configure(store_path=tmp_path / "lib.sqlite3")
-        tab = SessionsTab(server, state)  # type: ignore[arg-type]
+        settings = LibrarySettings(tmp_path / "lib.sqlite3")
+        tab = SessionsTab(server, state, settings=settings)  # type: ignore[arg-type]
         assert tab.name.value.startswith("paper-variable-force ")
         state.load(scenario_config("recovering-patient"))
         assert tab.name.value.startswith("recovering-patient ")
@@ -380,6 +373,5 @@ def test_default_name_follows_the_preset_and_the_time_of_the_save(
         state.load(scenario_config("paper-constant-force"))
         assert tab.name.value == "Monday"
     finally:
-        gui_sessions.configure(store_path=None)
         state.close()
         server.stop()

@@ -16,8 +16,8 @@ import viser
 import rehab_dashboard as rd
 from rehab_dashboard.cli.main import main
 from rehab_dashboard.dashboard.session import SessionState
-from rehab_dashboard.dashboard.tabs import sessions as gui_sessions
 from rehab_dashboard.dashboard.tabs.sessions import SessionsTab, add_sessions_tab
+from rehab_dashboard.dashboard.tabs.sessions_store import LibrarySettings
 from rehab_dashboard.library.importer import (
     RECORDED,
     import_csv,
@@ -40,12 +40,12 @@ def tab(tmp_path: Path) -> Iterator[SessionsTab]:
     """A Sessions tab on a real server, whose own settings are a sinusoidal 1 N·m target."""
     server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
     state = SessionState(rd.make_config("paper-variable-force"))
-    gui_sessions.configure(store_path=tmp_path / "lib.sqlite3")
+    settings = LibrarySettings(tmp_path / "lib.sqlite3")
     try:
         assert state.wait_idle(30)
-        yield add_sessions_tab(server, state, server.gui.add_tab_group())  # type: ignore[arg-type]
+        group = server.gui.add_tab_group()
+        yield add_sessions_tab(server, state, group, settings=settings)  # type: ignore[arg-type]
     finally:
-        gui_sessions.configure(store_path=None)
         state.close()
         server.stop()
 
@@ -95,8 +95,8 @@ def test_the_sample_gets_one_verdict_in_all_four_places(
     assert doc["next_target"] == next_target(result)
     # 3. the dashboard, whose own target is sinusoidal 1 N·m: the file's target judges it
     assert tab.state.config.exercise.target == "sinusoidal"
-    row = tab.import_csv(SAMPLE.name, SAMPLE.read_bytes())
-    stored = tab._need_store().load(row.id)
+    row = tab.files.import_csv(SAMPLE.name, SAMPLE.read_bytes())
+    stored = tab.library.need().load(row.id)
     dashboard = _numbers(stored.result())
     assert cli == api == dashboard  # bit for bit
     assert len(api) == 12
@@ -111,7 +111,7 @@ def test_the_sample_gets_one_verdict_in_all_four_places(
     # 4. the reports: the command line's and the dashboard's download read the same numbers
     sent: list[tuple[str, bytes]] = []
     monkeypatch.setattr(tab, "_send", lambda name, content: sent.append((name, content)))
-    tab.send_saved_report(row.id)
+    tab.actions.send_saved_report(row.id)
     pages = [report.read_text(encoding="utf-8"), sent[-1][1].decode("utf-8")]
     for page in pages:
         assert _report_rows(page) == _printed(api)
@@ -171,25 +171,25 @@ def test_the_dashboard_takes_a_stated_target_for_a_log_without_one(
     lines = SAMPLE.read_text(encoding="utf-8").splitlines()
     keep = [i for i, h in enumerate(lines[0].split(",")) if not h.startswith("Fkd")]
     bare = "\n".join(",".join(line.split(",")[i] for i in keep) for line in lines) + "\n"
-    tab.upload_csv_log("bare.csv", bare.encode())
+    tab.files.upload_csv_log("bare.csv", bare.encode())
     title, body = tab.notifications[-1]
     assert title == "Not done"
     assert body.endswith("amplitude [N·m]: choose it in *Target of a log* and import again")
     assert tab.entries == []
     tab.csv_import.target.value = "constant"
     tab.csv_import.amplitude.value = 2.0
-    row = tab.import_csv("bare.csv", bare.encode())
+    row = tab.files.import_csv("bare.csv", bare.encode())
     path = tmp_path / "bare.csv"
     path.write_text(bare, encoding="utf-8")
     _, api = rd.import_recording(path, target="constant", amplitude=2.0)
-    assert _numbers(tab._need_store().load(row.id).result()) == _numbers(api)
+    assert _numbers(tab.library.need().load(row.id).result()) == _numbers(api)
     assert "target stated for this log" in tab.notifications[-1][1]
 
 
 def test_the_sessions_tab_fits_a_twin_to_a_saved_recording_and_opens_it(
     tab: SessionsTab,
 ) -> None:
-    row = tab.import_csv(SAMPLE.name, SAMPLE.read_bytes())
+    row = tab.files.import_csv(SAMPLE.name, SAMPLE.read_bytes())
     tab.refresh(select=row.id)
     tab.twin.per_repetition.value = True
     tab.twin.fit_button.value = True  # what a click does

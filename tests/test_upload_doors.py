@@ -161,9 +161,9 @@ def _files_read(model: Any) -> set[str]:
 def test_an_uploaded_urdf_reads_no_mesh_from_the_server(connect, tmp_path: Path) -> None:
     elsewhere = _stl(tmp_path / "someone-elses.stl")
     _, s = connect()
-    s.gui.open_urdf("mine.urdf", _with_mesh(str(elsewhere)))
+    s.gui.files.open_urdf("mine.urdf", _with_mesh(str(elsewhere)))
     assert s.state.config.robot.urdf == "mine.urdf"
-    model = s.gui._urdf_models["mine.urdf"]
+    model = s.gui.files.urdf_models["mine.urdf"]
     assert model is not None and _files_read(model) == set()
 
 
@@ -209,7 +209,7 @@ def test_a_urdf_with_too_many_shapes_is_not_drawn(connect) -> None:
         load_arm_model(many)
     _, s = connect()
     robot = s.state.config.robot
-    s.gui.open_urdf("many.urdf", many)
+    s.gui.files.open_urdf("many.urdf", many)
     assert f"allowed: at most {MAX_SHAPES}" in status(s)
     assert s.state.config.robot == robot
 
@@ -225,4 +225,4 @@ def test_a_sessions_record_of_a_urdf_path_reads_no_file(connect, tmp_path: Path)
     assert s.state.wait_idle(20)
     wait_until(lambda: s.gui.shown is not None and s.gui.shown.config.robot.urdf == str(path))
     assert s.gui.scene.urdf is None  # the plain links: the file was not read
-    assert str(path) not in s.gui._urdf_models
+    assert str(path) not in s.gui.files.urdf_models

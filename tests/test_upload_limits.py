@@ -14,8 +14,8 @@ from conftest import WireClient, wait_until
 
 from rehab_dashboard.core.simulation import run_session
 from rehab_dashboard.dashboard.session import SessionState
-from rehab_dashboard.dashboard.tabs import sessions as gui_sessions
-from rehab_dashboard.dashboard.tabs.sessions import SessionsTab, add_sessions_tab
+from rehab_dashboard.dashboard.tabs.sessions import MAX_UPLOAD_BYTES, SessionsTab, add_sessions_tab
+from rehab_dashboard.dashboard.tabs.sessions_store import LibrarySettings
 from rehab_dashboard.library.io import session_from_result
 from rehab_dashboard.library.scenarios import scenario_config
 from rehab_dashboard.library.store import ENV_STORE
@@ -31,13 +31,13 @@ def served(tmp_path: Path, warmed: object) -> Iterator[tuple[viser.ViserServer, 
     """A Sessions tab on a real server (``warmed``: compiled first, without a time limit)."""
     server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
     state = SessionState(scenario_config("paper-variable-force"))
-    gui_sessions.configure(store_path=tmp_path / "lib.sqlite3")
+    settings = LibrarySettings(tmp_path / "lib.sqlite3")
     try:
         assert state.wait_idle(30)
-        tab = add_sessions_tab(server, state, server.gui.add_tab_group())  # type: ignore[arg-type]
+        group = server.gui.add_tab_group()
+        tab = add_sessions_tab(server, state, group, settings=settings)  # type: ignore[arg-type]
         yield server, tab
     finally:
-        gui_sessions.configure(store_path=None)
         state.close()
         server.stop()
 
@@ -117,9 +117,9 @@ def test_an_announced_small_file_still_goes_through(served) -> None:
 
 def test_direct_calls_with_too_much_content_are_refused(served) -> None:
     _server, tab = served
-    big = b"0" * (gui_sessions.MAX_UPLOAD_BYTES + 1)
-    tab.upload_session("x.json", big)
-    tab.upload_csv_log("x.csv", big)
+    big = b"0" * (MAX_UPLOAD_BYTES + 1)
+    tab.files.upload_session("x.json", big)
+    tab.files.upload_csv_log("x.csv", big)
     bodies = [b for t, b in tab.notifications if t == "Not done"]
     assert len(bodies) == 2
     assert all("allowed: up to 50 MB" in b for b in bodies)
@@ -131,17 +131,18 @@ def test_a_library_over_the_set_size_warns(tmp_path: Path, warmed: object) -> No
     path = tmp_path / "lib.sqlite3"
     try:
         assert state.wait_idle(30)
-        gui_sessions.configure(store_path=path, warn_mb=0.01)  # 10 kB
-        tab = add_sessions_tab(server, state, server.gui.add_tab_group())  # type: ignore[arg-type]
+        small = LibrarySettings.from_options(store=path, warn_mb=0.01)  # 10 kB
+        group = server.gui.add_tab_group()
+        tab = add_sessions_tab(server, state, group, settings=small)  # type: ignore[arg-type]
         assert "rehab-library-warning" not in tab.table.content  # no library yet
         tab.save_current()
         assert path.stat().st_size > 0.01 * 2**20
         assert "rehab-library-warning" in tab.table.content
         assert "over the 0.01 MB set" in tab.table.content
-        gui_sessions.configure(store_path=path, warn_mb=None)
-        quiet = add_sessions_tab(server, state, server.gui.add_tab_group())  # type: ignore[arg-type]
+        never = LibrarySettings.from_options(store=path, warn_mb=None)
+        group = server.gui.add_tab_group()
+        quiet = add_sessions_tab(server, state, group, settings=never)  # type: ignore[arg-type]
         assert "rehab-library-warning" not in quiet.table.content
     finally:
-        gui_sessions.configure(store_path=None)
         state.close()
         server.stop()

@@ -175,9 +175,9 @@ def _cmd_serve(args: argparse.Namespace) -> int:
     if not (math.isfinite(warn) and 0 < warn <= 10**7):
         raise ConfigError(f"--library-warn-mb: {warn!r} is out of range; allowed: (0, 10000000] MB")
     from rehab_dashboard.dashboard.app import serve  # viser and plotly load here only
-    from rehab_dashboard.dashboard.tabs.sessions import configure
+    from rehab_dashboard.dashboard.tabs.sessions_store import LibrarySettings
 
-    configure(store_path=args.store or None, library=args.library, warn_mb=warn)
+    library = LibrarySettings.from_options(store=args.store, library=args.library, warn_mb=warn)
     save = _hand_in_saver(args.store or None) if args.classroom else None
 
     return serve(
@@ -192,6 +192,7 @@ def _cmd_serve(args: argparse.Namespace) -> int:
         student_token=args.student_token,
         save_hand_in=save,
         max_steps=args.max_steps,
+        library=library,
     )
 
 

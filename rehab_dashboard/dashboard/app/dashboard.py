@@ -18,15 +18,17 @@ goes, so it leaves no thread behind. A value of the wrong type sent over the pro
 for a number) is dropped with one line in the log instead of a traceback in viser's handler
 (see :func:`~rehab_dashboard.dashboard.server.guards.guard_gui_updates`).
 
-An optional module ``rehab_dashboard.dashboard.tabs.sessions`` may provide
-``add_sessions_tab(client, state, tabs)`` (see
-:data:`~rehab_dashboard.dashboard.panel.sidebar.ExtensionTab`); when
-it exists, every client's sidebar gets that tab.
+The optional modules ``rehab_dashboard.dashboard.tabs.sessions`` and ``.cohort`` provide
+``add_sessions_tab`` and ``add_cohort_tab`` (see
+:data:`~rehab_dashboard.dashboard.panel.sidebar.ExtensionTab`); when they exist, every client's
+sidebar gets those tabs, the *Sessions* tab with the server's
+:class:`~rehab_dashboard.dashboard.tabs.sessions_store.LibrarySettings` (``library``).
 """
 
 from __future__ import annotations
 
 import contextlib
+import functools
 import importlib
 import logging
 import threading
@@ -61,6 +63,7 @@ from rehab_dashboard.dashboard.server.recall import Recall, TabMemory
 from rehab_dashboard.dashboard.session import SessionState
 from rehab_dashboard.dashboard.tabs.classroom import Classroom, Member, place_camera
 from rehab_dashboard.dashboard.tabs.classroom_tab import ClassroomTab
+from rehab_dashboard.dashboard.tabs.sessions_store import LibrarySettings
 from rehab_dashboard.library.scenarios import scenario_config
 from rehab_dashboard.reporting.figures import (
     CHARTS,
@@ -109,21 +112,28 @@ def warm_up(config: Config) -> float:
     return time.perf_counter() - start
 
 
-def extension_tabs() -> list[ExtensionTab]:
-    """The optional extension tabs that are installed (*Sessions*, *Cohort*)."""
+def extension_tabs(library: LibrarySettings | None = None) -> list[ExtensionTab]:
+    """The optional extension tabs that are installed (*Sessions*, *Cohort*).
+
+    Args:
+        library: The session library's settings the *Sessions* tab is built with (None: the
+            defaults).
+    """
     tabs: list[ExtensionTab] = []
-    for module_name, attr in (
+    for name, attr in (
         ("rehab_dashboard.dashboard.tabs.sessions", "add_sessions_tab"),
         ("rehab_dashboard.dashboard.tabs.cohort", "add_cohort_tab"),
     ):
-        name = module_name
         try:
             module = importlib.import_module(name)
         except ModuleNotFoundError as exc:
             if exc.name != name:
                 raise
             continue
-        tabs.append(getattr(module, attr))
+        add_tab = getattr(module, attr)
+        if attr == "add_sessions_tab":
+            add_tab = functools.partial(add_tab, settings=library or LibrarySettings())
+        tabs.append(add_tab)
     return tabs
 
 
@@ -190,6 +200,7 @@ class Dashboard:
         classroom: bool = False,
         save_hand_in: Callable[[str, SessionResult], object] | None = None,
         max_steps: int | None = DEFAULT_MAX_STEPS,
+        library: LibrarySettings | None = None,
     ) -> None:
         tune_process()  # the heap kept small, viser's handles quicker (server.guards)
         self.config = config
@@ -206,7 +217,9 @@ class Dashboard:
         self.access = access
         self.recall = Recall()
         """Each tab's work, found again when it reloads (:mod:`.server.recall`)."""
-        self._extensions = list(extension_tabs() if extensions is None else extensions)
+        self.library = library or LibrarySettings()
+        """The session library's settings (``serve --store``, ``--library``)."""
+        self._extensions = list(extension_tabs(self.library) if extensions is None else extensions)
         self._debounce_s = debounce_s
         self._lock = threading.Lock()
         self.sessions: dict[int, ClientSession] = {}
@@ -221,11 +234,6 @@ class Dashboard:
             raise
         try:
             elastic_callbacks(self.server)  # callback threads end when idle (server.callbacks)
-        except BaseException:
-            self.server.stop()
-            self.pool.close()
-            raise
-        try:
             check_internals(self.server)
         except BaseException:
             self.server.stop()
@@ -332,7 +340,7 @@ class Dashboard:
                 if memory is not None:
                     member.name = str(memory.extra.get("name", ""))
                     member.following = bool(memory.extra.get("following", True))
-                ClassroomTab(self.classroom, member, gui.tabs)
+                ClassroomTab(self.classroom, member, gui.tabs, gui.notes)
                 self.classroom.join(member)
             guard_gui_updates(client.gui)
         except Exception:

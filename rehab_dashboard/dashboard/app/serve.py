@@ -22,6 +22,7 @@ from rehab_dashboard.dashboard.server.address import (
 )
 from rehab_dashboard.dashboard.server.pool import DEFAULT_MAX_STEPS, check_steps
 from rehab_dashboard.dashboard.tabs.classroom_tab import qr_terminal
+from rehab_dashboard.dashboard.tabs.sessions_store import LibrarySettings
 
 __all__ = ["serve"]
 
@@ -43,6 +44,7 @@ def serve(
     student_token: str | None = None,
     save_hand_in: Callable[[str, SessionResult], object] | None = None,
     max_steps: int | None = DEFAULT_MAX_STEPS,
+    library: LibrarySettings | None = None,
 ) -> int:
     """Run the dashboard until SIGINT/SIGTERM; returns the exit code (0).
 
@@ -53,7 +55,9 @@ def serve(
     and the students' (``student_token``, default a new random one), with the students' QR code
     printed; ``save_hand_in(name, result)`` keeps each hand-in in the teacher's library;
     ``max_steps`` bounds the integrator steps of one recompute
-    (:func:`~rehab_dashboard.dashboard.server.pool.check_steps`).
+    (:func:`~rehab_dashboard.dashboard.server.pool.check_steps`); ``library`` is how every tab's
+    *Sessions* tab uses the session library (``--store``, ``--library``, ``--library-warn-mb``;
+    None: the defaults).
     """
     out = out or sys.stdout
     check_host(host)
@@ -108,6 +112,7 @@ def serve(
         classroom=classroom,
         save_hand_in=save_hand_in,
         max_steps=max_steps,
+        library=library,
     )
     previous = {s: signal.signal(s, _stop) for s in (signal.SIGINT, signal.SIGTERM)}
     try:

@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import contextlib
 import html
-import logging
 import threading
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
@@ -36,6 +35,7 @@ import viser
 
 from rehab_dashboard.core.config import Config, ParamInfo, param_table
 from rehab_dashboard.core.config.texts import field_label, help_text
+from rehab_dashboard.dashboard.panel.notices import Guard
 
 __all__ = [
     "TYPING_PAUSE_S",
@@ -52,8 +52,6 @@ __all__ = [
     "show",
     "shown_value",
 ]
-
-log = logging.getLogger(__name__)
 
 Handle = Any
 """A viser GUI input handle (text, dropdown, checkbox, slider)."""
@@ -79,15 +77,23 @@ class Bindings:
     ``edit(overrides, control, live)`` is called with ``live=True`` for a keystroke tried at once
     (it should refuse nothing out loud and leave the field alone) and ``live=False`` for every
     other change, and for typed text once typing pauses.
+
+    Args:
+        edit: The edit function (see above).
+        guard: Runs the widgets' callbacks and the edits of typing that paused
+            (:class:`~rehab_dashboard.dashboard.panel.notices.Guard`).
+        typing_pause_s: How long typed text waits for the next keystroke [s].
     """
 
     def __init__(
         self,
         edit: Callable[[dict[str, Any], Control, bool], None],
         *,
+        guard: Guard,
         typing_pause_s: float = TYPING_PAUSE_S,
     ) -> None:
         self._edit = edit
+        self._guard = guard
         self._pause = typing_pause_s
         self._controls: list[Control] = []
         self._local = threading.local()
@@ -130,7 +136,9 @@ class Bindings:
         self._controls.append(control)
         for handle in handles:
             typed = isinstance(handle, viser.GuiTextHandle)
-            handle.on_update(lambda ev, c=control, t=typed: self._changed(c, ev, t))
+            handle.on_update(
+                lambda ev, c=control, t=typed: self._guard.run(lambda: self._changed(c, ev, t))
+            )
         return control
 
     def simple(self, key: str, handle: Handle) -> Control:
@@ -173,9 +181,7 @@ class Bindings:
             self._timers.pop(id(control), None)
             self._applying += 1
         try:
-            self._edit(control.read(), control, False)
-        except Exception:  # the server survives any callback
-            log.exception("typed edit failed")
+            self._guard.run(lambda: self._edit(control.read(), control, False))
         finally:
             with self._timer_lock:
                 self._applying -= 1

@@ -19,15 +19,18 @@ import io
 import json
 import logging
 import re
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from typing import Any
 
 import imageio.v3 as iio
 import numpy as np
 
+from rehab_dashboard.core.errors import RehabError
+
 __all__ = [
     "PNG_JS",
     "VIEW_MAX_PX",
+    "ViewNotSaved",
     "chart_png_html",
     "legend_entries",
     "png_bytes",
@@ -121,12 +124,24 @@ def view_png(client: Any, *, timeout: float = 20.0) -> bytes:
     return png_bytes(image)
 
 
-def send_view_png(client: Any, say: Callable[[str, str, str], None]) -> None:
-    """Send the 3D view of ``client`` as ``rehab-3d-view.png``; a failure is said with ``say``
-    (title, body, colour) instead of raised."""
+class ViewNotSaved(RehabError):
+    """The page did not send its 3D view (it went, or never answered)."""
+
+
+def send_view_png(client: Any) -> None:
+    """Send the 3D view of ``client`` as ``rehab-3d-view.png``.
+
+    Args:
+        client: The viser client whose page draws the view.
+
+    Raises:
+        ViewNotSaved: The page did not send its picture (a refusal the tab's guard says).
+    """
     try:
         data = view_png(client)
-        client.send_file_download("rehab-3d-view.png", data, save_immediately=True)
     except Exception as exc:  # the page may be gone or never answer
         log.warning("3D view not saved: %s", exc)
-        say("3D view not saved", f"the page did not send its picture ({type(exc).__name__})", "red")
+        raise ViewNotSaved(
+            f"3D view not saved: the page did not send its picture ({type(exc).__name__})"
+        ) from exc
+    client.send_file_download("rehab-3d-view.png", data, save_immediately=True)

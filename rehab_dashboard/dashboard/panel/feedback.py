@@ -16,7 +16,7 @@ from collections.abc import Sequence
 from typing import Any
 
 from rehab_dashboard.dashboard.panel.bindings import Bindings
-from rehab_dashboard.dashboard.panel.notices import notifier
+from rehab_dashboard.dashboard.panel.notices import Notifier
 from rehab_dashboard.dashboard.panel.status import rollback_message, status_html
 from rehab_dashboard.dashboard.session import Outcome
 
@@ -26,8 +26,10 @@ __all__ = ["Feedback"]
 class Feedback:
     """The status line, the notification slot and the refusal lines of one tab."""
 
-    def __init__(self, client: Any, status: Any, bindings: Bindings) -> None:
-        self.notes = notifier(client)
+    def __init__(self, notes: Notifier, status: Any, bindings: Bindings) -> None:
+        """``notes``: the tab's notification slot; ``status``: the status line's handle;
+        ``bindings``: the controls whose fields show a refusal."""
+        self.notes = notes
         self._status = status
         self._bindings = bindings
         self._announced = 0

@@ -1,13 +1,15 @@
 """The *.fis* and URDF files of the dashboard: download and open the fuzzy system, open a robot.
 
-A mixin of :class:`~rehab_dashboard.dashboard.panel.sidebar.DashboardGui`: a refused file
-changes nothing and says why (the status line and a notification); the values a file brings are
-edits like any other, so they can be undone by *Reset to preset*.
+:class:`ModelFiles` is a part of :class:`~rehab_dashboard.dashboard.panel.sidebar.DashboardGui`,
+handed the widgets it serves and the sidebar's way of editing: a refused file changes nothing and
+says why (the status line and a notification); the values a file brings are edits like any
+other, so they can be undone by *Reset to preset*.
 """
 
 from __future__ import annotations
 
 import logging
+from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
 from rehab_dashboard.core.config import Config, ConfigError
@@ -18,53 +20,77 @@ if TYPE_CHECKING:
     import viser
 
     from rehab_dashboard.dashboard.panel.bindings import Bindings, Control
+    from rehab_dashboard.dashboard.panel.notices import Guard
     from rehab_dashboard.dashboard.panel.rules import RuleEditor
     from rehab_dashboard.dashboard.scene.arm import ArmScene
     from rehab_dashboard.dashboard.session import SessionState
 
-__all__ = ["FilesMixin"]
+__all__ = ["ModelFiles"]
 
 log = logging.getLogger(__name__)
 
 
-class FilesMixin:
-    """*Download .fis*, *Open .fis* and *Open robot URDF*."""
+class ModelFiles:
+    """*Download .fis*, *Open .fis* and *Open robot URDF* of one tab.
 
-    client: viser.ClientHandle
-    state: SessionState
-    rules: RuleEditor
-    bindings: Bindings
-    scene: ArmScene
-    urdf_upload: Any
-    _lock: threading.RLock
-    _start: Config
-    _urdf_models: dict[str, Any]
-    """The drawings of the URDFs this tab may show, by name (the start one, the last upload)."""
-    _urdf_drawn: str
+    Args:
+        client: The tab's viser client (downloads, upload limits).
+        state: The tab's session.
+        start: The config the server was started with (its URDF is drawn from its folder).
+        rules: The *Fuzzy rules* tab (its .fis buttons and its control).
+        urdf_upload: The *Open robot URDF* button.
+        bindings: The sidebar's controls (shown the robot of an opened URDF).
+        scene: The 3D view (draws the URDF).
+        lock: The sidebar's lock (held while the scene changes).
+        guard: Runs the buttons' callbacks.
+        refuse: Says a refusal (status line and notification).
+        edit: The sidebar's edit of a control's values (refusals said under their fields).
+        config_changed: Follows a config accepted outside an edit (the robot of a URDF).
+    """
 
-    def _refuse(self, message: str) -> None:
-        raise NotImplementedError
+    def __init__(
+        self,
+        client: viser.ClientHandle,
+        state: SessionState,
+        start: Config,
+        *,
+        rules: RuleEditor,
+        urdf_upload: Any,
+        bindings: Bindings,
+        scene: ArmScene,
+        lock: threading.RLock,
+        guard: Guard,
+        refuse: Callable[[str], None],
+        edit: Callable[[dict[str, Any], Control], None],
+        config_changed: Callable[[Config], None],
+    ) -> None:
+        self.client = client
+        self.state = state
+        self._start = start
+        self.rules = rules
+        self.urdf_upload = urdf_upload
+        self._bindings = bindings
+        self._scene = scene
+        self._lock = lock
+        self._refuse = refuse
+        self._edit = edit
+        self._config_changed = config_changed
+        self.urdf_models: dict[str, Any] = {}
+        """The drawings of the URDFs this tab may show, by name (the start one, the last upload)."""
+        self._urdf_drawn = ""
+        rules.fis_download.on_click(guard.on_event(self.send_fis))
+        rules.fis_upload.on_upload(guard.on_event(self._open_fis))
+        urdf_upload.on_upload(guard.on_event(self._open_urdf))
+        self._limit_uploads()
 
-    def _notify(self, title: str, body: str, colour: Any = "red") -> None:
-        raise NotImplementedError
-
-    def _edit(self, overrides: dict[str, Any], control: Control) -> None:
-        raise NotImplementedError
-
-    def _config_changed(self, config: Config, *, rules_changed: bool) -> None:
-        raise NotImplementedError
-
-    def _send_fis(self, _ev: Any) -> None:
+    def send_fis(self) -> None:
+        """What *Download .fis* does: the tab's fuzzy system as a MATLAB .fis download."""
         from rehab_dashboard.library.fis import fis_text
 
-        try:
-            content = fis_text(self.state.config.fuzzy).encode("ascii")
-            self.client.send_file_download("rehab-recovery.fis", content, save_immediately=True)
-        except Exception as exc:  # the server survives any callback
-            log.exception("fis download failed")
-            self._notify("Download failed", str(exc))
+        content = fis_text(self.state.config.fuzzy).encode("ascii")
+        self.client.send_file_download("rehab-recovery.fis", content, save_immediately=True)
 
-    def _open_fis(self, _ev: Any) -> None:
+    def _open_fis(self) -> None:
         upload = self.rules.fis_upload.value
         self.open_fis(upload.name or "upload.fis", upload.content)
 
@@ -80,7 +106,7 @@ class FilesMixin:
         overrides["fuzzy.fis"] = name
         self._edit(overrides, self.rules.control)
 
-    def _limit_file_uploads(self) -> None:
+    def _limit_uploads(self) -> None:
         """The URDF and .fis buttons take files up to what the command line reads (1 MB), and
         count in the client's total (:mod:`rehab_dashboard.dashboard.server.uploads`)."""
         from rehab_dashboard.dashboard.server.uploads import UploadLimit, limit_uploads
@@ -96,7 +122,7 @@ class FilesMixin:
             self._refuse,
         )
 
-    def _open_urdf(self, _ev: Any) -> None:
+    def _open_urdf(self) -> None:
         upload = self.urdf_upload.value
         self.open_urdf(upload.name or "upload.urdf", upload.content)
 
@@ -113,15 +139,15 @@ class FilesMixin:
         except ConfigError as exc:
             self._refuse(str(exc))
             return
-        self._urdf_models = {self._start.robot.urdf: self._start_model(), name: model}
+        self.urdf_models = {self._start.robot.urdf: self._start_model(), name: model}
         overrides["robot.urdf"] = name
         try:
             config = self.state.edit(overrides)
         except ConfigError as exc:
             self._refuse(str(exc))
             return
-        self.bindings.write_all(config)
-        self._config_changed(config, rules_changed=False)
+        self._bindings.write_all(config)
+        self._config_changed(config)
 
     def _start_model(self) -> Any:
         """The drawing of the URDF the server was started with (read once, from the folder the
@@ -134,17 +160,17 @@ class FilesMixin:
         name = self._start.robot.urdf
         if not name:
             return None
-        if name not in self._urdf_models:
+        if name not in self.urdf_models:
             model = None
             try:
                 data = read_regular(name, MAX_URDF_BYTES, "robot.urdf: file")
                 model = load_arm_model(data, source=name, mesh_dir=str(Path(name).parent))
             except ConfigError:  # an unreadable file draws the plain links; the values stay
                 log.warning("cannot draw %s; drawing the plain links", name, exc_info=True)
-            self._urdf_models[name] = model
-        return self._urdf_models[name]
+            self.urdf_models[name] = model
+        return self.urdf_models[name]
 
-    def _follow_urdf(self, config: Config) -> None:
+    def follow_urdf(self, config: Config) -> None:
         """Draw the robot of ``robot.urdf``: an upload of this tab or the server's start URDF,
         as prepared when it came (no file is read or parsed here: this runs on the recompute
         pool's threads); any other name (a session's record) draws the plain links."""
@@ -153,7 +179,7 @@ class FilesMixin:
             return
         self._urdf_drawn = name
         model = self._start_model() if name == self._start.robot.urdf else None
-        if name in self._urdf_models:
-            model = self._urdf_models[name]
+        if name in self.urdf_models:
+            model = self.urdf_models[name]
         with self._lock:
-            self.scene.set_urdf(model)
+            self._scene.set_urdf(model)

@@ -12,13 +12,12 @@ when the tab is opened.
 from __future__ import annotations
 
 import contextlib
-import logging
 import threading
 from collections.abc import Callable
 
-__all__ = ["PLOTLY_AFTER_S", "PLOTLY_LATEST_S", "LaterPlots"]
+from rehab_dashboard.dashboard.panel.notices import Guard
 
-log = logging.getLogger(__name__)
+__all__ = ["PLOTLY_AFTER_S", "PLOTLY_LATEST_S", "LaterPlots"]
 
 PLOTLY_AFTER_S = 2.0
 """Seconds from the first result sent to the plotly figures added."""
@@ -29,18 +28,21 @@ PLOTLY_LATEST_S = 8.0
 
 class LaterPlots:
     """Adders of plotly figures, run once (see the module docstring), under ``lock`` and within
-    ``context()`` (the dashboard's guard for a client that just left)."""
+    ``context()`` (the dashboard's guard for a client that just left), each by ``guard`` (one
+    that fails is said and the others still run)."""
 
     def __init__(
         self,
         lock: threading.RLock,
         *,
+        guard: Guard,
         after_s: float = PLOTLY_AFTER_S,
         latest_s: float = PLOTLY_LATEST_S,
         context: Callable[[], contextlib.AbstractContextManager[None]] = contextlib.nullcontext,
         closed: Callable[[], bool] = lambda: False,
     ) -> None:
         self._lock = lock
+        self._guard = guard
         self._after_s = after_s
         self._context = context
         self._closed = closed
@@ -73,10 +75,7 @@ class LaterPlots:
             self._started = True
             self._timer.cancel()
             for add in self.adders:
-                try:
-                    add()
-                except Exception:  # the server survives any callback
-                    log.exception("adding plots failed")
+                self._guard.run(add)
             self._done = True
 
     def _start(self, seconds: float) -> threading.Timer:

@@ -7,7 +7,7 @@ on, it then moves to the next iteration (after the last, back to the first).
 
 from __future__ import annotations
 
-import logging
+import functools
 import threading
 import time
 from collections.abc import Callable
@@ -15,15 +15,14 @@ from typing import Any
 
 import viser
 
+from rehab_dashboard.dashboard.panel.notices import Guard
+
 __all__ = [
     "FPS",
     "PERIOD",
     "SCRUBBER_HZ",
     "Player",
-    "Throttle",
 ]
-
-log = logging.getLogger(__name__)
 
 FPS = 25.0
 """Frames per second of the 3D playback."""
@@ -33,49 +32,6 @@ PERIOD = 1.0
 
 SCRUBBER_HZ = 8.0
 """How often the time scrubber follows the playback."""
-
-
-class Throttle:
-    """Call ``func(value)`` at most every ``interval`` seconds, always with the latest value
-    (a call that comes too soon is deferred, not lost)."""
-
-    def __init__(self, func: Callable[[Any], None], interval: float) -> None:
-        self._func = func
-        self._interval = interval
-        self._lock = threading.Lock()
-        self._last = 0.0
-        self._timer: threading.Timer | None = None
-        self._value: Any = None
-
-    def __call__(self, value: Any) -> None:
-        with self._lock:
-            self._value = value
-            wait = self._last + self._interval - time.monotonic()
-            if wait > 0:
-                if self._timer is None:
-                    self._timer = threading.Timer(wait, self._fire)
-                    self._timer.daemon = True
-                    self._timer.start()
-                return
-            self._last = time.monotonic()
-        self._func(value)
-
-    def _fire(self) -> None:
-        with self._lock:
-            self._timer = None
-            self._last = time.monotonic()
-            value = self._value
-        try:
-            self._func(value)
-        except Exception:
-            log.exception("throttled update failed")
-
-    def cancel(self) -> None:
-        """Drop a deferred call."""
-        with self._lock:
-            if self._timer is not None:
-                self._timer.cancel()
-                self._timer = None
 
 
 class Player:
@@ -88,9 +44,12 @@ class Player:
         iterations: int,
         on_iteration: Callable[[int], None],
         on_time: Callable[[float, bool], None],
+        guard: Guard,
     ) -> None:
         """``on_iteration(k)`` runs when the iteration changes, ``on_time(t, playing)`` when the
-        time does (every frame while playing)."""
+        time does (every frame while playing); ``guard`` runs the widgets' callbacks and each
+        frame (a frame that fails pauses the playback: it is said once, not at every frame)."""
+        self._guard = guard
         self._on_iteration = on_iteration
         self._on_time = on_time
         self._lock = threading.Lock()
@@ -131,9 +90,9 @@ class Player:
         self.iteration.disabled = iterations <= 1
         self._playing = False
         self._t = 0.0
-        self.iteration.on_update(self._iteration_changed)
-        self.time.on_update(self._time_changed)
-        self.buttons.on_click(self._clicked)
+        self.iteration.on_update(guard.wrap(self._iteration_changed))
+        self.time.on_update(guard.wrap(self._time_changed))
+        self.buttons.on_click(guard.wrap(self._clicked))
         self._thread = threading.Thread(target=self._run, name="player", daemon=True)
         self._thread.start()
 
@@ -223,25 +182,27 @@ class Player:
     # -- the playback thread ----------------------------------------------------------------
     def _run(self) -> None:
         frame = 1.0 / FPS
-        last_scrub = 0.0
+        scrubbed = [0.0]  # when the time scrubber last followed
         while not self._stop.is_set():
             if not self._playing:
                 self._wake.wait()
                 self._wake.clear()
                 continue
             start = time.monotonic()
-            try:
-                self._step(frame * float(self.speed.value))
-                if start - last_scrub >= 1.0 / SCRUBBER_HZ:
-                    last_scrub = start
-                    self._quiet.on = True
-                    try:
-                        self.time.value = round(self._t, 2)
-                    finally:
-                        self._quiet.on = False
-            except Exception:
-                log.exception("playback step failed")
+            if not self._guard.run(functools.partial(self._frame, frame, start, scrubbed)):
+                self._playing = False  # said once; Play starts again
             self._stop.wait(max(frame - (time.monotonic() - start), 0.002))
+
+    def _frame(self, frame: float, start: float, scrubbed: list[float]) -> None:
+        """One frame of playback, and the time scrubber at :data:`SCRUBBER_HZ`."""
+        self._step(frame * float(self.speed.value))
+        if start - scrubbed[0] >= 1.0 / SCRUBBER_HZ:
+            scrubbed[0] = start
+            self._quiet.on = True
+            try:
+                self.time.value = round(self._t, 2)
+            finally:
+                self._quiet.on = False
 
     def _step(self, dt: float) -> None:
         t = self._t + dt

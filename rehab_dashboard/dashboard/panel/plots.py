@@ -21,7 +21,6 @@ inside the client's ``atomic()`` block by the dashboard).
 from __future__ import annotations
 
 import html
-import logging
 import threading
 from collections.abc import Sequence
 from typing import Any
@@ -30,6 +29,7 @@ import viser
 
 from rehab_dashboard.core.simulation import SessionResult
 from rehab_dashboard.dashboard.panel.exports import chart_png_html
+from rehab_dashboard.dashboard.panel.notices import Guard
 from rehab_dashboard.reporting.figures import (
     CHARTS,
     JOINTS,
@@ -56,8 +56,6 @@ __all__ = [
     "convergence_heading_html",
     "heading_html",
 ]
-
-log = logging.getLogger(__name__)
 
 CHART_HEIGHT = 190
 """Height of each trace chart [px] (title, plot, axis and legend)."""
@@ -127,8 +125,10 @@ class PlotsPanel:
         client: viser.ClientHandle,
         tab: viser.GuiTabHandle,
         *,
+        guard: Guard,
         controllers: Sequence[str] = ("ilic", "impedance"),
     ) -> None:
+        """``guard`` runs the panel's callbacks (*Joint shown*, *Download traces*)."""
         self.client = client
         self._tab = tab
         self._lock = threading.RLock()
@@ -172,8 +172,8 @@ class PlotsPanel:
                 )  # fmt: skip
                 self.png[conv.panel] = gui.add_html(chart_png_html(conv.title, opts["series"]))
                 self._sent[conv.panel] = opts
-        self.joint.on_update(self._joint_changed)
-        self.download.on_click(self._send_csv)
+        self.joint.on_update(guard.on_event(self._joint_changed))
+        self.download.on_click(guard.on_event(self.send_csv))
 
     # -- reading (tests) ------------------------------------------------------------------
     @property
@@ -270,26 +270,21 @@ class PlotsPanel:
             opts = convergence_options(conv, self._controllers, extras, self._result)
             self._apply(conv.panel, handle, opts)
 
-    def _joint_changed(self, _ev: Any) -> None:
-        try:
-            with self._lock:
-                self._joint = JOINTS.index(str(self.joint.value)) + 1
-                with self.client.atomic():
-                    self._set_traces(heading=False)
-        except Exception:  # the server survives any callback
-            log.exception("joint change failed")
+    def _joint_changed(self) -> None:
+        with self._lock:
+            self._joint = JOINTS.index(str(self.joint.value)) + 1
+            with self.client.atomic():
+                self._set_traces(heading=False)
 
-    def _send_csv(self, _ev: Any) -> None:
-        try:
-            with self._lock:
-                result, k, controllers = self._result, self._k, self._controllers
-            if result is None:
-                return
-            text = iteration_csv(result, k, controllers)
-            self.client.send_file_download(
-                f"traces-{result.config.scenario}-k{k}.csv",
-                text.encode("utf-8"),
-                save_immediately=True,
-            )
-        except Exception:
-            log.exception("trace download failed")
+    def send_csv(self) -> None:
+        """What *Download traces (CSV)* does: every sample of the iteration on screen."""
+        with self._lock:
+            result, k, controllers = self._result, self._k, self._controllers
+        if result is None:
+            return
+        text = iteration_csv(result, k, controllers)
+        self.client.send_file_download(
+            f"traces-{result.config.scenario}-k{k}.csv",
+            text.encode("utf-8"),
+            save_immediately=True,
+        )

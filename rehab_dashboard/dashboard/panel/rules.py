@@ -21,6 +21,7 @@ from rehab_dashboard.core.config import DEFAULT_RULES, Config
 from rehab_dashboard.core.recovery import LABELS, firing_strengths
 from rehab_dashboard.core.simulation import SessionResult
 from rehab_dashboard.dashboard.panel.controls import Bindings, Control
+from rehab_dashboard.dashboard.panel.notices import Guard
 from rehab_dashboard.reporting.figures import PLOT_CONFIG, membership_figure, surface_figure
 from rehab_dashboard.reporting.style import LABEL_COLOURS, LABEL_TEXT
 
@@ -83,7 +84,11 @@ def rule_table_html(
 class RuleEditor:
     """The widgets of the Fuzzy rules tab."""
 
-    def __init__(self, gui: viser.GuiApi, bindings: Bindings, config: Config) -> None:
+    def __init__(
+        self, gui: viser.GuiApi, bindings: Bindings, config: Config, *, guard: Guard
+    ) -> None:
+        """The tab's widgets on ``gui``, bound in ``bindings``, showing ``config``'s rules;
+        ``guard`` runs the cells' and the *Set* row's callbacks."""
         self._bindings = bindings
         self._lock = threading.Lock()
         self._rules = list(config.fuzzy.rules)
@@ -97,12 +102,12 @@ class RuleEditor:
             group = gui.add_button_group(
                 f"ΔTTR {row}", options=self._row_options(i), hint=f"ΔF̄ {' '.join(LABELS)}"
             )
-            group.on_click(self._row_clicked(i))
+            group.on_click(guard.on_event(self._row_clicked(i)))
             self.rows.append(group)
         self.setter: Any = gui.add_button_group(
             "Set", options=LABELS, hint="the Δε label of the cell outlined in the table"
         )
-        self.setter.on_click(lambda _ev: self._set(str(self.setter.value)))
+        self.setter.on_click(guard.on_event(lambda: self._set(str(self.setter.value))))
         self.editing = gui.add_markdown(self._editing_text())
         self.reset = gui.add_button("Reset rules to default", hint="the design's default table")
         self.fis_download = gui.add_button(
@@ -126,8 +131,8 @@ class RuleEditor:
         i, j = self.selected
         return f"Editing **{cell_label(LABELS[i], LABELS[j])}** = {self._rules[5 * i + j]}"
 
-    def _row_clicked(self, i: int) -> Callable[[Any], None]:
-        return lambda _ev: self._picked(i)
+    def _row_clicked(self, i: int) -> Callable[[], None]:
+        return lambda: self._picked(i)
 
     def _picked(self, i: int) -> None:
         option = str(self.rows[i].value)

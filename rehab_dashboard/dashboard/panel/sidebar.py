@@ -22,39 +22,33 @@ and its edits). Above the plots, a summary card reads the iteration on screen
 
 from __future__ import annotations
 
-import contextlib
 import logging
 import threading
 from collections.abc import Callable, Sequence
-from typing import Any, Literal
 
 import viser
 
-from rehab_dashboard.core.config import SCENARIOS, Config, ConfigError
+from rehab_dashboard.core.config import SCENARIOS, Config
 from rehab_dashboard.core.recovery import fuzzy_terms
 from rehab_dashboard.core.simulation import SessionResult
-from rehab_dashboard.dashboard.panel.bindings import Bindings, Control
+from rehab_dashboard.dashboard.panel.bindings import Bindings
 from rehab_dashboard.dashboard.panel.controls import (
     SHOW_CONTROLLERS,
     build_controller_tab,
     build_patient_tab,
 )
+from rehab_dashboard.dashboard.panel.edits import Edits
 from rehab_dashboard.dashboard.panel.exports import send_view_png
 from rehab_dashboard.dashboard.panel.feedback import Feedback
-from rehab_dashboard.dashboard.panel.files import FilesMixin
+from rehab_dashboard.dashboard.panel.files import ModelFiles
 from rehab_dashboard.dashboard.panel.howto import add_howto
 from rehab_dashboard.dashboard.panel.later import PLOTLY_AFTER_S, LaterPlots
-from rehab_dashboard.dashboard.panel.playback import SCENE_LAG_S, PlaybackMixin
+from rehab_dashboard.dashboard.panel.notices import Guard, Notifier
+from rehab_dashboard.dashboard.panel.playback import OnScreen, Playback
 from rehab_dashboard.dashboard.panel.player import Player
 from rehab_dashboard.dashboard.panel.plots import PlotsPanel
 from rehab_dashboard.dashboard.panel.rules import RuleEditor
-from rehab_dashboard.dashboard.panel.status import (
-    CURSOR_HZ,
-    check_window,
-    refusal,
-    rollback_message,
-    status_html,
-)
+from rehab_dashboard.dashboard.panel.status import status_html
 from rehab_dashboard.dashboard.panel.summary import config_line, summary_html
 from rehab_dashboard.dashboard.scene.arm import ArmScene
 from rehab_dashboard.dashboard.server.guards import closing_ok
@@ -62,36 +56,33 @@ from rehab_dashboard.dashboard.session import Outcome, SessionState
 from rehab_dashboard.library.scenarios import scenario_config
 from rehab_dashboard.reporting.figures import membership_figure, surface_figure
 
-__all__ = [
-    "BUSY_AFTER_S",
-    "CURSOR_HZ",
-    "SCENE_LAG_S",
-    "Colour",
-    "DashboardGui",
-    "ExtensionTab",
-    "check_window",
-    "refusal",
-    "rollback_message",
-    "status_html",
-]
+__all__ = ["BUSY_AFTER_S", "DashboardGui", "ExtensionTab"]
 
 log = logging.getLogger(__name__)
 
-ExtensionTab = Callable[[viser.ClientHandle, SessionState, viser.GuiTabGroupHandle], object]
-"""``add_tab(client, state, tabs)``: adds a tab to the sidebar's tab group (e.g. *Sessions*).
+ExtensionTab = Callable[
+    [viser.ClientHandle, SessionState, viser.GuiTabGroupHandle, Notifier], object
+]
+"""``add_tab(client, state, tabs, notes)``: adds a tab to the sidebar's tab group (e.g.
+*Sessions*), saying what it has to say in ``notes``, the browser tab's one notification slot
+(and running its callbacks in a :class:`~rehab_dashboard.dashboard.panel.notices.Guard` of it).
 If what it returns has an ``add_wide(panel)`` method, that is called at once with the plots
 panel (the place for its wide plots and tables, in a tab of that panel); if it has an
 ``add_plots()`` method, that is called once the page has drawn its first result (the place for
 plotly figures: see :mod:`.gui_later`)."""
 
-Colour = Literal["red", "orange"]
-
 BUSY_AFTER_S = 0.25
 """A recompute running longer than this shows "computing…" in the status line."""
 
 
-class DashboardGui(FilesMixin, PlaybackMixin):
-    """The dashboard of one client (see the module docstring)."""
+class DashboardGui:
+    """The dashboard of one client (see the module docstring).
+
+    Composed of parts that are handed what they need: :class:`~.feedback.Feedback` (what is
+    said), :class:`~.playback.Playback` (motion and cursor), :class:`~.files.ModelFiles` (.fis
+    and URDF files); every callback runs in :attr:`guard`, which says in :attr:`notes` (the
+    tab's one notification slot, shared with the extension tabs) what it raised.
+    """
 
     def __init__(
         self,
@@ -108,9 +99,14 @@ class DashboardGui(FilesMixin, PlaybackMixin):
         self._start = start
         self._lock = threading.RLock()
         self._rendered = 0
-        self._shown: SessionResult | None = None
-        self._controllers: tuple[str, ...] = SHOW_CONTROLLERS["both"]
+        self.screen = OnScreen()
+        """What is on screen: the result and the controllers drawn."""
         self._closed = False
+        self.notes = Notifier(client)
+        """The tab's one notification slot (the extension tabs are handed it too)."""
+        self.guard = Guard(self.notes, name=f"client {client.client_id}")
+        """Runs every callback of the sidebar: what one raises is said once, never fatal."""
+        guard = self.guard
         self._busy_timer: threading.Timer | None = None
         gui = client.gui
         config = state.config
@@ -123,8 +119,9 @@ class DashboardGui(FilesMixin, PlaybackMixin):
             self.player = Player(
                 gui,
                 iterations=config.session.iterations,
-                on_iteration=self._iteration_changed,
-                on_time=self._time_changed,
+                on_iteration=lambda k: self.playback.iteration_changed(k),
+                on_time=lambda t, playing: self.playback.time_changed(t, playing),
+                guard=guard,
             )
             self.view_png = gui.add_button(
                 "Save 3D view as PNG",
@@ -132,11 +129,11 @@ class DashboardGui(FilesMixin, PlaybackMixin):
                 hint="The 3D view as it is now (this camera, this moment) as a PNG picture.",
             )
         self.howto = add_howto(gui)
-        self._typing_base: dict[int, Config] = {}
-        """The config before a control's first live keystroke, until typing pauses."""
-        self.bindings = Bindings(self._edit)
-        self.feedback = Feedback(client, self.status, self.bindings)
+        self.bindings = Bindings(lambda *edit: self.edits.edit(*edit), guard=guard)
+        self.feedback = Feedback(self.notes, self.status, self.bindings)
         """The notification slot, the refusal lines, one notification per edit."""
+        self.edits = Edits(state, self.bindings, self.feedback, self._config_changed)
+        """What an edit does (tried, refused or accepted)."""
         self.tabs = gui.add_tab_group()
         with self.tabs.add_tab("Patient"):
             self.preset = build_patient_tab(gui, self.bindings, config, presets=presets)
@@ -151,9 +148,10 @@ class DashboardGui(FilesMixin, PlaybackMixin):
         with self.tabs.add_tab("Controller"):
             self.show = build_controller_tab(gui, self.bindings, config)
         with self.tabs.add_tab("Fuzzy rules") as rules_tab:
-            self.rules = RuleEditor(gui, self.bindings, config)
+            self.rules = RuleEditor(gui, self.bindings, config, guard=guard)
         self.later = LaterPlots(
             self._lock,
+            guard=guard,
             after_s=plotly_after_s,
             context=lambda: closing_ok(client),
             closed=lambda: self._closed,
@@ -163,41 +161,62 @@ class DashboardGui(FilesMixin, PlaybackMixin):
         self.panel.dock_right()
         self.panel.set_width(500)
         plots_tab = self.panel.add_tab("Plots")
+        self.extensions: list[object] = []
+        """What the extension tabs' ``add_tab`` returned, in order."""
         for add_tab in extensions:
             try:
-                made = add_tab(client, state, self.tabs)
+                made = add_tab(client, state, self.tabs, self.notes)
                 add_wide = getattr(made, "add_wide", None)
                 if callable(add_wide):
                     add_wide(self.panel)
             except Exception:
                 log.exception("extension tab failed")
                 continue
+            self.extensions.append(made)
             add_plots = getattr(made, "add_plots", None)
             if callable(add_plots):
                 self.later.adders.append(add_plots)
 
         self.scene = ArmScene(client.scene, config.robot)
-        self._urdf_models: dict[str, Any] = {}
-        self._urdf_drawn = ""
         self._terms_drawn = fuzzy_terms(config.fuzzy)
-        self._follow_urdf(config)
+        self.files = ModelFiles(
+            client,
+            state,
+            start,
+            rules=self.rules,
+            urdf_upload=self.urdf_upload,
+            bindings=self.bindings,
+            scene=self.scene,
+            lock=self._lock,
+            guard=guard,
+            refuse=self._refuse,
+            edit=self.edits.edit,
+            config_changed=lambda cfg: self._config_changed(cfg, rules_changed=False),
+        )
+        """*Download .fis*, *Open .fis*, *Open robot URDF* and the robot drawn."""
+        self.files.follow_urdf(config)
+        controllers = self.screen.controllers
         with plots_tab:
-            self.summary = gui.add_html(summary_html(None, 1, self._controllers))
-        self.plots = PlotsPanel(client, plots_tab, controllers=self._controllers)
+            self.summary = gui.add_html(summary_html(None, 1, controllers))
+        self.plots = PlotsPanel(client, plots_tab, guard=guard, controllers=controllers)
+        self.playback = Playback(
+            client,
+            self._lock,
+            self.screen,
+            scene=self.scene,
+            plots=self.plots,
+            player=self.player,
+            render_rules=self._render_rules,
+            render_surface=self._render_surface,
+        )
+        """The motion of the iteration on screen and the traces' cursor."""
         self.later.adders.insert(0, lambda: self._add_rule_plots(rules_tab))
-        self.cursor_interval = 1.0 / CURSOR_HZ
-        """Seconds between two cursor updates while playing."""
-        self._cursor_sent = 0.0
 
-        self.preset.on_update(self._preset_changed)
-        self.reset_preset.on_click(self._reset_to_preset)
-        self.show.on_update(self._show_changed)
-        self.rules.reset.on_click(self._reset_rules)
-        self.rules.fis_download.on_click(self._send_fis)
-        self.rules.fis_upload.on_upload(self._open_fis)
-        self.urdf_upload.on_upload(self._open_urdf)
-        self._limit_file_uploads()
-        self.view_png.on_click(lambda _ev: send_view_png(client, self.feedback.notes.say))
+        self.preset.on_update(guard.on_event(self._preset_changed))
+        self.reset_preset.on_click(guard.on_event(self._reset_to_preset))
+        self.show.on_update(guard.on_event(self._show_changed))
+        self.rules.reset.on_click(guard.on_event(self._reset_rules))
+        self.view_png.on_click(guard.on_event(lambda: send_view_png(client)))
         state.on_outcome(self._on_outcome)
         state.on_busy(self._on_busy)
         state.on_config(self._on_config)
@@ -209,7 +228,7 @@ class DashboardGui(FilesMixin, PlaybackMixin):
     @property
     def shown(self) -> SessionResult | None:
         """The result on screen."""
-        return self._shown
+        return self.screen.shown
 
     @property
     def plots_added(self) -> bool:
@@ -232,53 +251,20 @@ class DashboardGui(FilesMixin, PlaybackMixin):
         self.player.close()
 
     # -- edits ------------------------------------------------------------------------------
-    def _edit(self, overrides: dict[str, Any], control: Control, live: bool = False) -> None:
-        """Apply a control's values; ``live`` for a keystroke tried as it is typed (see
-        :mod:`~rehab_dashboard.dashboard.panel.bindings`): it is refused silently and never
-        rewrites the field, and the config before the first keystroke is kept, so that text
-        refused when typing pauses puts back the value the person had, not a half-typed one."""
-        before = self.state.config
-        if live:
-            self._typing_base.setdefault(id(control), before)
-        base = self._typing_base.get(id(control), before) if not live else before
-        try:
-            check_window(before.with_overrides(overrides), overrides)
-            config = self.state.edit(overrides, live=live)
-        except ConfigError as exc:
-            if live:
-                return
-            self._typing_base.pop(id(control), None)
-            self.feedback.refused(refusal(str(exc), overrides), list(overrides))
-            if base is not before:
-                with contextlib.suppress(ConfigError):
-                    self.state.edit({key: base.get(key) for key in overrides})
-            self.bindings.write(control, self.state.config)
-            return
-        if not live:
-            self._typing_base.pop(id(control), None)
-            self.bindings.write(control, config)  # shows how the text was read ("45,5" → 45.5)
-            self.feedback.accepted(list(overrides))
-            if config == before:  # typing paused on the value its live edit already ran
-                self.feedback.finished(self.state.outcome, self.state.generation)
-        self._config_changed(config, rules_changed=config.fuzzy.rules != before.fuzzy.rules)
-
     def _refuse(self, message: str) -> None:
         self.feedback.refused(message, ())
-
-    def _notify(self, title: str, body: str, colour: Colour = "red") -> None:
-        self.feedback.notes.say(title, body, colour)
 
     def _config_changed(self, config: Config, *, rules_changed: bool) -> None:
         """Follow an accepted config in the widgets that depend on it.
 
         The control surface is redrawn here only when the rules changed (so a rule edit shows
         at once); after any other edit the recompute's result redraws it."""
-        self._follow_urdf(config)
+        self.files.follow_urdf(config)
         terms = fuzzy_terms(config.fuzzy)
         if (rules_changed or terms != self._terms_drawn) and self.rules.surface is not None:
             with self._lock:
                 self.rules.surface.figure = surface_figure(
-                    config.fuzzy.rules, self._shown, selected=self.player.k, terms=terms
+                    config.fuzzy.rules, self.screen.shown, selected=self.player.k, terms=terms
                 )
                 if terms != self._terms_drawn and self.rules.membership is not None:
                     self.rules.membership.figure = membership_figure(terms)
@@ -297,20 +283,22 @@ class DashboardGui(FilesMixin, PlaybackMixin):
         name = str(self.preset.value)
         return scenario_config(name) if name in SCENARIOS else self._start
 
-    def _preset_changed(self, _ev: Any) -> None:
+    def _preset_changed(self) -> None:
         if self.bindings.is_syncing:
             return
         self.state.load(self._preset_config())
 
-    def _reset_to_preset(self, _ev: Any) -> None:
+    def _reset_to_preset(self) -> None:
         self.state.load(self._preset_config())
 
-    def _reset_rules(self, _ev: Any) -> None:
+    def _reset_rules(self) -> None:
         self.rules.show_defaults()
-        self._edit(self.rules.control.read(), self.rules.control)
+        self.edits.edit(self.rules.control.read(), self.rules.control)
 
-    def _show_changed(self, _ev: Any) -> None:
-        self._controllers = SHOW_CONTROLLERS.get(str(self.show.value), SHOW_CONTROLLERS["both"])
+    def _show_changed(self) -> None:
+        self.screen.controllers = SHOW_CONTROLLERS.get(
+            str(self.show.value), SHOW_CONTROLLERS["both"]
+        )
         with self._lock:
             self._render_all()
 
@@ -342,38 +330,38 @@ class DashboardGui(FilesMixin, PlaybackMixin):
             if outcome.generation <= self._rendered or self._closed:
                 return
             self._rendered = outcome.generation
-            self._shown = outcome.shown
+            self.screen.shown = outcome.shown
             with self.client.atomic():  # status, traces and convergence arrive together
                 self.status.content = status_html(outcome.message, outcome.status)
                 if outcome.rolled_back and not self.bindings.pending:  # a half-typed value is
                     self.bindings.write_all(self.state.config)  # put back once typing pauses
                 self.feedback.result(outcome)
-                shown = self._shown
+                shown = self.screen.shown
                 if shown is not None:
                     self.player.set_iterations(shown.config.session.iterations)
                 self._render_plots()
-            self._surface_between_windows()
+            self.playback.surface_between_windows()
             with self.client.atomic():
                 if shown is not None:
                     self.scene.set_robot(shown.config.robot)
-                self._set_motion()
+                self.playback.set_motion()
         self.later.result_sent()
 
     def _add_rule_plots(self, tab: viser.GuiTabHandle) -> None:
         config = self.state.config
-        self.rules.add_plots(self.client.gui, tab, config, self._shown, self.player.k)
+        self.rules.add_plots(self.client.gui, tab, config, self.screen.shown, self.player.k)
         self._terms_drawn = fuzzy_terms(config.fuzzy)
 
     def _render_all(self) -> None:
         with self.client.atomic():
             self._render_plots()
-        self._surface_between_windows()
-        self._set_motion()
+        self.playback.surface_between_windows()
+        self.playback.set_motion()
 
     def _render_plots(self) -> None:
-        self.plots.show(self._shown, self.player.k, self._controllers, self.player.t)
+        shown = self.screen.shown
+        self.plots.show(shown, self.player.k, self.screen.controllers, self.player.t)
         self._render_rules()
-        shown = self._shown
         self.config_note.content = config_line(
             shown.config if shown is not None else None, self._base_config(shown)
         )
@@ -387,11 +375,12 @@ class DashboardGui(FilesMixin, PlaybackMixin):
         """The rule table and the summary card (the control surface: :meth:`_render_surface`)."""
         k = self.player.k
         cfg = self.state.config
-        self.rules.render(cfg.fuzzy.rules, self._shown, k, cfg.fuzzy, surface=False)
-        self.summary.content = summary_html(self._shown, k, self._controllers)
+        shown = self.screen.shown
+        self.rules.render(cfg.fuzzy.rules, shown, k, cfg.fuzzy, surface=False)
+        self.summary.content = summary_html(shown, k, self.screen.controllers)
 
     def _render_surface(self) -> None:
         """The control surface with the session's path (a plotly figure: sent after the
         traces, which need not wait for the page to redraw it)."""
         cfg = self.state.config
-        self.rules.render_surface(cfg.fuzzy.rules, self._shown, self.player.k, cfg.fuzzy)
+        self.rules.render_surface(cfg.fuzzy.rules, self.screen.shown, self.player.k, cfg.fuzzy)

@@ -17,6 +17,7 @@ from typing import Any
 import segno
 import viser
 
+from rehab_dashboard.dashboard.panel.notices import Guard, Notifier
 from rehab_dashboard.dashboard.tabs.classroom import LOCKS, Classroom, Member
 from rehab_dashboard.library.compare import compare, format_comparison
 
@@ -58,11 +59,27 @@ def qr_terminal(url: str) -> str:
 
 
 class ClassroomTab:
-    """The *Classroom* tab of one member's sidebar."""
+    """The *Classroom* tab of one member's sidebar.
 
-    def __init__(self, classroom: Classroom, member: Member, tabs: viser.GuiTabGroupHandle) -> None:
+    Args:
+        classroom: The class every tab joins.
+        member: This tab's place in it.
+        tabs: The sidebar's tab group.
+        notes: The browser tab's notification slot.
+    """
+
+    def __init__(
+        self,
+        classroom: Classroom,
+        member: Member,
+        tabs: viser.GuiTabGroupHandle,
+        notes: Notifier,
+    ) -> None:
         self.classroom = classroom
         self.member = member
+        self.notes = notes
+        self.guard = Guard(notes, name="classroom")
+        """Runs every callback of the tab."""
         gui = member.client.gui
         self._hidden: list[Any] = []
         with tabs.add_tab("Classroom", viser.Icon.SCHOOL):
@@ -105,27 +122,32 @@ class ClassroomTab:
                 f"<img alt='QR code of the students\u2019 address' src='{qr}'"
                 " style='width:100%;max-width:240px;image-rendering:pixelated'>"
             )
-        self.follow_me.on_update(lambda _ev: c.present(m, bool(self.follow_me.value)))
-        self.hand_out.on_click(self._hand_out)
-        self.lock.on_update(lambda _ev: c.set_lock(str(self.lock.value)))
-        self.presenter.on_update(self._presenter_changed)
-        self.side_a.on_update(lambda _ev: self._compare())
-        self.side_b.on_update(lambda _ev: self._compare())
+        on = self.guard.on_event
+        self.follow_me.on_update(on(lambda: c.present(m, bool(self.follow_me.value))))
+        self.hand_out.on_click(on(lambda: self._hand_out()))
+        self.lock.on_update(on(lambda: c.set_lock(str(self.lock.value))))
+        self.presenter.on_update(on(lambda: self._presenter_changed()))
+        self.side_a.on_update(on(lambda: self._compare()))
+        self.side_b.on_update(on(lambda: self._compare()))
         g = m.gui
         m.state.on_outcome(lambda outcome: c.teacher_result(m, outcome), first=True)
-        g.player.iteration.on_update(lambda _ev: c.teacher_iteration(m, int(g.player.k)))
-        g.player.time.on_update(lambda _ev: c.teacher_time(m, float(g.player.time.value)))
+        g.player.iteration.on_update(on(lambda: c.teacher_iteration(m, int(g.player.k))))
+        g.player.time.on_update(on(lambda: c.teacher_time(m, float(g.player.time.value))))
         g.player.buttons.on_click(
-            lambda _ev: c.teacher_playing(m, str(g.player.buttons.value) == "Play")
+            on(lambda: c.teacher_playing(m, str(g.player.buttons.value) == "Play"))
         )
         camera = m.client.camera
-        camera.on_update(lambda cam: c.teacher_camera(m, tuple(cam.position), tuple(cam.look_at)))
+        camera.on_update(
+            self.guard.wrap(
+                lambda cam: c.teacher_camera(m, tuple(cam.position), tuple(cam.look_at))
+            )
+        )
 
-    def _hand_out(self, _ev: Any) -> None:
+    def _hand_out(self) -> None:
         n = self.classroom.hand_out(self.member)
         self._notify("Handed out", f"the session on screen went to {n} student tab(s)", "blue")
 
-    def _presenter_changed(self, _ev: Any) -> None:
+    def _presenter_changed(self) -> None:
         on = bool(self.presenter.value)
         self.presenter_css.content = PRESENTER_CSS if on else ""
         for control in self.member.gui.bindings.controls:
@@ -163,10 +185,11 @@ class ClassroomTab:
         self.follow = gui.add_button("Leave (edit my own copy)")
         self.your_name = gui.add_text("Your name", initial_value=m.name)
         self.hand_in = gui.add_button("Hand in this session")
-        self.follow.on_click(lambda _ev: c.follow(m, not m.following))
-        self.hand_in.on_click(self._hand_in)
+        on = self.guard.on_event
+        self.follow.on_click(on(lambda: c.follow(m, not m.following)))
+        self.hand_in.on_click(on(lambda: self._hand_in()))
 
-    def _hand_in(self, _ev: Any) -> None:
+    def _hand_in(self) -> None:
         try:
             hand_in = self.classroom.collect(self.member, str(self.your_name.value))
         except ValueError as exc:
@@ -208,8 +231,5 @@ class ClassroomTab:
         except Exception:  # a tab that went
             log.debug("classroom tab refresh failed", exc_info=True)
 
-    def _notify(self, title: str, body: str, colour: Any) -> None:
-        try:
-            self.member.client.add_notification(title, body, color=colour, auto_close_seconds=6.0)
-        except Exception:
-            log.debug("notification not delivered", exc_info=True)
+    def _notify(self, title: str, body: str, colour: str) -> None:
+        self.notes.say(title, body, colour)  # the browser tab's one notification slot

@@ -16,9 +16,7 @@ A refusal (no cohort there, a patient out of range) leaves everything as it was 
 from __future__ import annotations
 
 import html
-import logging
 import threading
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -28,7 +26,7 @@ import viser
 
 from rehab_dashboard.core.config import Config, ConfigError
 from rehab_dashboard.core.words import numbered
-from rehab_dashboard.dashboard.panel.notices import notifier
+from rehab_dashboard.dashboard.panel.notices import Guard, Notifier
 from rehab_dashboard.dashboard.session import SessionState
 from rehab_dashboard.library.cohort import CohortSpec, patient_config
 from rehab_dashboard.library.cohort_run import read_cohort
@@ -45,8 +43,6 @@ __all__ = [
     "add_cohort_tab",
     "patients_html",
 ]
-
-log = logging.getLogger(__name__)
 
 MAX_ROWS = 40
 """Patients listed in the tab's table."""
@@ -69,11 +65,21 @@ _SMALL = {"height": None, "font": {"size": 12}, "margin": {"l": 56, "r": 12, "t"
 
 
 def add_cohort_tab(
-    client: viser.ClientHandle, state: SessionState, tabs: viser.GuiTabGroupHandle
+    client: viser.ClientHandle,
+    state: SessionState,
+    tabs: viser.GuiTabGroupHandle,
+    notes: Notifier | None = None,
 ) -> CohortTab:
-    """Add the *Cohort* tab to ``tabs`` for this client and its session state."""
+    """Add the *Cohort* tab to ``tabs`` for this client and its session state.
+
+    Args:
+        client: The browser tab's viser client.
+        state: Its session.
+        tabs: The sidebar's tab group.
+        notes: The browser tab's notification slot (None: one of the tab's own).
+    """
     with tabs.add_tab("Cohort"):
-        return CohortTab(client, state)
+        return CohortTab(client, state, notes=notes)
 
 
 def _identity(info: str) -> str:
@@ -137,18 +143,28 @@ def patients_html(summary: pd.DataFrame, spec: CohortSpec, sort: str) -> str:
 
 
 class CohortTab:
-    """The widgets and callbacks of one client's *Cohort* tab (see the module docstring)."""
+    """The widgets and callbacks of one client's *Cohort* tab (see the module docstring).
 
-    def __init__(self, client: viser.ClientHandle, state: SessionState) -> None:
+    Args:
+        client: The browser tab's viser client.
+        state: Its session (a patient opened is loaded into it).
+        notes: The browser tab's notification slot (None: one of the tab's own).
+    """
+
+    def __init__(
+        self, client: viser.ClientHandle, state: SessionState, *, notes: Notifier | None = None
+    ) -> None:
         self.client = client
         self.state = state
         self._lock = threading.RLock()
+        self.notes = notes if notes is not None else Notifier(client)
+        """The browser tab's notification slot."""
+        self.guard = Guard(self.notes, lock=self._lock, name="cohort")
+        """Runs every callback of the tab, one at a time."""
         self.spec: CohortSpec | None = None
         self.table: pd.DataFrame | None = None
         self.summary: pd.DataFrame | None = None
         self.directory: Path | None = None
-        self.notifications: list[tuple[str, str]] = []
-        """``(title, body)`` of every notification shown (for tests and logs)."""
         gui = client.gui
         with gui.add_folder("Open a cohort", expand_by_default=True):
             self.path = gui.add_text("Cohort directory", initial_value="")
@@ -204,31 +220,16 @@ class CohortTab:
             self.fraction_plot = gui.add_plotly(fractions, aspect=1.8, config=PLOT_CONFIG)
             self.ttr_plot = gui.add_plotly(ttr, aspect=1.5, config=PLOT_CONFIG)
 
+    @property
+    def notifications(self) -> list[tuple[str, str]]:
+        """``(title, body)`` of every notification shown in the browser tab (tests, logs)."""
+        return self.notes.said
+
     def _wire(self) -> None:
-        def cb(action: Callable[[], Any]) -> Callable[[viser.GuiEvent], None]:
-            def run(_event: viser.GuiEvent) -> None:
-                self._guarded(action)
-
-            return run
-
-        self.open_button.on_click(cb(lambda: self.open(self.path.value)))
-        self.sort.on_update(cb(self._redraw_patients))
-        self.open_patient_button.on_click(cb(lambda: self.open_patient(int(self.patient.value))))
-
-    def _guarded(self, action: Callable[[], Any]) -> None:
-        """Run a callback; a refusal becomes a notification and changes nothing."""
-        try:
-            with self._lock:
-                action()
-        except (ConfigError, ValueError, OSError) as exc:
-            self._notify("Not done", str(exc), "red")
-        except Exception as exc:  # keep the tab alive; log the details
-            log.exception("cohort tab action failed")
-            self._notify("Failed", f"{type(exc).__name__}: {exc}", "red")
-
-    def _notify(self, title: str, body: str, colour: Any = "green") -> None:
-        self.notifications.append((title, body))
-        notifier(self.client).say(title, body, colour)  # the tab's one notification slot
+        on = self.guard.on_event
+        self.open_button.on_click(on(lambda: self.open(self.path.value)))
+        self.sort.on_update(on(lambda: self._redraw_patients()))
+        self.open_patient_button.on_click(on(lambda: self.open_patient(int(self.patient.value))))
 
     def open(self, directory: str | Path) -> CohortSpec:
         """Read a finished cohort directory and draw its population."""
@@ -263,7 +264,7 @@ class CohortTab:
             )
         self.patient.max = spec.patients - 1
         self._redraw_patients()
-        self._notify(
+        self.notes.say(
             "Cohort opened", f"{spec.name}: {numbered(spec.patients, 'patient')} from {path}."
         )
         return spec
@@ -290,5 +291,5 @@ class CohortTab:
             )
         cfg = patient_config(self.spec, index)
         self.state.load(cfg)
-        self._notify("Patient opened", f"{cfg.scenario} is on screen.")
+        self.notes.say("Patient opened", f"{cfg.scenario} is on screen.")
         return cfg

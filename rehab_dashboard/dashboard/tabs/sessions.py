@@ -1,9 +1,10 @@
 """The *Sessions* tab of the dashboard: save, find, load, compare, download, upload, import.
 
 The dashboard calls :func:`add_sessions_tab` for every browser tab (see
-:data:`rehab_dashboard.dashboard.panel.sidebar.ExtensionTab`). The tab works on the session library
-(:class:`~rehab_dashboard.library.store.SessionStore`; its file is :data:`STORE_PATH` when set by
-:func:`configure`, else the default; it is created by the first save) and on the client's
+:data:`rehab_dashboard.dashboard.panel.sidebar.ExtensionTab`), with the server's
+:class:`~rehab_dashboard.dashboard.tabs.sessions_store.LibrarySettings`. The tab works on the
+session library (:class:`~rehab_dashboard.library.store.SessionStore`; its file is the settings'
+``store_path``, else the default; it is created by the first save) and on the client's
 :class:`~rehab_dashboard.dashboard.session.SessionState`:
 
 * **Save this session**: name and note, *Save to library* (a taken name gets `` (2)``), *Download
@@ -27,7 +28,15 @@ deleted (the buttons are hidden and the server refuses the actions). No server f
 to a client: the library is named by its kind, and paths in messages are replaced by that name.
 The default session name is the preset of the session on screen and the time of the save.
 
-A refused file or action leaves everything as it was and says why in a notification. viser runs
+The tab is composed of parts, each handed what it needs:
+:class:`~rehab_dashboard.dashboard.tabs.sessions_store.TabLibrary` (the library and its rules),
+:class:`~rehab_dashboard.dashboard.tabs.sessions_files.SessionFiles` (files in and out),
+:class:`~rehab_dashboard.dashboard.tabs.sessions_library.SavedActions` (what is done with a saved
+session), :class:`~rehab_dashboard.dashboard.tabs.sessions_compare.Comparing` and
+:class:`~rehab_dashboard.dashboard.tabs.sessions_twin.TwinPanel`.
+
+A refused file or action leaves everything as it was and says why in a notification (the
+browser tab's one slot, :class:`~rehab_dashboard.dashboard.panel.notices.Guard`). viser runs
 callbacks concurrently on its thread pool; one lock per tab serialises them. Every write to the
 library is one transaction, so two tabs saving at once both land; the list is read again after
 each action and by *Refresh*.
@@ -38,29 +47,28 @@ from __future__ import annotations
 import html
 import logging
 import threading
-from collections.abc import Callable
-from pathlib import Path
-from typing import Any, Literal
 
 import viser
 
-from rehab_dashboard.core.config import ConfigError
-from rehab_dashboard.dashboard.panel.notices import notifier
+from rehab_dashboard.dashboard.panel.notices import Guard, Notifier
 from rehab_dashboard.dashboard.server.uploads import (
     UploadLimit,
     library_warning,
     limit_uploads,
 )
 from rehab_dashboard.dashboard.session import SessionState
+from rehab_dashboard.dashboard.tabs.sessions_compare import Comparing
 from rehab_dashboard.dashboard.tabs.sessions_files import (
     MAX_LIBRARY_BYTES,
     MAX_UPLOAD_BYTES,
-    FilesMixin,
+    SessionFiles,
+    SessionForm,
     add_csv_import,
+    default_name,
     set_value,
-    tab_library,
 )
-from rehab_dashboard.dashboard.tabs.sessions_library import LibraryMixin
+from rehab_dashboard.dashboard.tabs.sessions_library import SavedActions
+from rehab_dashboard.dashboard.tabs.sessions_store import LIBRARY_MODES, LibrarySettings, TabLibrary
 from rehab_dashboard.dashboard.tabs.sessions_twin import TwinPanel
 from rehab_dashboard.dashboard.tabs.sessions_view import (
     CURRENT,
@@ -70,106 +78,78 @@ from rehab_dashboard.dashboard.tabs.sessions_view import (
     option,
     option_id,
 )
-from rehab_dashboard.library.compare import Comparison
-from rehab_dashboard.library.store import (
-    SessionStore,
-    StoredSession,
-    StoreError,
-    default_store_path,
-)
+from rehab_dashboard.library.io import SavedSession
+from rehab_dashboard.library.store import SessionStore, StoredSession, StoreError
 from rehab_dashboard.reporting.figures import PLOT_CONFIG
 
 __all__ = [
-    "LIBRARY_MODE", "LIBRARY_MODES", "LIBRARY_WARN_BYTES", "MAX_UPLOAD_BYTES", "PLOT_CONFIG",
-    "STORE_PATH", "Colour", "SessionsTab", "add_sessions_tab", "configure", "library_html",
+    "LIBRARY_MODES", "MAX_UPLOAD_BYTES", "NONE", "PLOT_CONFIG", "LibrarySettings", "SessionsTab",
+    "add_sessions_tab", "library_html",
 ]  # fmt: skip
 
 log = logging.getLogger(__name__)
 
-STORE_PATH: Path | None = None
-"""The library file the tab uses; None: :func:`rehab_dashboard.library.store.default_store_path`."""
-
-LIBRARY_MODES = ("shared", "per-tab", "read-only")
-"""How tabs share the session library (``serve --library``)."""
-
-LIBRARY_MODE = "shared"
-"""The mode of every tab built from now on (:func:`configure`)."""
-
-_WHERE = {
-    "shared": "the shared library",
-    "per-tab": "this tab's library",
-    "read-only": "the library (read-only)",
-}
-
-LIBRARY_WARN_BYTES: int | None = 500 * 2**20
-"""Above this size the tab warns that the library is large (``serve --library-warn-mb``)."""
-
-
-Colour = Literal["red", "green", "blue", "orange"]
-
-
-def configure(
-    *,
-    store_path: str | Path | None = None,
-    library: str = "shared",
-    warn_mb: float | None = 500.0,
-) -> None:
-    """Choose the library file and mode of every tab built from now on (``serve --store PATH
-    --library MODE``) and the size above which the tab warns (``--library-warn-mb``; None:
-    never)."""
-    global STORE_PATH, LIBRARY_MODE, LIBRARY_WARN_BYTES
-    if library not in LIBRARY_MODES:
-        raise ConfigError(
-            f"--library: {library!r} is not a mode; allowed: {' | '.join(LIBRARY_MODES)}"
-        )
-    STORE_PATH = Path(store_path) if store_path is not None else None
-    LIBRARY_MODE = library
-    LIBRARY_WARN_BYTES = int(warn_mb * 2**20) if warn_mb is not None else None
-
 
 def add_sessions_tab(
-    client: viser.ClientHandle, state: SessionState, tabs: viser.GuiTabGroupHandle
+    client: viser.ClientHandle,
+    state: SessionState,
+    tabs: viser.GuiTabGroupHandle,
+    notes: Notifier | None = None,
+    *,
+    settings: LibrarySettings | None = None,
 ) -> SessionsTab:
-    """Add the *Sessions* tab to ``tabs`` for this client and its session state."""
+    """Add the *Sessions* tab to ``tabs`` for this client and its session state.
+
+    Args:
+        client: The browser tab's viser client.
+        state: Its session.
+        tabs: The sidebar's tab group.
+        notes: The browser tab's notification slot (None: one of the tab's own).
+        settings: The server's library settings (None: the defaults).
+    """
     with tabs.add_tab("Sessions"):
-        return SessionsTab(client, state)
+        return SessionsTab(client, state, notes=notes, settings=settings)
 
 
-class SessionsTab(FilesMixin, LibraryMixin):
-    """The widgets and callbacks of one client's *Sessions* tab (see the module docstring)."""
+class SessionsTab:
+    """The widgets and callbacks of one client's *Sessions* tab (see the module docstring).
+
+    Args:
+        client: The browser tab's viser client.
+        state: Its session.
+        notes: The browser tab's notification slot (None: one of the tab's own).
+        settings: The server's library settings (None: the defaults).
+        store: A library to use in place of the settings' file.
+    """
 
     def __init__(
         self,
         client: viser.ClientHandle,
         state: SessionState,
         *,
+        notes: Notifier | None = None,
+        settings: LibrarySettings | None = None,
         store: SessionStore | None = None,
-        mode: str | None = None,
     ) -> None:
         self.client = client
         self.state = state
-        self.mode = mode or LIBRARY_MODE
+        self.library = TabLibrary(settings or LibrarySettings(), state, owner=self, store=store)
+        """The tab's library and what the tab may do with it."""
+        self.mode = self.library.mode
         """``shared``, ``per-tab`` or ``read-only`` (see the module docstring)."""
-        if self.mode not in LIBRARY_MODES:
-            raise ConfigError(f"library mode: {self.mode!r}; allowed: {' | '.join(LIBRARY_MODES)}")
-        if self.mode == "per-tab" and store is None:
-            store = SessionStore(tab_library(self, state))
         self._lock = threading.RLock()
+        self.notes = notes if notes is not None else Notifier(client)
+        """The browser tab's notification slot."""
+        self.guard = Guard(self.notes, lock=self._lock, scrub=self.library.scrub, name="sessions")
+        """Runs every callback of the tab, one at a time; paths in what it says are scrubbed."""
         self.entries: list[StoredSession] = []
-        self.comparison: Comparison | None = None
-        self.notifications: list[tuple[str, str]] = []
-        """``(title, body)`` of every notification shown (for tests and logs)."""
-        self.store: SessionStore | None = store
-        """The library, opened (and created) when first needed."""
-        self.store_path = store.path if store is not None else (STORE_PATH or default_store_path())
         gui = client.gui
 
         writable = self.mode != "read-only"
-        self._auto_name = self._default_name()
         with gui.add_folder("Save this session", expand_by_default=True):
             self.name = gui.add_text(
                 "Session name",
-                initial_value=self._auto_name,
+                initial_value=default_name(state),
                 hint="unchanged, it follows the preset and takes the time of the save",
             )
             self.note = gui.add_text("Session note", initial_value="")
@@ -211,7 +191,7 @@ class SessionsTab(FilesMixin, LibraryMixin):
             self.mode_note = gui.add_markdown(MODE_NOTES[self.mode])
             self.get_file = gui.add_button("Download its session file", icon=viser.Icon.DOWNLOAD)
             self.get_report = gui.add_button("Download its report", icon=viser.Icon.FILE_DOWNLOAD)
-        with gui.add_folder("Compare", expand_by_default=True) as self._compare_folder:
+        with gui.add_folder("Compare", expand_by_default=True) as compare_folder:
             self.compare_a = gui.add_dropdown("Compare A", options=(CURRENT,))
             self.compare_with = gui.add_dropdown("Compare B", options=(NONE,))
             self.iteration = gui.add_number(
@@ -225,10 +205,25 @@ class SessionsTab(FilesMixin, LibraryMixin):
             self.get_comparison = gui.add_button(
                 "Download comparison report", icon=viser.Icon.FILE_DOWNLOAD
             )
-            self.diff = gui.add_html("<p id='rehab-diff' style='font-size:12px'>—</p>")
-        self.convergence_plot: viser.GuiPlotlyHandle | None = None  # see add_plots
-        self.trace_plot: viser.GuiPlotlyHandle | None = None
-        self.twin = TwinPanel(self)
+            diff = gui.add_html("<p id='rehab-diff' style='font-size:12px'>—</p>")
+        form = SessionForm(self.name, self.note, self.iteration, self.csv_import)
+        self.files = SessionFiles(client, state, self.library, self.notes, self.guard, form,
+                                  self.refresh)  # fmt: skip
+        """Files in and out: the session on screen, uploads, a per-tab library's file."""
+        self.actions = SavedActions(
+            client, self.library, self.files, self.notes, self.guard,
+            saved=self.saved, refresh=self.refresh, selected=self.selected_id,
+        )  # fmt: skip
+        """Load, rename, delete and download a saved session."""
+        self.comparing = Comparing(
+            client, self._lock, self.files, saved=self.saved, diff=diff, folder=compare_folder
+        )
+        """The comparison of two sessions."""
+        self.twin = TwinPanel(
+            client, state, self.notes, self.guard,
+            saved=self.saved, selected=self.selected_id, put_on_screen=self.files.load_config,
+        )  # fmt: skip
+        """The *Patient twin* folder."""
 
         self._wire()
         limit_uploads(
@@ -238,55 +233,56 @@ class SessionsTab(FilesMixin, LibraryMixin):
                 (self.upload_csv, UploadLimit(MAX_UPLOAD_BYTES, "CSV log")),
                 (self.upload_library, UploadLimit(MAX_LIBRARY_BYTES, "library file")),
             ],
-            lambda message: self._notify("Not done", message, "red"),
+            lambda message: self.notes.say("Not done", message, "red"),
         )
         try:
             self.refresh()
         except StoreError as exc:
-            self.table.content = (
-                f"<p style='color:#b71c1c'>{html.escape(self._scrub(str(exc)))}</p>"
-            )
-        state.on_config(lambda _cfg: self._follow_preset())
-        state.on_outcome(lambda _o: self._follow_preset())
+            message = html.escape(self.library.scrub(str(exc)))
+            self.table.content = f"<p style='color:#b71c1c'>{message}</p>"
+        state.on_config(lambda _cfg: self.files.follow_preset())
+        state.on_outcome(lambda _o: self.files.follow_preset())
+
+    # -- what the sidebar calls (its ExtensionTab protocol) ---------------------------------------
+    def add_wide(self, panel: object) -> None:
+        """Draw comparisons in a tab of the plots panel (:meth:`.Comparing.add_wide`)."""
+        self.comparing.add_wide(panel)
+
+    def add_plots(self) -> None:
+        """Add the comparison's figures (:meth:`.Comparing.add_plots`)."""
+        self.comparing.add_plots()
+
+    @property
+    def notifications(self) -> list[tuple[str, str]]:
+        """``(title, body)`` of every notification shown in the browser tab (tests, logs)."""
+        return self.notes.said
 
     # -- wiring ----------------------------------------------------------------------------------
-
     def _wire(self) -> None:
-        def cb(action: Callable[[], Any]) -> Callable[[viser.GuiEvent], None]:
-            def run(_event: viser.GuiEvent) -> None:
-                self._guarded(action)
-
-            return run
-
-        self.save_button.on_click(cb(lambda: self.save_current()))
-        self.download_library.on_click(cb(self.send_library))
-        self.download_file.on_click(cb(self.send_current_file))
-        self.download_report.on_click(cb(self.send_current_report))
-        self.download_csv.on_click(cb(self.send_current_csv))
-        self.get_comparison.on_click(cb(self.send_comparison_report))
-        self.upload.on_upload(
-            lambda _e: self.upload_session(self.upload.value.name, self.upload.value.content)
-        )
-        up = self.upload_library
-        up.on_upload(cb(lambda: self.open_library(up.value.name, up.value.content)))
-        self.upload_csv.on_upload(
-            lambda _e: self.upload_csv_log(
-                self.upload_csv.value.name, self.upload_csv.value.content
-            )
-        )
-        self.search.on_update(cb(self.refresh))
-        self.refresh_button.on_click(cb(self.refresh))
-        self.pick.on_update(cb(self._picked))
-        self.load_button.on_click(cb(lambda: self.load(self.selected_id())))
+        on, files, actions = self.guard.on_event, self.files, self.actions
+        self.save_button.on_click(on(lambda: self.save_current()))
+        self.download_library.on_click(on(lambda: files.send_library()))
+        self.download_file.on_click(on(lambda: files.send_current_file()))
+        self.download_report.on_click(on(lambda: files.send_current_report()))
+        self.download_csv.on_click(on(lambda: files.send_current_csv()))
+        self.get_comparison.on_click(on(lambda: self.comparing.send_report()))
+        up, csv, library = self.upload, self.upload_csv, self.upload_library
+        up.on_upload(on(lambda: files.open_file(up.value.name, up.value.content)))
+        csv.on_upload(on(lambda: files.import_csv(csv.value.name, csv.value.content)))
+        library.on_upload(on(lambda: files.open_library(library.value.name, library.value.content)))
+        self.search.on_update(on(lambda: self.refresh()))
+        self.refresh_button.on_click(on(lambda: self.refresh()))
+        self.pick.on_update(on(lambda: self._picked()))
+        self.load_button.on_click(on(lambda: actions.load(self.selected_id())))
         self.rename_button.on_click(
-            cb(lambda: self.rename(self.selected_id(), self.new_name.value))
+            on(lambda: actions.rename(self.selected_id(), self.new_name.value))
         )
-        self.delete_button.on_click(cb(self._confirm_delete))
-        self.get_file.on_click(cb(lambda: self.send_saved_file(self.selected_id())))
-        self.get_report.on_click(cb(lambda: self.send_saved_report(self.selected_id())))
+        self.delete_button.on_click(on(lambda: actions.confirm_delete()))
+        self.get_file.on_click(on(lambda: actions.send_saved_file(self.selected_id())))
+        self.get_report.on_click(on(lambda: actions.send_saved_report(self.selected_id())))
         self.compare_button.on_click(
-            cb(
-                lambda: self.compare(
+            on(
+                lambda: self.comparing.compare(
                     option_id(self.compare_with.value),
                     int(self.iteration.value),
                     a=option_id(self.compare_a.value),
@@ -294,66 +290,37 @@ class SessionsTab(FilesMixin, LibraryMixin):
             )
         )
 
-    def _guarded(self, action: Callable[[], Any]) -> None:
-        """Run a callback; a refusal becomes a notification and changes nothing."""
-        try:
-            with self._lock:
-                action()
-        except (ConfigError, StoreError, ValueError) as exc:
-            self._notify("Not done", self._scrub(str(exc)), "red")
-        except Exception as exc:  # keep the tab alive; log the details
-            log.exception("sessions tab action failed")
-            self._notify("Failed", self._scrub(f"{type(exc).__name__}: {exc}"), "red")
-
-    def _scrub(self, text: str) -> str:
-        """``text`` with the server's paths replaced by the library's name."""
-        where = _WHERE[self.mode]
-        for path in (self.store_path, self.store_path.parent, Path.home()):
-            text = text.replace(str(path), where if path == self.store_path else "…")
-        return text
-
-    def _writable(self, what: str) -> SessionStore:
-        if self.mode == "read-only":
-            raise StoreError(f"{what}: the library is read-only here (serve --library read-only)")
-        return self._need_store()
-
-    def _notify(self, title: str, body: str, colour: Colour = "green") -> None:
-        self.notifications.append((title, body))
-        notifier(self.client).say(title, body, colour)  # the tab's one notification slot
-
-    def _need_path(self) -> Path:
-        """The library file of this tab (a per-tab library's own)."""
-        return self.store.path if self.store is not None else self.store_path
-
-    def _need_store(self) -> SessionStore:
-        if self.store is None:
-            self.store = SessionStore(self.store_path)
-        return self.store
-
-    # -- the session on screen (its name and result: FilesMixin) ---------------------------------
+    # -- the session on screen -------------------------------------------------------------------
     def save_current(self) -> StoredSession:
         """Save the session on screen to the library (a taken name gets `` (2)``)."""
-        row = self._writable("Save").save(self.current_session(), on_conflict="rename")
+        row = self.library.writable("Save").save(self.files.current_session(), on_conflict="rename")
         self.state.owned.add(row.id)
         self.refresh(select=row.id)
-        self._notify("Saved", f"{row.name!r} is in the library (#{row.id}).")
+        self.notes.say("Saved", f"{row.name!r} is in the library (#{row.id}).")
         return row
 
     # -- the library -----------------------------------------------------------------------------
+    def saved(self, sid: int | None) -> SavedSession:
+        """Saved session ``sid`` (the list is read again when it has gone)."""
+        try:
+            return self.library.load(sid)
+        except StoreError:
+            if sid is not None:
+                self.refresh()
+            raise
+
     def refresh(self, select: int | None = None) -> list[StoredSession]:
         """Read the library again and redraw its table and the two pickers."""
-        if self.store is None and not self.store_path.exists():
-            self.entries = []  # nothing saved yet: no file is made until the first save
-        else:
-            self.entries = self._need_store().list(self.search.value)
-        skipped = self.store.skipped if self.store is not None else []
+        library = self.library
+        self.entries = library.entries(self.search.value)
+        skipped = library.skipped
         self.table.content = (
-            library_warning(self._need_path(), LIBRARY_WARN_BYTES)
-            + library_html(self.entries, _WHERE[self.mode])
+            library_warning(library.path, library.settings.warn_bytes)
+            + library_html(self.entries, library.where)
             + (
                 "<p style='font-size:11px;color:#a33'>"
                 + html.escape(
-                    self._scrub(
+                    library.scrub(
                         f"Skipped {len(skipped)} damaged row(s): " + "; ".join(skipped)[:300]
                     )
                 )

@@ -1,20 +1,18 @@
-"""The files of the *Sessions* tab. Out: the session on screen as a file, a report or CSV, the
-last comparison's report, and a per-tab library as a library file. In: a session file (a
-simulation is loaded, a recording goes to the library) and a recorded CSV (evaluated, saved).
+"""The files of the *Sessions* tab. Out: the session on screen as a file, a report or CSV, and a
+per-tab library as a library file. In: a session file (a simulation is loaded, a recording goes
+to the library) and a recorded CSV (evaluated, saved).
 
-A mixin of :class:`~rehab_dashboard.dashboard.tabs.sessions.SessionsTab`. Also where a per-tab
-library lives: a RAM-backed folder when the system has one (``/dev/shm``), else the temporary
-folder.
+:class:`SessionFiles` is a part of :class:`~rehab_dashboard.dashboard.tabs.sessions.SessionsTab`,
+handed the tab's client, session, library, notification slot and the widgets of the session on
+screen (its name, note and iteration, the CSV import's target), and what redraws the library's
+list after a file went into it.
 """
 
 from __future__ import annotations
 
-import atexit
 import html
-import shutil
 import tempfile
-import threading
-import weakref
+from collections.abc import Callable
 from datetime import datetime
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NamedTuple
@@ -22,97 +20,38 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 from rehab_dashboard.core.simulation import run_session
 from rehab_dashboard.core.words import numbered
 from rehab_dashboard.dashboard.server.uploads import too_large
-from rehab_dashboard.dashboard.session import SessionState
+from rehab_dashboard.dashboard.tabs.sessions_store import TabLibrary, snapshot
 from rehab_dashboard.library.io import session_from_bytes, session_from_result
 from rehab_dashboard.library.store import SessionStore, StoreError
 
 if TYPE_CHECKING:
-    from collections.abc import Callable
-
     import viser
 
     from rehab_dashboard.core.simulation import SessionResult
+    from rehab_dashboard.dashboard.panel.notices import Guard, Notifier
     from rehab_dashboard.dashboard.session import SessionState
-    from rehab_dashboard.library.compare import Comparison
     from rehab_dashboard.library.io import SavedSession
-    from rehab_dashboard.library.store import SessionStore, StoredSession
+    from rehab_dashboard.library.store import StoredSession
 
 __all__ = [
     "FROM_FILE",
     "MAX_LIBRARY_BYTES",
     "MAX_UPLOAD_BYTES",
     "CsvImport",
-    "FilesMixin",
+    "SessionFiles",
+    "SessionForm",
     "add_csv_import",
-    "memory_dir",
+    "default_name",
     "safe_filename",
+    "send_download",
     "set_value",
-    "snapshot",
-    "tab_library",
-    "writable_dir",
 ]
 
 
 def safe_filename(name: str, suffix: str) -> str:
+    """``name`` as a download's file name (letters, digits, ``-_.``) with ``suffix``."""
     keep = "".join(c if c.isalnum() or c in "-_." else "_" for c in name.strip())
     return (keep.strip("._") or "session") + suffix
-
-
-def memory_dir() -> str | None:
-    """A RAM-backed folder for per-tab libraries when the system has one."""
-    shm = Path("/dev/shm")
-    return str(shm) if shm.is_dir() and writable_dir(shm) else None
-
-
-_TAB_LIBRARIES: dict[tuple[str, str], Path] = {}
-"""The per-tab libraries of tabs with a key, by (role, key): kept while the server runs, so that
-a reload of the tab finds its library again (removed when the process ends)."""
-_TAB_LIBRARIES_LOCK = threading.Lock()
-
-
-def _remove_tab_libraries() -> None:
-    for path in _TAB_LIBRARIES.values():
-        shutil.rmtree(path.parent, ignore_errors=True)
-
-
-atexit.register(_remove_tab_libraries)
-
-
-def tab_library(tab: object, state: SessionState) -> Path:
-    """The file of a per-tab library: the tab key's own (found again on a reload), or one that
-    goes with the tab when it has no key."""
-    if state.tab is None:
-        private = Path(tempfile.mkdtemp(prefix="rehab-tab-", dir=memory_dir()))
-        weakref.finalize(tab, shutil.rmtree, private, True)
-        return private / "library.sqlite"
-    with _TAB_LIBRARIES_LOCK:
-        key = (state.role, state.tab)
-        if key not in _TAB_LIBRARIES:
-            private = Path(tempfile.mkdtemp(prefix="rehab-tab-", dir=memory_dir()))
-            _TAB_LIBRARIES[key] = private / "library.sqlite"
-        return _TAB_LIBRARIES[key]
-
-
-def writable_dir(path: Path) -> bool:
-    import os
-
-    return os.access(path, os.W_OK | os.X_OK)
-
-
-def snapshot(path: Path) -> bytes:
-    """A consistent copy of a SQLite library file (its backup API), as bytes."""
-    import sqlite3
-
-    with tempfile.TemporaryDirectory() as tmp:
-        copy = Path(tmp) / "library.sqlite"
-        src = sqlite3.connect(path)
-        dst = sqlite3.connect(copy)
-        try:
-            src.backup(dst)
-        finally:
-            dst.close()
-            src.close()
-        return copy.read_bytes()
 
 
 def set_value(handle: Any, value: Any) -> None:
@@ -121,9 +60,9 @@ def set_value(handle: Any, value: Any) -> None:
 
 
 MAX_UPLOAD_BYTES = 50 * 2**20
+"""The largest session file or CSV log the tab takes: the command line's limit (``--max-mb``)."""
 MAX_LIBRARY_BYTES = 200 * 2**20
 """The largest library file the tab opens (a per-tab library downloaded before)."""
-"""The largest session file or CSV log the tab takes: the command line's limit (``--max-mb``)."""
 
 FROM_FILE = "the file's Fkd columns"
 """*Target of a log*: judge by the file's own target; a log without one is refused."""
@@ -160,43 +99,71 @@ def add_csv_import(gui: Any, *, visible: bool) -> CsvImport:
     return CsvImport(upload, target, amplitude, said)
 
 
-class FilesMixin:
-    """The tab's downloads (see the module docstring)."""
+class SessionForm(NamedTuple):
+    """The widgets of the session on screen in the *Sessions* tab."""
 
-    client: viser.ClientHandle
-    state: SessionState
     name: Any
+    """*Session name* (unchanged, it follows the preset and the time of the save)."""
     note: Any
+    """*Session note*."""
     iteration: Any
-    mode: str
-    comparison: Comparison | None
+    """*Compare iteration* (set to a loaded session's last)."""
     csv_import: CsvImport
+    """*Import recorded CSV* and its target."""
 
-    _auto_name: str
 
-    def _need_store(self) -> SessionStore:
-        raise NotImplementedError
+def default_name(state: SessionState) -> str:
+    """The name of a session nobody named: the preset of ``state``'s config and the time now."""
+    return f"{state.config.scenario} {datetime.now().strftime('%Y-%m-%d %H:%M')}"
 
-    def _notify(self, title: str, body: str, colour: Any = "green") -> None:
-        raise NotImplementedError
 
-    def _guarded(self, action: Callable[[], Any]) -> None:
-        raise NotImplementedError
+def send_download(client: viser.ClientHandle, notes: Notifier, filename: str, data: bytes) -> None:
+    """Send ``data`` to ``client``'s page as the download ``filename``, and say so."""
+    client.send_file_download(filename, data, save_immediately=True)
+    notes.say("Download", f"{filename} ({len(data) / 1024:.0f} kB)")
 
-    def _writable(self, what: str) -> SessionStore:
-        raise NotImplementedError
 
-    def refresh(self, select: int | None = None) -> list[StoredSession]:
-        raise NotImplementedError
+class SessionFiles:
+    """The tab's files of the session on screen and of its library (see the module docstring).
+
+    Args:
+        client: The tab's viser client (downloads).
+        state: The tab's session.
+        library: The tab's library.
+        notes: The tab's notification slot.
+        guard: Runs what an upload does (a refusal said, nothing changed).
+        form: The widgets of the session on screen.
+        refresh: Redraws the library's list, selecting the session of the id given.
+    """
+
+    def __init__(
+        self,
+        client: viser.ClientHandle,
+        state: SessionState,
+        library: TabLibrary,
+        notes: Notifier,
+        guard: Guard,
+        form: SessionForm,
+        refresh: Callable[..., object],
+    ) -> None:
+        self.client = client
+        self.state = state
+        self.library = library
+        self._notes = notes
+        self._guard = guard
+        self.form = form
+        self._refresh = refresh
+        self._auto_name = str(form.name.value)
+        """The name the tab gave (not typed): it follows the preset."""
 
     # -- files in --------------------------------------------------------------------------------
     def upload_session(self, filename: str, content: bytes) -> None:
-        """What *Open session file* does: :meth:`open_file`, a refusal notified."""
-        self._guarded(lambda: self.open_file(filename, content))
+        """What *Open session file* does: :meth:`open_file`, a refusal said."""
+        self._guard.run(lambda: self.open_file(filename, content))
 
     def upload_csv_log(self, filename: str, content: bytes) -> None:
-        """What *Import recorded CSV* does: :meth:`import_csv`, a refusal notified."""
-        self._guarded(lambda: self.import_csv(filename, content))
+        """What *Import recorded CSV* does: :meth:`import_csv`, a refusal said."""
+        self._guard.run(lambda: self.import_csv(filename, content))
 
     def open_file(self, filename: str, content: bytes) -> SavedSession:
         """An uploaded session file: a simulation is loaded, a recording saved to the library."""
@@ -204,15 +171,15 @@ class FilesMixin:
             raise ValueError(too_large("session file", filename, len(content), MAX_UPLOAD_BYTES))
         saved = session_from_bytes(content, source=filename or "upload")
         if saved.kind == "recording":
-            row = self._writable("A recording").save(saved, on_conflict="rename")
-            self.refresh(select=row.id)
-            self._notify(
+            row = self.library.writable("A recording").save(saved, on_conflict="rename")
+            self._refresh(select=row.id)
+            self._notes.say(
                 "Recording added",
                 f"{row.name!r} is in the library: compare it, or download its report.",
             )
             return saved
-        self._load_config(saved)
-        self._notify("Opened", f"{saved.name!r} ({saved.config.scenario}) is on screen.")
+        self.load_config(saved)
+        self._notes.say("Opened", f"{saved.name!r} ({saved.config.scenario}) is on screen.")
         return saved
 
     def import_csv(self, filename: str, content: bytes) -> StoredSession:
@@ -231,17 +198,18 @@ class FilesMixin:
 
         if len(content) > MAX_UPLOAD_BYTES:
             raise ValueError(too_large("CSV log", filename, len(content), MAX_UPLOAD_BYTES))
-        self._writable("Import")
-        chosen = self.csv_import.target.value
-        target = None if chosen == FROM_FILE else (chosen, float(self.csv_import.amplitude.value))
+        self.library.writable("Import")
+        csv_import = self.form.csv_import
+        chosen = csv_import.target.value
+        target = None if chosen == FROM_FILE else (chosen, float(csv_import.amplitude.value))
         try:
             saved, result = import_bytes(
                 content, self.state.config, source=filename or "upload.csv", target=target
             )
         except MissingTarget as exc:
             raise ValueError(f"{exc}: choose it in *Target of a log* and import again") from None
-        row = self._writable("Import").save(saved, on_conflict="rename")
-        self.refresh(select=row.id)
+        row = self.library.writable("Import").save(saved, on_conflict="rename")
+        self._refresh(select=row.id)
         n = len(result.runs["recorded"].iterations)
         found = recorded_target(saved.recording, result.config) if saved.recording else None
         said = (
@@ -249,31 +217,33 @@ class FilesMixin:
             f"judged by {describe_rules(result.config)}; "
             f"next target {next_target(result):.3f} N·m."
         )
-        self.csv_import.said.content = f"<p style='font-size:12px'>{html.escape(said)}</p>"
-        self._notify("Recording imported", said)
+        csv_import.said.content = f"<p style='font-size:12px'>{html.escape(said)}</p>"
+        self._notes.say("Recording imported", said)
         return row
 
-    def _load_config(self, saved: SavedSession) -> None:
+    def load_config(self, saved: SavedSession) -> None:
+        """Put ``saved`` on screen: its config in the dashboard, its name and note here."""
         self.state.load(saved.config)
-        set_value(self.name, saved.name)
-        set_value(self.note, saved.note)
-        set_value(self.iteration, saved.config.session.iterations)
+        set_value(self.form.name, saved.name)
+        set_value(self.form.note, saved.note)
+        set_value(self.form.iteration, saved.config.session.iterations)
 
     # -- the session on screen: its name and its result ------------------------------------------
-    def _default_name(self) -> str:
-        return f"{self.state.config.scenario} {datetime.now().strftime('%Y-%m-%d %H:%M')}"
+    def default_name(self) -> str:
+        """The preset of the session on screen and the time now."""
+        return default_name(self.state)
 
-    def _follow_preset(self) -> None:
+    def follow_preset(self) -> None:
         """Keep an untouched session name on the preset of the session on screen."""
-        if self.name.value in (self._auto_name, ""):  # no lock: this runs on the worker
-            self._auto_name = self._default_name()
-            set_value(self.name, self._auto_name)
+        if self.form.name.value in (self._auto_name, ""):  # no lock: this runs on the worker
+            self._auto_name = self.default_name()
+            set_value(self.form.name, self._auto_name)
 
     def _save_name(self) -> str:
-        typed = str(self.name.value).strip()
+        typed = str(self.form.name.value).strip()
         if typed in (self._auto_name, ""):  # the default: the preset and the time of the save
-            self._auto_name = self._default_name()
-            set_value(self.name, self._auto_name)
+            self._auto_name = self.default_name()
+            set_value(self.form.name, self._auto_name)
             return self._auto_name
         return typed
 
@@ -288,12 +258,12 @@ class FilesMixin:
     def current_session(self) -> SavedSession:
         """The session on screen, with the name and note typed in the tab."""
         result = self.current_result()
-        return session_from_result(result, self._save_name(), note=self.note.value)
+        return session_from_result(result, self._save_name(), note=self.form.note.value)
 
     def send_current_file(self) -> None:
         """Send the session on screen as a session file download."""
         saved = self.current_session()
-        self._send(safe_filename(saved.name, ".json"), saved.to_json().encode("utf-8"))
+        self.send(safe_filename(saved.name, ".json"), saved.to_json().encode("utf-8"))
 
     def send_current_report(self) -> None:
         """Send the HTML report of the session on screen."""
@@ -301,7 +271,7 @@ class FilesMixin:
 
         saved = self.current_session()
         text = session_html(self.current_result(), saved=saved)
-        self._send(safe_filename(saved.name, ".html"), text.encode("utf-8"))
+        self.send(safe_filename(saved.name, ".html"), text.encode("utf-8"))
 
     def send_current_csv(self) -> None:
         """Send the metrics and traces of the session on screen as CSV files in a zip."""
@@ -319,26 +289,16 @@ class FilesMixin:
                 for path in paths:
                     zf.write(path, arcname=path.name)
                 zf.writestr("session.json", saved.to_json())
-        self._send(safe_filename(saved.name, ".zip"), buffer.getvalue())
+        self.send(safe_filename(saved.name, ".zip"), buffer.getvalue())
 
-    def send_comparison_report(self) -> None:
-        """Send the HTML report of the last comparison."""
-        from rehab_dashboard.reporting.report import comparison_html
-
-        if self.comparison is None:
-            raise StoreError("compare two sessions first")
-        cmp = self.comparison
-        name = safe_filename(f"{cmp.a_label} vs {cmp.b_label}", ".html")
-        self._send(name, comparison_html(cmp).encode("utf-8"))
-
-    def _send(self, filename: str, content: bytes) -> None:
-        self.client.send_file_download(filename, content, save_immediately=True)
-        self._notify("Download", f"{filename} ({len(content) / 1024:.0f} kB)")
+    def send(self, filename: str, content: bytes) -> None:
+        """Send ``content`` as the download ``filename`` (:func:`send_download`)."""
+        send_download(self.client, self._notes, filename, content)
 
     def open_library(self, filename: str, content: bytes) -> int:
         """A downloaded library file (``per-tab``): its sessions join this tab's library (a name
         already there gets `` (2)``); nothing of the tab's is replaced. Returns how many."""
-        if self.mode != "per-tab":
+        if self.library.mode != "per-tab":
             raise StoreError("a library file is opened into a per-tab library only")
         if len(content) > MAX_LIBRARY_BYTES:
             raise ValueError(too_large("library file", filename, len(content), MAX_LIBRARY_BYTES))
@@ -351,19 +311,19 @@ class FilesMixin:
             if other.integrity_check() != "ok":
                 raise StoreError(f"{filename!r} is damaged (SQLite integrity check failed)")
             sessions = [other.load(e.id) for e in other.list()]
-        store = self._writable("Open a library")
+        store = self.library.writable("Open a library")
         rows = [store.save(saved, on_conflict="rename") for saved in sessions]
         self.state.owned.update(r.id for r in rows)
-        self.refresh(select=rows[-1].id if rows else None)
-        self._notify("Opened", f"{len(rows)} session(s) of {filename!r} joined this library.")
+        self._refresh(select=rows[-1].id if rows else None)
+        self._notes.say("Opened", f"{len(rows)} session(s) of {filename!r} joined this library.")
         return len(rows)
 
     def send_library(self) -> None:
         """Send this tab's library as a library file (``per-tab``)."""
-        if self.mode != "per-tab":
+        if self.library.mode != "per-tab":
             raise StoreError("only a per-tab library is downloaded (serve --library per-tab)")
-        store = self._need_store()
+        store = self.library.need()
         if not store.path.exists():
             raise StoreError("this tab's library is empty: save a session first")
         stamp = datetime.now().strftime("%Y-%m-%d_%H%M")
-        self._send(f"rehab-library_{stamp}.sqlite", snapshot(store.path))
+        self.send(f"rehab-library_{stamp}.sqlite", snapshot(store.path))

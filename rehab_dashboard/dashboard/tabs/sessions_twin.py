@@ -19,6 +19,11 @@ import viser
 from rehab_dashboard.library.store import StoreError
 
 if TYPE_CHECKING:
+    from collections.abc import Callable
+
+    from rehab_dashboard.dashboard.panel.notices import Guard, Notifier
+    from rehab_dashboard.dashboard.session import SessionState
+    from rehab_dashboard.library.io import SavedSession
     from rehab_dashboard.library.recording import Recording
     from rehab_dashboard.library.twin import TwinFit
 
@@ -76,14 +81,37 @@ def _overlay(fit: TwinFit, recording: Recording) -> Any:
 
 
 class TwinPanel:
-    """The widgets and callbacks of the *Patient twin* folder of one tab (module docstring)."""
+    """The widgets and callbacks of the *Patient twin* folder of one tab (module docstring).
 
-    def __init__(self, tab: Any) -> None:
-        """``tab``: the :class:`~rehab_dashboard.dashboard.tabs.sessions.SessionsTab` it is in
-        (its client, state, library, picker, notifications and the lock of its callbacks)."""
-        self.tab = tab
+    Args:
+        client: The tab's viser client.
+        state: The tab's session (its config is the twin's fixed parts).
+        notes: The tab's notification slot.
+        guard: Runs the folder's buttons.
+        saved: The saved session of an id (refreshing the list when it has gone).
+        selected: The id picked in *Saved session*.
+        put_on_screen: Puts a session on screen as a loaded one is.
+    """
+
+    def __init__(
+        self,
+        client: viser.ClientHandle,
+        state: SessionState,
+        notes: Notifier,
+        guard: Guard,
+        *,
+        saved: Callable[[int | None], SavedSession],
+        selected: Callable[[], int | None],
+        put_on_screen: Callable[[SavedSession], None],
+    ) -> None:
+        self.client = client
+        self.state = state
+        self._notes = notes
+        self._saved = saved
+        self._selected = selected
+        self._put_on_screen = put_on_screen
         self.fit: TwinFit | None = None
-        gui = tab.client.gui
+        gui = client.gui
         with gui.add_folder("Patient twin", expand_by_default=False) as self.folder:
             self.per_repetition = gui.add_checkbox("Per repetition", initial_value=False)
             self.fit_button = gui.add_button("Fit a twin", icon=viser.Icon.USER_SEARCH)
@@ -92,30 +120,30 @@ class TwinPanel:
                 "Open twin in player", icon=viser.Icon.PLAYER_PLAY, disabled=True
             )
         self.plot: Any = None
-        self.fit_button.on_click(lambda _e: tab._guarded(self.fit_selected))
-        self.open_button.on_click(lambda _e: tab._guarded(self.open_twin))
+        self.fit_button.on_click(guard.on_event(lambda: self.fit_selected()))
+        self.open_button.on_click(guard.on_event(lambda: self.open_twin()))
 
     def fit_selected(self) -> TwinFit:
         """Fit a twin to the recording picked in *Saved session* and show it."""
         from rehab_dashboard.library.twin import fit_twin
 
-        saved = self.tab._saved(self.tab.selected_id())
+        saved = self._saved(self._selected())
         if saved.recording is None:
             raise StoreError(f"{saved.name!r} is a simulated session: pick a recording")
         fit = fit_twin(
-            saved.recording, self.tab.state.config, per_repetition=bool(self.per_repetition.value)
+            saved.recording, self.state.config, per_repetition=bool(self.per_repetition.value)
         )
         self.fit = fit
         self.table.content = estimates_html(fit)
         figure = _overlay(fit, saved.recording)
         if self.plot is None:
             with self.folder:
-                self.plot = self.tab.client.gui.add_plotly(figure, aspect=1.6)
+                self.plot = self.client.gui.add_plotly(figure, aspect=1.6)
         else:
             self.plot.figure = figure
         self.open_button.disabled = False
         told = len(fit.identifiable)
-        self.tab._notify(
+        self._notes.say(
             "Twin fitted",
             f"{saved.name!r}: {told} of {len(fit.keys)} parameters told by the recording"
             + (f"; {len(fit.warnings)} warning(s)" if fit.warnings else ""),
@@ -127,5 +155,5 @@ class TwinPanel:
         if self.fit is None:
             raise StoreError("fit a twin first")
         twin = self.fit.session()
-        self.tab._load_config(twin)
-        self.tab._notify("Twin opened", f"{twin.name!r} is on screen.")
+        self._put_on_screen(twin)
+        self._notes.say("Twin opened", f"{twin.name!r} is on screen.")
