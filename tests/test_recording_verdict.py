@@ -110,7 +110,9 @@ def test_the_sample_gets_one_verdict_in_all_four_places(
     assert html.escape(said) in tab.csv_import.said.content
     # 4. the reports: the command line's and the dashboard's download read the same numbers
     sent: list[tuple[str, bytes]] = []
-    monkeypatch.setattr(tab, "_send", lambda name, content: sent.append((name, content)))
+    monkeypatch.setattr(
+        tab.client, "send_file_download", lambda name, content, **_: sent.append((name, content))
+    )
     tab.actions.send_saved_report(row.id)
     pages = [report.read_text(encoding="utf-8"), sent[-1][1].decode("utf-8")]
     for page in pages:

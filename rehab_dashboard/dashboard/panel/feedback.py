@@ -1,13 +1,13 @@
 """What one tab's dashboard says about edits and results, quietly: one notification per edit.
 
-* A value typed is tried at every keystroke (:mod:`.gui_bindings`); the results of those *live*
+* A value typed is tried at every keystroke (:mod:`.bindings`); the results of those *live*
   edits are drawn (plots, scene, status line, verdict) but not announced. What there is to say
   about an edit (a refusal, a roll-back, a divergence, a safety limit) is said once, when the
   edit is finished: when typing pauses, or at once for any other control.
 * It is said in the tab's one notification slot (:mod:`.notices`): the next notification replaces
   it, so they never stack up.
 * A refused value is also said on the line under its field, where it stays until that field
-  takes a value (:meth:`~.gui_bindings.Bindings.show_refusal`).
+  takes a value (:meth:`~.bindings.Bindings.show_refusal`).
 """
 
 from __future__ import annotations

@@ -27,7 +27,7 @@ __all__ = ["AUTO_CLOSE_S", "REFUSALS", "Guard", "Notifier"]
 
 log = logging.getLogger(__name__)
 
-P = ParamSpec("P")
+_P = ParamSpec("_P")
 
 AUTO_CLOSE_S = {"red": 12.0}
 """Seconds a notification stays, by colour (8 s for the others)."""
@@ -135,14 +135,14 @@ class Guard:
             return False
         return True
 
-    def wrap(self, fn: Callable[P, object]) -> Callable[P, None]:
+    def wrap(self, fn: Callable[_P, object]) -> Callable[_P, None]:
         """``fn`` as a guarded callback that takes the same arguments (:meth:`run`).
 
         Args:
             fn: The callback.
         """
 
-        def guarded(*args: P.args, **kwargs: P.kwargs) -> None:
+        def guarded(*args: _P.args, **kwargs: _P.kwargs) -> None:
             self.run(lambda: fn(*args, **kwargs))
 
         return guarded

@@ -69,7 +69,7 @@ ExtensionTab = Callable[
 If what it returns has an ``add_wide(panel)`` method, that is called at once with the plots
 panel (the place for its wide plots and tables, in a tab of that panel); if it has an
 ``add_plots()`` method, that is called once the page has drawn its first result (the place for
-plotly figures: see :mod:`.gui_later`)."""
+plotly figures: see :mod:`.later`)."""
 
 BUSY_AFTER_S = 0.25
 """A recompute running longer than this shows "computing…" in the status line."""
@@ -156,7 +156,7 @@ class DashboardGui:
             context=lambda: closing_ok(client),
             closed=lambda: self._closed,
         )
-        """The plotly figures, added after the first result (:mod:`.gui_later`)."""
+        """The plotly figures, added after the first result (:mod:`.later`)."""
         self.panel = gui.add_panel()
         self.panel.dock_right()
         self.panel.set_width(500)
@@ -232,7 +232,7 @@ class DashboardGui:
 
     @property
     def plots_added(self) -> bool:
-        """Whether the plotly figures have been added (:mod:`.gui_later`)."""
+        """Whether the plotly figures have been added (:mod:`.later`)."""
         return self.later.done
 
     @property

@@ -49,7 +49,7 @@ log = logging.getLogger(__name__)
 FAN_OUT_THREADS = 16
 """Threads that carry the teacher's changes to the followers. A follower's update is mostly
 waiting (the pauses between the page's message windows, see
-:meth:`~rehab_dashboard.dashboard.panel.playback.PlaybackMixin._scene_next_window`), so more
+:meth:`~rehab_dashboard.dashboard.panel.playback.Playback.scene_next_window`), so more
 threads than cores let thirty followers wait at once; their chart data is built once for all
 (:mod:`rehab_dashboard.reporting.figures._cache`)."""
 

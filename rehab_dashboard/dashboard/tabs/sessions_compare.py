@@ -105,7 +105,7 @@ class Comparing:
     def add_plots(self) -> None:
         """Add the comparison's plotly figures under its table (in the *Comparison* tab, or at
         the end of the *Compare* folder without one), with the last comparison (the dashboard
-        calls this after its first result: :mod:`.gui_later`)."""
+        calls this after its first result: :mod:`.later`)."""
         place = self._wide if self._wide is not None else self._folder
         with self._lock, place:
             add, cmp = self.client.gui.add_plotly, self.comparison
