@@ -5,6 +5,7 @@ status line, its headings and its chart titles; screenshots at two window sizes 
 
 from __future__ import annotations
 
+import functools
 import re
 from collections.abc import Iterator
 from pathlib import Path
@@ -15,8 +16,8 @@ from playwright.sync_api import expect
 
 from rehab_dashboard.core.config import Config
 from rehab_dashboard.dashboard.app import Dashboard
-from rehab_dashboard.dashboard.tabs import sessions as gui_sessions
 from rehab_dashboard.dashboard.tabs.sessions import SessionsTab, add_sessions_tab
+from rehab_dashboard.dashboard.tabs.sessions_store import LibrarySettings
 from rehab_dashboard.library.replay import RecordedResult
 from rehab_dashboard.library.store import ENV_STORE
 
@@ -37,11 +38,11 @@ def _private_default_library(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) ->
 @pytest.fixture
 def dashboard(warmed: Config, tmp_path: Path) -> Iterator[Dashboard]:
     """The dashboard of ``conftest.py`` with the Sessions tab, on a library of this test's."""
-    gui_sessions.configure(store_path=tmp_path / "library.sqlite3")
-    d = Dashboard(warmed, port=0, extensions=[add_sessions_tab], plotly_after_s=0.0)
+    settings = LibrarySettings(tmp_path / "library.sqlite3")
+    add = functools.partial(add_sessions_tab, settings=settings)
+    d = Dashboard(warmed, port=0, extensions=[add], plotly_after_s=0.0)
     yield d
     d.stop()
-    gui_sessions.configure(store_path=None)
 
 
 def _iteration_slider(page: Any) -> Any:
@@ -52,7 +53,7 @@ def _iteration_slider(page: Any) -> Any:
 def test_the_sample_plays_in_the_browser(open_page: Any) -> None:
     page, session = open_page()
     tab = next(e for e in session.gui.extensions if isinstance(e, SessionsTab))
-    tab.upload_csv_log("clinic-sample.csv", SAMPLE.read_bytes())  # the import (server side)
+    tab.files.upload_csv_log("clinic-sample.csv", SAMPLE.read_bytes())  # the import (server side)
     page.get_by_role("tab", name="Sessions", exact=True).click()
     page.get_by_role("button", name="Load into dashboard", exact=True).click()
     status = page.locator("#rehab-status")

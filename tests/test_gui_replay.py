@@ -4,6 +4,7 @@ status line, the headings, the chart data, the card, the 3D pose) is the recordi
 
 from __future__ import annotations
 
+import functools
 import html
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -15,8 +16,8 @@ from rehab_dashboard.core.config import Config
 from rehab_dashboard.core.simulation import run_session
 from rehab_dashboard.dashboard.app import Dashboard
 from rehab_dashboard.dashboard.panel.status import status_html
-from rehab_dashboard.dashboard.tabs import sessions as gui_sessions
 from rehab_dashboard.dashboard.tabs.sessions import SessionsTab, add_sessions_tab
+from rehab_dashboard.dashboard.tabs.sessions_store import LibrarySettings
 from rehab_dashboard.dashboard.tabs.sessions_view import CURRENT, option
 from rehab_dashboard.library.importer import write_recording_csv
 from rehab_dashboard.library.replay import RECORDED, RecordedResult
@@ -38,11 +39,11 @@ def _private_default_library(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) ->
 @pytest.fixture
 def dashboard(warmed: Config, tmp_path: Path) -> Iterator[Dashboard]:
     """The dashboard of ``conftest.py`` with the Sessions tab, on a library of this test's."""
-    gui_sessions.configure(store_path=tmp_path / "library.sqlite3")
-    d = Dashboard(warmed, port=0, extensions=[add_sessions_tab], plotly_after_s=0.0)
+    settings = LibrarySettings(tmp_path / "library.sqlite3")
+    add = functools.partial(add_sessions_tab, settings=settings)
+    d = Dashboard(warmed, port=0, extensions=[add], plotly_after_s=0.0)
     yield d
     d.stop()
-    gui_sessions.configure(store_path=None)
 
 
 def _unreduced(data: tuple[np.ndarray, ...]) -> list[np.ndarray]:
@@ -60,8 +61,8 @@ def test_the_sample_plays_steps_and_compares(
     simulated = tab.save_current()  # the preset on screen (paper-variable-force)
     other = run_session(scenario_config("recovering-patient").with_overrides({"session.seed": 3}))
     log = write_recording_csv(other.ilic, tmp_path / "other.csv")
-    tab.upload_csv_log("other.csv", log.read_bytes())
-    tab.upload_csv_log("clinic-sample.csv", SAMPLE.read_bytes())  # what the upload does
+    tab.files.upload_csv_log("other.csv", log.read_bytes())
+    tab.files.upload_csv_log("clinic-sample.csv", SAMPLE.read_bytes())  # what the upload does
     row = next(e for e in tab.entries if e.name == "clinic-sample")
     assert tab.pick.value == option(row)
     tab.load_button.value = True  # a click on *Load into dashboard*
@@ -117,18 +118,18 @@ def test_the_sample_plays_steps_and_compares(
     tab.compare_with.value = option(simulated)
     tab.iteration.value = 8
     tab.compare_button.value = True
-    cmp = tab.comparison
+    cmp = tab.comparing.comparison
     assert cmp is not None and cmp.a_label == "current: recording clinic-sample"
     assert [(p.a_run, p.b_run) for p in cmp.pairs] == [(RECORDED, "ilic")]
     assert "A: current: recording clinic-sample (solid) against B: " in html.unescape(
-        tab.diff.content
+        tab.comparing.diff.content
     )
     second = next(e for e in tab.entries if e.name == "other")
     tab.compare_with.value = option(second)
     tab.compare_button.value = True
-    assert [(p.a_run, p.b_run) for p in tab.comparison.pairs] == [(RECORDED, RECORDED)]
+    assert [(p.a_run, p.b_run) for p in tab.comparing.comparison.pairs] == [(RECORDED, RECORDED)]
     np.testing.assert_array_equal(
-        tab.comparison.pairs[0].trace_b.F, other.ilic.iterations[7].trace.F
+        tab.comparing.comparison.pairs[0].trace_b.F, other.ilic.iterations[7].trace.F
     )
     assert tab.save_current().kind == "recording"  # saved as what it is, not as a simulation
 

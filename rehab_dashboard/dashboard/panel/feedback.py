@@ -1,13 +1,13 @@
 """What one tab's dashboard says about edits and results, quietly: one notification per edit.
 
-* A value typed is tried at every keystroke (:mod:`.gui_bindings`); the results of those *live*
+* A value typed is tried at every keystroke (:mod:`.bindings`); the results of those *live*
   edits are drawn (plots, scene, status line, verdict) but not announced. What there is to say
   about an edit (a refusal, a roll-back, a divergence, a safety limit) is said once, when the
   edit is finished: when typing pauses, or at once for any other control.
 * It is said in the tab's one notification slot (:mod:`.notices`): the next notification replaces
   it, so they never stack up.
 * A refused value is also said on the line under its field, where it stays until that field
-  takes a value (:meth:`~.gui_bindings.Bindings.show_refusal`).
+  takes a value (:meth:`~.bindings.Bindings.show_refusal`).
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from collections.abc import Sequence
 from typing import Any
 
 from rehab_dashboard.dashboard.panel.bindings import Bindings
-from rehab_dashboard.dashboard.panel.notices import notifier
+from rehab_dashboard.dashboard.panel.notices import Notifier
 from rehab_dashboard.dashboard.panel.status import rollback_message, status_html
 from rehab_dashboard.dashboard.session import Outcome
 
@@ -26,8 +26,10 @@ __all__ = ["Feedback"]
 class Feedback:
     """The status line, the notification slot and the refusal lines of one tab."""
 
-    def __init__(self, client: Any, status: Any, bindings: Bindings) -> None:
-        self.notes = notifier(client)
+    def __init__(self, notes: Notifier, status: Any, bindings: Bindings) -> None:
+        """``notes``: the tab's notification slot; ``status``: the status line's handle;
+        ``bindings``: the controls whose fields show a refusal."""
+        self.notes = notes
         self._status = status
         self._bindings = bindings
         self._announced = 0
