@@ -139,3 +139,32 @@ def test_the_sample_plays_steps_and_compares(
     assert "done in" in gui.status_text and not gui.show.disabled
     assert gui.plots.charts["tau"].visible
     assert gui.plots.heading_text.startswith("iteration k = ")
+
+
+def test_a_recording_of_long_repetitions_plays_each_whole(
+    connect: Callable[[], tuple[object, object]], wait_until: Callable
+) -> None:
+    """A log of 2 s repetitions plays 2 s of each (the time slider, the wrap, the arm), and a
+    simulated session afterwards plays its 1 s again."""
+    _, session = connect()
+    gui = session.gui  # type: ignore[attr-defined]
+    tab = next(e for e in gui.extensions if isinstance(e, SessionsTab))
+    lines = SAMPLE.read_text(encoding="utf-8").splitlines()
+    slow = [lines[0]]
+    for line in lines[1:]:  # the same samples at half the rate: every repetition lasts 2 s
+        t, rest = line.split(",", 1)
+        slow.append(f"{2 * float(t):.2f},{rest}")
+    tab.files.upload_csv_log("slow.csv", "\n".join(slow).encode("utf-8"))
+    row = next(e for e in tab.entries if e.name == "slow")
+    tab.pick.value = option(row)
+    tab.load_button.value = True
+    shown = wait_until(lambda: isinstance(gui.shown, RecordedResult) and gui.shown)
+    assert shown.period == pytest.approx(2.0)
+    assert gui.player.period == pytest.approx(2.0) and gui.player.time.max == 2.0
+    gui.player.time.value = 1.5  # a person drags the time slider into the second second
+    wait_until(lambda: gui.player.t == 1.5)
+    trace = shown.runs[RECORDED].iterations[0].trace
+    assert trace.t[-1] - trace.t[0] > 1.9  # the arm has samples there to show
+    session.state.load(scenario_config("paper-variable-force"))  # type: ignore[attr-defined]
+    wait_until(lambda: not isinstance(gui.shown, RecordedResult) and gui.player.period == 1.0)
+    assert gui.player.time.max == 1.0 and gui.player.t <= 1.0

@@ -24,6 +24,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from rehab_dashboard.core.controllers import LEARNER
+from rehab_dashboard.core.reference import PERIOD
 from rehab_dashboard.core.simulation import ControllerRun, SessionResult
 from rehab_dashboard.core.words import numbered
 from rehab_dashboard.library.evaluation import RECORDED, evaluate_recording
@@ -37,12 +38,25 @@ from rehab_dashboard.library.store_rows import StoreError
 
 __all__ = [
     "RECORDED",
+    "SESSION_PERIOD",
     "RecordedResult",
     "fkd_label",
     "is_recording",
     "judged_run",
     "play_recording",
+    "played_period",
 ]
+
+
+SESSION_PERIOD = PERIOD
+"""The period of a simulated session's iterations (:data:`~rehab_dashboard.core.reference.PERIOD`)
+[s]."""
+
+
+def played_period(result: SessionResult | None) -> float:
+    """How long one iteration of ``result`` plays: a recording's longest repetition, else the
+    session's period :data:`SESSION_PERIOD` [s]."""
+    return result.period if isinstance(result, RecordedResult) else SESSION_PERIOD
 
 
 @dataclass(frozen=True, eq=False)
@@ -58,6 +72,17 @@ class RecordedResult(SessionResult):
     def name(self) -> str:
         """The recording's name in the library."""
         return self.saved.name
+
+    @property
+    def period(self) -> float:
+        """The longest repetition's duration: what the player plays of each [s] (a log cut into
+        repetitions of any length; a simulated session's are 1 s)."""
+        longest = 0.0
+        for it in self.runs[RECORDED].iterations:
+            t = it.trace.t
+            if len(t) >= 2:
+                longest = max(longest, float(t[-1] - t[0] + (t[-1] - t[-2])))
+        return longest if longest > 0.0 else SESSION_PERIOD
 
     def status_line(self) -> str:
         """What the status line says while it is on screen: a recording, not a simulation."""

@@ -16,6 +16,7 @@ from typing import Any
 import viser
 
 from rehab_dashboard.dashboard.panel.notices import Guard
+from rehab_dashboard.library.replay import SESSION_PERIOD
 
 __all__ = [
     "FPS",
@@ -27,8 +28,8 @@ __all__ = [
 FPS = 25.0
 """Frames per second of the 3D playback."""
 
-PERIOD = 1.0
-"""Length of one iteration [s]."""
+PERIOD = SESSION_PERIOD
+"""Length of one simulated iteration [s] (a recording's: :meth:`Player.set_period`)."""
 
 SCRUBBER_HZ = 8.0
 """How often the time scrubber follows the playback."""
@@ -87,6 +88,7 @@ class Player:
             hint="time within the iteration",
         )
         self._iterations = iterations
+        self._period = PERIOD
         self.iteration.disabled = iterations <= 1
         self._playing = False
         self._t = 0.0
@@ -134,6 +136,26 @@ class Player:
         finally:
             self._quiet.on = False
 
+    @property
+    def period(self) -> float:
+        """How long one iteration plays [s]."""
+        return self._period
+
+    def set_period(self, period: float) -> None:
+        """Play ``period`` seconds of each iteration (a recording's repetitions may be longer
+        than the session's 1 s): the time slider's end, the time clamped, silently."""
+        if period == self._period or not period > 0.0:
+            return
+        self._period = period
+        self._quiet.on = True
+        try:
+            self.time.max = round(period, 2)
+            if self._t > period:
+                self._t = 0.0
+                self.time.value = 0.0
+        finally:
+            self._quiet.on = False
+
     def close(self) -> None:
         """Stop the playback thread."""
         self._stop.set()
@@ -163,8 +185,8 @@ class Player:
         if self._is_quiet():
             return
         t = float(self.time.value)
-        if not 0.0 <= t <= PERIOD:  # a typed time outside the period: the nearest end of it
-            t = min(max(t, 0.0), PERIOD)
+        if not 0.0 <= t <= self._period:  # a time outside the period: the nearest end of it
+            t = min(max(t, 0.0), self._period)
             self._quiet.on = True
             try:
                 self.time.value = t
@@ -206,8 +228,8 @@ class Player:
 
     def _step(self, dt: float) -> None:
         t = self._t + dt
-        if t >= PERIOD:
-            t -= PERIOD
+        if t >= self._period:
+            t -= self._period
             if self.run_through.value and self._iterations > 1:
                 k = self.k % self._iterations + 1
                 self._t = t

@@ -49,6 +49,7 @@ from rehab_dashboard.dashboard.panel.summary import config_line, result_line, su
 from rehab_dashboard.dashboard.scene.arm import ArmScene
 from rehab_dashboard.dashboard.server.guards import closing_ok
 from rehab_dashboard.dashboard.session import Outcome, SessionState
+from rehab_dashboard.library.replay import played_period
 from rehab_dashboard.library.scenarios import scenario_config
 from rehab_dashboard.reporting.figures import membership_figure, surface_figure
 
@@ -339,6 +340,7 @@ class DashboardGui:
                 shown = self.screen.shown
                 if shown is not None:
                     self.player.set_iterations(shown.config.session.iterations)
+                    self.player.set_period(played_period(shown))
                 self._render_plots()
             self.playback.surface_between_windows()
             with self.client.atomic():
