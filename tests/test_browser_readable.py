@@ -316,7 +316,7 @@ def test_no_text_overlaps_in_any_panel(
         saved = tab.save_current()
         session.state.edit({"controller.kp": 14.0})
         assert session.state.wait_idle(30.0)
-        tab.compare(saved.id, 3)
+        tab.comparing.compare(saved.id, 3)
         page.get_by_role("tab", name="Sessions", exact=True).click()
         page.get_by_role("tab", name="Comparison", exact=True).click()
         page.wait_for_function(
