@@ -148,7 +148,6 @@ def _refused(text: str) -> str:
 
 def test_refusals_name_the_reason() -> None:
     good = fis_text(Config().fuzzy)
-    assert "Sugeno" in _refused(good.replace("Type='mamdani'", "Type='sugeno'"))
     assert "3 inputs" in _refused(
         good.replace("NumInputs=2", "NumInputs=3")
         + "\n[Input3]\nName='x'\nRange=[-1 1]\nNumMFs=0\n"
@@ -156,20 +155,48 @@ def test_refusals_name_the_reason() -> None:
     one = good.replace("NumInputs=2", "NumInputs=1").split("[Input2]")[0]
     one += "[Output1]" + good.split("[Output1]")[1]
     assert "1 input and 1 output; allowed" in _refused(one)  # a count in its number
-    assert "only gaussmf" in _refused(
+    sugeno = good.replace("Type='mamdani'", "Type='sugeno'")
+    assert "DefuzzMethod of a Sugeno system: 'centroid'; allowed: wtaver | wtsum" in _refused(
+        sugeno
+    )
+    assert "Input1 term 2: trimf [0 -0.5 1]; allowed: a ≤ b ≤ c" in _refused(
         good.replace(
-            "MF2='NS':'gaussmf',[0.21233045007200477 -0.5]", "MF2='NS':'trimf',[-1 -0.5 0]", 1
+            "MF2='NS':'gaussmf',[0.21233045007200477 -0.5]", "MF2='NS':'trimf',[0 -0.5 1]", 1
         )
     )
-    three = re.sub(r"MF[45]=.*\n", "", good, count=2).replace("NumMFs=5", "NumMFs=3", 1)
-    assert "3 terms" in _refused(three)
+    assert "Input1 term 2: 'cosmf'; allowed: trimf | trapmf" in _refused(
+        good.replace("MF2='NS':'gaussmf'", "MF2='NS':'cosmf'", 1)
+    )
+    three = re.sub(r"MF[45]=.*\n", "", good, count=2)
+    assert "NumMFs=5 but 3 terms" in _refused(three)
     assert "term 6 of Output1" in _refused(good.replace("5 5, 4 (1) : 1", "5 5, 6 (1) : 1"))
     assert "term 7 of Input1" in _refused(good.replace("5 5, 4 (1) : 1", "7 5, 4 (1) : 1"))
-    assert "24 rules" in _refused(good.replace("5 5, 4 (1) : 1\n", ""))
-    assert "OR" in _refused(good.replace("5 5, 4 (1) : 1", "5 5, 4 (1) : 2"))
-    assert "prod" in _refused(good.replace("AndMethod='min'", "AndMethod='prod'"))
-    assert "Range" in _refused(good.replace("Range=[-1 1]", "Range=[0 10]", 1))
+    assert "no input term (0 0)" in _refused(good.replace("5 5, 4 (1) : 1", "0 0, 4 (1) : 1"))
+    assert "24 rules (NumRules=25)" in _refused(good.replace("5 5, 4 (1) : 1\n", ""))
+    assert "weight 1.5; allowed: [0, 1]" in _refused(good.replace("5 5, 4 (1)", "5 5, 4 (1.5)"))
+    assert "connection 3" in _refused(good.replace("5 5, 4 (1) : 1", "5 5, 4 (1) : 3"))
+    assert "AndMethod: 'mean'; allowed: min | prod" in _refused(
+        good.replace("AndMethod='min'", "AndMethod='mean'")
+    )
+    assert "Input1: range [10 0]; allowed: lo < hi" in _refused(
+        good.replace("Range=[-1 1]", "Range=[10 0]", 1)
+    )
     assert "not a .fis" in _refused("hello")
+
+
+def test_other_shapes_become_fuzzy_system() -> None:
+    """OR, prod, other ranges and other term counts are read (as fuzzy.system), not refused."""
+    good = fis_text(Config().fuzzy)
+    for edit in (
+        good.replace("5 5, 4 (1) : 1", "5 5, 4 (1) : 2"),
+        good.replace("AndMethod='min'", "AndMethod='prod'"),
+        good.replace("Range=[-1 1]", "Range=[-2 2]", 1),
+        good.replace("5 5, 4 (1) : 1", "5 5, 4 (0.5) : 1"),
+    ):
+        values = fis_values(edit)
+        assert set(values) == {"fuzzy.system"}
+        cfg = Config().with_overrides(values)
+        assert fis_text(cfg.fuzzy) == edit
 
 
 def test_the_config_keeps_the_terms_in_session_files(tmp_path: Path) -> None:
@@ -201,7 +228,10 @@ def test_cli_exports_and_reads_fis(tmp_path: Path) -> None:
     value = json.loads(res.stdout)["delta_epsilon"]
     cfg = Config().with_overrides(fis_values(MATLAB_FIS))
     assert value == pytest.approx(evaluate(0.3, -0.2, cfg.fuzzy.rules, terms=cfg.fuzzy), abs=1e-12)
-    bad = tmp_path / "bad.fis"
-    bad.write_text(MATLAB_FIS.replace("'mamdani'", "'sugeno'"), encoding="ascii")
+    bad = ROOT / "tests" / "data" / "fis" / "rl_anfis_sugeno_3in_1out.fis"
     res = subprocess.run([*run, "--fis", str(bad)], cwd=ROOT, capture_output=True, text=True)
-    assert res.returncode == 2 and "Sugeno" in res.stderr and "Traceback" not in res.stderr
+    assert res.returncode == 2 and "Traceback" not in res.stderr
+    assert res.stderr.strip().splitlines() == [
+        f"rehab-dashboard: error: fuzzy.fis: {bad}: 3 inputs and 1 output; allowed: 2 inputs "
+        "(ΔTTR, ΔF̄) and 1 output (Δε)"
+    ]

@@ -24,7 +24,7 @@ from rehab_dashboard.cli.common import (
     config_from_args,
     declare_outputs,
 )
-from rehab_dashboard.core.config import Config, ConfigError, param_table
+from rehab_dashboard.core.config import Config, param_table
 from rehab_dashboard.core.config.fields import cut_middle, printable
 from rehab_dashboard.core.errors import RehabError
 from rehab_dashboard.core.words import numbered
@@ -189,59 +189,6 @@ def _json_default(o: Any) -> Any:
     raise TypeError(f"not JSON serialisable: {o!r}")
 
 
-# -- fuzzy -----------------------------------------------------------------------------------------
-def _cmd_fuzzy(args: argparse.Namespace) -> int:
-    import numpy as np
-
-    from rehab_dashboard.core.recovery import control_surface, evaluate
-
-    if args.fis:
-        args.set = [f"fuzzy.fis={args.fis}", *args.set]
-    cfg = config_from_args(args, default_scenario=None)
-    rules = cfg.fuzzy.rules
-    if args.export_fis:
-        from rehab_dashboard.library.fis import write_fis
-
-        path = write_fis(cfg.fuzzy, args.export_fis)
-        print(f"wrote {path}", file=sys.stderr if args.json else sys.stdout)
-        if args.point is None and not args.json:
-            return 0
-    if args.point is not None:
-        xt, xf = args.point
-        for name, v in (("x_t", xt), ("x_f", xf)):
-            if not math.isfinite(v) or abs(v) > 1:
-                raise ConfigError(f"--point {name}: {v!r} is out of range; allowed: [-1, 1]")
-        value = float(evaluate(xt, xf, rules, terms=cfg.fuzzy)) + 0.0  # + 0.0: no "-0" printed
-        value = 0.0 if abs(value) < 5e-13 else value
-        if args.json:
-            print(json.dumps({"x_t": xt, "x_f": xf, "delta_epsilon": value, "rules": rules}))
-        else:
-            print(f"Δε({xt:g}, {xf:g}) = {value:+.6f}")
-        return 0
-    n = args.surface
-    if n < 2 or n > 1001:
-        raise ConfigError(f"--surface: {n} is out of range; allowed: [2, 1001]")
-    xs, ys, z = control_surface(n, rules, terms=cfg.fuzzy)
-    z = np.where(np.abs(z) < 5e-13, 0.0, z)  # print 0, never -0.000
-    if args.json:
-        print(
-            json.dumps(
-                {
-                    "x_f": [float(v) for v in xs],
-                    "x_t": [float(v) for v in ys],
-                    "delta_epsilon": [[float(v) for v in row] for row in z],
-                    "rules": list(rules),
-                }
-            )
-        )
-        return 0
-    print("Δε: rows x_T = normalised ΔTTR (top = +1), columns x_F = normalised ΔF̄ (left = −1)")
-    print("x_T \\ x_F " + " ".join(f"{v:+6.2f}" for v in xs))
-    for i in range(n - 1, -1, -1):
-        print(f"{ys[i]:+9.2f} " + " ".join(f"{v:+6.3f}" for v in z[i]))
-    return 0
-
-
 # -- main ----------------------------------------------------------------------------------------
 def build_parser() -> argparse.ArgumentParser:
     """The parser of every command."""
@@ -263,18 +210,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_simulate)
     declare_outputs(p, csv="dir")
 
-    p = sub.add_parser("fuzzy", help="evaluate the fuzzy rules: a point or the control surface")
-    add_config_arguments(p, default_scenario=None)
-    what = p.add_mutually_exclusive_group()
-    what.add_argument("--surface", type=int, default=11, metavar="N", help="N×N grid (default 11)")
-    what.add_argument("--point", type=float, nargs=2, metavar=("X_T", "X_F"), help="one point")
-    p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--fis", metavar="PATH", help="read the rules and terms from a MATLAB .fis")
-    p.add_argument("--export-fis", metavar="PATH", help="write the system as a MATLAB .fis")
-    p.set_defaults(func=_cmd_fuzzy)
-    declare_outputs(p, export_fis="file")
+    from rehab_dashboard.cli import cohort, fuzzy, library, recorded, reports, serve, twin
 
-    from rehab_dashboard.cli import cohort, library, recorded, reports, serve, twin
+    fuzzy.add_parser(sub)
 
     serve.add_parser(sub)
     library.add_parsers(sub, print_table=_print_table)

@@ -38,12 +38,14 @@ def recovery_inputs(
     """(x_T, x_F, Δε) after an iteration with ``ttr`` and F̄' ``force``, the one before ``prev``.
 
     ΔTTR = TTR_k − TTR_{k−1} and ΔF̄_rel = (F̄'_k − F̄'_{k−1}) / F̄'_{k−1} (0 when F̄'_{k−1} is 0),
-    normalised by ``fuzzy.ttr_scale`` and ``fuzzy.force_scale``; Δε from the rules.
+    normalised by ``fuzzy.ttr_scale`` and ``fuzzy.force_scale``; Δε from the rules (or from
+    ``fuzzy.system``, whose inputs are clipped to its own ranges; Δε is then clamped to ±0.5 by
+    :class:`TargetAdapter` as always).
 
     Design section 9.
     """
     from rehab_dashboard.core.recovery import (  # skfuzzy loads only when needed
-        evaluate,
+        evaluate_params,
         normalise_inputs,
     )
 
@@ -51,7 +53,7 @@ def recovery_inputs(
     d_ttr = ttr - prev_ttr
     d_force = (force - prev_force) / prev_force if prev_force > 1e-12 else 0.0
     x_t, x_f = normalise_inputs(d_ttr, d_force, p.ttr_scale, p.force_scale)
-    return float(x_t), float(x_f), float(evaluate(x_t, x_f, p.rules, terms=p))
+    return float(x_t), float(x_f), float(evaluate_params(p, x_t, x_f))
 
 
 @dataclass(frozen=True)

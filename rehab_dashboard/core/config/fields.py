@@ -69,12 +69,16 @@ def param(
     lo_open: bool = False,
     choices: tuple[str, ...] | None = None,
     optional: bool = False,
+    max_length: int | None = None,
+    text: str | None = None,
 ) -> Any:
     """A dataclass field carrying its unit, range and description as metadata.
 
     ``lo``/``hi`` (``lo_open``: ``lo`` excluded) bound a number, or each number of a list;
     ``choices`` are a text's allowed values, or each label of a list of labels. The allowed text
     of messages and tables (:func:`allowed_text`) and the checks come from these, one source.
+    A text key is at most ``max_length`` characters (default :data:`MAX_TEXT`); ``text`` says
+    what it holds where it is not a file path.
     Design section 12.
     """
     meta = {
@@ -85,6 +89,8 @@ def param(
         "lo_open": lo_open,
         "choices": choices,
         "optional": optional,
+        "max_length": max_length or MAX_TEXT,
+        "text": text,
         "length": len(default) if isinstance(default, list | tuple) else None,
     }
     if isinstance(default, list | tuple):
@@ -129,7 +135,7 @@ def allowed_text(meta: Mapping[str, Any], kind: type) -> str:
     if kind is bool:
         return "true | false"
     if kind is str:
-        return "a file path, or empty"
+        return meta.get("text") or "a file path, or empty"
     text = _range_text(meta)
     if meta["optional"]:
         text += " or none"
@@ -185,9 +191,10 @@ def _check(key: str, value: Any, f: dataclasses.Field[Any]) -> Any:
     if kind is str:
         if not isinstance(value, str) or (meta["choices"] and value not in meta["choices"]):
             raise ConfigError(f"{key}: {echo(value)} is not allowed; allowed: {allowed}")
-        if len(value) > MAX_TEXT:
+        limit = meta.get("max_length", MAX_TEXT)
+        if len(value) > limit:
             raise ConfigError(
-                f"{key}: {len(value)} characters; allowed: at most {MAX_TEXT} characters"
+                f"{key}: {len(value)} characters; allowed: at most {limit} characters"
             )
         if "\x00" in value:  # no system call takes it: not a path
             raise ConfigError(f"{key}: {echo(value)} holds a NUL byte; allowed: {allowed}")

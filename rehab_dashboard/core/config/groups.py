@@ -13,6 +13,7 @@ from typing import Any
 from rehab_dashboard.core.config.fields import LABELS
 from rehab_dashboard.core.config.fields import ParamGroup as _Group
 from rehab_dashboard.core.config.fields import param as _p
+from rehab_dashboard.core.config.fuzzy_system import parse_system
 
 __all__ = [
     "DEFAULT_RULES",
@@ -20,6 +21,7 @@ __all__ = [
     "GROUPS",
     "I_FLOOR",
     "LAWS",
+    "SYSTEM_MAX",
     "ControllerParams",
     "DisturbanceParams",
     "ExerciseParams",
@@ -46,6 +48,9 @@ _OUT_C = (-0.5, -0.25, 0.0, 0.25, 0.5)
 _OUT_S = (0.125 / _HALF_WIDTH,) * 5
 """Default terms (design section 9): neighbours cross at μ = 0.5, σ = (spacing/2)/√(2 ln 2)."""
 
+
+SYSTEM_MAX = 256 * 1024
+"""The longest ``fuzzy.system`` text (a 9×9 system with 81 rules is about 6 KB)."""
 
 FLOOR = 1e-6
 """The least value of a key that must be positive (a mass, a length, a scale): the model divides
@@ -171,6 +176,15 @@ class FuzzyParams(_Group):
     output_sigmas: tuple[float, ...] = _p(_OUT_S, "1", "widths σ of the Δε terms NB → PB", lo=FLOOR,
                                           hi=10.0)  # fmt: skip
     fis: str = _p("", "", ".fis file the terms and rules were read from (a record; see fis.py)")
+    system: str = _p(
+        "", "", "a system other than the 5×5 above, as JSON (empty: the rules and terms above)",
+        max_length=SYSTEM_MAX, text="a fuzzy system (JSON, as an imported .fis sets it), or empty",
+    )  # fmt: skip
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.system:
+            parse_system(self.system)  # refuses a bad system in one line
 
 
 @dataclass(frozen=True)

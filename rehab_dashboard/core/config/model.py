@@ -20,6 +20,7 @@ from rehab_dashboard.core.config.fields import (
     field_kind,
     parse_value,
 )
+from rehab_dashboard.core.config.fuzzy_system import parse_system, range_note
 from rehab_dashboard.core.config.groups import (
     GROUPS,
     ControllerParams,
@@ -64,6 +65,10 @@ class Config:
     def notes(self) -> list[str]:
         """Combinations that are allowed but probably not meant (printed by the CLI)."""
         out = []
+        if self.fuzzy.system:
+            note = range_note(parse_system(self.fuzzy.system))
+            if note:
+                out.append(note)
         if self.limb.spasm_iteration > self.session.iterations:
             out.append(
                 f"limb.spasm_iteration = {self.limb.spasm_iteration} is beyond "

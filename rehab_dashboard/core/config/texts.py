@@ -54,6 +54,9 @@ _TEXTS = {
                            "or stop the tracking."),
     "robot.urdf": _t("Robot file (URDF)", "The robot description file the values above were "
                      "read from: a record of where they came from."),
+    "fuzzy.system": _t("Fuzzy system", "A fuzzy system of any shape read from a .fis file "
+                       "(Mamdani or Sugeno, its own terms, ranges and rules), in place of the "
+                       "5×5 table and terms above; empty: those."),
     # -- limb (design section 4) -------------------------------------------------------------
     "limb.stiffness": _t("Limb stiffness K", "How stiff the patient's joints are: the torque the "
                          "limb pushes back with per radian it is moved off its own path. Raising "

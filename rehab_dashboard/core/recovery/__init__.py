@@ -31,9 +31,17 @@ compiled centroid loop shares a control surface's points among the cores in fixe
 point computed alone, so the surface is the same to the bit on every run
 (``benchmarks/bench_core.py`` times it).
 
+Any other two-input, one-output Mamdani or Sugeno system (a MATLAB .fis; the config's
+``fuzzy.system``) runs through :func:`evaluate_system`, which hands the design's shape to
+:func:`evaluate` (so its results stay the same to the bit) and every other system to the general
+compiled evaluator (:mod:`~rehab_dashboard.core.recovery.general`).
+
 The package holds :mod:`~rehab_dashboard.core.recovery.terms` (the terms, universes and rule
-codes), :mod:`~rehab_dashboard.core.recovery.centroid` (the compiled centroid) and
-:mod:`~rehab_dashboard.core.recovery.reference` (the ``skfuzzy.control`` reference); this module
+codes), :mod:`~rehab_dashboard.core.recovery.centroid` (the compiled centroid),
+:mod:`~rehab_dashboard.core.recovery.reference` (the ``skfuzzy.control`` reference),
+:mod:`~rehab_dashboard.core.recovery.membership` (MATLAB's membership functions, compiled),
+:mod:`~rehab_dashboard.core.recovery.general` (the general evaluator) and
+:mod:`~rehab_dashboard.core.recovery.systems` (the design's system as a general one); this module
 evaluates. It is the only package that imports scikit-fuzzy.
 """
 
@@ -46,9 +54,12 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from skfuzzy import gaussmf
 
-from rehab_dashboard.core.config import ConfigError
+from rehab_dashboard.core.config import ConfigError, FuzzyParams
+from rehab_dashboard.core.config.fuzzy_system import FuzzySystem
 from rehab_dashboard.core.recovery.centroid import defuzzify as _defuzzify
+from rehab_dashboard.core.recovery.general import DEFAULT_SAMPLES, clip_inputs, evaluate_general
 from rehab_dashboard.core.recovery.reference import evaluate_reference
+from rehab_dashboard.core.recovery.systems import design_form, design_system, system_of
 from rehab_dashboard.core.recovery.terms import (
     DEFAULT_RULES,
     DEFAULT_TERMS,
@@ -71,6 +82,7 @@ from rehab_dashboard.core.recovery.terms import sampled_system as _sampled_syste
 
 __all__ = [
     "DEFAULT_RULES",
+    "DEFAULT_SAMPLES",
     "DEFAULT_TERMS",
     "INPUT_CENTRES",
     "INPUT_SIGMA",
@@ -79,16 +91,23 @@ __all__ = [
     "OUTPUT_CENTRES",
     "OUTPUT_SIGMA",
     "OUTPUT_UNIVERSE",
+    "FuzzySystem",
     "Terms",
     "control_surface",
     "delta_epsilon",
+    "design_form",
+    "design_system",
     "evaluate",
+    "evaluate_params",
     "evaluate_reference",
+    "evaluate_system",
     "firing_strengths",
     "fuzzy_terms",
     "label_strengths",
     "membership_curves",
     "normalise_inputs",
+    "system_of",
+    "system_surface",
     "validate_rules",
 ]
 
@@ -220,3 +239,71 @@ def normalise_inputs(
         float(x_t) if x_t.ndim == 0 else x_t,
         float(x_f) if x_f.ndim == 0 else x_f,
     )
+
+
+def evaluate_system(
+    system: FuzzySystem, x1: ArrayLike, x2: ArrayLike, *, samples: int = DEFAULT_SAMPLES
+) -> Any:
+    """MATLAB's ``evalfis([x1 x2], system)``: the output of any two-input, one-output system.
+
+    Inputs broadcast and are clipped to their ranges; a float for scalar inputs, else an array of
+    the broadcast shape. The design's shape (:func:`design_form`) is evaluated by
+    :func:`evaluate`, bit for bit; any other by the general compiled evaluator
+    (:mod:`~rehab_dashboard.core.recovery.general`, Mamdani output sampled at ``samples`` points).
+
+    Design section 9.
+
+    Args:
+        system: the fuzzy system.
+        x1: values of Input1 (in its unit).
+        x2: values of Input2.
+        samples: points of a Mamdani output range.
+    """
+    form = design_form(system)
+    if form is not None:
+        return evaluate(x1, x2, form[0], terms=form[1])
+    _, _, shape = clip_inputs(system, x1, x2)
+    z = evaluate_general(system, x1, x2, samples=samples)
+    return float(z[0]) if shape == () else z.reshape(shape)
+
+
+def evaluate_params(p: FuzzyParams, x_t: ArrayLike, x_f: ArrayLike) -> Any:
+    """Δε of the system a config's ``fuzzy`` group runs at normalised (x_T, x_F), paper section
+    2.1: :func:`evaluate` of ``fuzzy.rules`` and the terms (the design's system, as ever), or
+    :func:`evaluate_system` of ``fuzzy.system`` when it is set (its inputs clipped to its ranges).
+
+    Design section 9.
+
+    Args:
+        p: the config's ``fuzzy`` group.
+        x_t: normalised ΔTTR.
+        x_f: normalised ΔF̄.
+    """
+    if not p.system:
+        return evaluate(x_t, x_f, p.rules, terms=p)
+    return evaluate_system(system_of(p), x_t, x_f)
+
+
+def system_surface(
+    system: FuzzySystem, n: int = 41, *, samples: int = DEFAULT_SAMPLES
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """The control surface of ``system`` on an n×n grid of its input ranges: ``(xs, ys, Z)``,
+    ``xs`` along Input2, ``ys`` along Input1, ``Z[i, j]`` the output at (ys[i], xs[j]), the layout
+    of :func:`control_surface`.
+
+    Design section 9.
+
+    Args:
+        system: the fuzzy system.
+        n: points per axis, at least 2.
+        samples: points of a Mamdani output range.
+    """
+    if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 2:
+        raise ValueError(f"system_surface: n must be an integer >= 2, got {n!r}")
+    form = design_form(system)
+    if form is not None and system.inputs[0].range == system.inputs[1].range == (-1.0, 1.0):
+        return control_surface(int(n), form[0], terms=form[1])
+    ys = np.linspace(*system.inputs[0].range, int(n))
+    xs = np.linspace(*system.inputs[1].range, int(n))
+    z = evaluate_general(system, ys[:, None], xs[None, :], samples=samples).reshape(n, n)
+    return xs, ys, z

@@ -58,7 +58,7 @@ class FilesMixin:
         from rehab_dashboard.library.fis import fis_text
 
         try:
-            content = fis_text(self.state.config.fuzzy).encode("ascii")
+            content = fis_text(self.state.config.fuzzy).encode("utf-8")
             self.client.send_file_download("rehab-recovery.fis", content, save_immediately=True)
         except Exception as exc:  # the server survives any callback
             log.exception("fis download failed")
@@ -69,7 +69,10 @@ class FilesMixin:
         self.open_fis(upload.name or "upload.fis", upload.content)
 
     def open_fis(self, name: str, content: bytes) -> None:
-        """What *Open .fis* does: its rules and terms become the config's; a refusal shown."""
+        """What *Open .fis* does: its rules and terms become the config's (or, for a system of
+        another shape, ``fuzzy.system``); a refusal shown, and the line saying its inputs are
+        clipped to its own ranges when they are not the normalised ones."""
+        from rehab_dashboard.core.config.fuzzy_system import parse_system, range_note
         from rehab_dashboard.library.fis import fis_values
 
         try:
@@ -79,6 +82,11 @@ class FilesMixin:
             return
         overrides["fuzzy.fis"] = name
         self._edit(overrides, self.rules.control)
+        note = (
+            range_note(parse_system(overrides["fuzzy.system"])) if overrides["fuzzy.system"] else ""
+        )
+        if note:
+            self._notify("Inputs clipped to the file's ranges", note, "orange")
 
     def _limit_file_uploads(self) -> None:
         """The URDF and .fis buttons take files up to what the command line reads (1 MB), and
