@@ -3,8 +3,8 @@
 Written from MATLAB's documentation of ``evalfis`` and of each membership function, without any
 of the package's evaluator: its own membership functions (plain ``math``), its own rule strengths,
 implication, aggregation and defuzzification. A Sugeno system is evaluated exactly; a Mamdani one
-on ``grid`` points of the output range (``numpy.trapezoid`` integrals), so a fine grid is the
-reference the compiled evaluator's sampling is measured against.
+on ``grid`` points of the output range (the integrals of the piecewise-linear curve through
+them), so a fine grid is the reference the compiled evaluator's sampling is measured against.
 """
 
 from __future__ import annotations
@@ -142,8 +142,10 @@ def evaluate(s: Any, x1: float, x2: float, *, grid: int = 20001) -> float:
     if s.defuzz_method in ("centroid", "bisector"):
         if area <= 0:
             return mid
-        if s.defuzz_method == "centroid":
-            return float(np.trapezoid(agg * u, u)) / area
+        if s.defuzz_method == "centroid":  # the moment of each linear piece, integrated exactly
+            x1, x2, y1, y2 = u[:-1], u[1:], agg[:-1], agg[1:]
+            moment = sum((x2 - x1) * (x1 * (2 * y1 + y2) + x2 * (y1 + 2 * y2)) / 6)
+            return float(moment) / area
         run = np.concatenate([[0.0], np.cumsum(np.diff(u) * (agg[1:] + agg[:-1]) / 2)])
         return float(np.interp(area / 2, run, u))
     top = agg.max()

@@ -41,7 +41,7 @@ def test_readme_shell_blocks_run(tmp_path: Path) -> None:
     work = tmp_path / "src"
     (work / ".venv").mkdir(parents=True)
     (work / ".venv" / "bin").symlink_to(Path(sys.executable).parent)
-    for name in ("examples", "assets"):
+    for name in ("examples", "assets", "tests"):  # tests/data: the README reads its .fis files
         (work / name).symlink_to(ROOT / name)
     script = "set -euo pipefail\n" + "\n".join(blocks)
     env = dict(os.environ)

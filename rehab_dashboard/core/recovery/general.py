@@ -14,8 +14,9 @@ It computes what MATLAB's ``evalfis`` computes for a :class:`FuzzySystem`:
    (where the area is halved), ``mom``/``som``/``lom`` (mean, smallest, largest point of the
    maximum). The integrals are those of the piecewise-linear curve through the samples, as
    scikit-fuzzy computes them; the error against a fine-grid reference is measured in
-   ``tests/test_fis_general.py`` (at the default 1001 samples, centroid and bisector within
-   1e-5 of the range's width, the maxima within one sample step);
+   ``tests/test_fis_general.py``: at the default 1001 samples, centroid and bisector within
+   1e-5 of the range's width (measured at most 3e-6 against 200001 points), mom, som and lom
+   within one sample step (1e-3 of the width);
 5. when no rule fires the output is the middle of its range, as ``evalfis`` gives.
 
 The design's 5×5 Gaussian system (:func:`design_form`) keeps its own exact compiled centroid
