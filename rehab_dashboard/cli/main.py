@@ -210,7 +210,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_simulate)
     declare_outputs(p, csv="dir")
 
-    from rehab_dashboard.cli import cohort, fuzzy, library, recorded, reports, serve, twin
+    from rehab_dashboard.cli import cohort, fuzzy, library, recorded, reports, serve, tune, twin
 
     fuzzy.add_parser(sub)
 
@@ -220,6 +220,7 @@ def build_parser() -> argparse.ArgumentParser:
     recorded.add_parser(sub)
     twin.add_parser(sub)
     cohort.add_parser(sub)
+    tune.add_parser(sub)
     return parser
 
 

@@ -127,11 +127,13 @@ class DaskPool:
             except OSError as exc:
                 raise ConfigError(f"--scheduler: cannot reach {address}: {exc}") from None
         self._spec: Any = None
+        self._spec_of: CohortSpec | None = None
 
     def submit(self, spec: CohortSpec, first: int, stop: int) -> Any:
         """Start the chunk of patients ``first … stop − 1``; its future."""
-        if self._spec is None:
+        if self._spec is None or self._spec_of is not spec:  # a tuning sends a spec per trial
             self._spec = self.client.scatter(spec, broadcast=True)
+            self._spec_of = spec
         return self.client.submit(
             chunk_frame, self._spec, first, stop, retries=3, pure=False,
             key=f"cohort-{first}-{stop}-{os.getpid()}-{id(self)}",

@@ -1,4 +1,4 @@
-"""A cohort run's progress: a tqdm bar on a terminal, else a line every 10 %."""
+"""A cohort run's (or a tuning's) progress: a tqdm bar on a terminal, else a line every 10 %."""
 
 from __future__ import annotations
 
@@ -26,8 +26,12 @@ class Progress:
     time another 10 % is done.
     """
 
-    def __init__(self, total: int, done: int, *, bar: bool, stream: IO[str]) -> None:
+    def __init__(
+        self, total: int, done: int, *, bar: bool, stream: IO[str], unit: str = "patient",
+        desc: str = "cohort",
+    ) -> None:  # fmt: skip
         self.total, self.done, self.stream = total, done, stream
+        self.unit, self.desc = unit, desc
         self._start_done, self._t0 = done, time.perf_counter()
         self._printed = 10 * done // total
         self._bar: Any = None
@@ -36,8 +40,8 @@ class Progress:
 
             tqdm.monitor_interval = 0  # no monitor thread: worker processes fork cleanly
             self._bar = tqdm(
-                total=total, initial=done, unit="patient", file=stream, smoothing=0.1,
-                desc="cohort", **_width(stream),
+                total=total, initial=done, unit=unit, file=stream, smoothing=0.1,
+                desc=desc, **_width(stream),
             )  # fmt: skip
 
     def update(self, n: int) -> None:
@@ -59,7 +63,10 @@ class Progress:
         left = (self.total - self.done) / rate if rate > 0 else math.inf
         pct = 100 * self.done // self.total
         eta = f"{left:.0f} s left" if math.isfinite(left) else "time left unknown"
-        return f"cohort: {pct} % ({self.done}/{self.total} patients), {rate:.1f} patients/s, {eta}"
+        units = f"{self.unit}s"
+        return (
+            f"{self.desc}: {pct} % ({self.done}/{self.total} {units}), {rate:.1f} {units}/s, {eta}"
+        )
 
     def close(self) -> None:
         """End the bar."""
