@@ -108,11 +108,16 @@ def test_the_first_trial_is_the_start_and_scores_as_its_cohort_run_directly(sear
 def test_the_same_seed_gives_the_same_trials_and_resume_continues(tmp_path: Path, searched) -> None:
     result, _ = searched
     again = run_tune(_spec(), tmp_path / "a", workers=1, quiet=True)
-    pd.testing.assert_frame_equal(again.trials, result.trials)
+    timeless = ["seconds"]  # the one column that is not a function of the spec
+    pd.testing.assert_frame_equal(
+        again.trials.drop(columns=timeless), result.trials.drop(columns=timeless)
+    )
     run_tune(_spec(), tmp_path / "b", trials=2, workers=1, quiet=True)
     more = run_tune(_spec(), tmp_path / "b", trials=4, workers=1, quiet=True, resume=True)
     assert more.trials["trial"].tolist() == [0, 1, 2, 3]
-    pd.testing.assert_frame_equal(more.trials.iloc[:2], result.trials.iloc[:2])
+    pd.testing.assert_frame_equal(
+        more.trials.drop(columns=timeless).iloc[:2], result.trials.drop(columns=timeless).iloc[:2]
+    )
     # a resumed sampler does not replay the first start's proposals
     cols = [c for c in more.trials if c.startswith("param ")]
     assert more.trials.loc[2, cols].tolist() != result.trials.loc[1, cols].tolist()

@@ -46,7 +46,15 @@ from rehab_dashboard.library.cohort_stats import run_summary
 from rehab_dashboard.library.fis import write_fis
 from rehab_dashboard.library.tune_spec import TuneSpec
 
-__all__ = ["TuneInterrupted", "TuneResult", "apply_params", "run_tune", "score", "system_values"]
+__all__ = [
+    "TuneInterrupted",
+    "TuneResult",
+    "apply_params",
+    "run_tune",
+    "score",
+    "start_params",
+    "system_values",
+]
 
 
 class TuneInterrupted(KeyboardInterrupt):
@@ -306,7 +314,9 @@ def _sampler_seed(seed: int, started: int) -> int:
 def _trials_frame(study: Any) -> pd.DataFrame:
     rows = []
     for t in study.trials:
+        seconds = t.duration.total_seconds() if t.duration is not None else None
         row: dict[str, Any] = {"trial": t.number, "state": t.state.name, "objective": t.value}
+        row["seconds"] = seconds
         row |= {f"mean {k}": v for k, v in t.user_attrs.items() if k != "objective"}
         row |= {f"param {k}": str(v) if isinstance(v, str) else v for k, v in t.params.items()}
         rows.append(row)
