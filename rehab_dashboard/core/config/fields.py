@@ -70,6 +70,7 @@ def param(
     choices: tuple[Any, ...] | None = None,
     optional: bool = False,
     allowed: str | None = None,
+    max_length: int | None = None,
 ) -> Any:
     """A dataclass field with the value ``default`` carrying its ``unit`` (``"1"``: none) and its
     description ``doc`` (one lower-case phrase) as metadata, and its range.
@@ -77,8 +78,9 @@ def param(
     ``optional`` lets the key be none (off); ``lo``/``hi`` (``lo_open``: ``lo`` excluded) bound a
     number, or each number of a list; ``choices`` are a text's allowed values, or each label (or
     number) of a list; ``allowed`` replaces a text's "a file path, or empty" in messages and
-    tables. The allowed text of messages and tables (:func:`allowed_text`) and the checks come
-    from these, one source. Design section 12.
+    tables (what it holds where it is not a file path). A text key is at most ``max_length``
+    characters (default :data:`MAX_TEXT`). The allowed text of messages and tables
+    (:func:`allowed_text`) and the checks come from these, one source. Design section 12.
     """
     meta = {
         "unit": unit,
@@ -89,6 +91,7 @@ def param(
         "choices": choices,
         "optional": optional,
         "allowed": allowed,
+        "max_length": max_length or MAX_TEXT,
         "length": len(default) if isinstance(default, list | tuple) else None,
     }
     if isinstance(default, list | tuple):
@@ -198,9 +201,10 @@ def _check(key: str, value: Any, f: dataclasses.Field[Any]) -> Any:
     if kind is str:
         if not isinstance(value, str) or (meta["choices"] and value not in meta["choices"]):
             raise ConfigError(f"{key}: {echo(value)} is not allowed; allowed: {allowed}")
-        if len(value) > MAX_TEXT:
+        limit = meta.get("max_length", MAX_TEXT)
+        if len(value) > limit:
             raise ConfigError(
-                f"{key}: {len(value)} characters; allowed: at most {MAX_TEXT} characters"
+                f"{key}: {len(value)} characters; allowed: at most {limit} characters"
             )
         if "\x00" in value:  # no system call takes it: not a path
             raise ConfigError(f"{key}: {echo(value)} holds a NUL byte; allowed: {allowed}")

@@ -68,6 +68,9 @@ _TEXTS = {
     "robot.joint_signs": _t("Joint senses s", "+1 where the robot file's joint axis turns the "
                             "way the model's angle grows, −1 where it turns the other way. "
                             "Read from the file."),
+    "fuzzy.system": _t("Fuzzy system", "A fuzzy system of any shape read from a .fis file "
+                       "(Mamdani or Sugeno, its own terms, ranges and rules), in place of the "
+                       "5×5 table and terms above; empty: those."),
     # -- limb (design section 4) -------------------------------------------------------------
     "limb.stiffness": _t("Limb stiffness K", "How stiff the patient's joints are: the torque the "
                          "limb pushes back with per radian it is moved off its own path. Raising "

@@ -75,6 +75,7 @@ class ModelFiles:
         self._refuse = refuse
         self._edit = edit
         self._config_changed = config_changed
+        self._notes = guard.notes
         self.urdf_models: dict[str, Any] = {}
         """The drawings of the URDFs this tab may show, by name (the start one, the last upload)."""
         self._urdf_drawn = ""
@@ -87,7 +88,7 @@ class ModelFiles:
         """What *Download .fis* does: the tab's fuzzy system as a MATLAB .fis download."""
         from rehab_dashboard.library.fis import fis_text
 
-        content = fis_text(self.state.config.fuzzy).encode("ascii")
+        content = fis_text(self.state.config.fuzzy).encode("utf-8")
         self.client.send_file_download("rehab-recovery.fis", content, save_immediately=True)
 
     def _open_fis(self) -> None:
@@ -95,7 +96,10 @@ class ModelFiles:
         self.open_fis(upload.name or "upload.fis", upload.content)
 
     def open_fis(self, name: str, content: bytes) -> None:
-        """What *Open .fis* does: its rules and terms become the config's; a refusal shown."""
+        """What *Open .fis* does: its rules and terms become the config's (or, for a system of
+        another shape, ``fuzzy.system``); a refusal shown, and the line saying its inputs are
+        clipped to its own ranges when they are not the normalised ones."""
+        from rehab_dashboard.core.config.fuzzy_system import parse_system, range_note
         from rehab_dashboard.library.fis import fis_values
 
         try:
@@ -105,6 +109,11 @@ class ModelFiles:
             return
         overrides["fuzzy.fis"] = name
         self._edit(overrides, self.rules.control)
+        note = (
+            range_note(parse_system(overrides["fuzzy.system"])) if overrides["fuzzy.system"] else ""
+        )
+        if note:
+            self._notes.say("Inputs clipped to the file's ranges", note, "orange")
 
     def _limit_uploads(self) -> None:
         """The URDF and .fis buttons take files up to what the command line reads (1 MB), and
