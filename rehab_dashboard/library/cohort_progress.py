@@ -23,7 +23,8 @@ class Progress:
     """Patients done (``done`` at the start) of ``total``, rate and time left on ``stream``.
 
     A tqdm bar when ``bar`` (the stream is a terminal and not quiet); otherwise one line each
-    time another 10 % is done.
+    time another 10 % is done. ``unit`` names what is counted (``patient``, ``trial``) and
+    ``desc`` the run (``cohort``, ``tune``).
     """
 
     def __init__(

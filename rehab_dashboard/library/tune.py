@@ -58,7 +58,8 @@ __all__ = [
 
 
 class TuneInterrupted(KeyboardInterrupt):
-    """Ctrl-C during a search: the finished trials are kept in the journal."""
+    """Ctrl-C during a search: the ``done`` of ``total`` finished trials are kept in the journal
+    in the directory ``out``."""
 
     def __init__(self, done: int, total: int, out: Path) -> None:
         self.done, self.total, self.out = done, total, out
@@ -72,9 +73,13 @@ class TuneResult:
     cohort."""
 
     spec: TuneSpec
+    """The search's spec."""
     start: FuzzySystem
+    """The system the search started from."""
     best: FuzzySystem
+    """The best system found."""
     trials: pd.DataFrame
+    """One row per trial: its number, objective and parameters."""
     validation: dict[str, dict[str, float]]
     """``{"start": {measure: mean, ..., "objective": v}, "best": {...}}``."""
 
@@ -119,7 +124,7 @@ def _suggest(trial: Any, spec: TuneSpec) -> dict[str, Any]:
 
 
 def start_params(spec: TuneSpec) -> dict[str, Any]:
-    """The parameters of the starting system (the first trial)."""
+    """The parameters of the starting system of ``spec`` (the first trial)."""
     s, out = spec.system, dict[str, Any]()
     choices = _choices(s)
     if "rules" in spec.search:

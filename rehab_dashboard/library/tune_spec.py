@@ -38,6 +38,7 @@ from typing import Any
 from rehab_dashboard.core.config import ConfigError
 from rehab_dashboard.core.config.fields import cut, echo
 from rehab_dashboard.core.config.fuzzy_system import FuzzySystem
+from rehab_dashboard.core.controllers import LEARNER
 from rehab_dashboard.core.recovery.systems import system_of
 from rehab_dashboard.library.cohort import CohortSpec, load_spec, parse_spec
 from rehab_dashboard.library.strict_read import read_limited
@@ -61,14 +62,19 @@ class TuneSpec:
     """A parsed tuning spec (see the module docstring)."""
 
     name: str
+    """The spec's name."""
     cohort: CohortSpec
     """The search cohort."""
     validation: CohortSpec
     """The held-out cohort: the same spec with its own seed and n."""
     search: tuple[str, ...]
+    """What is searched: ``rules``, ``terms`` or both."""
     seed: int
+    """The sampler's seed."""
     trials: int
+    """How many trials a run makes (``--trials`` overrides)."""
     controller: str
+    """The controller whose outcome the objective reads."""
     objective: tuple[tuple[str, float], ...]
     """(column, weight) pairs, in the spec's order."""
 
@@ -154,7 +160,7 @@ def parse_tune_spec(data: Mapping[str, Any], *, root: str | Path = ".") -> TuneS
         t.kind == "gaussmf" for v in (*system.inputs, system.output) for t in v.terms
     ):
         raise ConfigError("search: terms, but the system has no gaussmf term; allowed: rules")
-    controller = data.get("controller", "ilic")
+    controller = data.get("controller", LEARNER)
     if controller not in cohort.controllers:
         raise ConfigError(
             f"controller: {echo(controller)} is not run by the cohort; allowed: "

@@ -93,6 +93,7 @@ class Term:
     """One term: its name, membership function (or Sugeno output kind) and parameters."""
 
     name: str
+    """The term's name as the file writes it (``NB``, ``low``, ...)."""
     kind: str
     """A key of :data:`MF_PARAMS`, or ``constant``/``linear`` for a Sugeno output."""
     params: tuple[float, ...]
@@ -101,7 +102,8 @@ class Term:
     are used and all are written back."""
 
     def check(self, where: str, allowed: dict[str, int]) -> None:
-        """Refuse a kind not in ``allowed`` or parameters it cannot take (one line)."""
+        """Refuse a kind not in ``allowed`` (``{kind: number of parameters}``) or parameters it
+        cannot take, in one line that begins with ``where`` (the key and the term's place)."""
         _name(where, self.name)
         if self.kind not in allowed:
             raise _fail(where, f"{echo(self.kind)}", " | ".join(allowed))
@@ -124,11 +126,15 @@ class Variable:
     """An input or the output: name, range [lo, hi] and terms (in file order)."""
 
     name: str
+    """The variable's name as the file writes it."""
     range: tuple[float, float]
+    """Its range [lo, hi], in its own units."""
     terms: tuple[Term, ...]
+    """Its terms, in file order."""
 
     def check(self, where: str, allowed: dict[str, int]) -> None:
-        """Refuse a bad name, range or term (one line)."""
+        """Refuse a bad name, range or term (its kind not in ``allowed``, ``{kind: number of
+        parameters}``) in one line that begins with ``where`` (the key and the variable)."""
         _name(where, self.name)
         if len(self.range) != 2:
             raise _fail(where, f"range {echo(self.range)}", "[lo hi]")
@@ -151,8 +157,11 @@ class Rule:
     """
 
     antecedent: tuple[int, int]
+    """The term numbers of input 1 and input 2 (negative: NOT; 0: don't care)."""
     consequent: int
+    """The output's term number (0: no conclusion)."""
     weight: float = 1.0
+    """The rule's weight, in [0, 1]."""
     connection: int = 1
     """1: AND, 2: OR."""
 
@@ -162,16 +171,26 @@ class FuzzySystem:
     """A two-input, one-output Mamdani or Sugeno system as a MATLAB .fis describes it."""
 
     name: str
+    """The system's name as the file writes it."""
     type: str
     """``mamdani`` or ``sugeno``."""
     and_method: str
+    """AND: ``min`` or ``prod``."""
     or_method: str
+    """OR: ``max`` or ``probor``."""
     imp_method: str
+    """Implication: ``min`` or ``prod`` (Mamdani)."""
     agg_method: str
+    """Aggregation: ``max``, ``sum`` or ``probor`` (Mamdani)."""
     defuzz_method: str
+    """Defuzzification: ``centroid``, ``bisector``, ``mom``, ``som``, ``lom`` (Mamdani) or
+    ``wtaver``, ``wtsum`` (Sugeno)."""
     inputs: tuple[Variable, Variable]
+    """The two inputs (in a session: the normalised ΔTTR and ΔF̄)."""
     output: Variable
+    """The output (in a session: Δε)."""
     rules: tuple[Rule, ...]
+    """The rules, in file order."""
 
     @classmethod
     def build(

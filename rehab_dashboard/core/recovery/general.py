@@ -58,11 +58,13 @@ class Packed(NamedTuple):
     params: NDArray[np.float64]
     """(3, T, 4) their parameters, MATLAB's order, zero-padded."""
     nterms: NDArray[np.int64]
+    """(3,) how many terms each variable has."""
     ranges: NDArray[np.float64]
     """(3, 2) each variable's range."""
     rules: NDArray[np.int64]
     """(R, 4) antecedent 1, antecedent 2, consequent, connection (1 AND, 2 OR)."""
     weights: NDArray[np.float64]
+    """(R,) each rule's weight."""
     methods: NDArray[np.int64]
     """sugeno?, AND, OR, implication, aggregation, defuzzification (codes: indices in the
     method tuples of :mod:`~rehab_dashboard.core.config.fuzzy_system`)."""
@@ -71,6 +73,7 @@ class Packed(NamedTuple):
     omf: NDArray[np.float64]
     """(T, samples) every output term on ``xs``."""
     wa: NDArray[np.float64]
+    """Area weights: ∫μ = wa·μ on ``xs``."""
     wm: NDArray[np.float64]
     """Weights with ∫μ = wa·μ and ∫xμ = wm·μ for the piecewise-linear curve through the samples."""
 

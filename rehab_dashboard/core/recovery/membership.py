@@ -72,7 +72,7 @@ def _zmf(a: float, b: float, x: float) -> float:
 
 @njit(cache=True)
 def mf(kind: int, p: Any, x: float) -> float:
-    """μ(x) of the membership function ``kind`` (its code in :data:`KINDS`) with parameters
+    """μ(``x``) of the membership function ``kind`` (its code in :data:`KINDS`) with parameters
     ``p`` (MATLAB's order; see the module's docstring). Design section 9."""
     if kind == 0:  # trimf
         a, b, c = p[0], p[1], p[2]
