@@ -168,3 +168,42 @@ def test_a_recording_of_long_repetitions_plays_each_whole(
     session.state.load(scenario_config("paper-variable-force"))  # type: ignore[attr-defined]
     wait_until(lambda: not isinstance(gui.shown, RecordedResult) and gui.player.period == 1.0)
     assert gui.player.time.max == 1.0 and gui.player.t <= 1.0
+
+
+def test_a_reloaded_tab_finds_its_recording_in_the_player(
+    dashboard: Dashboard, wait_until: Callable
+) -> None:
+    """The tab's address after a reload (a new viser client) plays the recording it had, at the
+    repetition it was on; an edit since would have made it a simulation again."""
+    from conftest import WireClient
+
+    url = "ws" + dashboard.url.removeprefix("http") + "t/" + "r" * 22
+
+    def open_tab() -> tuple[WireClient, object]:
+        before = set(dashboard.sessions)
+        client = WireClient(url)
+        new = wait_until(lambda: set(dashboard.sessions) - before, timeout=30.0)
+        session = dashboard.sessions[min(new)]
+        assert session.state.wait_idle(30.0)
+        wait_until(lambda: session.gui.shown is not None)
+        return client, session
+
+    client, first = open_tab()
+    gui = first.gui  # type: ignore[attr-defined]
+    tab = next(e for e in gui.extensions if isinstance(e, SessionsTab))
+    tab.files.upload_csv_log("clinic-sample.csv", SAMPLE.read_bytes())
+    tab.pick.value = option(next(e for e in tab.entries if e.name == "clinic-sample"))
+    tab.load_button.value = True
+    wait_until(lambda: isinstance(gui.shown, RecordedResult))
+    gui.player.iteration.value = 7
+    client.close()
+    wait_until(lambda: first.client.client_id not in dashboard.sessions, timeout=15.0)  # type: ignore[attr-defined]
+    again_client, again = open_tab()
+    try:
+        shown = again.gui.shown  # type: ignore[attr-defined]
+        assert isinstance(shown, RecordedResult) and shown.name == "clinic-sample"
+        assert again.gui.player.k == 7  # type: ignore[attr-defined]
+        status = html.unescape(again.gui.status_text)  # type: ignore[attr-defined]
+        assert "recording 'clinic-sample': 12 repetitions" in status
+    finally:
+        again_client.close()

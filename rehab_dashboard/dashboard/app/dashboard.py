@@ -64,6 +64,7 @@ from rehab_dashboard.dashboard.session import SessionState
 from rehab_dashboard.dashboard.tabs.classroom import Classroom, Member, place_camera
 from rehab_dashboard.dashboard.tabs.classroom_tab import ClassroomTab
 from rehab_dashboard.dashboard.tabs.sessions_store import LibrarySettings
+from rehab_dashboard.library.replay import RecordedResult, is_recording
 from rehab_dashboard.library.scenarios import scenario_config
 from rehab_dashboard.reporting.figures import (
     CHARTS,
@@ -166,6 +167,9 @@ class ClientSession:
             cam = self.client.camera
             camera = (tuple(map(float, cam.position)), tuple(map(float, cam.look_at)))
         extra: dict[str, object] = {"owned": sorted(self.state.owned)}
+        shown = self.gui.shown
+        if is_recording(shown) and shown is not None and shown.config == self.state.config:
+            extra["recording"] = shown  # a recording in the player comes back as it was
         if self.member is not None:
             extra |= {"name": self.member.name, "following": self.member.following}
         return TabMemory(
@@ -334,6 +338,9 @@ class Dashboard:
                 plotly_after_s=self._plotly_after_s,
             )
             if memory is not None:
+                recording = memory.extra.get("recording")
+                if isinstance(recording, RecordedResult):
+                    state.show(recording, recording.status_line())
                 _restore(client, gui, memory)
             if self.classroom is not None:
                 member = Member(client, role, state, gui)
