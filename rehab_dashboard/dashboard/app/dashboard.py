@@ -2,27 +2,22 @@
 
 :class:`Dashboard` starts a viser server (loopback unless told otherwise, share button hidden, so
 nothing reaches the internet) and builds, for every browser tab that connects, a
-:class:`~rehab_dashboard.dashboard.session.SessionState` and a
-:class:`~rehab_dashboard.dashboard.panel.sidebar.DashboardGui`
-on that client's own GUI and scene. Each tab's page has an address of its own
-(:mod:`~rehab_dashboard.dashboard.server.access`), and a tab that reloads or reconnects finds its
-config, iteration and camera again (:mod:`~rehab_dashboard.dashboard.server.recall`); a new tab
-starts from the config the server was started with. ``serve --classroom`` adds a
-:class:`~rehab_dashboard.dashboard.tabs.classroom.Classroom` that every tab joins.
+:class:`~.session.SessionState` and a :class:`~.panel.sidebar.DashboardGui` on that client's own
+GUI and scene. Each tab's page has an address of its own (:mod:`~.server.access`), and a tab that
+reloads or reconnects finds its config (or the recording it played), iteration and camera again
+(:mod:`~.server.recall`); a new tab starts from the server's config. ``serve --classroom`` adds
+a :class:`~.tabs.classroom.Classroom` that every tab joins.
 
 Recomputes of every client run on one :class:`~rehab_dashboard.dashboard.server.pool.RecomputePool`
 sized to the cores, in turns (no client's burst starves another's); ``max_iterations``
 (``serve --max-iterations``, default :data:`DEFAULT_MAX_ITERATIONS`) caps what one client may
 ask. A disconnecting client's session is closed: its playback thread stops and its pool entry
 goes, so it leaves no thread behind. A value of the wrong type sent over the protocol (``"abc"``
-for a number) is dropped with one line in the log instead of a traceback in viser's handler
-(see :func:`~rehab_dashboard.dashboard.server.guards.guard_gui_updates`).
+for a number) is dropped with a line in the log (:func:`~.server.guards.guard_gui_updates`).
 
-The optional modules ``rehab_dashboard.dashboard.tabs.sessions`` and ``.cohort`` provide
-``add_sessions_tab`` and ``add_cohort_tab`` (see
-:data:`~rehab_dashboard.dashboard.panel.sidebar.ExtensionTab`); when they exist, every client's
-sidebar gets those tabs, the *Sessions* tab with the server's
-:class:`~rehab_dashboard.dashboard.tabs.sessions_store.LibrarySettings` (``library``).
+The optional modules ``.tabs.sessions`` and ``.tabs.cohort`` provide ``add_sessions_tab`` and
+``add_cohort_tab`` (:data:`~.panel.sidebar.ExtensionTab`); when they exist, every client's sidebar
+gets those tabs, the *Sessions* tab with the server's ``library`` settings.
 """
 
 from __future__ import annotations
