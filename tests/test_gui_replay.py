@@ -136,7 +136,8 @@ def test_the_sample_plays_steps_and_compares(
     # an edit simulates again: the controllers come back, and the status says so
     session.state.edit({"controller.kp": 11.0})  # type: ignore[attr-defined]
     wait_until(lambda: gui.shown is not None and "ilic" in gui.shown.runs)
-    assert "done in" in gui.status_text and not gui.show.disabled
+    wait_until(lambda: "done in" in gui.status_text)  # written just after the result is taken
+    assert not gui.show.disabled
     assert gui.plots.charts["tau"].visible
     assert gui.plots.heading_text.startswith("iteration k = ")
 
