@@ -82,4 +82,7 @@ class Edits:
             self._feedback.accepted(list(overrides))
             if config == before:  # typing paused on the value its live edit already ran
                 self._feedback.finished(state.outcome, state.generation)
-        self._config_changed(config, rules_changed=config.fuzzy.rules != before.fuzzy.rules)
+        fuzzy, was = config.fuzzy, before.fuzzy
+        self._config_changed(
+            config, rules_changed=(fuzzy.rules, fuzzy.system) != (was.rules, was.system)
+        )

@@ -18,12 +18,15 @@ import numpy as np
 import viser
 
 from rehab_dashboard.core.config import DEFAULT_RULES, Config
+from rehab_dashboard.core.config.fuzzy_system import FuzzySystem
 from rehab_dashboard.core.recovery import LABELS, firing_strengths
 from rehab_dashboard.core.simulation import SessionResult
 from rehab_dashboard.dashboard.panel.controls import Bindings, Control
 from rehab_dashboard.dashboard.panel.notices import Guard
+from rehab_dashboard.dashboard.panel.rules_system import system_line, system_table_html
 from rehab_dashboard.library.replay import judged_run
 from rehab_dashboard.reporting.figures import PLOT_CONFIG, membership_figure, surface_figure
+from rehab_dashboard.reporting.figures.system import loaded_system
 from rehab_dashboard.reporting.style import LABEL_COLOURS, LABEL_TEXT
 
 __all__ = [
@@ -82,6 +85,9 @@ def rule_table_html(
     )
 
 
+_DESIGN_TERMS = "Membership functions: five Gaussian terms per variable; neighbours cross at μ = ½."
+
+
 class RuleEditor:
     """The widgets of the Fuzzy rules tab."""
 
@@ -94,6 +100,9 @@ class RuleEditor:
         self._lock = threading.Lock()
         self._rules = list(config.fuzzy.rules)
         self._strengths: np.ndarray | None = None
+        self.system: FuzzySystem | None = None
+        """The general system the config runs (``fuzzy.system``), shown instead of the 5×5
+        table; None when the 5×5 table runs."""
         self.selected = (2, 2)
         """(row, column) of the cell being edited (ΔTTR ZE, ΔF̄ ZE at first)."""
         self.table = gui.add_html(rule_table_html(self._rules, selected=self.selected))
@@ -117,13 +126,27 @@ class RuleEditor:
         self.fis_upload = gui.add_upload_button(
             "Open .fis", icon=viser.Icon.UPLOAD, hint="rules and terms from a MATLAB .fis file"
         )
-        self._end = gui.add_markdown(
-            "Membership functions: five Gaussian terms per variable; neighbours cross at μ = ½."
-        )
+        self._end = gui.add_markdown(_DESIGN_TERMS)
         self.surface: Any = None
         self.membership: Any = None
         self.control: Control = bindings.add([], self._read, self._write)
         bindings.by_key["fuzzy.rules"] = self.setter
+        self._follow_system(loaded_system(config.fuzzy))
+
+    def _follow_system(self, system: FuzzySystem | None) -> None:
+        """Show ``system``'s rules (or, for None, the 5×5 table and its buttons); call with the
+        lock held or before the tab is shown."""
+        if system == self.system:
+            return
+        self.system = system
+        for handle in (*self.rows, self.setter, self.editing):
+            handle.visible = system is None
+        self._end.content = (
+            _DESIGN_TERMS
+            if system is None
+            else f"Membership functions of {system_line(system)}, on each variable's range."
+        )
+        self._redraw_table()
 
     def _row_options(self, i: int) -> tuple[str, ...]:
         return tuple(cell_option(self._rules[5 * i + j], j) for j in range(5))
@@ -173,8 +196,13 @@ class RuleEditor:
         self._redraw_table()
 
     def _redraw_table(self) -> None:
-        self.table.content = rule_table_html(self._rules, self._strengths, self.selected)
+        self.table.content = self._table_html()
         self.editing.content = self._editing_text()
+
+    def _table_html(self) -> str:
+        if self.system is not None:
+            return system_table_html(self.system)
+        return rule_table_html(self._rules, self._strengths, self.selected)
 
     def add_plots(
         self,
@@ -208,11 +236,14 @@ class RuleEditor:
             return tuple(self._rules)
 
     def _read(self) -> dict[str, Any]:
-        return {"fuzzy.rules": list(self.rules)}
+        # The 5×5 table's values run only without a general system: editing them (or the reset
+        # to the default table) leaves one loaded.
+        return {"fuzzy.rules": list(self.rules), "fuzzy.system": ""}
 
     def _write(self, config: Config) -> None:
         with self._lock:
             self._rules = list(config.fuzzy.rules)
+            self._follow_system(loaded_system(config.fuzzy))
             self._show_rows()
 
     def show_defaults(self) -> None:
@@ -234,13 +265,19 @@ class RuleEditor:
         ``surface`` is False, the surface (``terms``: the config's ``fuzzy`` group; see
         :meth:`render_surface`)."""
         strengths = None
-        run = judged_run(result)  # ILIC's adapted iterations, or a recording's repetitions
+        # ILIC's adapted iterations, or a recording's repetitions (a general system: no μ shown)
+        run = judged_run(result) if loaded_system(terms) is None else None
         if run is not None and selected is not None and 2 <= selected <= len(run.iterations):
             m = run.metrics[selected - 1]
             strengths = firing_strengths(m.x_t, m.x_f, terms=terms)
         with self._lock:
             self._strengths = strengths
-            self.table.content = rule_table_html(rules, strengths, self.selected)
+            self._follow_system(loaded_system(terms))
+            self.table.content = (
+                self._table_html()
+                if self.system is not None
+                else rule_table_html(rules, strengths, self.selected)
+            )
         if surface:
             self.render_surface(rules, result, selected, terms)
 

@@ -72,6 +72,11 @@ BUSY_AFTER_S = 0.25
 """A recompute running longer than this shows "computing…" in the status line."""
 
 
+def _drawn(config: Config) -> tuple[object, str]:
+    """What the membership figure draws: the 5×5 terms and the general system, if any."""
+    return fuzzy_terms(config.fuzzy), config.fuzzy.system
+
+
 class DashboardGui:
     """The dashboard of one client (see the module docstring).
 
@@ -176,7 +181,7 @@ class DashboardGui:
                 self.later.adders.append(add_plots)
 
         self.scene = ArmScene(client.scene, config.robot)
-        self._terms_drawn = fuzzy_terms(config.fuzzy)
+        self._terms_drawn = _drawn(config)
         self.files = ModelFiles(
             client,
             state,
@@ -258,14 +263,15 @@ class DashboardGui:
         The control surface is redrawn here only when the rules changed (so a rule edit shows
         at once); after any other edit the recompute's result redraws it."""
         self.files.follow_urdf(config)
-        terms = fuzzy_terms(config.fuzzy)
+        terms = _drawn(config)
         if (rules_changed or terms != self._terms_drawn) and self.rules.surface is not None:
             with self._lock:
                 self.rules.surface.figure = surface_figure(
-                    config.fuzzy.rules, self.screen.shown, selected=self.player.k, terms=terms
-                )
+                    config.fuzzy.rules, self.screen.shown, selected=self.player.k,
+                    terms=config.fuzzy,
+                )  # fmt: skip
                 if terms != self._terms_drawn and self.rules.membership is not None:
-                    self.rules.membership.figure = membership_figure(terms)
+                    self.rules.membership.figure = membership_figure(config.fuzzy)
                 self._terms_drawn = terms
 
     def _on_config(self, config: Config) -> None:
@@ -352,7 +358,7 @@ class DashboardGui:
     def _add_rule_plots(self, tab: viser.GuiTabHandle) -> None:
         config = self.state.config
         self.rules.add_plots(self.client.gui, tab, config, self.screen.shown, self.player.k)
-        self._terms_drawn = fuzzy_terms(config.fuzzy)
+        self._terms_drawn = _drawn(config)
 
     def _render_all(self) -> None:
         with self.client.atomic():

@@ -45,6 +45,11 @@ from rehab_dashboard.reporting.figures._base import (
     make_figure,
     subplot_layout,
 )
+from rehab_dashboard.reporting.figures.system import (
+    loaded_system,
+    system_membership_figure,
+    system_surface_data,
+)
 from rehab_dashboard.reporting.style import COLOURS, LABEL_COLOURS, colour, run_name
 
 __all__ = [
@@ -191,16 +196,29 @@ def surface_figure(
     """The control surface Δε(x_F, x_T) of ``rules`` with the numbered path of the first learning
     controller's run (:data:`LEARNER`).
 
-    ``terms``: the membership terms (a config's ``fuzzy`` group; None: the design's)."""
-    xs, ys, z = _surface(tuple(rules), fuzzy_terms(terms))
+    ``terms``: the membership terms (a config's ``fuzzy`` group; None: the design's). A group
+    whose ``fuzzy.system`` is set draws that system on its own input ranges, with the path as the
+    system reads it (clipped to those ranges; design section 9)."""
+    system = loaded_system(terms)
+    names = ("x_F: normalised ΔF̄ [–]", "x_T: normalised ΔTTR [–]")
+    x_range = y_range = (-1.0, 1.0)
+    z_range = (-0.5, 0.5)
+    if system is None:
+        xs, ys, z = _surface(tuple(rules), fuzzy_terms(terms))
+    else:
+        xs, ys, z = system_surface_data(system, SURFACE_POINTS)
+        y_range, x_range = system.inputs[0].range, system.inputs[1].range
+        names = (f"{system.inputs[1].name} (x_F)", f"{system.inputs[0].name} (x_T)")
+        z_range = (min(system.output.range[0], float(z.min())),
+                   max(system.output.range[1], float(z.max())))  # fmt: skip
     data: list[dict[str, Any]] = [
         {
             "type": "heatmap",
             "x": xs,
             "y": ys,
             "z": z,
-            "zmin": -0.5,
-            "zmax": 0.5,
+            "zmin": z_range[0],
+            "zmax": z_range[1],
             "colorscale": "RdBu",
             "reversescale": True,  # negative (cut the target) red, positive blue, as the table
             "colorbar": {"title": {"text": "Δε [–]", "side": "right"}, "thickness": 12},
@@ -219,8 +237,8 @@ def surface_figure(
             {
                 "type": "scatter",
                 "mode": "lines+markers+text",
-                "x": np.array([m.x_f for m in ms], dtype=np.float32),
-                "y": np.array([m.x_t for m in ms], dtype=np.float32),
+                "x": np.clip([m.x_f for m in ms], *x_range).astype(np.float32),
+                "y": np.clip([m.x_t for m in ms], *y_range).astype(np.float32),
                 "text": [str(m.k) if m.k in labelled else "" for m in ms],
                 "customdata": [m.k for m in ms],
                 "textposition": "top center",
@@ -237,8 +255,8 @@ def surface_figure(
                 {
                     "type": "scatter",
                     "mode": "markers",
-                    "x": [m.x_f],
-                    "y": [m.x_t],
+                    "x": [float(np.clip(m.x_f, *x_range))],
+                    "y": [float(np.clip(m.x_t, *y_range))],
                     "marker": {"size": 16, "color": "rgba(0,0,0,0)", "line": {"width": 2.5}},
                     "name": f"iteration {selected}",
                     "hoverinfo": "skip",
@@ -261,8 +279,8 @@ def surface_figure(
             "yanchor": "top",
             "pad": {"t": 32},
         },
-        "xaxis": {"title": {"text": "x_F: normalised ΔF̄ [–]"}, "range": [-1.05, 1.05]},
-        "yaxis": {"title": {"text": "x_T: normalised ΔTTR [–]"}, "range": [-1.05, 1.05]},
+        "xaxis": {"title": {"text": names[0]}, "range": _padded(x_range)},
+        "yaxis": {"title": {"text": names[1]}, "range": _padded(y_range)},
         "margin": {"l": 56, "r": 10, "t": 58, "b": 46},
         "font": dict(FONT),
         "showlegend": False,
@@ -271,10 +289,20 @@ def surface_figure(
     return make_figure(data, layout)
 
 
+def _padded(r: tuple[float, float]) -> list[float]:
+    pad = 0.025 * (r[1] - r[0])
+    return [r[0] - pad, r[1] + pad]
+
+
 def membership_figure(terms: Any = None) -> go.Figure:
     """The five Gaussian terms NB … PB of the inputs (x_T, x_F) and of the output (Δε).
 
-    When the ΔF̄ terms differ from the ΔTTR ones (an imported .fis) they are drawn dashed."""
+    When the ΔF̄ terms differ from the ΔTTR ones (an imported .fis) they are drawn dashed; a
+    config group whose ``fuzzy.system`` is set draws that system's terms
+    (:func:`~rehab_dashboard.reporting.figures.system.system_membership_figure`)."""
+    system = loaded_system(terms)
+    if system is not None:
+        return system_membership_figure(system)
     return _membership_figure(fuzzy_terms(terms))
 
 

@@ -1,0 +1,118 @@
+"""The figures of a general fuzzy system (the config's ``fuzzy.system``): its membership functions
+and its control surface's data, on the system's own ranges (design section 9).
+
+:func:`system_membership_figure` draws every term of the two inputs and of a Mamdani output with
+the same membership functions the evaluator runs (:func:`~rehab_dashboard.core.recovery.
+membership.curve`); a Sugeno output's terms are listed in the title (constants and planes have no
+curve over the output range). :func:`system_surface_data` is the surface
+:func:`~rehab_dashboard.reporting.figures.session.surface_figure` draws for such a system.
+"""
+
+from __future__ import annotations
+
+import functools
+from typing import Any
+
+import numpy as np
+import plotly.graph_objects as go
+from numpy.typing import NDArray
+
+from rehab_dashboard.core.config.fuzzy_system import FuzzySystem, Variable, parse_system
+from rehab_dashboard.core.recovery import system_surface
+from rehab_dashboard.core.recovery.membership import curve
+from rehab_dashboard.reporting.figures._base import FONT, LEGEND, line, make_figure
+
+__all__ = ["TERM_COLOURS", "loaded_system", "system_membership_figure", "system_surface_data"]
+
+TERM_COLOURS = (
+    "#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf",
+    "#bcbd22", "#7f7f7f",
+)  # fmt: skip
+"""The colour of a variable's n-th term (cycled), in the figures and the rule table."""
+
+
+def loaded_system(terms: Any) -> FuzzySystem | None:
+    """The general system a config's ``fuzzy`` group runs (its ``fuzzy.system``), or None when it
+    runs the design's 5×5 table (``terms`` None, :class:`~rehab_dashboard.core.recovery.Terms`, or
+    a group with an empty ``system``).
+
+    Args:
+        terms: a config's ``fuzzy`` group, or anything :func:`fuzzy_terms` takes.
+    """
+    text = getattr(terms, "system", "")
+    return parse_system(text) if isinstance(text, str) and text else None
+
+
+@functools.lru_cache(maxsize=16)
+def system_surface_data(
+    system: FuzzySystem, n: int
+) -> tuple[NDArray[np.float32], NDArray[np.float32], NDArray[np.float32]]:
+    """``(xs, ys, Z)`` of ``system``'s control surface on an n×n grid of its input ranges
+    (:func:`~rehab_dashboard.core.recovery.system_surface`), as float32 for plotly.
+
+    Args:
+        system: the fuzzy system.
+        n: points per axis.
+    """
+    xs, ys, z = system_surface(system, n)
+    return xs.astype(np.float32), ys.astype(np.float32), z.astype(np.float32)
+
+
+def _curves(var: Variable, axis: int, dash: str, legend: bool) -> list[dict[str, Any]]:
+    x = np.linspace(var.range[0], var.range[1], 201)
+    return [
+        line(
+            x.astype(np.float32),
+            curve(t.kind, t.params, x).astype(np.float32),
+            name=f"{var.name}: {t.name}",
+            colour=TERM_COLOURS[i % len(TERM_COLOURS)],
+            axis=axis,
+            dash=dash,
+            legend=legend,
+        )
+        for i, t in enumerate(var.terms)
+    ]
+
+
+@functools.lru_cache(maxsize=16)
+def system_membership_figure(system: FuzzySystem) -> go.Figure:
+    """The terms of ``system``: input 1, input 2 and (Mamdani) the output, one panel each, on the
+    variables' own ranges (design section 9).
+
+    Args:
+        system: the fuzzy system.
+    """
+    mamdani = system.type == "mamdani"
+    variables = [*system.inputs, system.output] if mamdani else list(system.inputs)
+    data: list[dict[str, Any]] = []
+    n = len(variables)
+    gap = 0.08
+    width = (1.0 - gap * (n - 1)) / n
+    y_axis = {"title": {"text": "μ [–]"}, "range": [-0.04, 1.08], "tickvals": [0, 0.5, 1]}
+    layout: dict[str, Any] = {
+        "grid": {"rows": 1, "columns": n, "pattern": "independent"},
+        "margin": {"l": 48, "r": 10, "t": 40, "b": 12},
+        "legend": {**LEGEND, "font": {"size": 10}},
+        "font": dict(FONT),
+        "plot_bgcolor": "white",
+        "showlegend": False,
+    }
+    for k, var in enumerate(variables):
+        axis = k + 1
+        data += _curves(var, axis, "solid", False)
+        suffix = "" if axis == 1 else str(axis)
+        lo, hi = var.range
+        pad = 0.05 * (hi - lo)
+        layout[f"xaxis{suffix}"] = {
+            "title": {"text": var.name},
+            "domain": [k * (width + gap), k * (width + gap) + width],
+            "range": [lo - pad, hi + pad],
+            "automargin": True,
+        }
+        layout[f"yaxis{suffix}"] = {**y_axis, "anchor": f"x{suffix}"}
+    if not mamdani:
+        terms = ", ".join(f"{t.name} {t.kind}" for t in system.output.terms)
+        layout["title"] = {"text": f"output {system.output.name}: {terms}", "font": {"size": 11}}
+    for trace in data:  # a term's name on hover
+        trace["hovertemplate"] = f"{trace['name']}<br>%{{x:.3g}}: μ %{{y:.2f}}<extra></extra>"
+    return make_figure(data, layout)
