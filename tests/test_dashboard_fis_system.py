@@ -113,3 +113,62 @@ def test_not_rules_are_listed_under_the_table(connect) -> None:
     assert len(body) == 5 and all(len(row) == 1 + 3 for row in body)
     for (i, j), n in cells.items():
         assert body[i][j + 1] == fis.output.terms[fis.rules[n].consequent - 1].name
+
+
+def _running(s):
+    """The system the session's config runs and the result on screen ran."""
+    text = s.state.config.fuzzy.system
+    assert s.gui.shown is not None and s.gui.shown.config.fuzzy.system == text
+    return parse_system(text)
+
+
+def test_editing_the_system_table_changes_the_running_system(connect) -> None:
+    """A cell and a consequent clicked, then the rule's weight and AND / OR: each is a new
+    ``fuzzy.system`` recomputed (the surface and the session's ε follow); — removes the rule."""
+    import numpy as np
+
+    from rehab_dashboard.dashboard.panel.rules_edit import NO_RULE
+    from rehab_dashboard.dashboard.panel.rules_system import rule_grid
+
+    _, s = connect()
+    g = s.gui
+    g.bindings.by_key["fuzzy.enabled"].value = True  # the session adapts its target
+    g.files.open_fis(WATER_TANK.name, WATER_TANK.read_bytes())
+    _settle(s)
+    editor = g.rules.system_rules
+    assert editor.folder.visible and len(editor.rows) == 3 and len(editor.rows[0].options) == 5
+    fis = _running(s)
+    cells, _ = rule_grid(fis)
+    assert fis.output.terms[fis.rules[cells[(0, 0)]].consequent - 1].name == "High"
+    surface = json.loads(g.rules.surface._plotly_json_str)["data"][0]["z"]
+    delta = g.shown.ilic.metric("delta_epsilon")
+
+    editor.set_cell(0, 0, "Low")  # Cheap · Too Low: the cell the session's inputs fall in
+    _settle(s)
+    new = _running(s)
+    cells, _ = rule_grid(new)
+    rule = new.rules[cells[(0, 0)]]
+    assert new.output.terms[rule.consequent - 1].name == "Low"
+    assert new.rules[:0] == () and len(new.rules) == len(fis.rules)
+    assert _seen(str(g.rules.table.content)).rows[1][1] == "Low"
+    assert json.loads(g.rules.surface._plotly_json_str)["data"][0]["z"] != surface
+    assert not np.allclose(g.shown.ilic.metric("delta_epsilon"), delta)  # Δε follows
+
+    editor.weight.value = 0.5
+    _settle(s)
+    rule = _running(s).rules[cells[(0, 0)]]
+    assert rule.weight == 0.5 and rule.connection == 1
+    editor.connection.value = "OR"
+    _settle(s)
+    rule = _running(s).rules[cells[(0, 0)]]
+    assert rule.weight == 0.5 and rule.connection == 2
+    assert _seen(str(g.rules.table.content)).rows[1][1] == "Low×0.5 OR"
+
+    editor.set_cell(0, 0, NO_RULE)
+    _settle(s)
+    assert len(_running(s).rules) == len(fis.rules) - 1
+    assert _seen(str(g.rules.table.content)).rows[1][1] == "·"
+    editor.set_cell(0, 0, "Medium")  # an empty cell given a consequent gets a rule again
+    _settle(s)
+    cells, _ = rule_grid(_running(s))
+    assert _running(s).rules[cells[(0, 0)]].consequent == 2

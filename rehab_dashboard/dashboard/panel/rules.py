@@ -23,6 +23,7 @@ from rehab_dashboard.core.recovery import LABELS, firing_strengths
 from rehab_dashboard.core.simulation import SessionResult
 from rehab_dashboard.dashboard.panel.controls import Bindings, Control
 from rehab_dashboard.dashboard.panel.notices import Guard
+from rehab_dashboard.dashboard.panel.rules_edit import SystemRules
 from rehab_dashboard.dashboard.panel.rules_system import system_line, system_table_html
 from rehab_dashboard.library.replay import judged_run
 from rehab_dashboard.reporting.figures import PLOT_CONFIG, membership_figure, surface_figure
@@ -88,6 +89,12 @@ def rule_table_html(
 _DESIGN_TERMS = "Membership functions: five Gaussian terms per variable; neighbours cross at μ = ½."
 
 
+_SYSTEM_HINT = (
+    "Edit: click a cell's button in Edit rules, then a term in Then (— removes the rule); "
+    "Weight and AND / OR change the selected rule."
+)
+
+
 class RuleEditor:
     """The widgets of the Fuzzy rules tab."""
 
@@ -106,6 +113,10 @@ class RuleEditor:
         self.selected = (2, 2)
         """(row, column) of the cell being edited (ΔTTR ZE, ΔF̄ ZE at first)."""
         self.table = gui.add_html(rule_table_html(self._rules, selected=self.selected))
+        self.system_rules = SystemRules(
+            gui, bindings, guard=guard, selected_changed=lambda _cell: self._system_selected()
+        )
+        """The buttons that edit a general system's N×M table (shown with one)."""
         self.rows: list[Any] = []
         """One button group per ΔTTR level; its buttons are the cells (:func:`cell_option`)."""
         for i, row in enumerate(LABELS):
@@ -139,6 +150,7 @@ class RuleEditor:
         if system == self.system:
             return
         self.system = system
+        self.system_rules.show(system)
         for handle in (*self.rows, self.setter, self.editing):
             handle.visible = system is None
         self._end.content = (
@@ -199,9 +211,13 @@ class RuleEditor:
         self.table.content = self._table_html()
         self.editing.content = self._editing_text()
 
+    def _system_selected(self) -> None:
+        with self._lock:
+            self._redraw_table()
+
     def _table_html(self) -> str:
         if self.system is not None:
-            return system_table_html(self.system)
+            return system_table_html(self.system, self.system_rules.selected, hint=_SYSTEM_HINT)
         return rule_table_html(self._rules, self._strengths, self.selected)
 
     def add_plots(
