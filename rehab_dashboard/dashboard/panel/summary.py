@@ -21,6 +21,7 @@ from collections.abc import Sequence
 from typing import Any
 
 from rehab_dashboard.core.config import SCENARIOS, Config
+from rehab_dashboard.core.config.fuzzy_system import parse_system
 from rehab_dashboard.core.config.texts import key_label
 from rehab_dashboard.core.controllers import (
     BASELINE,
@@ -31,6 +32,7 @@ from rehab_dashboard.core.controllers import (
 from rehab_dashboard.core.glossary import MEASURE_HELP
 from rehab_dashboard.core.simulation import IterationMetrics, SessionResult
 from rehab_dashboard.dashboard.panel.bindings import format_value, key_info, shown_value
+from rehab_dashboard.dashboard.panel.rules_system import system_line
 from rehab_dashboard.library.evaluation import next_amplitude
 from rehab_dashboard.library.replay import RECORDED, RecordedResult, is_recording
 from rehab_dashboard.reporting.style import run_name
@@ -264,11 +266,13 @@ def summary_html(result: SessionResult | None, k: int, controllers: Sequence[str
 def edit_text(key: str, value: Any, base: Any = None) -> str:
     """One edit as the status line says it: the key's label and the value rounded as a person
     types it, with its unit (``Limb damping B = 0.3975 N·m·s/rad``); a rule table by the cells
-    that differ from ``base``'s."""
+    that differ from ``base``'s, a general fuzzy system by its name and shape."""
     label = key_label(key)
     if key == "fuzzy.rules" and isinstance(base, list | tuple):
         changed = sum(a != b for a, b in zip(value, base, strict=False))
         return f"{label}: {changed} of 25 cells changed"
+    if key == "fuzzy.system" and isinstance(value, str):  # a system by its name, not its JSON
+        return f"{label}: {system_line(parse_system(value))}" if value else f"{label}: none"
     unit = key_info(key).unit
     after = "" if unit in ("", "1") or unit.startswith("mixed") else f" {unit}"
     return f"{label} = {shown_value(value)}{after if value is not None else ''}"

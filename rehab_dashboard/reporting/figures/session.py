@@ -202,13 +202,14 @@ def surface_figure(
     system = loaded_system(terms)
     names = ("x_F: normalised ΔF̄ [–]", "x_T: normalised ΔTTR [–]")
     x_range = y_range = (-1.0, 1.0)
-    z_range = (-0.5, 0.5)
+    z_range, z_title = (-0.5, 0.5), "Δε [–]"
     if system is None:
         xs, ys, z = _surface(tuple(rules), fuzzy_terms(terms))
     else:
         xs, ys, z = system_surface_data(system, SURFACE_POINTS)
         y_range, x_range = system.inputs[0].range, system.inputs[1].range
         names = (f"{system.inputs[1].name} (x_F)", f"{system.inputs[0].name} (x_T)")
+        z_title = f"{system.output.name} (Δε)"
         z_range = (min(system.output.range[0], float(z.min())),
                    max(system.output.range[1], float(z.max())))  # fmt: skip
     data: list[dict[str, Any]] = [
@@ -221,7 +222,7 @@ def surface_figure(
             "zmax": z_range[1],
             "colorscale": "RdBu",
             "reversescale": True,  # negative (cut the target) red, positive blue, as the table
-            "colorbar": {"title": {"text": "Δε [–]", "side": "right"}, "thickness": 12},
+            "colorbar": {"title": {"text": z_title, "side": "right"}, "thickness": 12},
             "hovertemplate": "x_F %{x:.2f}<br>x_T %{y:.2f}<br>Δε %{z:+.3f}<extra></extra>",
             "name": "Δε",
         }

@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 from rehab_dashboard.core.config.fuzzy_system import FuzzySystem, Variable, parse_system
 from rehab_dashboard.core.recovery import system_surface
 from rehab_dashboard.core.recovery.membership import curve
-from rehab_dashboard.reporting.figures._base import FONT, LEGEND, line, make_figure
+from rehab_dashboard.reporting.figures._base import FONT, line, make_figure
 
 __all__ = ["TERM_COLOURS", "loaded_system", "system_membership_figure", "system_surface_data"]
 
@@ -58,26 +58,36 @@ def system_surface_data(
     return xs.astype(np.float32), ys.astype(np.float32), z.astype(np.float32)
 
 
-def _curves(var: Variable, axis: int, dash: str, legend: bool) -> list[dict[str, Any]]:
+def _curves(var: Variable, axis: int) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
+    """The curves of ``var``'s terms on subplot ``axis`` and each one's name at its peak."""
     x = np.linspace(var.range[0], var.range[1], 201)
-    return [
-        line(
-            x.astype(np.float32),
-            curve(t.kind, t.params, x).astype(np.float32),
-            name=f"{var.name}: {t.name}",
-            colour=TERM_COLOURS[i % len(TERM_COLOURS)],
-            axis=axis,
-            dash=dash,
-            legend=legend,
-        )
-        for i, t in enumerate(var.terms)
-    ]
+    traces, names = [], []
+    suffix = "" if axis == 1 else str(axis)
+    for i, t in enumerate(var.terms):
+        mu = curve(t.kind, t.params, x)
+        colour = TERM_COLOURS[i % len(TERM_COLOURS)]
+        trace = line(
+            x.astype(np.float32), mu.astype(np.float32), name=f"{var.name}: {t.name}",
+            colour=colour, axis=axis, legend=False,
+        )  # fmt: skip
+        trace["hovertemplate"] = f"{trace['name']}<br>%{{x:.3g}}: μ %{{y:.2f}}<extra></extra>"
+        traces.append(trace)
+        peak = float(np.mean(x[mu >= mu.max() - 1e-9]))
+        at = (peak - var.range[0]) / (var.range[1] - var.range[0])
+        anchor = "left" if at < 0.1 else "right" if at > 0.9 else "center"  # names inside
+        names.append(
+            {"x": peak, "y": 1.0, "xref": f"x{suffix}", "yref": f"y{suffix}", "text": t.name,
+             "showarrow": False, "yanchor": "bottom", "xanchor": anchor,
+             "font": {"size": 10, "color": colour}}
+        )  # fmt: skip
+    return traces, names
 
 
 @functools.lru_cache(maxsize=16)
 def system_membership_figure(system: FuzzySystem) -> go.Figure:
-    """The terms of ``system``: input 1, input 2 and (Mamdani) the output, one panel each, on the
-    variables' own ranges (design section 9).
+    """The terms of ``system``: input 1, input 2 and (Mamdani) the output, one panel each (one
+    above the other), on the variables' own ranges, each term named at its peak (design section
+    9).
 
     Args:
         system: the fuzzy system.
@@ -85,34 +95,37 @@ def system_membership_figure(system: FuzzySystem) -> go.Figure:
     mamdani = system.type == "mamdani"
     variables = [*system.inputs, system.output] if mamdani else list(system.inputs)
     data: list[dict[str, Any]] = []
+    notes: list[dict[str, Any]] = []
     n = len(variables)
-    gap = 0.08
-    width = (1.0 - gap * (n - 1)) / n
-    y_axis = {"title": {"text": "μ [–]"}, "range": [-0.04, 1.08], "tickvals": [0, 0.5, 1]}
+    gap = 0.12
+    height = (1.0 - gap * (n - 1)) / n
     layout: dict[str, Any] = {
-        "grid": {"rows": 1, "columns": n, "pattern": "independent"},
-        "margin": {"l": 48, "r": 10, "t": 40, "b": 12},
-        "legend": {**LEGEND, "font": {"size": 10}},
+        "margin": {"l": 40, "r": 10, "t": 24, "b": 8},
         "font": dict(FONT),
         "plot_bgcolor": "white",
         "showlegend": False,
     }
     for k, var in enumerate(variables):
         axis = k + 1
-        data += _curves(var, axis, "solid", False)
+        traces, names = _curves(var, axis)
+        data += traces
+        notes += names
         suffix = "" if axis == 1 else str(axis)
         lo, hi = var.range
-        pad = 0.05 * (hi - lo)
+        pad = 0.03 * (hi - lo)
+        top = 1.0 - k * (height + gap)
         layout[f"xaxis{suffix}"] = {
-            "title": {"text": var.name},
-            "domain": [k * (width + gap), k * (width + gap) + width],
+            "title": {"text": var.name, "standoff": 2},
             "range": [lo - pad, hi + pad],
+            "anchor": f"y{suffix}",
             "automargin": True,
         }
-        layout[f"yaxis{suffix}"] = {**y_axis, "anchor": f"x{suffix}"}
+        layout[f"yaxis{suffix}"] = {
+            "title": {"text": "μ"}, "range": [-0.04, 1.2], "tickvals": [0, 0.5, 1],
+            "domain": [max(0.0, top - height), min(1.0, top)], "anchor": f"x{suffix}",
+        }  # fmt: skip
+    layout["annotations"] = notes
     if not mamdani:
         terms = ", ".join(f"{t.name} {t.kind}" for t in system.output.terms)
         layout["title"] = {"text": f"output {system.output.name}: {terms}", "font": {"size": 11}}
-    for trace in data:  # a term's name on hover
-        trace["hovertemplate"] = f"{trace['name']}<br>%{{x:.3g}}: μ %{{y:.2f}}<extra></extra>"
     return make_figure(data, layout)
