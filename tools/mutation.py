@@ -1,8 +1,11 @@
-"""Mutation testing of the numerical core: how many small faults in ``core/`` do the tests catch?
+"""Mutation testing: how many small faults in ``core/`` (or in the layers above it) do the tests
+catch?
 
     .venv/bin/python tools/mutation.py [--sample 200] [--seed 0] [--jobs 2]
+    .venv/bin/python tools/mutation.py --package library reporting dashboard [--budget 60]
 
-Every module under ``rehab_dashboard/core/`` is parsed and each place where a one-token fault fits
+Every module under ``rehab_dashboard/core/`` (or under the packages ``--package`` names) is
+parsed and each place where a one-token fault fits
 becomes a candidate mutant: an arithmetic operator swapped (``+``/``-``, ``*``/``/``, ``**`` to
 ``*``), a comparison loosened, tightened or inverted (``<``/``<=``, ``==``/``!=``, ``in``/``not
 in``), ``and``/``or`` swapped, a unary minus or ``not`` dropped, a number changed (0 → 1, 1 → 0,
@@ -15,6 +18,18 @@ no compiled function of an earlier mutant, or of the real source, can be loaded 
 run their loops in Python). A mutant is
 *killed* when the tests fail (or it does not import, or it runs past the time limit), and
 *survives* when they pass. The script prints the score and every survivor with its source line.
+
+Outside the core (``library``, ``reporting``, ``dashboard``: sampled together, in proportion to
+their candidates) a mutant runs against the tests that execute the mutated statement, not
+against whole files, picked from a per-test coverage map (:mod:`mutation_cover`: measured once,
+one pytest process per test file, ``-m "not browser and not slow"``, and measured again for a
+test file only when it, the tests' shared modules or the package change); a statement that runs
+at import (a constant, a default, a decorator) runs the tests that ran any line of its module.
+Of those, the quickest run first, up to ``--budget`` seconds of the map's measured time; a
+mutant's time limit is 60 s plus four times theirs. A line that only a child process runs (a
+command run by a test, a cohort's workers) runs the tests of the files that import its module;
+a line that no fast test runs survives without running. No compiled function changes there, so
+numba's cache of the unmutated core is compiled once (kept in ``.mutation/numba/``) and shared.
 
 The sample is stable under edits: a mutant is in it by a hash of its file's name, its line's text
 and the fault (the ``--sample`` smallest hashes), not by its line number or by other files. Every
@@ -40,14 +55,19 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import threading
 import time
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
+import mutation_cover as cover
+
 ROOT = Path(__file__).resolve().parents[1]
 CORE = ROOT / "rehab_dashboard" / "core"
+PACKAGES = ("core", "library", "reporting", "dashboard")
+"""The packages ``--package`` takes: the core, or the layers above it (sampled together)."""
 TESTS = [
     "tests/test_physics.py",
     "tests/test_controllers.py",
@@ -257,12 +277,18 @@ def _candidates_of(path: Path) -> list[Mutant]:
     return _BY_FILE[path]
 
 
-def candidates() -> Iterator[Mutant]:
-    """Every candidate mutant of the core, in a stable order."""
-    for path in sorted(
-        ROOT / f.relative_to(SNAPSHOT) for f in (SNAPSHOT / CORE.relative_to(ROOT)).rglob("*.py")
-    ):
-        yield from _candidates_of(path)
+def candidates(packages: Sequence[str] = ("core",)) -> Iterator[Mutant]:
+    """Every candidate mutant of ``packages``, in a stable order."""
+    for name in packages:
+        for path in sorted(
+            ROOT / f.relative_to(SNAPSHOT)
+            for f in (SNAPSHOT / "rehab_dashboard" / name).rglob("*.py")
+        ):
+            yield from _candidates_of(path)
+
+
+def _in_core(path: Path) -> bool:
+    return path.is_relative_to(CORE)
 
 
 def _digest(paths: list[Path]) -> str:
@@ -299,13 +325,15 @@ def mutated_source(mutant: Mutant) -> str:
 
 
 def _copy_tree(src: Path, dest: Path) -> None:
-    """The package, its tests, the docs and tools they read, and pyproject.toml (pytest's
-    settings), with modification times."""
+    """The package, its tests, the files they read (docs, tools, assets, examples, benchmarks,
+    README.md, Dockerfile), and pyproject.toml (pytest's settings), with modification times."""
     ignore = shutil.ignore_patterns("__pycache__", "*.pyc", ".hypothesis", ".mutation")
-    for name in ("rehab_dashboard", "tests", "docs", "tools"):
+    for name in ("rehab_dashboard", "tests", "docs", "tools", "assets", "examples", "benchmarks"):
         if (src / name).is_dir():
             shutil.copytree(src / name, dest / name, ignore=ignore)
-    shutil.copy2(src / "pyproject.toml", dest / "pyproject.toml")
+    for name in ("pyproject.toml", "README.md", "Dockerfile"):
+        if (src / name).is_file():
+            shutil.copy2(src / name, dest / name)
 
 
 SNAPSHOT: Path = ROOT
@@ -380,9 +408,11 @@ def _caches(work: Path) -> list[Path]:
 class Worker:
     """A fixed directory with a copy of the tree and numba's cache of the unmutated source.
 
-    Before each mutant the sources and the caches are put back as they were after the unmutated
-    run; then the caches of the mutated module and of every module importing it are deleted, so
-    those are compiled anew from the mutant and the rest load from the cache.
+    Before a mutant of the core the sources and the caches are put back as they were after the
+    unmutated run; then the caches of the mutated module and of every module importing it are
+    deleted, so those are compiled anew from the mutant and the rest load from the cache. A
+    mutant outside the core changes no compiled function: the caches stay (those compiled by its
+    tests too), unless a mutant of the core ran last.
     """
 
     def __init__(self, base: Path, i: int, jit: bool) -> None:
@@ -391,12 +421,17 @@ class Worker:
         self.jit = jit
         _copy_tree(SNAPSHOT, self.work)
         self.changed: Path | None = None
+        self.cache_clean = True
+        """Whether every cached function was compiled from the unmutated core."""
+        self.conftest = True
 
-    def _reset(self) -> None:
+    def _reset(self, keep_cache: bool) -> None:
         if self.changed is not None:
             shutil.copy2(SNAPSHOT / self.changed.relative_to(ROOT), self.changed_in_work)
             self.changed = None
         shutil.rmtree(self.work / ".hypothesis", ignore_errors=True)
+        if keep_cache and self.cache_clean:
+            return
         for f in _caches(self.work):
             f.unlink()
         if self.pristine.exists():
@@ -405,35 +440,76 @@ class Worker:
                     dest = self.work / f.relative_to(self.pristine)
                     dest.parent.mkdir(parents=True, exist_ok=True)
                     shutil.copy2(f, dest)
+        self.cache_clean = True
 
     @property
     def changed_in_work(self) -> Path:
         assert self.changed is not None
         return self.work / self.changed.relative_to(ROOT)
 
-    def run(self, mutant: Mutant | None, timeout: float) -> tuple[str, float]:
-        """('killed' | 'survived' | 'timeout', seconds) of the fast core tests."""
-        self._reset()
-        if mutant is not None:
-            self.changed = mutant.path
-            self.changed_in_work.write_text(mutated_source(mutant), encoding="utf-8")
-            for f in dependents(mutant.path):
-                pycache = self.work / f.relative_to(ROOT).parent / "__pycache__"
-                for c in pycache.glob(f"{f.stem}.*.nb[ic]"):
-                    c.unlink()
+    def env(self) -> dict[str, str]:
         env = dict(os.environ, PYTHONPATH=str(self.work), PYTHONDONTWRITEBYTECODE="1")
         for key in ("NUMBA_DISABLE_JIT", "NUMBA_CACHE_DIR"):
             env.pop(key, None)  # caches beside the sources of this worker's copy
         if not self.jit:
             env["NUMBA_DISABLE_JIT"] = "1"
-        first = FIRST.get(mutant.path.name, []) if mutant is not None else []
-        tests = [t for t in first + [t for t in TESTS if t not in first]
-                 if (self.work / t).exists()]  # fmt: skip
-        cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "--noconftest",
-               "-m", "not browser and not slow", *tests]  # fmt: skip
+        return env
+
+    def warm(self, store: Path, others: Sequence[Worker]) -> None:
+        """Compile (or load) the session kernels in this copy and give them to ``others``, so no
+        mutant's run pays for it; ``store`` keeps them for the next run (by the core's digest:
+        numba checks each cached function's source file by its time stamp and size, and the
+        copies keep both)."""
+        self._reset(keep_cache=True)
+        kept = store / _digest(sorted((SNAPSHOT / "rehab_dashboard" / "core").rglob("*.py")))
+        if kept.is_dir():
+            shutil.copytree(kept, self.work, dirs_exist_ok=True)
+        code = ("from rehab_dashboard.dashboard.app import warm_up; "
+                "from rehab_dashboard.core.config import Config; warm_up(Config())")  # fmt: skip
+        subprocess.run([sys.executable, "-c", code], cwd=self.work, env=self.env(),
+                       capture_output=True, timeout=3600, check=True)  # fmt: skip
+        shutil.rmtree(kept, ignore_errors=True)
+        for dest in [kept, *(w.work for w in others)]:
+            for f in _caches(self.work):
+                to = dest / f.relative_to(self.work)
+                to.parent.mkdir(parents=True, exist_ok=True)
+                shutil.copy2(f, to)
+
+    def run(
+        self,
+        mutant: Mutant | None,
+        timeout: float,
+        tests: Sequence[str] = (),
+        conftest: bool = True,
+    ) -> tuple[str, float]:
+        """('killed' | 'survived' | 'timeout', seconds) of the fast core tests, or of ``tests``
+        (pytest node ids) for a mutant outside the core (``conftest``: whether one of them uses
+        a fixture of ``tests/conftest.py``; without, pytest starts quicker)."""
+        self.conftest = conftest
+        core = mutant is None or _in_core(mutant.path)
+        self._reset(keep_cache=not core)
+        if mutant is not None:
+            self.changed = mutant.path
+            self.changed_in_work.write_text(mutated_source(mutant), encoding="utf-8")
+            if core:
+                self.cache_clean = False
+                for f in dependents(mutant.path):
+                    pycache = self.work / f.relative_to(ROOT).parent / "__pycache__"
+                    for c in pycache.glob(f"{f.stem}.*.nb[ic]"):
+                        c.unlink()
+        if core:
+            first = FIRST.get(mutant.path.name, []) if mutant is not None else []
+            chosen = [t for t in first + [t for t in TESTS if t not in first]
+                      if (self.work / t).exists()]  # fmt: skip
+            options = ["--noconftest"]  # none of the core's tests uses its fixtures
+        else:
+            chosen, options = list(tests), [] if self.conftest else ["--noconftest"]
+        cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *options,
+               "-m", "not browser and not slow", *chosen]  # fmt: skip
         t0 = time.perf_counter()
         try:
-            p = subprocess.run(cmd, cwd=self.work, env=env, capture_output=True, timeout=timeout)
+            p = subprocess.run(cmd, cwd=self.work, env=self.env(), capture_output=True,
+                               timeout=timeout)  # fmt: skip
         except subprocess.TimeoutExpired:
             return "timeout", time.perf_counter() - t0
         took = time.perf_counter() - t0
@@ -447,8 +523,56 @@ class Worker:
         return ("survived" if p.returncode == 0 else "killed"), took
 
 
+def _build_map(
+    workers: list[Worker], packages: list[str], cache: Path, files: list[str]
+) -> cover.CoverMap:
+    """The per-test coverage map of ``packages`` by the test ``files``, measured in the workers'
+    copies (one pytest process per test file, as many at once as workers), or taken from
+    ``cache``."""
+    shared = cover.shared_digest(SNAPSHOT)
+    free: queue.Queue[Worker] = queue.Queue()
+    for w in workers:
+        free.put(w)
+    done: list[dict[str, object]] = []
+
+    def one(test_file: str) -> dict[str, object]:
+        worker = free.get()
+        try:
+            worker._reset(keep_cache=True)
+            t0 = time.perf_counter()
+            part = cover.measure(worker.work, test_file, packages, cache, shared, 3600)
+        finally:
+            free.put(worker)
+        done.append(part)
+        took = time.perf_counter() - t0
+        note = f"  ({part['note'].splitlines()[-1][:80]})" if part["note"] else ""
+        print(f"[map {len(done):2d}/{len(files)}] {test_file}: {len(part['tests'])} tests, "
+              f"{took:.0f} s{note}", flush=True)  # fmt: skip
+        return part
+
+    with ThreadPoolExecutor(max_workers=len(workers)) as pool:
+        parts = list(pool.map(one, files))
+    return cover.CoverMap(parts)
+
+
+def _choose(
+    m: Mutant, cmap: cover.CoverMap, budget: float, files: list[str]
+) -> tuple[list[str], str]:
+    """The tests (node ids) a mutant outside the core runs against, and how they were chosen."""
+    rel = m.path.relative_to(ROOT).as_posix()
+    found = cover.tests_for(cmap, rel, _source(m.path), m.line)
+    how = "run the line"
+    if not found:  # run only in a child process (a CLI command, a cohort's worker), or by none
+        importing = cover.importing_files(SNAPSHOT, rel, files)
+        found = {t for t in cmap.tests_in(importing) if cmap.ok.get(t, False)}
+        budget, how = 3 * budget, "import the module"
+    return cover.ordered(cmap, found, budget), how
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--package", nargs="+", choices=PACKAGES, default=["core"],
+                    help="the packages to mutate (the core by default)")  # fmt: skip
     ap.add_argument("--sample", type=int, default=200, help="mutants to run (0: all)")
     ap.add_argument("--seed", type=int, default=0, help="seed of the sample")
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="mutants at once")
@@ -460,13 +584,26 @@ def main() -> None:
     ap.add_argument("--fresh", action="store_true", help="run every mutant, even if logged")
     ap.add_argument("--retry-timeouts", action="store_true",
                     help="run a logged timeout again (a busy machine can cause one)")  # fmt: skip
+    ap.add_argument("--budget", type=float, default=60.0,
+                    help="outside the core: a mutant runs the quickest of its tests, up to this "
+                         "many seconds of the map's measured time [s]")  # fmt: skip
+    ap.add_argument(
+        "--tests",
+        nargs="+",
+        default=[],
+        help="outside the core: the test files to choose from (default: all)",
+    )
+    ap.add_argument("--map", type=Path, default=ROOT / ".mutation" / "cover",
+                    help="where the per-test coverage maps are kept")  # fmt: skip
     args = ap.parse_args()
+    packages = list(dict.fromkeys(args.package))
+    layers = [p for p in packages if p != "core"]
 
     global SNAPSHOT
     snapshot = tempfile.TemporaryDirectory(prefix="rehab-mutation-source-")
     SNAPSHOT = Path(snapshot.name)
     _copy_tree(ROOT, SNAPSHOT)
-    every = list(candidates())
+    every = list(candidates(packages))
     keys = {m: m.key(args.seed) for m in every}
     if args.only:
         wanted = set(args.only)
@@ -477,7 +614,8 @@ def main() -> None:
         random.Random(args.seed).shuffle(sample)  # the run order: not one module at a time
     else:
         sample = every
-    print(f"{len(every)} candidate mutants in rehab_dashboard/core; sample of {len(sample)}"
+    where = ", ".join(f"rehab_dashboard/{p}" for p in packages)
+    print(f"{len(every)} candidate mutants in {where}; sample of {len(sample)}"
           f" (seed {args.seed})")  # fmt: skip
     if args.list:
         for m in sample:
@@ -510,30 +648,56 @@ def main() -> None:
     jobs = args.jobs if todo else 0
     workers = [Worker(Path(base_dir.name), i, not args.no_jit) for i in range(jobs)]
     timeout = 0.0
-    if todo:
+    if any(_in_core(m.path) for m in todo):
         with ThreadPoolExecutor(max_workers=args.jobs) as pool:
             base = max(t for _, t in pool.map(lambda w: w.run(None, 3600), workers))
         timeout = max(60.0, 4 * base)
         print(f"unmutated: the tests pass in {base:.0f} s; time limit per mutant {timeout:.0f} s")
+    plan: dict[Mutant, tuple[list[str], str]] = {}
+    cmap: cover.CoverMap | None = None
+    shared: set[str] = set()
+    if any(not _in_core(m.path) for m in todo):
+        workers[0].warm(args.map.parent / "numba", workers[1:])
+        files = args.tests or cover.test_files(SNAPSHOT)
+        cmap = _build_map(workers, layers, args.map, files)
+        for f, note in cmap.notes.items():
+            print(f"  map of {f}: {note.splitlines()[-1][:100] if note else ''}")
+        plan = {m: _choose(m, cmap, args.budget, files) for m in todo if not _in_core(m.path)}
+        shared = cover.conftest_fixtures(SNAPSHOT)
+        sizes = sorted(len(t) for t, _ in plan.values())
+        print(f"outside the core: tests per mutant {sizes[0]}–{sizes[-1]} (median "
+              f"{sizes[len(sizes) // 2]}); time limit 60 s + 4 × their measured time")  # fmt: skip
     free: queue.Queue[Worker] = queue.Queue()
     for w in workers:
         free.put(w)
+    printing = threading.Lock()
 
     def one(m: Mutant) -> None:
-        worker = free.get()
-        try:
-            status, took = worker.run(m, timeout)
-        finally:
-            free.put(worker)
+        tests, how = plan.get(m, ([], "core"))
+        if not _in_core(m.path) and not tests:
+            status, took, how = "survived", 0.0, "no fast test runs it"
+        else:
+            limit = timeout
+            if cmap is not None and not _in_core(m.path):
+                limit = 60.0 + 4 * sum(cmap.seconds.get(t, 0.0) for t in tests)
+            worker = free.get()
+            try:
+                uses = any(cmap.fixtures.get(t, set()) & shared for t in tests) if cmap else True
+                status, took = worker.run(m, limit, tests, conftest=uses)
+            finally:
+                free.put(worker)
         outcome[m] = status
         row = {"key": keys[m], "file": _digest([SNAPSHOT / m.path.relative_to(ROOT)]),
                "tests": tests_sha, "status": status, "seconds": round(took, 1),
-               "mutant": m.ident, "line": m.line, "what": m.what}  # fmt: skip
+               "mutant": m.ident, "line": m.line, "what": m.what, "ran": len(tests),
+               "chosen": how}  # fmt: skip
         with args.log.open("a", encoding="utf-8") as log:
             log.write(json.dumps(row) + "\n")
         line = _source(m.path).splitlines()[m.line - 1].strip()
-        print(f"[{len(outcome):3d}/{len(sample)}] {status:8s} {took:5.0f} s"
-              f"  {m.ident}  line {m.line}: {m.what}   | {line}", flush=True)  # fmt: skip
+        ran = "" if _in_core(m.path) else f" {len(tests):3d} tests"
+        with printing:
+            print(f"[{len(outcome):3d}/{len(sample)}] {status:8s} {took:5.0f} s{ran}"
+                  f"  {m.ident}  line {m.line}: {m.what}   | {line}", flush=True)  # fmt: skip
 
     with ThreadPoolExecutor(max_workers=max(1, args.jobs)) as pool:
         list(pool.map(one, todo))
@@ -541,6 +705,12 @@ def main() -> None:
     survivors = sorted((m for m, s in outcome.items() if s == "survived"),
                        key=lambda m: (str(m.path), m.index))  # fmt: skip
     print(f"\nmutation score: {killed}/{len(sample)} killed = {100 * killed / len(sample):.1f} %")
+    for name in packages:
+        mine = [s for m, s in outcome.items() if m.path.is_relative_to(ROOT / "rehab_dashboard"
+                                                                         / name)]  # fmt: skip
+        if mine and len(packages) > 1:
+            dead = sum(s != "survived" for s in mine)
+            print(f"  {name}: {dead}/{len(mine)} killed")
     print(f"survivors ({len(survivors)}):")
     for m in survivors:
         line = _source(m.path).splitlines()[m.line - 1].strip()
