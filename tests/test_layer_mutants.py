@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from test_urdf import arm_urdf
 
 from rehab_dashboard.core.config import Config
 from rehab_dashboard.core.simulation import run_session
@@ -25,7 +26,6 @@ from rehab_dashboard.library.scenarios import scenario_config
 from rehab_dashboard.library.session_read import MAX_NOTE, load_session
 from rehab_dashboard.library.store import SessionStore, StoredSession, StoreError
 from rehab_dashboard.library.twin import TwinFit
-from tests.test_urdf import arm_urdf
 
 ROOT = Path(__file__).resolve().parents[1]
 MB = 2**20
