@@ -25,13 +25,14 @@ from __future__ import annotations
 import logging
 import threading
 from collections.abc import Callable, Mapping
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Any
 
 import viser
 
 from rehab_dashboard.core.simulation import SessionResult
+from rehab_dashboard.dashboard.server.callbacks import ElasticExecutor
+from rehab_dashboard.dashboard.server.guards import release_memory
 from rehab_dashboard.dashboard.session import Outcome, SessionState
 
 __all__ = [
@@ -144,7 +145,8 @@ class Classroom:
         self._presenter = _Presenter()
         self.lock = "everything"
         self.hand_ins: list[HandIn] = []
-        self._pool = ThreadPoolExecutor(FAN_OUT_THREADS, thread_name_prefix="classroom")
+        self._pool = ElasticExecutor(FAN_OUT_THREADS, name="classroom", on_idle=release_memory)
+        """Its threads end when the class is idle (:mod:`~.server.callbacks`)."""
         self._changed: list[tuple[int | None, Callable[[], None]]] = []
         """Listeners of changes, each with the client id of the tab it belongs to (it goes when
         that tab leaves: a listener kept would keep the tab's whole dashboard alive)."""
