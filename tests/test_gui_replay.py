@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import functools
 import html
+import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
 
@@ -208,3 +209,46 @@ def test_a_reloaded_tab_finds_its_recording_in_the_player(
         assert "recording 'clinic-sample': 12 repetitions" in status
     finally:
         again_client.close()
+
+
+def test_a_recording_loaded_while_the_figures_are_added_does_not_deadlock(
+    warmed: Config, tmp_path: Path
+) -> None:
+    """The late plotly figures are added while a Sessions-tab callback (holding its tab's lock)
+    puts a recording on screen (which needs the sidebar's lock): neither waits for the other.
+    The adders once ran under the sidebar's lock and took the tab's: the two hung for good."""
+    import threading
+
+    from conftest import WireClient, wait_until
+
+    from rehab_dashboard.library.replay import play_recording
+
+    settings = LibrarySettings(tmp_path / "library.sqlite3")
+    add = functools.partial(add_sessions_tab, settings=settings)
+    d = Dashboard(warmed, port=0, extensions=[add], plotly_after_s=60.0)  # added when asked
+    client = WireClient(d.ws_url)
+    try:
+        session = wait_until(lambda: next(iter(d.sessions.values()), None), timeout=30.0)
+        assert session.state.wait_idle(30.0)
+        gui = session.gui
+        tab = next(e for e in gui.extensions if isinstance(e, SessionsTab))
+        tab.files.upload_csv_log("clinic-sample.csv", SAMPLE.read_bytes())
+        saved = tab.library.need().load(next(e.id for e in tab.entries))
+        shown = play_recording(saved)
+        assert not gui.later.done
+        with tab._lock:  # a Sessions-tab callback is running
+            adding = threading.Thread(target=gui.later.run, daemon=True)
+            adding.start()
+            time.sleep(0.3)  # the adders start and reach the Sessions tab's
+            showing = threading.Thread(
+                target=session.state.show, args=(shown, shown.status_line()), daemon=True
+            )
+            showing.start()
+            showing.join(10.0)
+            assert not showing.is_alive(), "putting the recording on screen waited for good"
+        adding.join(10.0)
+        assert not adding.is_alive() and gui.later.done
+        assert isinstance(gui.shown, RecordedResult)
+    finally:
+        client.close()
+        d.stop()

@@ -27,9 +27,9 @@ PLOTLY_LATEST_S = 8.0
 
 
 class LaterPlots:
-    """Adders of plotly figures, run once (see the module docstring), under ``lock`` and within
-    ``context()`` (the dashboard's guard for a client that just left), each by ``guard`` (one
-    that fails is said and the others still run)."""
+    """Adders of plotly figures, run once (see the module docstring; ``lock`` guards the
+    decision), within ``context()`` (the dashboard's guard for a client that just left), each by
+    ``guard`` (one that fails is said and the others still run)."""
 
     def __init__(
         self,
@@ -68,15 +68,22 @@ class LaterPlots:
         self._timer.cancel()
 
     def run(self) -> None:
-        """Add the figures now, unless they were added or the client left."""
-        with self._lock, self._context():
+        """Add the figures now, unless they were added or the client left.
+
+        ``lock`` is held only to decide: each adder takes the locks it needs itself. An
+        extension tab's adder takes its tab's lock, and a tab's callback that holds that lock
+        may wait for the sidebar's (a recording loaded puts a result on screen): holding the
+        sidebar's lock around the adders deadlocked the two.
+        """
+        with self._lock:
             if self._started or self._closed():
                 return
             self._started = True
             self._timer.cancel()
+        with self._context():
             for add in self.adders:
                 self._guard.run(add)
-            self._done = True
+        self._done = True
 
     def _start(self, seconds: float) -> threading.Timer:
         timer = threading.Timer(seconds, self.run)

@@ -356,6 +356,10 @@ class DashboardGui:
         self.later.result_sent()
 
     def _add_rule_plots(self, tab: viser.GuiTabHandle) -> None:
+        with self._lock:  # LaterPlots runs its adders without the sidebar's lock
+            self._add_rule_plots_locked(tab)
+
+    def _add_rule_plots_locked(self, tab: viser.GuiTabHandle) -> None:
         config = self.state.config
         self.rules.add_plots(self.client.gui, tab, config, self.screen.shown, self.player.k)
         self._terms_drawn = _drawn(config)
