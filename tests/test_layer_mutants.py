@@ -86,11 +86,15 @@ def test_a_negative_principal_inertia_is_refused_even_when_the_axis_moment_is_po
         urdf.urdf_values(bad.encode(), source="bad.urdf")
 
 
-def test_a_point_mass_link_has_no_inertia_of_its_own() -> None:
-    """Zero inertia about the centre of mass is a point mass: allowed, I = 0."""
+def test_a_point_mass_link_is_refused_below_the_models_inertia_floor() -> None:
+    """Zero inertia about the centre of mass (a point mass) is below ``robot.I1``'s floor: the
+    file is refused in one line naming the link and the floor, not read as another arm."""
     point = arm_urdf(principal=((0.0, 0.0, 0.0), (0.003, 0.018, 0.017)))
-    values = urdf.urdf_values(point.encode(), source="point.urdf")
-    assert values["robot.I1"] == 0.0 and values["robot.I2"] > 0.0
+    with pytest.raises(urdf.UrdfError, match=r"link 'upper' has inertia 0 kg·m².*at least 1e-06"):
+        urdf.urdf_values(point.encode(), source="point.urdf")
+    almost = arm_urdf(principal=((2e-6, 2e-6, 2e-6), (0.003, 0.018, 0.017)))
+    values = urdf.urdf_values(almost.encode(), source="almost.urdf")
+    assert values["robot.I1"] == pytest.approx(2e-6) and values["robot.I2"] > 0.0
 
 
 def test_a_constant_target_below_one_newton_metre_is_read_as_constant() -> None:
