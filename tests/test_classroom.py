@@ -380,6 +380,7 @@ def test_a_reload_loses_nothing(browser: Any, classroom: Dashboard) -> None:
         session = _session_of(classroom, page)
         address = page.url
         page.get_by_role("button", name="Leave (edit my own copy)").click()
+        wait_until(lambda: not session.member.following, timeout=20.0)  # the click reached it
         session.state.edit({"controller.kp": 23.5, "limb.recovery": 0.35})
         assert session.state.wait_idle(30)
         session.gui.player.iteration.value = 5
