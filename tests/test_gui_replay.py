@@ -137,7 +137,7 @@ def test_the_sample_plays_steps_and_compares(
     # an edit simulates again: the controllers come back, and the status says so
     session.state.edit({"controller.kp": 11.0})  # type: ignore[attr-defined]
     wait_until(lambda: gui.shown is not None and "ilic" in gui.shown.runs)
-    wait_until(lambda: "done in" in gui.status_text)  # written just after the result is taken
+    wait_until(lambda: "done in" in gui.status_text)  # written after the plots of the result
     assert not gui.show.disabled
     assert gui.plots.charts["tau"].visible
     assert gui.plots.heading_text.startswith("iteration k = ")

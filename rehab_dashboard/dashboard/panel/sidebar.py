@@ -339,7 +339,6 @@ class DashboardGui:
             self.show.disabled = self.screen.controllers == ("recorded",)  # a log: no controllers
             with self.client.atomic():  # status, traces and convergence arrive together
                 self._outcome = outcome
-                self.status.content = outcome_status_html(outcome, self.screen.controllers)
                 if outcome.rolled_back and not self.bindings.pending:  # a half-typed value is
                     self.bindings.write_all(self.state.config)  # put back once typing pauses
                 self.feedback.result(outcome)
@@ -348,6 +347,8 @@ class DashboardGui:
                     self.player.set_iterations(shown.config.session.iterations)
                     self.player.set_period(played_period(shown))
                 self._render_plots()
+                # last: a status that says "done" is never ahead of the plots it speaks for
+                self.status.content = outcome_status_html(outcome, self.screen.controllers)
             self.playback.surface_between_windows()
             with self.client.atomic():
                 if shown is not None:
