@@ -9,12 +9,14 @@ from __future__ import annotations
 
 import gc
 import re
+import threading
 import time
 import weakref
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 from conftest import PLOTS_READY, VIEWPORT, WireClient, wait_until
 
@@ -116,6 +118,41 @@ def test_followers_show_the_teachers_session_without_recomputing_it(
     wait_until(lambda: ana.state.config.controller.kp == 21.0, timeout=15.0)
     assert ana.member.following and ana.gui.player.k == 6
     assert ana.member.tab.counts.content == "You follow the teacher's screen."
+
+
+def _motion_of(session: ClientSession) -> np.ndarray:
+    result = session.gui.shown
+    assert result is not None
+    run = result.runs[session.gui.screen.controllers[0]]
+    return run.iterations[session.gui.player.k - 1].trace.q
+
+
+def test_followers_second_parts_run_on_the_classrooms_threads(join: Join) -> None:
+    _, teacher = join("teacher")
+    students = [join("student")[1] for _ in range(3)]
+    drawn_on: dict[int, str] = {}
+    for s in students:
+        draw = s.gui._draw_scene
+
+        def spy(generation: int, s: ClientSession = s, draw: Callable = draw) -> None:
+            drawn_on[s.member.client_id] = threading.current_thread().name
+            draw(generation)
+
+        s.gui._draw_scene = spy  # type: ignore[method-assign]
+    teacher.member.tab.follow_me.value = True
+    teacher.state.edit({"controller.kp": 27.0})
+    _settle(teacher)
+    for s in students:
+        wait_until(lambda s=s: s.gui.shown is teacher.state.result, timeout=15.0)
+        wait_until(lambda s=s: s.member.client_id in drawn_on, timeout=15.0)
+        wait_until(
+            lambda s=s: (
+                s.gui.scene.motion is not None
+                and np.array_equal(s.gui.scene.motion.q, _motion_of(s))
+            ),
+            timeout=15.0,
+        )
+    assert all(name.startswith("classroom") for name in drawn_on.values()), drawn_on
 
 
 def test_the_camera_follows_the_teacher(classroom: Dashboard, join: Join) -> None:

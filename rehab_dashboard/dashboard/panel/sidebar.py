@@ -35,6 +35,7 @@ from rehab_dashboard.dashboard.panel.controls import (
 )
 from rehab_dashboard.dashboard.panel.edits import Edits
 from rehab_dashboard.dashboard.panel.exports import send_view_png
+from rehab_dashboard.dashboard.panel.extensions import ExtensionTab, add_extensions
 from rehab_dashboard.dashboard.panel.feedback import Feedback
 from rehab_dashboard.dashboard.panel.files import ModelFiles
 from rehab_dashboard.dashboard.panel.howto import add_howto
@@ -56,17 +57,6 @@ from rehab_dashboard.reporting.figures import membership_figure, surface_figure
 __all__ = ["BUSY_AFTER_S", "DashboardGui", "ExtensionTab"]
 
 log = logging.getLogger(__name__)
-
-ExtensionTab = Callable[
-    [viser.ClientHandle, SessionState, viser.GuiTabGroupHandle, Notifier], object
-]
-"""``add_tab(client, state, tabs, notes)``: adds a tab to the sidebar's tab group (e.g.
-*Sessions*), saying what it has to say in ``notes``, the browser tab's one notification slot
-(and running its callbacks in a :class:`~rehab_dashboard.dashboard.panel.notices.Guard` of it).
-If what it returns has an ``add_wide(panel)`` method, that is called at once with the plots
-panel (the place for its wide plots and tables, in a tab of that panel); if it has an
-``add_plots()`` method, that is called once the page has drawn its first result (the place for
-plotly figures: see :mod:`.later`)."""
 
 BUSY_AFTER_S = 0.25
 """A recompute running longer than this shows "computing…" in the status line."""
@@ -105,6 +95,10 @@ class DashboardGui:
         """What is on screen: the result and the controllers drawn."""
         self._outcome: Outcome | None = None
         self._closed = False
+        self.defer: Callable[[Callable[[], None]], object] | None = None
+        """Where the second part of a result (surface, scene) runs; None: at once, on the thread
+        that drew the first. A classroom queues it behind the other followers' first parts, so
+        every follower's status and plots arrive before any tab's scene is drawn."""
         self.notes = Notifier(client)
         """The tab's one notification slot (the extension tabs are handed it too)."""
         self.guard = Guard(self.notes, name=f"client {client.client_id}")
@@ -164,21 +158,10 @@ class DashboardGui:
         self.panel.dock_right()
         self.panel.set_width(500)
         plots_tab = self.panel.add_tab("Plots")
-        self.extensions: list[object] = []
-        """What the extension tabs' ``add_tab`` returned, in order."""
-        for add_tab in extensions:
-            try:
-                made = add_tab(client, state, self.tabs, self.notes)
-                add_wide = getattr(made, "add_wide", None)
-                if callable(add_wide):
-                    add_wide(self.panel)
-            except Exception:
-                log.exception("extension tab failed")
-                continue
-            self.extensions.append(made)
-            add_plots = getattr(made, "add_plots", None)
-            if callable(add_plots):
-                self.later.adders.append(add_plots)
+        self.extensions = add_extensions(
+            extensions, client, state, self.tabs, self.notes, panel=self.panel, later=self.later
+        )
+        """What the extension tabs' ``add_tab`` returned, in order (:mod:`.extensions`)."""
 
         self.scene = ArmScene(client.scene, config.robot)
         self._terms_drawn = _drawn(config)
@@ -349,6 +332,18 @@ class DashboardGui:
                 self._render_plots()
                 # last: a status that says "done" is never ahead of the plots it speaks for
                 self.status.content = outcome_status_html(outcome, self.screen.controllers)
+        if self.defer is None:
+            self._draw_scene(outcome.generation)
+        else:
+            self.defer(lambda: self._draw_scene(outcome.generation))
+
+    def _draw_scene(self, generation: int) -> None:
+        """The second part of a result on screen: the control surface in a window of its own,
+        then the 3D scene (skipped when a newer result came meanwhile: it draws its own)."""
+        with self._lock, closing_ok(self.client):
+            if generation != self._rendered or self._closed:
+                return
+            shown = self.screen.shown
             self.playback.surface_between_windows()
             with self.client.atomic():
                 if shown is not None:

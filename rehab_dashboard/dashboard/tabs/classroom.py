@@ -156,6 +156,8 @@ class Classroom:
         """Add a tab; a student joins following (and is shown the teacher's view if there is
         one)."""
         member.state.permit = lambda changes: self._permit(member, changes)
+        # a result's surface and scene wait behind every follower's status and plots (FIFO)
+        member.gui.defer = lambda job: self._submit(member, lambda _: job())
         with self._lock:
             self._members[member.client_id] = member
         if member.role == "student":
