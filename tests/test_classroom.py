@@ -262,6 +262,30 @@ def test_a_reloaded_tab_finds_its_work_again(classroom: Dashboard, join: Join) -
     assert teacher.state.config.controller.kp == 10.0
 
 
+def test_a_tab_that_goes_right_after_a_click_keeps_that_click(
+    classroom: Dashboard, join: Join
+) -> None:
+    """A reload sends the page's last messages and closes: the disconnect waits for their
+    callbacks, so what the tab is given back has them (here a click whose callback is slow)."""
+    key = "c" * 22
+    client, first = join("student", tab=key)
+    slow = first.client.gui.add_button("slow")
+
+    @slow.on_click
+    def _(_: object) -> None:  # what Leave does, late
+        time.sleep(0.6)
+        assert classroom.classroom is not None and first.member is not None
+        classroom.classroom.follow(first.member, False)
+
+    client.send({"type": "GuiUpdateMessage", "uuid": slow._impl.uuid, "updates": {"value": True}})
+    time.sleep(0.1)  # the click is on the server; the page reloads at once
+    client.close()
+    wait_until(lambda: first.client.client_id not in classroom.sessions, timeout=15.0)
+    _, again = join("student", tab=key)
+    assert first.member is not None and not first.member.following
+    assert again.member is not None and not again.member.following
+
+
 def test_a_tab_that_leaves_leaves_nothing_of_its_dashboard_behind(
     classroom: Dashboard, join: Join
 ) -> None:

@@ -49,6 +49,29 @@ def test_the_elastic_executor_runs_calls_and_lets_idle_threads_end() -> None:
         pool.submit(print)
 
 
+def test_a_call_can_wait_for_every_call_submitted_before_it() -> None:
+    """What a tab's disconnect does (Dashboard._disconnect): the clicks that came before it end
+    first, however many threads run them; calls submitted after it are not waited for."""
+    pool = ElasticExecutor(4, idle_s=0.5, name="earlier-test")
+    done: list[str] = []
+    later = threading.Event()
+
+    def slow(name: str, s: float) -> None:
+        time.sleep(s)
+        done.append(name)
+
+    pool.submit(slow, "click", 0.4)
+    pool.submit(slow, "edit", 0.2)
+    seen = pool.submit(lambda: (pool.wait_for_earlier(5.0), sorted(done)))
+    pool.submit(later.wait, 5)  # after it: never waited for
+    assert seen.result(5) == (True, ["click", "edit"])
+    blocked = pool.submit(lambda: pool.wait_for_earlier(0.2))  # the later.wait call is earlier
+    assert blocked.result(5) is False
+    later.set()
+    assert pool.wait_for_earlier(5.0)  # off the pool: everything submitted so far
+    pool.shutdown(wait=True)
+
+
 def _status(pid: int) -> tuple[float, int]:
     fields = dict(
         line.split(":", 1) for line in Path(f"/proc/{pid}/status").read_text().splitlines()

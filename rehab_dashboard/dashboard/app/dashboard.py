@@ -22,19 +22,18 @@ gets those tabs, the *Sessions* tab with the server's ``library`` settings.
 
 from __future__ import annotations
 
-import contextlib
 import functools
 import importlib
 import logging
 import threading
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 
 import viser
 
 from rehab_dashboard.core.config import SCENARIOS, Config
 from rehab_dashboard.core.simulation import SessionResult, run_session
+from rehab_dashboard.dashboard.app.client import ClientSession, restore_tab
 from rehab_dashboard.dashboard.panel.later import PLOTLY_AFTER_S
 from rehab_dashboard.dashboard.panel.sidebar import DashboardGui, ExtensionTab
 from rehab_dashboard.dashboard.scene.arm import SHOULDER_HEIGHT
@@ -54,12 +53,12 @@ from rehab_dashboard.dashboard.server.callbacks import elastic_callbacks
 from rehab_dashboard.dashboard.server.guards import guard_gui_updates, release_memory, tune_process
 from rehab_dashboard.dashboard.server.internals import check_internals, upgrade_request
 from rehab_dashboard.dashboard.server.pool import DEFAULT_MAX_STEPS, RecomputePool
-from rehab_dashboard.dashboard.server.recall import Recall, TabMemory
+from rehab_dashboard.dashboard.server.recall import Recall
 from rehab_dashboard.dashboard.session import SessionState
-from rehab_dashboard.dashboard.tabs.classroom import Classroom, Member, place_camera
+from rehab_dashboard.dashboard.tabs.classroom import Classroom, Member
 from rehab_dashboard.dashboard.tabs.classroom_tab import ClassroomTab
 from rehab_dashboard.dashboard.tabs.sessions_store import LibrarySettings
-from rehab_dashboard.library.replay import RecordedResult, is_recording
+from rehab_dashboard.library.replay import RecordedResult
 from rehab_dashboard.library.scenarios import scenario_config
 from rehab_dashboard.reporting.figures import (
     CHARTS,
@@ -83,6 +82,8 @@ __all__ = [
 log = logging.getLogger(__name__)
 
 TITLE = "Rehab dashboard"
+DRAIN_S = 2.0
+"""How long a tab's disconnect waits for the callbacks that came before it [s]."""
 
 
 def is_loopback(host: str) -> bool:
@@ -131,54 +132,6 @@ def extension_tabs(library: LibrarySettings | None = None) -> list[ExtensionTab]
             add_tab = functools.partial(add_tab, settings=library or LibrarySettings())
         tabs.append(add_tab)
     return tabs
-
-
-def _restore(client: viser.ClientHandle, gui: DashboardGui, memory: TabMemory) -> None:
-    """Put a returning tab's iteration, time and camera back."""
-    gui.player.set_iterations(memory.config.session.iterations)
-    gui.player.iteration.value = max(1, min(memory.iteration, memory.config.session.iterations))
-    gui.player.time.value = memory.time
-    if memory.camera is not None:
-        place_camera(client, *memory.camera)
-
-
-@dataclass
-class ClientSession:
-    """What one browser tab owns."""
-
-    client: viser.ClientHandle
-    state: SessionState
-    gui: DashboardGui
-    role: Role = "teacher"
-    tab: str | None = None
-    """The tab's key (its work is found again on a reload), None for a client without one."""
-    member: Member | None = None
-    """Its place in the classroom (``serve --classroom``)."""
-
-    def memory(self) -> TabMemory:
-        """What the tab has now, to be found again when it comes back."""
-        camera = None
-        with contextlib.suppress(Exception):  # a client that never sent its camera
-            cam = self.client.camera
-            camera = (tuple(map(float, cam.position)), tuple(map(float, cam.look_at)))
-        extra: dict[str, object] = {"owned": sorted(self.state.owned)}
-        shown = self.gui.shown
-        if is_recording(shown) and shown is not None and shown.config == self.state.config:
-            extra["recording"] = shown  # a recording in the player comes back as it was
-        if self.member is not None:
-            extra |= {"name": self.member.name, "following": self.member.following}
-        return TabMemory(
-            config=self.state.config,
-            iteration=int(self.gui.player.k),
-            time=float(self.gui.player.t),
-            camera=camera,  # type: ignore[arg-type]
-            extra=extra,
-        )
-
-    def close(self) -> None:
-        """Stop its playback and its worker."""
-        self.gui.close()
-        self.state.close()
 
 
 class Dashboard:
@@ -232,7 +185,7 @@ class Dashboard:
             self.pool.close()
             raise
         try:
-            elastic_callbacks(self.server)  # callback threads end when idle (server.callbacks)
+            self._callbacks = elastic_callbacks(self.server)  # threads end when idle
             check_internals(self.server)
         except BaseException:
             self.server.stop()
@@ -336,7 +289,7 @@ class Dashboard:
                 recording = memory.extra.get("recording")
                 if isinstance(recording, RecordedResult):
                     state.show(recording, recording.status_line())
-                _restore(client, gui, memory)
+                restore_tab(client, gui, memory)
             if self.classroom is not None:
                 member = Member(client, role, state, gui)
                 if memory is not None:
@@ -361,6 +314,10 @@ class Dashboard:
         )
 
     def _disconnect(self, client: viser.ClientHandle) -> None:
+        # the tab's last clicks came before its disconnect: they finish first, so what is kept
+        # of the tab (server.recall) has them
+        if not self._callbacks.wait_for_earlier(DRAIN_S):
+            log.warning("client %d left with callbacks still running", client.client_id)
         with self._lock:
             session = self.sessions.pop(client.client_id, None)
         if self.classroom is not None:

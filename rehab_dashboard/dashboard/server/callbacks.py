@@ -28,7 +28,7 @@ log = logging.getLogger(__name__)
 IDLE_THREAD_S = 5.0
 """A callback thread with nothing to do for this long ends [s]."""
 
-_Item = tuple[Future[Any], Callable[..., Any], tuple[Any, ...], dict[str, Any]]
+_Item = tuple[int, Future[Any], Callable[..., Any], tuple[Any, ...], dict[str, Any]]
 
 
 class ElasticExecutor(Executor):
@@ -54,8 +54,15 @@ class ElasticExecutor(Executor):
         self.idle_s = idle_s
         self._on_idle = on_idle
         self._name = name
-        self._cond = threading.Condition()
+        lock = threading.Lock()
+        self._cond = threading.Condition(lock)
+        self._finished = threading.Condition(lock)
+        """Told when a call finishes (:meth:`wait_for_earlier`)."""
         self._items: deque[_Item] = deque()
+        self._submitted = 0
+        self._unfinished: set[int] = set()
+        """The numbers (in the order of submission) of the calls not finished yet."""
+        self._local = threading.local()
         self._idle = 0
         self._threads: set[threading.Thread] = set()
         self._made = 0
@@ -73,7 +80,9 @@ class ElasticExecutor(Executor):
         with self._cond:
             if self._shutdown:
                 raise RuntimeError("cannot schedule new futures after shutdown")
-            self._items.append((future, fn, args, kwargs))
+            self._submitted += 1
+            self._unfinished.add(self._submitted)
+            self._items.append((self._submitted, future, fn, args, kwargs))
             if self._idle < len(self._items) and len(self._threads) < self.max_workers:
                 self._made += 1
                 thread = threading.Thread(
@@ -100,18 +109,43 @@ class ElasticExecutor(Executor):
                     self._threads.discard(me)
                     last = not self._threads and not self._shutdown
                     break
-                future, fn, args, kwargs = self._items.popleft()
+                number, future, fn, args, kwargs = self._items.popleft()
+            self._local.number = number
             if future.set_running_or_notify_cancel():
                 try:
                     future.set_result(fn(*args, **kwargs))
                 except BaseException as exc:  # the future carries it, as in the standard pool
                     future.set_exception(exc)
+            self._done(number)
             del future, fn, args, kwargs  # hold nothing of a finished call while idle
         if last and self._on_idle is not None:
             try:
                 self._on_idle()
             except Exception:  # a hook never kills the pool's last thread noisily
                 log.exception("on_idle failed")
+
+    def _done(self, number: int) -> None:
+        with self._finished:
+            self._unfinished.discard(number)
+            self._local.number = None
+            self._finished.notify_all()
+
+    def wait_for_earlier(self, timeout: float) -> bool:
+        """Wait until every call submitted before the one running on this thread (before now,
+        off the pool) has finished; False if some had not after ``timeout`` [s].
+
+        viser submits a tab's GUI callbacks and its disconnect callback to this pool in the order
+        their messages came: a disconnect callback that waits here sees the tab's last click.
+        """
+        deadline = time.monotonic() + timeout
+        with self._finished:
+            mine = getattr(self._local, "number", None) or self._submitted + 1
+            while any(n < mine for n in self._unfinished):
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    return False
+                self._finished.wait(left)
+            return True
 
     def shutdown(self, wait: bool = True, *, cancel_futures: bool = False) -> None:
         """Stop taking calls; the threads end once the queued ones ran.
@@ -124,7 +158,10 @@ class ElasticExecutor(Executor):
             self._shutdown = True
             if cancel_futures:
                 while self._items:
-                    self._items.popleft()[0].cancel()
+                    number, future, *_ = self._items.popleft()
+                    future.cancel()
+                    self._unfinished.discard(number)
+                self._finished.notify_all()
             threads = list(self._threads)
             self._cond.notify_all()
         if wait:
