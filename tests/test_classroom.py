@@ -240,6 +240,46 @@ def test_hand_ins_are_collected_named_and_compared(classroom: Dashboard, join: J
     assert len(classroom.classroom.hand_ins) == 2
 
 
+def test_a_hand_in_the_library_cannot_keep_is_said_to_both_and_stays_listed(
+    warmed: Config, tmp_path: Path
+) -> None:
+    path = tmp_path / "library.sqlite3"
+    store = SessionStore(path)
+    from rehab_dashboard.library.session import session_from_result
+
+    d = Dashboard(
+        warmed, port=0, extensions=(), plotly_after_s=0.0, classroom=True,
+        save_hand_in=lambda name, result: store.save(session_from_result(result, name)),
+    )  # fmt: skip
+    clients: list[WireClient] = []
+    try:
+        sessions = []
+        for base in (d.url, str(d.student_url)):
+            before = set(d.sessions)
+            clients.append(WireClient(("ws" + base.removeprefix("http")).rstrip("/")))
+            new = wait_until(lambda before=before: set(d.sessions) - before, timeout=30.0)
+            sessions.append(d.sessions[min(new)])
+        teacher, ana = sessions
+        assert ana.state.wait_idle(30.0)
+        path.unlink()
+        path.mkdir()  # the library's file is gone, a folder in its place: SQLite cannot open it
+        ana.member.tab.your_name.value = "Ana"
+        ana.member.tab.hand_in.value = True
+        wait_until(lambda: d.classroom is not None and len(d.classroom.hand_ins) == 1)
+        hand_in = d.classroom.hand_ins[0]
+        assert hand_in.title == "1. Ana" and hand_in.unsaved  # listed, with why it is not kept
+        title, body = wait_until(lambda: ana.gui.notes.shown, timeout=10.0)
+        assert title == "Handed in, not saved" and hand_in.unsaved in body
+        wait_until(
+            lambda: "1 hand-in(s) not kept in the library" in teacher.member.tab.counts.content
+        )
+        assert "1. Ana" in teacher.member.tab.side_a.options  # the teacher can still compare it
+    finally:
+        for c in clients:
+            c.close()
+        d.stop()
+
+
 def test_a_reloaded_tab_finds_its_work_again(classroom: Dashboard, join: Join) -> None:
     """A tab's key is in its address: the same address after a reload (a new viser client) gets
     back the unsaved config, the iteration and the follow state; another tab starts afresh."""

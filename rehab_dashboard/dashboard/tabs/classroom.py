@@ -107,6 +107,8 @@ class HandIn:
     result: SessionResult
     number: int
     """Its place in the order of hand-ins (1 for the first)."""
+    unsaved: str | None = None
+    """Why the teacher's library could not keep it (None: kept, or no library)."""
 
     @property
     def title(self) -> str:
@@ -340,14 +342,17 @@ class Classroom:
         if result is None:
             raise ValueError("nothing to hand in yet: wait for the first result")
         with self._lock:
-            hand_in = HandIn(name=name, result=result, number=len(self.hand_ins) + 1)
+            number = len(self.hand_ins) + 1
+            hand_in = HandIn(name=name, result=result, number=number)
+            if self._save_hand_in is not None:
+                try:
+                    self._save_hand_in(f"hand-in {hand_in.title}", result)
+                except Exception as exc:  # the class's list keeps it; the library did not
+                    log.exception("a hand-in could not be saved in the library")
+                    reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+                    hand_in = HandIn(name=name, result=result, number=number, unsaved=reason)
             self.hand_ins.append(hand_in)
         member.name = name
-        if self._save_hand_in is not None:
-            try:
-                self._save_hand_in(f"hand-in {hand_in.title}", result)
-            except Exception:
-                log.exception("a hand-in could not be saved in the library")
         self._tell()
         return hand_in
 

@@ -195,7 +195,17 @@ class ClassroomTab:
         except ValueError as exc:
             self._notify("Not handed in", str(exc), "red")
             return
-        self._notify("Handed in", f"your session went to the teacher as {hand_in.title}", "blue")
+        if hand_in.unsaved is None:
+            went = f"your session went to the teacher as {hand_in.title}"
+            self._notify("Handed in", went, "blue")
+        else:
+            self._notify(
+                "Handed in, not saved",
+                f"your session went to the teacher as {hand_in.title}, but the teacher's library"
+                f" could not keep it ({hand_in.unsaved}): it stays in the class's list until the"
+                " server stops; keep a copy with the Sessions tab's Download session file",
+                "yellow",
+            )
 
     # -- both -------------------------------------------------------------------------------
     def refresh(self) -> None:
@@ -208,6 +218,12 @@ class ClassroomTab:
                     f"**{students}** student tab(s) connected, **{following}** following"
                     + ("" if presenting else " (Follow me is off)")
                 )
+                unsaved = [h for h in self.classroom.hand_ins if h.unsaved is not None]
+                if unsaved:  # said where the teacher looks: kept in the list, not the library
+                    self.counts.content += (
+                        f"  \n{len(unsaved)} hand-in(s) not kept in the library"
+                        f" (last: {unsaved[-1].unsaved}); they stay listed until the server stops"
+                    )
                 titles = (MINE, *(h.title for h in self.classroom.hand_ins))
                 for dropdown in (self.side_a, self.side_b):
                     if tuple(dropdown.options) != titles:
