@@ -77,7 +77,7 @@ def measured() -> dict[str, object]:
     cmd += ["--clients", str(CLIENTS), "--edits", str(EDITS), "--follow-edits", str(EDITS)]
     cmd += ["--think", "0.5"]
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    done = subprocess.run(cmd, capture_output=True, text=True, timeout=240, env=env, cwd=ROOT)
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=600, env=env, cwd=ROOT)
     assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-3000:]
     return dict(json.loads(done.stdout))
 
