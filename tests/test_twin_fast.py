@@ -78,7 +78,7 @@ def test_three_repetitions_give_back_the_patients_values(
     for k in KEYS:
         e = fit.estimate(k)
         assert abs(e.value - truth[k]) < 4 * e.se + 1e-3 * truth[k], (k, e, truth[k])
-        assert fit.config.limb.__getattribute__(k) == e.value
+        assert getattr(fit.config.limb, k) == e.value
 
 
 def test_the_linear_start_is_exact_on_a_recording_the_model_made(
@@ -169,7 +169,9 @@ def test_a_rising_recovery_over_three_repetitions_becomes_the_twins_schedule(
     _, fit = recovering
     limb = fit.config.limb
     assert (limb.recovery, limb.recovery_end) == pytest.approx((0.3, 0.9), abs=0.01)
-    assert any(n.startswith("the repetitions' range of motion and effort follow") for n in fit.notes)
+    assert any(
+        n.startswith("the repetitions' range of motion and effort follow") for n in fit.notes
+    )
 
 
 def test_the_spasm_of_one_repetition_in_three_is_found(
@@ -276,8 +278,12 @@ def test_the_refusal_names_the_first_line_where_a_clipped_angle_peaks() -> None:
     with the peak is named, the line of the file a person looks at first."""
     q = _sweep(100, 120.0).clip(-90.0, 90.0)
     rec = _recording([q, q.copy()])
-    first = [(rep.first_row + i) for rep in rec.repetitions for i in range(rep.t.size)
-             if abs(rep.q[i, 0]) == 90.0][0]  # fmt: skip
+    first = next(
+        rep.first_row + i
+        for rep in rec.repetitions
+        for i in range(rep.t.size)
+        if abs(rep.q[i, 0]) == 90.0
+    )
     with pytest.raises(TwinError, match=rf"^log\.csv: line {first}: q1 = 90 rad is outside"):
         check_for_fit(rec, ("stiffness",))
 
@@ -288,7 +294,9 @@ def test_speeds_three_times_the_rate_of_the_angles_are_refused_on_a_slow_recordi
     q = np.stack([0.1 * t, -0.1 * t], axis=1)
     qdot = np.stack([np.full(50, 0.3), np.full(50, -0.3)], axis=1)
     rec = _recording([q], dt=0.05, qdot=[qdot])
-    with pytest.raises(TwinError, match=r": qdot1 is 3× the rate of change of q1; allowed: 0\.5–2×$"):
+    with pytest.raises(
+        TwinError, match=r": qdot1 is 3× the rate of change of q1; allowed: 0\.5–2×$"
+    ):
         check_for_fit(rec, ("stiffness",))
 
 
