@@ -51,7 +51,8 @@ def test_the_elastic_executor_runs_calls_and_lets_idle_threads_end() -> None:
 
 def test_a_call_can_wait_for_every_call_submitted_before_it() -> None:
     """What a tab's disconnect does (Dashboard._disconnect): the clicks that came before it end
-    first, however many threads run them; calls submitted after it are not waited for."""
+    first, however many threads run them; calls submitted after it, or for another client, are
+    not waited for."""
     pool = ElasticExecutor(4, idle_s=0.5, name="earlier-test")
     done: list[str] = []
     later = threading.Event()
@@ -69,6 +70,17 @@ def test_a_call_can_wait_for_every_call_submitted_before_it() -> None:
     assert blocked.result(5) is False
     later.set()
     assert pool.wait_for_earlier(5.0)  # off the pool: everything submitted so far
+
+    class Event:  # what viser passes a callback: it names its client
+        def __init__(self, client_id: int) -> None:
+            self.client_id = client_id
+
+    other = threading.Event()
+    pool.submit(lambda e: other.wait(5), Event(2))  # another tab's slow callback
+    pool.submit(lambda e: slow("tab 1", 0.3), Event(1))
+    own = pool.submit(lambda e: (pool.wait_for_earlier(2.0, e.client_id), sorted(done)), Event(1))
+    assert own.result(5) == (True, ["click", "edit", "tab 1"])  # tab 2's call not waited for
+    other.set()
     pool.shutdown(wait=True)
 
 

@@ -316,7 +316,7 @@ class Dashboard:
     def _disconnect(self, client: viser.ClientHandle) -> None:
         # the tab's last clicks came before its disconnect: they finish first, so what is kept
         # of the tab (server.recall) has them
-        if not self._callbacks.wait_for_earlier(DRAIN_S):
+        if not self._callbacks.wait_for_earlier(DRAIN_S, client.client_id):
             log.warning("client %d left with callbacks still running", client.client_id)
         with self._lock:
             session = self.sessions.pop(client.client_id, None)

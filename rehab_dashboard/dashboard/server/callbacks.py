@@ -60,8 +60,9 @@ class ElasticExecutor(Executor):
         """Told when a call finishes (:meth:`wait_for_earlier`)."""
         self._items: deque[_Item] = deque()
         self._submitted = 0
-        self._unfinished: set[int] = set()
-        """The numbers (in the order of submission) of the calls not finished yet."""
+        self._unfinished: dict[int, object] = {}
+        """The calls not finished yet: their numbers (in the order of submission), each with the
+        viser client it is for (its first argument's ``client_id``: a GUI event, a client)."""
         self._local = threading.local()
         self._idle = 0
         self._threads: set[threading.Thread] = set()
@@ -81,7 +82,9 @@ class ElasticExecutor(Executor):
             if self._shutdown:
                 raise RuntimeError("cannot schedule new futures after shutdown")
             self._submitted += 1
-            self._unfinished.add(self._submitted)
+            self._unfinished[self._submitted] = (
+                getattr(args[0], "client_id", None) if args else None
+            )
             self._items.append((self._submitted, future, fn, args, kwargs))
             if self._idle < len(self._items) and len(self._threads) < self.max_workers:
                 self._made += 1
@@ -126,13 +129,14 @@ class ElasticExecutor(Executor):
 
     def _done(self, number: int) -> None:
         with self._finished:
-            self._unfinished.discard(number)
+            self._unfinished.pop(number, None)
             self._local.number = None
             self._finished.notify_all()
 
-    def wait_for_earlier(self, timeout: float) -> bool:
-        """Wait until every call submitted before the one running on this thread (before now,
-        off the pool) has finished; False if some had not after ``timeout`` [s].
+    def wait_for_earlier(self, timeout: float, client_id: object = None) -> bool:
+        """Wait until every call for ``client_id`` (every call, when None) submitted before the
+        one running on this thread (before now, off the pool) has finished; False if some had
+        not after ``timeout`` [s].
 
         viser submits a tab's GUI callbacks and its disconnect callback to this pool in the order
         their messages came: a disconnect callback that waits here sees the tab's last click.
@@ -140,7 +144,10 @@ class ElasticExecutor(Executor):
         deadline = time.monotonic() + timeout
         with self._finished:
             mine = getattr(self._local, "number", None) or self._submitted + 1
-            while any(n < mine for n in self._unfinished):
+            while any(
+                n < mine and (client_id is None or tag == client_id)
+                for n, tag in self._unfinished.items()
+            ):
                 left = deadline - time.monotonic()
                 if left <= 0:
                     return False
@@ -160,7 +167,7 @@ class ElasticExecutor(Executor):
                 while self._items:
                     number, future, *_ = self._items.popleft()
                     future.cancel()
-                    self._unfinished.discard(number)
+                    self._unfinished.pop(number, None)
                 self._finished.notify_all()
             threads = list(self._threads)
             self._cond.notify_all()
