@@ -370,7 +370,9 @@ def _world(handles) -> np.ndarray:
     return pos
 
 
-def test_the_cuffs_sit_on_the_limb_segments_they_strap(server, warmed: Config) -> None:
+def test_the_cuffs_sit_on_the_limb_and_their_straps_reach_the_robots_links(
+    server, warmed: Config
+) -> None:
     from rehab_dashboard.dashboard.scene.arm import ArmScene
 
     scene = ArmScene(server.scene, warmed.robot)
@@ -382,6 +384,14 @@ def test_the_cuffs_sit_on_the_limb_segments_they_strap(server, warmed: Config) -
         assert np.allclose(cuff.position[1:], segment.position[1:])
         assert 0.0 < cuff.position[0] < length
         assert cuff.radius > segment.radius  # around it, not inside it
+    for cuff, strap, link in zip(scene.cuffs, scene.straps, scene.links, strict=True):
+        # the strap ties the cuff to the robot's link behind it: at the cuff, from the limb's
+        # plane to the link's
+        x, y, z = strap.position
+        depth = strap.dimensions[1]
+        assert x == pytest.approx(cuff.position[0]) and z == pytest.approx(cuff.position[2])
+        assert z == pytest.approx(link.position[2])
+        assert (y - depth / 2, y + depth / 2) == pytest.approx((cuff.position[1], link.position[1]))
 
 
 def test_the_desired_path_passes_through_the_ghost_arm_over_the_whole_period(
@@ -574,3 +584,33 @@ def test_a_start_urdf_that_cannot_be_drawn_is_logged_with_its_reason(
         if page is not None:
             page.close()
         d.stop()
+
+
+# -- the classroom's address in a terminal ------------------------------------------------------
+_BLOCKS = {"█": (True, True), "▀": (True, False), "▄": (False, True), " ": (False, False)}
+"""A character of the terminal's QR code: (top, bottom) module drawn light."""
+
+
+@pytest.mark.parametrize("length", [12, 24, 36, 60, 90, 130])
+def test_the_terminal_qr_code_is_the_addresss_qr_code(length: int) -> None:
+    """Read back from its block characters (two rows a line, light modules drawn), the code
+    printed is segno's code of the address (the versions 1 to 7 of these lengths)."""
+    import segno
+
+    from rehab_dashboard.dashboard.tabs.classroom_tab import qr_terminal
+
+    url = ("http://192.168.1.20:8080/" + "k" * length)[:length]
+    lines = qr_terminal(url).split("\n")
+    assert len({len(line) for line in lines}) == 1
+    dark = []
+    for line in lines:
+        pairs = [_BLOCKS[ch] for ch in line]
+        dark.append([not top for top, _ in pairs])
+        dark.append([not bottom for _, bottom in pairs])
+    drawn = np.array(dark)
+    rows = np.flatnonzero(drawn.any(axis=1))  # the light margin left out
+    cols = np.flatnonzero(drawn.any(axis=0))
+    code = drawn[rows[0] : rows[-1] + 1, cols[0] : cols[-1] + 1]
+    matrix = np.array([[bool(v) for v in row] for row in segno.make(url, error="m").matrix])
+    assert code.shape == matrix.shape and np.array_equal(code, matrix)
+    assert rows[0] >= 1 and cols[0] >= 1  # a quiet margin round it
