@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from test_cohort import spec_of
+from test_tune import SPEC as TUNE_SPEC
 
 from rehab_dashboard.core.config import Config, ConfigError
 from rehab_dashboard.core.simulation import run_session
@@ -27,6 +28,8 @@ from rehab_dashboard.library.evaluation import evaluate_recording
 from rehab_dashboard.library.importer import parse_recording
 from rehab_dashboard.library.session_read import session_from_bytes
 from rehab_dashboard.library.summary import results_digest
+from rehab_dashboard.library.tune import TuneInterrupted, apply_params, run_tune, start_params
+from rehab_dashboard.library.tune_spec import parse_tune_spec
 
 ROOT = Path(__file__).resolve().parents[1]
 MB = 2**20
@@ -177,3 +180,86 @@ def test_a_stream_that_cannot_say_it_is_a_terminal_gets_lines_not_a_bar() -> Non
     text = "".join(stream.parts)
     assert "\r" not in text
     assert text.splitlines()[-1].startswith("cohort: 100 % (2/2 patients)")
+
+
+def test_the_fork_servers_warm_up_module_imports_and_runs_a_valid_session() -> None:
+    """A cohort run from a program with threads (a dashboard, a notebook) starts its workers
+    from a fork server that first imports this module by name: its one-iteration warm-up
+    session must be a config the model accepts, or every worker fails to start."""
+    import importlib
+    import sys
+
+    sys.modules.pop("rehab_dashboard.library._cohort_worker", None)
+    importlib.import_module("rehab_dashboard.library._cohort_worker")
+
+
+# -- a tuning ------------------------------------------------------------------------------------
+def test_a_tunings_rule_parameters_are_named_by_the_output_terms_they_conclude() -> None:
+    spec = parse_tune_spec({**TUNE_SPEC, "search": ["rules"]})
+    s = spec.system
+    names = [t.name for t in s.output.terms]
+    assert len(set(names)) == len(names)  # unique names: a person reads them in the trials
+    params = start_params(spec)
+    assert list(params.values()) == [names[abs(r.consequent) - 1] for r in s.rules if r.consequent]
+    assert apply_params(s, params) == s
+
+
+class _CtrlC(io.StringIO):
+    """Progress output where the first line is met by a Ctrl-C."""
+
+    def write(self, s: str) -> int:
+        raise KeyboardInterrupt
+
+
+def test_ctrl_c_after_a_trial_says_how_many_trials_the_journal_keeps(tmp_path) -> None:
+    import optuna
+    from optuna.storages import JournalStorage
+    from optuna.storages.journal import JournalFileBackend
+
+    spec = parse_tune_spec({**TUNE_SPEC, "search": ["rules"], "trials": 3})
+    with pytest.raises(TuneInterrupted) as err:
+        run_tune(spec, tmp_path / "t", workers=1, quiet=True, stream=_CtrlC())
+    storage = JournalStorage(JournalFileBackend(str(tmp_path / "t" / "study.journal")))
+    trials = optuna.load_study(study_name="tune", storage=storage).trials
+    kept = sum(t.state == optuna.trial.TrialState.COMPLETE for t in trials)
+    assert kept >= 1
+    assert str(err.value).startswith(f"stopped: {kept} of 3 trials done and kept in")
+
+
+# -- the library file ----------------------------------------------------------------------------
+def test_a_library_row_read_back_from_its_sqlite_file_cannot_be_changed(tmp_path) -> None:
+    """The row a tab shows is the file's: reading it again gives the same, and the one in hand
+    cannot be edited in place (a change goes through the store)."""
+    import dataclasses
+
+    from rehab_dashboard.library.io import session_from_result
+    from rehab_dashboard.library.store import SessionStore
+
+    result = run_session(Config().with_overrides({"session.iterations": 1}), ("ilic",))
+    path = tmp_path / "lib.sqlite3"
+    row = SessionStore(path).save(session_from_result(result, "Monday"))
+    again = SessionStore(path).entry("Monday")
+    assert again == row and again.name == "Monday"
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        again.name = "Tuesday"  # type: ignore[misc]
+    assert SessionStore(path).entry(row.id).name == "Monday"
+
+
+# -- a URDF's ignored joint dynamics ---------------------------------------------------------------
+def test_a_joint_with_damping_only_or_friction_only_is_said_to_be_ignored(caplog) -> None:
+    import logging
+
+    from test_urdf import arm_urdf
+
+    from rehab_dashboard.library import urdf
+
+    text = (
+        arm_urdf()
+        .replace('<parent link="base"/>', '<parent link="base"/><dynamics damping="0.3"/>', 1)
+        .replace('<parent link="upper"/>', '<parent link="upper"/><dynamics friction="0.2"/>', 1)
+    )
+    with caplog.at_level(logging.WARNING, logger=urdf.__name__):
+        urdf.urdf_values(text.encode(), source="arm.urdf")
+    said = caplog.text
+    assert "joint 'shoulder': damping 0.3 N·m·s/rad and friction 0 N·m are not in the model" in said
+    assert "joint 'elbow': damping 0 N·m·s/rad and friction 0.2 N·m are not in the model" in said

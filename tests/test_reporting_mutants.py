@@ -2,7 +2,7 @@
 own validation, the README, or a second computation: a general system's panels and ticks, the
 design's terms drawn to their peaks, the surface's ring and margins, the iteration axis's steps,
 the actuator-limit figure's iteration, E_k's early share, the start sentence and the force-band
-tolerance at its boundary.
+tolerance at its boundary (each figure read as plotly draws it).
 """
 
 from __future__ import annotations
