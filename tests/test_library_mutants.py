@@ -49,11 +49,18 @@ def readme_limits_mb() -> dict[str, int]:
 
 
 # -- size refusals -------------------------------------------------------------------------------
-def test_an_uploaded_session_just_over_the_limit_is_refused_naming_the_readmes_mb() -> None:
+def test_a_session_file_of_the_readmes_limit_is_read_and_one_byte_more_refused() -> None:
+    """An upload or a library row (bytes, not a file): a real session file padded with JSON
+    whitespace to exactly the README's limit is read, one byte more is refused naming it."""
+    from rehab_dashboard.library.io import session_from_result
+
     limit_mb = readme_limits_mb()["session"]
-    data = bytes(limit_mb * MB + 1)  # an upload or a library row: bytes, not a file
+    result = run_session(Config().with_overrides({"session.iterations": 1}), ("ilic",))
+    text = session_from_result(result, "Monday").to_json().encode("utf-8")
+    data = text + b" " * (limit_mb * MB - len(text))
+    assert session_from_bytes(data, source="upload.json").name == "Monday"
     with pytest.raises(session.SessionFileError) as err:
-        session_from_bytes(data, source="upload.json")
+        session_from_bytes(data + b" ", source="upload.json")
     assert str(err.value) == f"upload.json: over the limit; allowed: at most {limit_mb} MB"
 
 
