@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 
 from rehab_dashboard.core.recovery.terms import OUTPUT_UNIVERSE, W_AREA, W_MOMENT, Sampled
 
-__all__ = ["CHUNKS", "PARALLEL_POINTS", "defuzzify"]
+__all__ = ["BLOCK", "CHUNKS", "PARALLEL_POINTS", "defuzzify"]
 
 PARALLEL_POINTS = 512
 """From this many points on (a control surface) the centroids are shared among the cores."""
@@ -40,13 +40,12 @@ def _aggregated(cuts: Any, mf: Any, k: int) -> float:
 
 
 @njit(cache=True)
-def _aggregated_at(cuts: Any, x: Any, mf: Any, j: int, u: float) -> float:
-    """The same at a point u of segment j, with each term linearly interpolated (np.interp)."""
+def _aggregated_at(cuts: Any, x: Any, mf: Any, slope: Any, j: int, u: float) -> float:
+    """The same at a point u of segment j, with each term linearly interpolated (np.interp);
+    ``slope`` the terms' slope on each segment (``Sampled.slope``)."""
     f = 0.0
-    dx = x[j + 1] - x[j]
     for lab in range(cuts.shape[0]):
-        slope = (mf[lab, j + 1] - mf[lab, j]) / dx
-        v = min(cuts[lab], slope * (u - x[j]) + mf[lab, j])
+        v = min(cuts[lab], slope[lab, j] * (u - x[j]) + mf[lab, j])
         if v > f:
             f = v
     return f
@@ -111,45 +110,53 @@ def _crossings(c: float, x: Any, m: Any, peak: int, out: Any, n: int) -> int:
 
 
 @njit(cache=True)
-def _base_sums(c: Any, mf: Any, wa: Any, wm: Any, f: Any) -> tuple[float, float]:
-    """(area, moment) of the clipped-and-aggregated five terms over the base universe samples
-    (``f``: scratch for the aggregated curve).
+def _base_block(
+    cuts: Any, first: int, count: int, mf: Any, wa: Any, wm: Any, area: Any, moment: Any,
+    scratch: Any,
+) -> None:  # fmt: skip
+    """(area, moment) of the clipped-and-aggregated five terms over the base universe samples,
+    for the ``count`` points ``first`` … ``first + count − 1`` of ``cuts``, written to the first
+    ``count`` entries of ``area`` and ``moment`` (``scratch``: :func:`_scratch`).
 
-    The curve first, sample by sample (the compiler packs the samples into vectors), then the
-    sums in four interleaved partial sums (samples k mod 4) added at the end: a fixed order in
-    strict IEEE arithmetic that still pipelines. (With ``fastmath`` reassociation the compiler
-    chose the order, and the last bit differed between a freshly compiled copy and one loaded
-    from numba's cache; a cohort's table must not depend on which worker compiled its code.)
+    For each point the sums run in four interleaved partial sums (samples k mod 4) added at the
+    end, (a0 + a1) + (a2 + a3): a fixed order in strict IEEE arithmetic. The points of a block
+    go side by side (the compiler packs them into vectors), each with its own sums, so a point's
+    values do not depend on the others of its block. (With ``fastmath`` reassociation the
+    compiler chose the order, and the last bit differed between a freshly compiled copy and one
+    loaded from numba's cache; a cohort's table must not depend on which worker compiled its
+    code.)
     """
-    c0, c1, c2, c3, c4 = c[0], c[1], c[2], c[3], c[4]
-    m0, m1, m2, m3, m4 = mf[0], mf[1], mf[2], mf[3], mf[4]
-    n = wa.shape[0]
-    for k in range(n):
-        f[k] = _max_min(c0, c1, c2, c3, c4, m0[k], m1[k], m2[k], m3[k], m4[k])
-    a0 = a1 = a2 = a3 = 0.0
-    s0 = s1 = s2 = s3 = 0.0
-    k = 0
-    while k + 4 <= n:
-        a0 += wa[k] * f[k]
-        a1 += wa[k + 1] * f[k + 1]
-        a2 += wa[k + 2] * f[k + 2]
-        a3 += wa[k + 3] * f[k + 3]
-        s0 += wm[k] * f[k]
-        s1 += wm[k + 1] * f[k + 1]
-        s2 += wm[k + 2] * f[k + 2]
-        s3 += wm[k + 3] * f[k + 3]
-        k += 4
-    rest = n - k  # the last samples, each to its lane k mod 4 (k is a multiple of 4 here)
-    if rest > 0:
-        a0 += wa[k] * f[k]
-        s0 += wm[k] * f[k]
-    if rest > 1:
-        a1 += wa[k + 1] * f[k + 1]
-        s1 += wm[k + 1] * f[k + 1]
-    if rest > 2:
-        a2 += wa[k + 2] * f[k + 2]
-        s2 += wm[k + 2] * f[k + 2]
-    return (a0 + a1) + (a2 + a3), (s0 + s1) + (s2 + s3)
+    c, f, sa, sm = scratch
+    for lab in range(5):
+        for p in range(count):
+            c[lab, p] = cuts[first + p, lab]
+    sa[:, :count] = 0.0
+    sm[:, :count] = 0.0
+    for k in range(wa.shape[0]):
+        m0, m1, m2, m3, m4 = mf[0, k], mf[1, k], mf[2, k], mf[3, k], mf[4, k]
+        for p in range(count):
+            f[p] = _max_min(c[0, p], c[1, p], c[2, p], c[3, p], c[4, p], m0, m1, m2, m3, m4)
+        w1, w2 = wa[k], wm[k]
+        lane_a, lane_m = sa[k & 3], sm[k & 3]
+        for p in range(count):
+            lane_a[p] += w1 * f[p]
+            lane_m[p] += w2 * f[p]
+    for p in range(count):
+        area[p] = (sa[0, p] + sa[1, p]) + (sa[2, p] + sa[3, p])
+        moment[p] = (sm[0, p] + sm[1, p]) + (sm[2, p] + sm[3, p])
+
+
+BLOCK = 32
+"""Points whose base sums go side by side (:func:`_base_block`)."""
+
+
+@njit(cache=True)
+def _scratch(nterms: int) -> Any:
+    """The scratch arrays of :func:`_base_block`: the cuts of a block's points by term, their
+    aggregated curve at one sample, and the four partial sums of area and moment."""
+    return (
+        np.empty((nterms, BLOCK)), np.empty(BLOCK), np.empty((4, BLOCK)), np.empty((4, BLOCK))
+    )  # fmt: skip
 
 
 @njit(cache=True, inline="always")
@@ -165,12 +172,12 @@ def _max_min(
 
 @njit(cache=True)
 def _centroid(
-    c: Any, x: Any, mf: Any, peak: Any, wa: Any, wm: Any, extra: Any, curve: Any
+    c: Any, x: Any, mf: Any, slope: Any, peak: Any, area: float, moment: float, extra: Any
 ) -> float:
-    """Centroid of the aggregated output clipped at the five ``c`` (``extra``, ``curve``:
-    scratch)."""
+    """Centroid of the aggregated output clipped at the five ``c``, from its base sums ``area``
+    and ``moment`` (:func:`_base_block`) and the crossing points (``extra``: scratch);
+    ``slope`` the terms' slope on each segment (``Sampled.slope``)."""
     nterms = c.shape[0]
-    area, moment = _base_sums(c, mf, wa, wm, curve)
     n = 0
     for lab in range(nterms):
         n = _crossings(c[lab], x, mf[lab], peak[lab], extra, n)
@@ -187,7 +194,7 @@ def _centroid(
     for a in range(n):
         u = extra[a]
         j = _segment_of(x, u)
-        fu = _aggregated_at(c, x, mf, j, u)
+        fu = _aggregated_at(c, x, mf, slope, j, u)
         if j == prev_j:
             xl, fl = prev_u, prev_f
         else:
@@ -203,29 +210,43 @@ def _centroid(
 
 
 @njit(cache=True, nogil=True)
-def _centroids(cuts: Any, x: Any, mf: Any, peak: Any, wa: Any, wm: Any) -> Any:
-    """Centroid of the aggregated output for each row of ``cuts`` (points × five terms)."""
-    npts, nterms = cuts.shape
-    out = np.empty(npts)
+def _centroid_range(
+    cuts: Any, start: int, stop: int, x: Any, mf: Any, slope: Any, peak: Any, wa: Any, wm: Any,
+    out: Any,
+) -> None:  # fmt: skip
+    """``out[p]`` = the centroid of the aggregated output for each row p of ``cuts`` (points ×
+    five terms) from ``start`` to ``stop``, :data:`BLOCK` points' base sums at a time."""
+    nterms = cuts.shape[1]
+    scratch = _scratch(nterms)
     extra = np.empty(2 * nterms)
-    curve = np.empty(wa.shape[0])
-    for p in range(npts):
-        out[p] = _centroid(cuts[p], x, mf, peak, wa, wm, extra, curve)
+    area = np.empty(BLOCK)
+    moment = np.empty(BLOCK)
+    for first in range(start, stop, BLOCK):
+        count = min(BLOCK, stop - first)
+        _base_block(cuts, first, count, mf, wa, wm, area, moment, scratch)
+        for p in range(count):
+            c = cuts[first + p]
+            out[first + p] = _centroid(c, x, mf, slope, peak, area[p], moment[p], extra)
+
+
+@njit(cache=True, nogil=True)
+def _centroids(cuts: Any, x: Any, mf: Any, slope: Any, peak: Any, wa: Any, wm: Any) -> Any:
+    """Centroid of the aggregated output for each row of ``cuts`` (points × five terms)."""
+    out = np.empty(cuts.shape[0])
+    _centroid_range(cuts, 0, cuts.shape[0], x, mf, slope, peak, wa, wm, out)
     return out
 
 
 @njit(cache=True, parallel=True)
-def _centroids_parallel(cuts: Any, x: Any, mf: Any, peak: Any, wa: Any, wm: Any) -> Any:
+def _centroids_parallel(cuts: Any, x: Any, mf: Any, slope: Any, peak: Any, wa: Any, wm: Any) -> Any:
     """:func:`_centroids` with the points in :data:`CHUNKS` chunks shared among the cores; each
     point's arithmetic is the same, so the values are the same to the bit on every run."""
-    npts, nterms = cuts.shape
+    npts = cuts.shape[0]
     out = np.empty(npts)
     size = (npts + CHUNKS - 1) // CHUNKS
     for chunk in prange(CHUNKS):
-        extra = np.empty(2 * nterms)
-        curve = np.empty(wa.shape[0])
-        for p in range(chunk * size, min(npts, (chunk + 1) * size)):
-            out[p] = _centroid(cuts[p], x, mf, peak, wa, wm, extra, curve)
+        start = min(npts, chunk * size)
+        _centroid_range(cuts, start, min(npts, start + size), x, mf, slope, peak, wa, wm, out)
     return out
 
 
@@ -239,7 +260,7 @@ def defuzzify(cuts: NDArray[np.float64], system: Sampled) -> NDArray[np.float64]
     parallel = len(cuts) >= PARALLEL_POINTS and os.getpid() == _LOADED_IN
     run = _centroids_parallel if parallel else _centroids
     z: NDArray[np.float64] = run(
-        np.ascontiguousarray(cuts), OUTPUT_UNIVERSE, system.output, system.peak, W_AREA,
-        W_MOMENT,
+        np.ascontiguousarray(cuts), OUTPUT_UNIVERSE, system.output, system.slope, system.peak,
+        W_AREA, W_MOMENT,
     )  # fmt: skip
     return z

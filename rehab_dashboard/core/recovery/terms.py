@@ -133,6 +133,11 @@ def _sampled_terms(
     return mf
 
 
+def _read_only(a: NDArray[np.float64]) -> NDArray[np.float64]:
+    a.setflags(write=False)
+    return a
+
+
 class Sampled(NamedTuple):
     """Every term sampled on its universe, and the index of each output term's peak."""
 
@@ -144,6 +149,9 @@ class Sampled(NamedTuple):
     """The Δε terms on :data:`OUTPUT_UNIVERSE`, ``(5, 1001)``."""
     peak: NDArray[np.int64]
     """The sample of each output term's peak, ``(5,)``."""
+    slope: NDArray[np.float64]
+    """The Δε terms' slope on each segment of :data:`OUTPUT_UNIVERSE`, ``(5, 1000)``:
+    (μ[j + 1] − μ[j]) / (u[j + 1] − u[j]), the slope ``np.interp`` takes between two samples."""
 
 
 @functools.lru_cache(maxsize=16)
@@ -155,6 +163,7 @@ def sampled_system(terms: Terms) -> Sampled:
         force=_sampled_terms(INPUT_UNIVERSE, terms.force_centres, terms.force_sigmas),
         output=out,
         peak=np.argmax(out, axis=1).astype(np.int64),
+        slope=_read_only((out[:, 1:] - out[:, :-1]) / np.diff(OUTPUT_UNIVERSE)),
     )
 
 
