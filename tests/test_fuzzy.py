@@ -245,7 +245,7 @@ def test_normalise_inputs() -> None:
 
 
 def test_the_control_surface_is_the_same_to_the_bit_on_every_run_and_serially() -> None:
-    """The surface's points are shared among the cores in fixed chunks, each computed alone:
+    """The surface's points are shared among the cores in fixed parts, each computed alone:
     every run gives the same values, and they are those of the serial loop."""
     from rehab_dashboard.core.recovery import OUTPUT_UNIVERSE, centroid, fuzzy_terms
     from rehab_dashboard.core.recovery.terms import (

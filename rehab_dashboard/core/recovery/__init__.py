@@ -27,7 +27,7 @@ scikit-fuzzy's ``skfuzzy.control`` is the reference (:func:`evaluate_reference`)
    and the crossing points are inserted as exact corrections on the segments that hold them.
 
 The two agree to rounding error (measured ≤ 2e-14), far inside the 1e-6 the tests demand. The
-compiled centroid loop shares a control surface's points among the cores in fixed chunks, each
+compiled centroid loop shares a control surface's points among the cores in fixed parts, each
 point computed alone, so the surface is the same to the bit on every run
 (``benchmarks/bench_core.py`` times it).
 

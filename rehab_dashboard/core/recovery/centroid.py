@@ -11,21 +11,21 @@ inserted as exact corrections on the segments that hold them.
 from __future__ import annotations
 
 import os
+import threading
 from typing import Any
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 from numpy.typing import NDArray
 
 from rehab_dashboard.core.recovery.terms import OUTPUT_UNIVERSE, W_AREA, W_MOMENT, Sampled
 
-__all__ = ["BLOCK", "CHUNKS", "PARALLEL_POINTS", "defuzzify"]
+__all__ = ["BLOCK", "PARALLEL_POINTS", "defuzzify"]
 
 PARALLEL_POINTS = 512
 """From this many points on (a control surface) the centroids are shared among the cores."""
-CHUNKS = 64
-"""The chunks of points the cores share (a fixed split: each point is computed alone)."""
 _LOADED_IN = os.getpid()
+_CORES = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
 
 
 @njit(cache=True)
@@ -237,16 +237,28 @@ def _centroids(cuts: Any, x: Any, mf: Any, slope: Any, peak: Any, wa: Any, wm: A
     return out
 
 
-@njit(cache=True, parallel=True)
 def _centroids_parallel(cuts: Any, x: Any, mf: Any, slope: Any, peak: Any, wa: Any, wm: Any) -> Any:
-    """:func:`_centroids` with the points in :data:`CHUNKS` chunks shared among the cores; each
-    point's arithmetic is the same, so the values are the same to the bit on every run."""
+    """:func:`_centroids` with the points in one contiguous part per core, each part on its own
+    thread (the compiled loop releases the GIL, so they run at once); each point's arithmetic
+    is the same, so the values are the same to the bit on every run. Plain threads rather than
+    OpenMP's: on a busy machine OpenMP's threads spin waiting for one another's cores."""
     npts = cuts.shape[0]
     out = np.empty(npts)
-    size = (npts + CHUNKS - 1) // CHUNKS
-    for chunk in prange(CHUNKS):
-        start = min(npts, chunk * size)
-        _centroid_range(cuts, start, min(npts, start + size), x, mf, slope, peak, wa, wm, out)
+    parts = max(1, min(_CORES, npts // BLOCK))
+    size = -(-npts // parts)
+    bounds = [(min(npts, i * size), min(npts, (i + 1) * size)) for i in range(parts)]
+    threads = [
+        threading.Thread(target=_centroid_range,
+                         args=(cuts, a, b, x, mf, slope, peak, wa, wm, out), daemon=True)
+        for a, b in bounds[1:]
+    ]  # fmt: skip
+    for t in threads:
+        t.start()
+    try:
+        _centroid_range(cuts, *bounds[0], x, mf, slope, peak, wa, wm, out)
+    finally:
+        for t in threads:
+            t.join()
     return out
 
 
@@ -256,8 +268,8 @@ def defuzzify(cuts: NDArray[np.float64], system: Sampled) -> NDArray[np.float64]
 
     Design section 9.
     """
-    # OpenMP's runtime does not survive a fork: a forked child (a cohort's worker) stays serial
-    parallel = len(cuts) >= PARALLEL_POINTS and os.getpid() == _LOADED_IN
+    # a forked child (a cohort's worker) stays serial: its siblings hold the other cores
+    parallel = len(cuts) >= PARALLEL_POINTS and os.getpid() == _LOADED_IN and _CORES > 1
     run = _centroids_parallel if parallel else _centroids
     z: NDArray[np.float64] = run(
         np.ascontiguousarray(cuts), OUTPUT_UNIVERSE, system.output, system.slope, system.peak,
