@@ -177,8 +177,9 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
             raise CommandError(f"--csv: cannot write to {args.csv!r}: {exc.strerror}") from None
         log.info("wrote %s", ", ".join(str(p) for p in paths))
     if args.json:
-        json.dump(result.to_dict(), sys.stdout, allow_nan=False, default=_json_default)
-        sys.stdout.write("\n")
+        # one string, one write: json.dump would encode in Python and write every token alone
+        text = json.dumps(result.to_dict(), allow_nan=False, default=_json_default)
+        sys.stdout.write(text + "\n")
     else:
         _print_table(result, sys.stdout)
         if args.csv:
