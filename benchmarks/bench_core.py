@@ -21,11 +21,15 @@ a shared machine run it twice and compare figures of similar load:
 - the same session through the command line, ``rehab-dashboard simulate --json``: the marginal
   cost of one 8-iteration session, from the fastest of three runs of 8 and of 408 iterations,
   in wall time and in CPU time (both threads'); baseline the in-process session; target ≤ 5 ms.
+  A fresh process's start (about a second) varies by more than the 400 iterations cost on a
+  shared machine, so the same command is also run in this process (its ``main``, the output
+  to ``os.devnull``), the fastest of five runs of each.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import platform
@@ -88,6 +92,19 @@ def cli_seconds(iterations: int) -> tuple[float, float]:
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime
     return wall, cpu
+
+
+def cli_in_process(iterations: int) -> tuple[float, float]:
+    """(wall, CPU) seconds of the command line's ``main`` for ``simulate --json`` with
+    ``iterations`` iterations in this process, its output to ``os.devnull``."""
+    from rehab_dashboard.cli.main import main as cli_main
+
+    argv = ["simulate", "--scenario", "paper-variable-force", "--json", "--set",
+            f"session.iterations={iterations}"]  # fmt: skip
+    with open(os.devnull, "w") as sink, contextlib.redirect_stdout(sink):
+        c0, t0 = time.process_time(), time.perf_counter()
+        cli_main(argv)
+        return time.perf_counter() - t0, time.process_time() - c0
 
 
 def machine() -> str:
@@ -221,6 +238,11 @@ def main() -> None:
     short, long = min(r[0] for r in runs8), min(r[0] for r in runs408)
     marginal = (long - short) / 50
     marginal_cpu = (min(r[1] for r in runs408) - min(r[1] for r in runs8)) / 50
+    cli_in_process(8)
+    here8 = [cli_in_process(8) for _ in range(5)]
+    here408 = [cli_in_process(408) for _ in range(5)]
+    here = (min(r[0] for r in here408) - min(r[0] for r in here8)) / 50
+    here_cpu = (min(r[1] for r in here408) - min(r[1] for r in here8)) / 50
 
     figures: dict[str, Any] = {
         "machine": machine(),
@@ -271,6 +293,8 @@ def main() -> None:
             "cli": marginal * 1e3,
             "cli_cpu": marginal_cpu * 1e3,
             "runs_s": [short, long],
+            "in_this_process": here * 1e3,
+            "in_this_process_cpu": here_cpu * 1e3,
             "baseline_in_process": session * 1e3,
             "ratio": marginal / session,
             "target_ms": 5.0,
@@ -317,6 +341,8 @@ def main() -> None:
           f"{c['cli_cpu']:.2f} ms CPU of both threads (target <= 5 ms; fastest runs of 8 and 408 "
           f"iterations: {c['runs_s'][0]:.2f} s, {c['runs_s'][1]:.2f} s); in-process "
           f"{c['baseline_in_process']:.2f} ms, ratio {c['ratio']:.2f} x")  # fmt: skip
+    print(f"  the same command in this process {c['in_this_process']:.2f} ms wall, "
+          f"{c['in_this_process_cpu']:.2f} ms CPU (fastest of five runs each)")  # fmt: skip
 
 
 if __name__ == "__main__":
