@@ -33,8 +33,10 @@ __all__ = [
     "MAX_RULES",
     "MAX_TERMS",
     "MF_PARAMS",
+    "ORDERED_KINDS",
     "OR_METHODS",
     "SUGENO_OUTPUTS",
+    "WIDTHS",
     "FuzzySystem",
     "Rule",
     "Term",
@@ -59,6 +61,10 @@ IMP_METHODS = ("min", "prod")
 AGG_METHODS = ("max", "sum", "probor")
 DEFUZZ_MAMDANI = ("centroid", "bisector", "mom", "som", "lom")
 DEFUZZ_SUGENO = ("wtaver", "wtsum")
+ORDERED_KINDS = ("trimf", "trapmf")
+"""The membership functions whose parameters must be in order (a ≤ b ≤ c (≤ d))."""
+WIDTHS = {"gaussmf": (0,), "gauss2mf": (0, 2), "gbellmf": (0,)}
+"""The parameters (0-based, MATLAB's order) that are widths, which must be > 0."""
 MAX_TERMS = 32
 """The most terms a variable may have."""
 MAX_RULES = 1024
@@ -113,10 +119,9 @@ class Term:
         object.__setattr__(self, "params", tuple(_number(where, v) for v in self.params))
         ps = self.params[:n]  # MATLAB reads the first n and keeps the rest
         k = self.kind
-        if k in ("trimf", "trapmf") and any(a > b for a, b in itertools.pairwise(ps)):
+        if k in ORDERED_KINDS and any(a > b for a, b in itertools.pairwise(ps)):
             raise _fail(where, f"{k} [{' '.join(f'{v:g}' for v in ps)}]", "a ≤ b ≤ c (≤ d)")
-        widths = {"gaussmf": (0,), "gauss2mf": (0, 2), "gbellmf": (0,)}.get(k, ())
-        for i in widths:
+        for i in WIDTHS.get(k, ()):
             if not ps[i] > 0:
                 raise _fail(where, f"{k} width {ps[i]:g}", "> 0")
 

@@ -44,7 +44,14 @@ from rehab_dashboard.core.config.fuzzy_system import (
 )
 from rehab_dashboard.core.recovery.membership import KINDS, mf
 
-__all__ = ["DEFAULT_SAMPLES", "Packed", "clip_inputs", "evaluate_general", "packed"]
+__all__ = [
+    "DEFAULT_SAMPLES",
+    "Packed",
+    "clip_inputs",
+    "evaluate_general",
+    "packed",
+    "rule_strengths",
+]
 
 DEFAULT_SAMPLES = 1001
 """Points of a Mamdani output range (MATLAB's ``evalfis`` takes 101)."""
@@ -327,3 +334,21 @@ def evaluate_general(
     pk = packed(system, samples)
     z: NDArray[np.float64] = _evaluate(a, b, *pk)
     return z
+
+
+def rule_strengths(system: FuzzySystem, x1: float, x2: float) -> NDArray[np.float64]:
+    """(R,) each rule's firing strength at (``x1``, ``x2``), clipped to the input ranges: its
+    antecedents joined by the AND or OR method, times its weight (steps 1 and 2; the same
+    compiled code the evaluator runs; design section 9).
+
+    Args:
+        system: the fuzzy system.
+        x1: the value of Input1, in its unit.
+        x2: the value of Input2.
+    """
+    a, b, _ = clip_inputs(system, x1, x2)
+    pk = packed(system)
+    f: NDArray[np.float64] = _strengths(
+        float(a[0]), float(b[0]), pk.kinds, pk.params, pk.nterms, pk.rules, pk.weights, pk.methods
+    )
+    return f

@@ -69,6 +69,10 @@ class Control:
     """The overrides the widgets stand for now."""
     write: Callable[[Config], None]
     """Show a config's values in the widgets."""
+    check: Callable[[], None] | None = None
+    """Raises :class:`~rehab_dashboard.core.config.ConfigError` for what the widgets hold that
+    the config would take but the control does not (a term's parameter out of its range), as
+    the config refuses a bad value."""
 
 
 class Bindings:
@@ -130,9 +134,11 @@ class Bindings:
         handles: Sequence[Handle],
         read: Callable[[], dict[str, Any]],
         write: Callable[[Config], None],
+        check: Callable[[], None] | None = None,
     ) -> Control:
-        """Bind widgets: any change in one of them edits the keys ``read`` returns."""
-        control = Control(tuple(handles), read, write)
+        """Bind widgets: any change in one of them edits the keys ``read`` returns (refused as
+        the config refuses a value when ``check`` raises; see :attr:`Control.check`)."""
+        control = Control(tuple(handles), read, write, check)
         self._controls.append(control)
         for handle in handles:
             typed = isinstance(handle, viser.GuiTextHandle)

@@ -64,6 +64,8 @@ class Edits:
             self._typing_base.setdefault(id(control), before)
         base = self._typing_base.get(id(control), before) if not live else before
         try:
+            if control.check is not None:
+                control.check()
             check_window(before.with_overrides(overrides), overrides)
             config = state.edit(overrides, live=live)
         except ConfigError as exc:

@@ -20,11 +20,13 @@ import viser
 from rehab_dashboard.core.config import DEFAULT_RULES, Config
 from rehab_dashboard.core.config.fuzzy_system import FuzzySystem
 from rehab_dashboard.core.recovery import LABELS, firing_strengths
+from rehab_dashboard.core.recovery.general import rule_strengths
 from rehab_dashboard.core.simulation import SessionResult
 from rehab_dashboard.dashboard.panel.controls import Bindings, Control
 from rehab_dashboard.dashboard.panel.notices import Guard
 from rehab_dashboard.dashboard.panel.rules_edit import SystemRules
 from rehab_dashboard.dashboard.panel.rules_system import system_line, system_table_html
+from rehab_dashboard.dashboard.panel.terms_edit import TermsEditor
 from rehab_dashboard.library.replay import judged_run
 from rehab_dashboard.reporting.figures import PLOT_CONFIG, membership_figure, surface_figure
 from rehab_dashboard.reporting.figures.system import loaded_system
@@ -107,6 +109,8 @@ class RuleEditor:
         self._lock = threading.Lock()
         self._rules = list(config.fuzzy.rules)
         self._strengths: np.ndarray | None = None
+        self._rule_strengths: np.ndarray | None = None
+        """A general system's rules' firing strengths after the selected iteration."""
         self.system: FuzzySystem | None = None
         """The general system the config runs (``fuzzy.system``), shown instead of the 5×5
         table; None when the 5×5 table runs."""
@@ -138,6 +142,8 @@ class RuleEditor:
             "Open .fis", icon=viser.Icon.UPLOAD, hint="rules and terms from a MATLAB .fis file"
         )
         self._end = gui.add_markdown(_DESIGN_TERMS)
+        self.terms = TermsEditor(gui, bindings, guard=guard, followed=self._followed)
+        """The fields that edit a general system's terms (shown with one, under its curves)."""
         self.surface: Any = None
         self.membership: Any = None
         self.control: Control = bindings.add([], self._read, self._write)
@@ -150,7 +156,9 @@ class RuleEditor:
         if system == self.system:
             return
         self.system = system
+        self._rule_strengths = None
         self.system_rules.show(system)
+        self.terms.show(system)
         for handle in (*self.rows, self.setter, self.editing):
             handle.visible = system is None
         self._end.content = (
@@ -159,6 +167,10 @@ class RuleEditor:
             else f"Membership functions of {system_line(system)}, on each variable's range."
         )
         self._redraw_table()
+
+    def _followed(self, system: FuzzySystem | None) -> None:
+        with self._lock:
+            self._follow_system(system)
 
     def _row_options(self, i: int) -> tuple[str, ...]:
         return tuple(cell_option(self._rules[5 * i + j], j) for j in range(5))
@@ -217,7 +229,9 @@ class RuleEditor:
 
     def _table_html(self) -> str:
         if self.system is not None:
-            return system_table_html(self.system, self.system_rules.selected, hint=_SYSTEM_HINT)
+            return system_table_html(
+                self.system, self.system_rules.selected, self._rule_strengths, hint=_SYSTEM_HINT
+            )
         return rule_table_html(self._rules, self._strengths, self.selected)
 
     def add_plots(
@@ -280,15 +294,19 @@ class RuleEditor:
         """Redraw the table (with the selected iteration's firing strengths) and, unless
         ``surface`` is False, the surface (``terms``: the config's ``fuzzy`` group; see
         :meth:`render_surface`)."""
-        strengths = None
-        # ILIC's adapted iterations, or a recording's repetitions (a general system: no μ shown)
-        run = judged_run(result) if loaded_system(terms) is None else None
+        strengths = mu = None
+        system = loaded_system(terms)
+        run = judged_run(result)  # ILIC's adapted iterations, or a recording's repetitions
         if run is not None and selected is not None and 2 <= selected <= len(run.iterations):
             m = run.metrics[selected - 1]
-            strengths = firing_strengths(m.x_t, m.x_f, terms=terms)
+            if system is None:
+                strengths = firing_strengths(m.x_t, m.x_f, terms=terms)
+            else:  # the inputs the session gave the system, clipped to its ranges
+                mu = rule_strengths(system, m.x_t, m.x_f)
         with self._lock:
             self._strengths = strengths
-            self._follow_system(loaded_system(terms))
+            self._follow_system(system)
+            self._rule_strengths = mu
             self.table.content = (
                 self._table_html()
                 if self.system is not None

@@ -40,6 +40,14 @@ def _index(option: str) -> int:
     return len(option) - len(option.rstrip("\u200b"))
 
 
+def _shape(system: FuzzySystem) -> list[int]:
+    return [len(v.terms) for v in (*system.inputs, system.output)]
+
+
+def _names(system: FuzzySystem) -> list[list[str]]:
+    return [[t.name for t in v.terms] for v in (*system.inputs, system.output)]
+
+
 def edited(
     system: FuzzySystem,
     cell: tuple[int, int],
@@ -137,10 +145,10 @@ class SystemRules:
             self.folder.visible = system is not None
             if system is None:
                 return
-            shape = [len(v.terms) for v in (*system.inputs, system.output)]
-            if old is None or shape != [len(v.terms) for v in (*old.inputs, old.output)]:
+            if old is None or _names(system) != _names(old):  # terms added, removed, renamed
                 self._build(system)
-                self.selected = (0, 0)
+                if old is None or _shape(system) != _shape(old):
+                    self.selected = (0, 0)
             self._refresh()
 
     def _build(self, system: FuzzySystem) -> None:

@@ -3,13 +3,17 @@
 :func:`system_table_html` shows that system's rules as they are: an N×M table, rows input 1's
 terms, columns input 2's, each cell the consequent of the AND or OR rule on that pair (its weight
 when not 1, ``OR`` when it is one); the rules that fit no cell (a NOT, a "don't care", a second
-rule on one cell) are listed under it as text. :func:`system_line` names the system.
+rule on one cell) are listed under it as text. After an adapted iteration each rule that fired
+(μ > 0.05) shows its firing strength, as the 5×5 table does. :func:`system_line` names the
+system.
 """
 
 from __future__ import annotations
 
 import html
 from collections.abc import Sequence
+
+import numpy as np
 
 from rehab_dashboard.core.config.fuzzy_system import FuzzySystem, Rule
 from rehab_dashboard.reporting.figures.system import TERM_COLOURS
@@ -78,7 +82,11 @@ def system_line(system: FuzzySystem) -> str:
     return f"{system.name}: {kind}, {counts} terms ({names}), {len(system.rules)} rules"
 
 
-def _cell(system: FuzzySystem, r: Rule, outline: str) -> str:
+def _mu(strengths: np.ndarray | None, n: int) -> float:
+    return float(strengths[n]) if strengths is not None and n < len(strengths) else 0.0
+
+
+def _cell(system: FuzzySystem, r: Rule, outline: str, mu: float) -> str:
     c = r.consequent
     colour = TERM_COLOURS[(abs(c) - 1) % len(TERM_COLOURS)] if c else "#9e9e9e"
     notes = []
@@ -86,6 +94,8 @@ def _cell(system: FuzzySystem, r: Rule, outline: str) -> str:
         notes.append(f"×{r.weight:g}")
     if r.connection == 2:
         notes.append("OR")
+    if mu > 0.05:
+        notes.append(f"μ {mu:.2f}")
     note = f"<div style='font-size:10px'>{' '.join(notes)}</div>" if notes else ""
     return (
         f"<td style='background:{colour}26;border-left:4px solid {colour};text-align:center;"
@@ -95,14 +105,20 @@ def _cell(system: FuzzySystem, r: Rule, outline: str) -> str:
 
 
 def system_table_html(
-    system: FuzzySystem, selected: tuple[int, int] | None = None, *, hint: str = ""
+    system: FuzzySystem,
+    selected: tuple[int, int] | None = None,
+    strengths: np.ndarray | None = None,
+    *,
+    hint: str = "",
 ) -> str:
     """The rule table of ``system`` as HTML (see the module's docstring); ``selected``, a cell
-    ``(i, j)`` outlined; ``hint``, a line under the table (how to edit it).
+    ``(i, j)`` outlined; ``strengths``, each rule's firing strength; ``hint``, a line under the
+    table (how to edit it).
 
     Args:
         system: the fuzzy system.
         selected: the cell outlined (0-based terms of input 1 and input 2), or None.
+        strengths: (R,) each rule's firing strength, or None (none shown).
         hint: the text under the table.
     """
     cells, others = rule_grid(system)
@@ -114,7 +130,8 @@ def system_table_html(
         for j in range(len(cols)):
             outline = "3px solid #ffb300" if selected == (i, j) else "none"
             if (i, j) in cells:
-                tds.append(_cell(system, system.rules[cells[(i, j)]], outline))
+                n = cells[(i, j)]
+                tds.append(_cell(system, system.rules[n], outline, _mu(strengths, n)))
             else:
                 tds.append(
                     f"<td style='text-align:center;color:#9e9e9e;outline:{outline};"
@@ -124,7 +141,12 @@ def system_table_html(
             f"<tr><th style='padding:2px 4px;text-align:right;overflow-wrap:anywhere'>"
             f"{_e(term.name)}</th>{''.join(tds)}</tr>"
         )
-    listed = "".join(f"<li>{_e(rule_text(system, n))}</li>" for n in others)
+    listed = "".join(
+        f"<li>{_e(rule_text(system, n))}"
+        + (f" — μ {_mu(strengths, n):.2f}" if _mu(strengths, n) > 0.05 else "")
+        + "</li>"
+        for n in others
+    )
     below = (
         f"<div style='margin-top:4px'>Rules not in the table:<ul class='rehab-other-rules' "
         f"style='margin:2px 0;padding-left:18px'>{listed}</ul></div>"

@@ -73,7 +73,11 @@ def check_window(config: Config, overrides: dict[str, Any]) -> None:
 def refusal(message: str, overrides: dict[str, Any]) -> str:
     """The refusal shown: the command line's message with the field named by its label and the
     value as typed (``K_P: '1e9' is out of range; allowed: [0, 10000] (controller.kp)``): a
-    range error of the parser names the number it read (1000000000.0 for "1e9")."""
+    range error of the parser names the number it read (1000000000.0 for "1e9"). A
+    ``fuzzy.system`` is built by the Fuzzy rules tab, never typed: its refusal, which names the
+    part, the value and the range, is said as it is."""
+    if overrides.get("fuzzy.system"):
+        return message
     key = next((k for k in overrides if message.startswith(f"{k}:")), None)
     if key is None:
         typed = [str(v) for v in overrides.values() if isinstance(v, str)]
