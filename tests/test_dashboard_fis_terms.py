@@ -90,8 +90,7 @@ def test_a_value_out_of_its_range_is_refused_and_nothing_is_lost(connect) -> Non
     _settle(s)
     assert s.state.config == before
     assert g.feedback.notes.said[-1][1] == (
-        "Water level prev · Too Low trimf a: left foot: 'abc' is not a number; "
-        "allowed: [5, 5]"
+        "Water level prev · Too Low trimf a: left foot: 'abc' is not a number; allowed: [5, 5]"
     )
     assert editor.params[0].value == "0"
 

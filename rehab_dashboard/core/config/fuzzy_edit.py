@@ -73,6 +73,8 @@ _FREE = 1e12
 def variable_of(system: FuzzySystem, v: int) -> Variable:
     """Variable ``v`` of ``system`` (0, 1: the inputs; 2: the output).
 
+    Design section 9.
+
     Args:
         system: the fuzzy system.
         v: the variable's index.
@@ -82,6 +84,8 @@ def variable_of(system: FuzzySystem, v: int) -> Variable:
 
 def kinds_of(system: FuzzySystem, v: int) -> dict[str, int]:
     """The kinds a term of variable ``v`` may take, with their parameter counts.
+
+    Design section 9.
 
     Args:
         system: the fuzzy system.
@@ -96,6 +100,8 @@ def param_range(
     """``(lo, hi, open)``: the values parameter ``i`` of a ``kind`` term may take, the others
     being ``params``, on a variable of range ``span`` (see the module's docstring); ``open``:
     ``lo`` itself is excluded (a width).
+
+    Design section 9.
 
     Args:
         kind: the term's kind.
@@ -126,6 +132,8 @@ def param_range(
 def range_text(bounds: tuple[float, float, bool]) -> str:
     """``[lo, hi]`` (``(lo, hi]`` when ``lo`` is excluded; ``any number`` when unbounded).
 
+    Design section 9.
+
     Args:
         bounds: what :func:`param_range` returns.
     """
@@ -138,6 +146,8 @@ def range_text(bounds: tuple[float, float, bool]) -> str:
 def check_param(where: str, bounds: tuple[float, float, bool], value: float) -> float:
     """``value`` if it is within ``bounds`` (:func:`param_range`), else :class:`ConfigError`
     in one line naming ``where`` (the field), the value and the range.
+
+    Design section 9.
 
     Args:
         where: the field, as the refusal names it.
@@ -154,6 +164,8 @@ def check_param(where: str, bounds: tuple[float, float, bool], value: float) -> 
 def with_term(system: FuzzySystem, v: int, t: int, term: Term) -> FuzzySystem:
     """``system`` with term ``t`` (0-based) of variable ``v`` replaced by ``term`` (checked as
     any system is).
+
+    Design section 9.
 
     Args:
         system: the fuzzy system.
@@ -215,6 +227,8 @@ def reshaped(term: Term, kind: str, span: tuple[float, float]) -> Term:
     """``term`` as a ``kind`` term at about the same place and of about the same width (on a
     variable of range ``span``; positions kept within it).
 
+    Design section 9.
+
     Args:
         term: the term now.
         kind: its new kind (a key of :data:`PARAM_NAMES`).
@@ -242,12 +256,15 @@ def reshaped(term: Term, kind: str, span: tuple[float, float]) -> Term:
         "linear": (0.0, 0.0, m),
     }[kind]
     positions = [i for i in range(len(new)) if _is_position(kind, i)]
-    out = [min(max(x, lo), hi) if i in positions else x for i, x in enumerate(new)]
-    return Term(term.name, kind, tuple(_nice(x, width) for x in out))
+    out = [_nice(x, width) for x in new]  # positions within the range, after rounding
+    return Term(term.name, kind, tuple(min(max(x, lo), hi) if i in positions else x
+                                       for i, x in enumerate(out)))  # fmt: skip
 
 
 def rules_naming(system: FuzzySystem, v: int, t: int) -> list[int]:
     """The indices of the rules that name term ``t`` of variable ``v`` (NOT that term too).
+
+    Design section 9.
 
     Args:
         system: the fuzzy system.
@@ -271,6 +288,8 @@ def added_term(system: FuzzySystem, v: int) -> FuzzySystem:
     """``system`` with a new last term on variable ``v``: a ``trimf`` peaking in the middle of
     its range, half its width wide at the foot (a Sugeno output: a constant at the middle),
     named ``T<n>``; no rule names it yet.
+
+    Design section 9.
 
     Args:
         system: the fuzzy system.
@@ -296,6 +315,8 @@ def added_term(system: FuzzySystem, v: int) -> FuzzySystem:
 def removed_term(system: FuzzySystem, v: int, t: int) -> FuzzySystem:
     """``system`` without term ``t`` of variable ``v`` and without the rules that name it (see
     the module's docstring); the other rules' terms of ``v`` renumbered.
+
+    Design section 9.
 
     Args:
         system: the fuzzy system.

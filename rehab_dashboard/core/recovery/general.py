@@ -336,17 +336,17 @@ def evaluate_general(
     return z
 
 
-def rule_strengths(system: FuzzySystem, x1: float, x2: float) -> NDArray[np.float64]:
-    """(R,) each rule's firing strength at (``x1``, ``x2``), clipped to the input ranges: its
+def rule_strengths(system: FuzzySystem, in1: float, in2: float) -> NDArray[np.float64]:
+    """(R,) each rule's firing strength at (``in1``, ``in2``), clipped to the input ranges: its
     antecedents joined by the AND or OR method, times its weight (steps 1 and 2; the same
     compiled code the evaluator runs; design section 9).
 
     Args:
         system: the fuzzy system.
-        x1: the value of Input1, in its unit.
-        x2: the value of Input2.
+        in1: the value of Input1, in its unit.
+        in2: the value of Input2, in its unit.
     """
-    a, b, _ = clip_inputs(system, x1, x2)
+    a, b, _ = clip_inputs(system, in1, in2)
     pk = packed(system)
     f: NDArray[np.float64] = _strengths(
         float(a[0]), float(b[0]), pk.kinds, pk.params, pk.nterms, pk.rules, pk.weights, pk.methods

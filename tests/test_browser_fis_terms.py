@@ -1,0 +1,71 @@
+"""A term of a loaded .fis edited in the page: its curve in the membership figure follows."""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import pytest
+
+pytestmark = pytest.mark.browser
+
+WATER_TANK = Path(__file__).parent / "data" / "fis" / "water_tank_mamdani_prod_probor_sum_3x5.fis"
+
+CURVE = """(name) => {
+  const p = [...document.querySelectorAll('.js-plotly-plot')]
+    .find(e => e.data && e.data.some(t => t.name === name));
+  if (!p) return null;
+  const t = (p._fullData || []).find(t => t.name === name);
+  if (!t || !t.x || !t.x.length) return null;
+  return JSON.stringify([Array.from(t.x), Array.from(t.y)]);
+}"""
+"""The x and y of the membership figure's trace ``name`` as the page drew them (plotly's full
+data: the figure sends them as binary arrays, decoded there)."""
+
+
+def _field(page, label: str):
+    return (
+        page.locator("label")
+        .filter(has_text=re.compile(f"^{re.escape(label)}$"))
+        .first.locator("xpath=following::input[not(@type='hidden')][1]")
+    )
+
+
+def _choose(page, label: str, option: str) -> None:
+    page.get_by_role("combobox", name=label, exact=True).click()
+    page.get_by_role("option", name=option, exact=True).click()
+
+
+def test_a_term_parameter_typed_in_the_page_moves_its_curve(open_page) -> None:
+    """Open the water tank .fis with *Open .fis*, choose the output's term High, type a new
+    peak: the config runs it and the page's curve of that term changes to the new triangle."""
+    page, session = open_page()
+    page.get_by_role("tab", name="Fuzzy rules", exact=True).click()
+    with page.expect_file_chooser() as chooser:
+        page.get_by_role("button", name="Open .fis", exact=True).click()
+    chooser.value.set_files(str(WATER_TANK))
+    name = "Water level current: High"
+    page.wait_for_function(f"() => ({CURVE})({json.dumps(name)}) !== null", timeout=30000)
+    assert session.state.wait_idle(30.0)
+    before = page.evaluate(CURVE, name)
+
+    _choose(page, "Variable", "Output: Water level current")
+    _choose(page, "Term", "3. High")
+    box = _field(page, "b: peak")
+    box.wait_for(timeout=10000)
+    assert box.input_value() == "15"
+    box.fill("16.5")
+    page.wait_for_function(
+        f"(before) => {{ const now = ({CURVE})({json.dumps(name)});"
+        " return now !== null && now !== before; }",
+        arg=before,
+        timeout=30000,
+    )
+    assert session.state.wait_idle(30.0)
+    x, y = json.loads(page.evaluate(CURVE, name))
+    peak = x[max(range(len(y)), key=y.__getitem__)]
+    assert peak == pytest.approx(16.5, abs=0.08)  # the 201-point grid's step is 0.075
+    from rehab_dashboard.core.config.fuzzy_system import parse_system
+
+    assert parse_system(session.state.config.fuzzy.system).output.terms[2].params[1] == 16.5
