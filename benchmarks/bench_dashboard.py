@@ -6,6 +6,11 @@ default) of each kind:
 
 * a fuzzy rule cell (a click on a new label in the *Set* row) until the control surface in the
   page holds the new surface;
+* with the water tank .fis (a 3×5 Mamdani system, ``tests/data/fis``) opened through *Open .fis*:
+  a rule cell of its N×M table (a click on a new term in *Then*) and a membership function's
+  parameter (the output term High's peak typed in its field), the cell until the control surface
+  in the page holds the new surface, the parameter until both the surface and that term's curve
+  in the membership figure are new and drawn;
 * the controller gain K_P (a new value typed in its text field) until the uPlot traces in the page
   hold the recomputed traces (a typed number that reads as an allowed value runs as it is typed;
   :data:`~rehab_dashboard.dashboard.panel.bindings.TYPING_PAUSE_S` later the field shows how it was
@@ -29,8 +34,9 @@ baseline in the same page and run, it times plotly's ``Plotly.react`` of the for
 (22 traces on 4×2 subplots) against uPlot's ``setData`` of one trace chart, both to a drawn chart.
 
 Run with ``python benchmarks/bench_dashboard.py`` (``--json`` ends with one JSON line; ``--pause``
-sets the seconds between edits, 1 by default). Targets (issue 10): gain edit p95 ≤ 150 ms, rule
-edit p95 ≤ 100 ms, iteration change p95 ≤ 50 ms, page usable with drawn plots ≤ 4 s.
+sets the seconds between edits, 1 by default). Targets: gain edit p95 ≤ 150 ms, rule edit (5×5 or
+N×M) and membership function edit p95 ≤ 100 ms, iteration change p95 ≤ 50 ms, page usable with
+drawn plots ≤ 4 s.
 """
 
 from __future__ import annotations
@@ -42,6 +48,7 @@ import statistics
 import sys
 import time
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -64,7 +71,14 @@ ARGS = [
     "--enable-unsafe-swiftshader",
 ]
 VIEWPORT = {"width": 1600, "height": 1000}
-TARGETS = {"gain_edit_ms": 150.0, "rule_edit_ms": 100.0, "iteration_ms": 50.0}
+TARGETS = {
+    "gain_edit_ms": 150.0,
+    "rule_edit_ms": 100.0,
+    "system_rule_edit_ms": 100.0,
+    "term_edit_ms": 100.0,
+    "iteration_ms": 50.0,
+}
+FIS = Path(__file__).parents[1] / "tests/data/fis/water_tank_mamdani_prod_probor_sum_3x5.fis"
 TARGET_LOAD_S = 4.0
 
 # Before any page script: count WebGL frames (clear calls) and long tasks.
@@ -113,19 +127,33 @@ TRACE_SIG = (
 )
 SURFACE = """() => [...document.querySelectorAll('.js-plotly-plot')]
   .find(e => e.data && e.data.length && e.data[0].type === 'heatmap')"""
-HOOK_PLOTLY = (
-    """() => { const p = ("""
-    + SURFACE
-    + """)(); if (!p) return false;
-  if (!p.__benchHooked) { p.on('plotly_afterplot', () => { window.__tDrawPlotly =
-    performance.now(); }); p.__benchHooked = true; } return true; }"""
-)
+HOOK_PLOTLY = """() => { const ps = [...document.querySelectorAll('.js-plotly-plot')];
+  for (const p of ps) if (p.on && !p.__benchHooked) { p.on('plotly_afterplot', () => {
+    window.__tDrawPlotly = performance.now(); }); p.__benchHooked = true; }
+  return ps.length > 0; }"""
+"""Stamp every plotly figure's draws (the latest in ``__tDrawPlotly``)."""
 SURFACE_SIG = (
     """() => { const p = ("""
     + SURFACE
     + """)(); if (!p) return null;
   return JSON.stringify(p.data[0].z); }"""
 )
+CURVE_SIG = """() => { const p = [...document.querySelectorAll('.js-plotly-plot')]
+  .find(e => e._fullData && e._fullData.some(t => t.name === 'Water level current: High'));
+  if (!p) return null; const t = p._fullData.find(t => t.name === 'Water level current: High');
+  return JSON.stringify(Array.from(t.y)); }"""
+"""The water tank output term High's curve as the page drew it."""
+BOTH_DRAWN = (
+    "([bs, bc]) => { const s = ("
+    + SURFACE_SIG
+    + ")(), c = ("
+    + CURVE_SIG
+    + """)();
+  if (s === null || c === null || s === bs || c === bc) return false;
+  const d = window.__tDrawPlotly;
+  window.__tDone = (d && d >= window.__tEdit) ? d : performance.now(); return true; }"""
+)
+"""Both the surface and the curve are new and drawn: the time of the later draw."""
 PLOTS_READY = """() => {
   const ups = Object.values((window.__viserTestpoints || {}).uplots || {});
   const drawn = ups.filter(u => u.chart.data && u.chart.data[0].length > 2
@@ -202,6 +230,46 @@ def _edits(
         time.sleep(pause)  # the rest of the update (status, scene) arrives; a person looks
         sizes.append(wire.total - start)
     return latencies, sizes
+
+
+def _choose(page: Any, label: str, option: str) -> None:
+    page.get_by_role("combobox", name=label, exact=True).click()
+    page.get_by_role("option", name=option, exact=True).click()
+
+
+def _general_edits(page: Any, wire: Wire, n: int, pause: float) -> tuple[Any, Any, Any, Any]:
+    """Open the water tank .fis in the page, then time rule cell and term parameter edits."""
+    before = page.evaluate(SURFACE_SIG)
+    with page.expect_file_chooser() as chooser:
+        page.get_by_role("button", name="Open .fis", exact=True).click()
+    chooser.value.set_files(str(FIS))
+    page.wait_for_function(
+        "([b]) => { const s = (" + SURFACE_SIG + ")(); return s !== null && s !== b; }",
+        arg=[before],
+        timeout=30000,
+    )
+    time.sleep(2.0)  # its result and figures arrive
+    row = page.locator("label").filter(has_text=re.compile("^Cheap$")).first
+    row.locator("xpath=following::button[1]").click()  # the cell Cheap · Too Low
+    then = page.locator("label").filter(has_text=re.compile("^Then$")).first
+
+    def edit_cell(i: int) -> None:
+        then.locator(f"xpath=following::button[{1 if i % 2 == 0 else 3}]").click()  # Low, High
+
+    cell = _edits(page, wire, n, edit_cell, SURFACE_SIG, "__tDrawPlotly", pause)
+    _choose(page, "Variable", "Output: Water level current")
+    _choose(page, "Term", "3. High")
+    peak = _number_box(page, "b: peak")
+    term: tuple[list[float], list[int]] = ([], [])
+    for i in range(n):  # typed: runs as it is typed; until the curve and the surface are drawn
+        page.evaluate(HOOK_PLOTLY)
+        before, start = [page.evaluate(SURFACE_SIG), page.evaluate(CURVE_SIG)], wire.total
+        peak.fill("16" if i % 2 == 0 else "15")
+        page.wait_for_function(BOTH_DRAWN, arg=before, polling="raf", timeout=30000)
+        term[0].append(float(page.evaluate("window.__tDone - window.__tEdit")))
+        time.sleep(pause)
+        term[1].append(wire.total - start)
+    return (*cell, *term)
 
 
 def _stats(ms: list[float]) -> dict[str, float]:
@@ -336,6 +404,9 @@ def main(argv: list[str] | None = None) -> int:
             rule_ms, rule_bytes = _edits(
                 page, wire, args.edits, edit_rule, SURFACE_SIG, "__tDrawPlotly", args.pause
             )
+            sys_ms, sys_bytes, term_ms, term_bytes = _general_edits(
+                page, wire, args.edits, args.pause
+            )
 
             page.get_by_role("tab", name="Controller", exact=True).click()
             box_kp = _number_box(page, "K_P [1/s²]")
@@ -361,6 +432,8 @@ def main(argv: list[str] | None = None) -> int:
     rows = (
         ("gain_edit_ms", "typed K_P", gain_ms, gain_bytes),
         ("rule_edit_ms", "rule cell", rule_ms, rule_bytes),
+        ("system_rule_edit_ms", "3×5 .fis rule cell", sys_ms, sys_bytes),
+        ("term_edit_ms", ".fis term (curve+surf)", term_ms, term_bytes),
         ("iteration_ms", "iteration slider", it_ms, it_bytes),
     )
     ok = True
@@ -372,7 +445,7 @@ def main(argv: list[str] | None = None) -> int:
         met = s["p95"] <= allowed
         ok &= met
         print(
-            f"  {name:<19} median {s['median']:6.1f} ms  p95 {s['p95']:6.1f} ms  "
+            f"  {name:<22} median {s['median']:6.1f} ms  p95 {s['p95']:6.1f} ms  "
             f"max {max(ms):6.1f} ms  (target p95 ≤ {allowed:.0f} ms: "
             f"{'met' if met else 'MISSED'})  bytes/update median "
             f"{statistics.median(sizes) / 1000:6.1f} KB"
@@ -400,6 +473,8 @@ def main(argv: list[str] | None = None) -> int:
     out["bytes_per_update_kind"] = {
         "gain": int(statistics.median(gain_bytes)),
         "rule": int(statistics.median(rule_bytes)),
+        "system_rule": int(statistics.median(sys_bytes)),
+        "term": int(statistics.median(term_bytes)),
         "iteration": int(statistics.median(it_bytes)),
     }
     out["idle_webgl_fps"] = round(idle_fps, 2)
