@@ -62,6 +62,7 @@ def _curves(var: Variable, axis: int) -> tuple[list[dict[str, Any]], list[dict[s
     """The curves of ``var``'s terms on subplot ``axis`` and each one's name at its peak."""
     x = np.linspace(var.range[0], var.range[1], 201)
     traces, names = [], []
+    placed: list[tuple[float, float]] = []  # where the names on the lower line are
     suffix = "" if axis == 1 else str(axis)
     for i, t in enumerate(var.terms):
         mu = curve(t.kind, t.params, x)
@@ -75,10 +76,15 @@ def _curves(var: Variable, axis: int) -> tuple[list[dict[str, Any]], list[dict[s
         peak = float(np.mean(x[mu >= mu.max() - 1e-9]))
         at = (peak - var.range[0]) / (var.range[1] - var.range[0])
         anchor = "left" if at < 0.1 else "right" if at > 0.9 else "center"  # names inside
+        w = 0.025 * len(t.name)  # about a 10 px character on a 250 px wide panel
+        lo = at if anchor == "left" else at - w if anchor == "right" else at - w / 2
+        near = any(lo < b and a < lo + w for a, b in placed)  # names would overlap: a line up
+        if not near:
+            placed.append((lo, lo + w))
         names.append(
             {"x": peak, "y": 1.0, "xref": f"x{suffix}", "yref": f"y{suffix}", "text": t.name,
              "showarrow": False, "yanchor": "bottom", "xanchor": anchor,
-             "font": {"size": 10, "color": colour}}
+             "yshift": 10 if near else 0, "font": {"size": 10, "color": colour}}
         )  # fmt: skip
     return traces, names
 
