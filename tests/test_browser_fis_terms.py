@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import re
+import time
 from pathlib import Path
 
 import pytest
@@ -69,3 +70,16 @@ def test_a_term_parameter_typed_in_the_page_moves_its_curve(open_page) -> None:
     from rehab_dashboard.core.config.fuzzy_system import parse_system
 
     assert parse_system(session.state.config.fuzzy.system).output.terms[2].params[1] == 16.5
+
+    # typed key by key, as a person does: each keystroke that reads runs at once, and a result
+    # arriving while typing goes on never rewrites the field under the cursor
+    box.fill("")
+    box.press_sequentially("13.75", delay=60)
+    deadline = time.monotonic() + 30.0
+    while time.monotonic() < deadline and (
+        session.gui.bindings.pending or str(session.gui.rules.terms.params[1].value) != "13.75"
+    ):
+        time.sleep(0.05)
+    assert session.state.wait_idle(30.0)
+    assert parse_system(session.state.config.fuzzy.system).output.terms[2].params[1] == 13.75
+    assert box.input_value() == "13.75"

@@ -118,13 +118,15 @@ class TermsEditor:
     # -- showing --------------------------------------------------------------------------
     def show(self, system: FuzzySystem | None, *, again: bool = False) -> None:
         """Show ``system``'s terms in the widgets (None: hide them); ``again``: even when it is
-        the system shown (fields put back after a refusal)."""
+        the system shown (fields put back after a refusal). While typed text waits for typing to
+        pause, the fields are left as typed (a result arriving meanwhile must not rewrite them
+        under the cursor); the edit once typing pauses shows them (``again``)."""
         with self._lock:
             if system == self.system and not again:
                 return
             self.system = system
             self.folder.visible = system is not None
-            if system is not None:
+            if system is not None and (again or not self._bindings.pending):
                 self._refresh(system)
 
     def _refresh(self, system: FuzzySystem) -> None:
