@@ -366,12 +366,15 @@ async def settled_rss(pid: int, seconds: float = 6.0) -> float:
     return last[0]
 
 
-def start_server(store: Path) -> tuple[subprocess.Popen[str], str, str, list[str]]:
+def start_server(
+    store: Path, server_env: dict[str, str] | None = None
+) -> tuple[subprocess.Popen[str], str, str, list[str]]:
     cmd = [*SERVE, "--classroom", "--port", "0"]
     cmd += ["--token", TEACHER_TOKEN, "--student-token", STUDENT_TOKEN, "--store", str(store)]
     env = {
         **os.environ,
         "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]),
+        **(server_env or {}),
     }
     proc = subprocess.Popen(
         cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT, env=env
@@ -564,6 +567,7 @@ def summary(tabs: list[Tab]) -> dict[str, Any]:
 async def run(args: argparse.Namespace, pid: int, teacher_page: str, student_page: str) -> dict:
     rng = random.Random(args.seed)
     out: dict[str, Any] = {"clients": args.clients, "edits": args.edits, "think_s": args.think}
+    out["server_env"] = list(args.server_env)
     out["cores"] = os.cpu_count()
     out["load_avg_start"] = round(os.getloadavg()[0], 2)
     peak = {"rss": 0.0, "threads": 0}
@@ -709,6 +713,13 @@ def main() -> int:
     ap.add_argument("--think", type=float, default=2.0, help="seconds between edits (default 2)")
     ap.add_argument("--seed", type=int, default=1, help="seed of the tabs' start offsets")
     ap.add_argument("--json", action="store_true", help="print one JSON object")
+    ap.add_argument(
+        "--server-env",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="an environment variable for the server only (e.g. PYTHONMALLOC=malloc)",
+    )
     args = ap.parse_args()
     for name, low in (("clients", 1), ("edits", 1), ("follow_edits", 1)):
         if getattr(args, name) < low:
@@ -716,7 +727,8 @@ def main() -> int:
     if not 0.05 <= args.think <= 60:
         ap.error(f"--think: {args.think}; allowed: [0.05, 60] s")
     tmp = Path(tempfile.mkdtemp(prefix="bench-load-"))
-    proc, teacher, student, err = start_server(tmp / "library.sqlite")
+    server_env = dict(item.split("=", 1) for item in args.server_env)
+    proc, teacher, student, err = start_server(tmp / "library.sqlite", server_env)
     log(f"server pid {proc.pid}: teacher at {teacher.split(TEACHER_TOKEN)[0]}…")
     try:
         out = asyncio.run(run(args, proc.pid, teacher, student))

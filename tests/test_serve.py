@@ -47,13 +47,14 @@ def _port_is_free(port: int) -> bool:
 class Served:
     """``rehab-dashboard serve`` in a subprocess, its output read on threads."""
 
-    def __init__(self, *args: str) -> None:
+    def __init__(self, *args: str, env: dict[str, str] | None = None) -> None:
         self.proc = subprocess.Popen(
             [sys.executable, "-m", "rehab_dashboard", "serve", *args],
             stdout=subprocess.PIPE,
             stderr=subprocess.PIPE,
             text=True,
             cwd=ROOT,
+            env=env,
         )
         self.lines: queue.Queue[str] = queue.Queue()
         self.err: list[str] = []
@@ -355,6 +356,29 @@ def test_dockerfile_steps_install_and_start_in_a_fresh_venv(tmp_path: Path) -> N
     assert p.returncode == 0, p.stderr
 
 
+def _environ(pid: int) -> dict[str, str]:
+    raw = Path(f"/proc/{pid}/environ").read_bytes().split(b"\0")
+    return dict(item.decode().split("=", 1) for item in raw if b"=" in item)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("allocator", ["pymalloc", None])
+def test_serve_keeps_the_allocator_it_is_given(allocator: str | None) -> None:
+    """A PYTHONMALLOC the user set is kept by ``--classroom``; a plain ``serve`` sets none."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONMALLOC"}
+    args = ["--port", str(_free_port()), "--token", "teacher-token-1"]
+    if allocator is not None:
+        env["PYTHONMALLOC"] = allocator
+        args += ["--classroom", "--student-token", "student-token-2"]
+    served = Served(*args, env=env)
+    try:
+        served.wait_for("the teacher opens" if allocator else "serving")
+        assert _environ(served.proc.pid).get("PYTHONMALLOC") == allocator
+        assert served.stop(signal.SIGINT) == 0
+    finally:
+        served.kill()
+
+
 @pytest.mark.slow
 def test_serve_classroom_prints_two_addresses_and_the_students_qr_code(tmp_path) -> None:
     """``--classroom``: the teacher's address and the students' (each with its own token), the
@@ -376,6 +400,8 @@ def test_serve_classroom_prints_two_addresses_and_the_students_qr_code(tmp_path)
         student = served.wait_for("students open")
         assert teacher.rstrip().endswith(f"http://127.0.0.1:{port}/teacher-token-1/")
         assert student.rstrip().endswith(f"http://127.0.0.1:{port}/student-token-2/")
+        # the same process, started again on glibc's allocator (README: In the classroom)
+        assert _environ(served.proc.pid).get("PYTHONMALLOC") == "malloc"
         qr = [served.lines.get(timeout=10) for _ in range(5)]
         assert all(set(line.rstrip("\n")) <= set("█▀▄ ") and len(line) > 20 for line in qr)
         for token in ("teacher-token-1", "student-token-2"):

@@ -230,6 +230,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``rehab-dashboard`` console script."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    # the process's own arguments when it is the command; None when called from Python with
+    # argv (a command that starts itself again, serve --classroom, must not replace a caller)
+    args.command_line = sys.argv[1:] if argv is None else None
     logging.basicConfig(
         level=logging.INFO if args.verbose else logging.WARNING,
         format="%(levelname)s %(name)s: %(message)s",

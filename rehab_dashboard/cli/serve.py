@@ -7,7 +7,9 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import re
+import sys
 from typing import Any
 
 from rehab_dashboard.cli.common import add_config_arguments, config_from_args
@@ -174,6 +176,7 @@ def _cmd_serve(args: argparse.Namespace) -> int:
     warn = args.library_warn_mb
     if not (math.isfinite(warn) and 0 < warn <= 10**7):
         raise ConfigError(f"--library-warn-mb: {warn!r} is out of range; allowed: (0, 10000000] MB")
+    _system_allocator(args)
     from rehab_dashboard.dashboard.app import serve  # viser and plotly load here only
     from rehab_dashboard.dashboard.tabs.sessions_store import LibrarySettings
 
@@ -194,6 +197,20 @@ def _cmd_serve(args: argparse.Namespace) -> int:
         max_steps=args.max_steps,
         library=library,
     )
+
+
+def _system_allocator(args: argparse.Namespace) -> None:
+    """``serve --classroom``, run as the command, starts itself again with ``PYTHONMALLOC=malloc``
+    (unless PYTHONMALLOC is set): with Python's own small-object allocator a class of 30 tabs
+    that came and went leaves the server about 30 MB larger (its arenas are given back only when
+    wholly empty), with glibc's about 16 MB; README "In the classroom" has the figures."""
+    argv = getattr(args, "command_line", None)
+    if not args.classroom or argv is None or "PYTHONMALLOC" in os.environ or os.name != "posix":
+        return
+    sys.stdout.flush()
+    sys.stderr.flush()
+    env = {**os.environ, "PYTHONMALLOC": "malloc"}
+    os.execve(sys.executable, [sys.executable, "-m", "rehab_dashboard", *argv], env)
 
 
 def _hand_in_saver(store: str | None) -> Any:
