@@ -58,8 +58,10 @@ def wait_until(predicate: Callable[[], Any], timeout: float = 10.0, step: float 
 class WireClient:
     """A viser client at the protocol level, on its own thread and event loop."""
 
-    def __init__(self, url: str) -> None:
+    def __init__(self, url: str, image_size: tuple[int, int] = (800, 600)) -> None:
         self._url = url
+        self.image_size = image_size
+        """The page's 3D view [px] its first camera message reports."""
         self._stop = threading.Event()
         self._open = threading.Event()
         self._outbox: asyncio.Queue[bytes] | None = None
@@ -79,8 +81,8 @@ class WireClient:
             fov=1.0,
             near=0.01,
             far=100.0,
-            image_height=600,
-            image_width=800,
+            image_height=self.image_size[1],
+            image_width=self.image_size[0],
             look_at=(0.4, 0.0, 1.1),
             up_direction=(0.0, 0.0, 1.0),
         )
@@ -104,6 +106,10 @@ class WireClient:
                     self.close_code = closed.rcvd.code if closed.rcvd is not None else 1006
                     return
                 self.bytes_received += len(data)
+                self.received(data)
+
+    def received(self, data: bytes | str) -> None:
+        """Called on the client's event loop with each frame the server sent (nothing here)."""
 
     def send(self, message: dict[str, Any]) -> None:
         """Send one message, given as its serializable dict (``{"type": ..., ...}``)."""

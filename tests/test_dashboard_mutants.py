@@ -8,7 +8,6 @@ the .fis text, the widget read back; none pins the mutated line's text.
 
 from __future__ import annotations
 
-import asyncio
 import io
 import logging
 import re
@@ -21,11 +20,9 @@ import msgspec
 import numpy as np
 import pytest
 import viser
-import websockets
 import zstandard
 from conftest import WireClient, wait_until
 from test_dashboard_fis_system import _seen
-from viser import _messages
 
 from rehab_dashboard.core.config import SCENARIOS, Config, ConfigError
 from rehab_dashboard.core.simulation import run_session
@@ -445,56 +442,27 @@ class _RenderingClient(WireClient):
     of the size asked for (transparent, one opaque pixel), after a camera of ``size``."""
 
     def __init__(self, url: str, size: tuple[int, int]) -> None:
-        self.size = size
         self.asked: list[tuple[int, int]] = []
-        super().__init__(url)
+        self._unzip = zstandard.ZstdDecompressor()
+        super().__init__(url, image_size=size)
 
-    async def _main(self) -> None:
-        w, h = self.size
-        camera = _messages.ViewerCameraMessage(
-            wxyz=(1.0, 0.0, 0.0, 0.0),
-            position=(0.0, -2.5, 1.5),
-            fov=1.0,
-            near=0.01,
-            far=100.0,
-            image_height=h,
-            image_width=w,
-            look_at=(0.4, 0.0, 1.1),
-            up_direction=(0.0, 0.0, 1.0),
-        )
-        unzip = zstandard.ZstdDecompressor()
-        async with websockets.connect(
-            self._url, subprotocols=[f"viser-v{viser.__version__}"], max_size=None
-        ) as ws:
-            await ws.send(msgspec.msgpack.encode(camera.as_serializable_dict()))
-            self._loop = asyncio.get_running_loop()
-            self._outbox = asyncio.Queue()
-            self._open.set()
-            while not self._stop.is_set():
-                try:
-                    while not self._outbox.empty():
-                        await ws.send(self._outbox.get_nowait())
-                    data = await asyncio.wait_for(ws.recv(), timeout=0.05)
-                except TimeoutError:
-                    continue
-                except websockets.ConnectionClosed:
-                    return
-                assert isinstance(data, bytes)
-                size = int.from_bytes(data[8:16], "little")
-                inner = unzip.decompress(data[16 : 16 + size], max_output_size=2**28)
-                for m in msgspec.msgpack.decode(inner)["messages"]:
-                    if m.get("type") == "GetRenderRequestMessage":
-                        self.asked.append((m["width"], m["height"]))
-                        rgba = np.zeros((m["height"], m["width"], 4), dtype=np.uint8)
-                        rgba[0, 0] = (10, 20, 30, 255)
-                        buf = io.BytesIO()
-                        iio.imwrite(buf, rgba, extension=".png")
-                        reply = {
-                            "type": "GetRenderResponseMessage",
-                            "payload": buf.getvalue(),
-                            "render_uuid": m["render_uuid"],
-                        }
-                        await ws.send(msgspec.msgpack.encode(reply))
+    def received(self, data: bytes | str) -> None:
+        assert isinstance(data, bytes) and self._outbox is not None
+        size = int.from_bytes(data[8:16], "little")
+        inner = self._unzip.decompress(data[16 : 16 + size], max_output_size=2**28)
+        for m in msgspec.msgpack.decode(inner)["messages"]:
+            if m.get("type") == "GetRenderRequestMessage":
+                self.asked.append((m["width"], m["height"]))
+                rgba = np.zeros((m["height"], m["width"], 4), dtype=np.uint8)
+                rgba[0, 0] = (10, 20, 30, 255)
+                buf = io.BytesIO()
+                iio.imwrite(buf, rgba, extension=".png")
+                reply = {
+                    "type": "GetRenderResponseMessage",
+                    "payload": buf.getvalue(),
+                    "render_uuid": m["render_uuid"],
+                }
+                self._outbox.put_nowait(msgspec.msgpack.encode(reply))
 
 
 @pytest.mark.parametrize("size", [(800, 600), (3840, 1600)])

@@ -8,11 +8,11 @@ the mutated line's text.
 from __future__ import annotations
 
 import dataclasses
-import re
 from pathlib import Path
 
 import numpy as np
 import pytest
+from test_library_mutants import readme_limits_mb
 from test_urdf import arm_urdf
 
 from rehab_dashboard.core.config import Config
@@ -34,14 +34,8 @@ MB = 2**20
 def test_the_file_limits_are_those_the_readme_states() -> None:
     """README: "1 MB for a config, a URDF, a .fis or a cohort spec, 50 MB for a CSV log by
     default, 200 MB for a session file"."""
-    text = " ".join(ROOT.joinpath("README.md").read_text(encoding="utf-8").split())
-    m = re.search(
-        r"\((\d+) MB for a config, a URDF, a \.fis or a cohort spec, (\d+) MB for a CSV log by "
-        r"default, (\d+) MB for a session file\)",
-        text,
-    )
-    assert m, "the README's sentence on file limits"
-    small, csv, sessions = (int(g) * MB for g in m.groups())
+    limits = readme_limits_mb()
+    small, csv, sessions = (limits[k] * MB for k in ("small", "csv", "session"))
     assert strict_read.MAX_CONFIG_BYTES == urdf.MAX_URDF_BYTES == fis.MAX_BYTES == small
     assert csv_format.MAX_BYTES == csv and csv_format.ImportOptions().max_bytes == csv
     assert session.MAX_FILE_BYTES == sessions
