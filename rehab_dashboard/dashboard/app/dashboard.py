@@ -70,6 +70,7 @@ from rehab_dashboard.reporting.figures import (
 
 __all__ = [
     "DEFAULT_MAX_ITERATIONS",
+    "DRAIN_S",
     "TITLE",
     "ClientSession",
     "Dashboard",
