@@ -227,3 +227,24 @@ def test_the_band_claim_is_met_just_inside_the_readmes_tolerance_and_not_just_ou
         outside = band_quiet(_with_bands(quiet, ilic, impedance))
         assert outside.verdict != REPRODUCED
     assert band_quiet(_with_bands(quiet, pm, pi)).verdict == NOT_REPRODUCED  # ordering broken
+
+
+def test_the_heading_above_the_charts_names_the_spasm_of_the_iteration_shown() -> None:
+    """The line above the trace charts says when the iteration on screen has a spasm, with its
+    window from the config, and says nothing of it for the other iterations."""
+    from rehab_dashboard.core.limb import spasm_active
+    from rehab_dashboard.reporting.figures.traces import trace_heading
+
+    cfg = scenario_config("paper-variable-force").with_overrides(
+        {"session.iterations": 3, "limb.spasm_iteration": 2, "limb.spasm_start": 0.25,
+         "limb.spasm_duration": 0.3, "limb.spasm_gain": 2.5}
+    )  # fmt: skip
+    result = run_session(cfg)
+    lp = result.config.limb
+    runs = tuple(result.runs)
+    for k in (1, 2, 3):
+        text = trace_heading(result, k, runs)
+        assert text.startswith(f"iteration k = {k}")
+        window = f"{lp.spasm_start:g}–{lp.spasm_start + lp.spasm_duration:g} s"
+        assert (f"— spasm {window}" in text) == spasm_active(lp, k) == (k == 2), text
+    assert trace_heading(None, 1, runs).startswith("iteration k = 1")  # nothing on screen yet
