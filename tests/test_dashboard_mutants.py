@@ -582,3 +582,37 @@ def test_the_terminal_qr_code_is_the_addresss_qr_code(length: int) -> None:
     matrix = np.array([[bool(v) for v in row] for row in segno.make(url, error="m").matrix])
     assert code.shape == matrix.shape and np.array_equal(code, matrix)
     assert rows[0] >= 1 and cols[0] >= 1  # a quiet margin round it
+
+
+class _FolderClient(WireClient):
+    """A wire client that keeps, by label, whether each folder the server creates is open."""
+
+    def __init__(self, url: str) -> None:
+        self.folders: dict[str, bool] = {}
+        self._unzip = zstandard.ZstdDecompressor()
+        super().__init__(url)
+
+    def received(self, data: bytes | str) -> None:
+        assert isinstance(data, bytes)
+        size = int.from_bytes(data[8:16], "little")
+        inner = self._unzip.decompress(data[16 : 16 + size], max_output_size=2**28)
+        for m in msgspec.msgpack.decode(inner)["messages"]:
+            if m.get("type") == "GuiFolderMessage":
+                props = m["props"]
+                self.folders[props["label"]] = bool(props["expand_by_default"])
+
+
+def test_a_new_tab_opens_the_folders_the_readme_names_and_folds_the_advanced_ones(
+    dashboard: Dashboard,
+) -> None:
+    """README (The dashboard): "A new tab opens the Session and Spasm folders; the exercise, the
+    law's repairs, the robot and safety, the disturbance and sensing, and How to read this start
+    folded" — as the page is told when it opens."""
+    page = _FolderClient(dashboard.ws_url)
+    try:
+        names = ("Session", "Spasm", "Exercise", "Repairs of the law", "Robot and safety",
+                 "Disturbance and sensing", "How to read this")  # fmt: skip
+        wait_until(lambda: all(n in page.folders for n in names), timeout=30.0)
+        assert {n: page.folders[n] for n in names} == {n: n in ("Session", "Spasm") for n in names}
+    finally:
+        page.close()
