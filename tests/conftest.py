@@ -122,6 +122,14 @@ class WireClient:
         self._thread.join(5.0)
 
 
+@pytest.fixture
+def server() -> Iterator[viser.ViserServer]:
+    """A bare viser server on a free loopback port (for the scene and panel parts alone)."""
+    s = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    yield s
+    s.stop()
+
+
 @pytest.fixture(name="wait_until")
 def wait_until_fixture() -> Callable[..., Any]:
     """The :func:`wait_until` function, as a fixture."""

@@ -19,7 +19,6 @@ import imageio.v3 as iio
 import msgspec
 import numpy as np
 import pytest
-import viser
 import zstandard
 from conftest import WireClient, wait_until
 from test_dashboard_fis_system import _seen
@@ -42,13 +41,6 @@ from rehab_dashboard.library.replay import SESSION_PERIOD
 from rehab_dashboard.library.scenarios import scenario_config
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-@pytest.fixture
-def server():
-    s = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
-    yield s
-    s.stop()
 
 
 def _settle(session) -> None:

@@ -6,7 +6,6 @@ import math
 
 import numpy as np
 import pytest
-import viser
 
 from rehab_dashboard.core.config import Config
 from rehab_dashboard.core.simulation import run_session
@@ -19,13 +18,6 @@ from rehab_dashboard.dashboard.scene.geometry import (
     torque_arc,
 )
 from rehab_dashboard.library.scenarios import scenario_config
-
-
-@pytest.fixture
-def server():
-    s = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
-    yield s
-    s.stop()
 
 
 def _angle(wxyz) -> float:
