@@ -111,6 +111,17 @@ class WireClient:
     def received(self, data: bytes | str) -> None:
         """Called on the client's event loop with each frame the server sent (nothing here)."""
 
+    @staticmethod
+    def messages(data: bytes | str) -> list[dict[str, Any]]:
+        """The messages of one window the server sent (8-byte length, 8-byte compressed length,
+        zstd of msgpack ``{"messages": [...]}``)."""
+        import zstandard
+
+        assert isinstance(data, bytes)
+        size = int.from_bytes(data[8:16], "little")
+        inner = zstandard.ZstdDecompressor().decompress(data[16 : 16 + size], max_output_size=2**28)
+        return list(msgspec.msgpack.decode(inner)["messages"])
+
     def send(self, message: dict[str, Any]) -> None:
         """Send one message, given as its serializable dict (``{"type": ..., ...}``)."""
         assert self._loop is not None and self._outbox is not None
@@ -174,12 +185,13 @@ def dashboard(warmed: Config) -> Iterator[Dashboard]:
 
 @pytest.fixture
 def connect(dashboard: Dashboard) -> Iterator[Callable[[], tuple[WireClient, ClientSession]]]:
-    """``connect()`` opens a wire client and returns it with its idle session."""
+    """``connect()`` opens a wire client (``connect(Kind)``: of that subclass) and returns it
+    with its idle session."""
     clients: list[WireClient] = []
 
-    def _connect() -> tuple[WireClient, ClientSession]:
+    def _connect(kind: type[WireClient] = WireClient) -> tuple[WireClient, ClientSession]:
         before = set(dashboard.sessions)
-        client = WireClient(dashboard.ws_url)
+        client = kind(dashboard.ws_url)
         clients.append(client)
         new = wait_until(lambda: set(dashboard.sessions) - before, timeout=20.0)
         session = dashboard.sessions[min(new)]
@@ -243,3 +255,17 @@ PLOTS_READY = """() => {
   return ups.length >= 14 && drawn.length >= 14;
 }"""
 """The Plots panel is drawn: its four trace charts and ten convergence charts (uPlot), with data."""
+
+
+def membership_shown(gui) -> list[dict]:
+    """The traces of the membership figures a tab shows (the 5×5 table's figure, or a general
+    system's variables' figures), as the page receives them."""
+    import json as _json
+
+    rules = gui.rules
+    return [
+        trace
+        for handle in [rules.membership, *rules.variables]
+        if handle.visible
+        for trace in _json.loads(handle._plotly_json_str)["data"]
+    ]

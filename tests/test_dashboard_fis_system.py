@@ -7,6 +7,8 @@ import json
 from html.parser import HTMLParser
 from pathlib import Path
 
+from conftest import membership_shown
+
 from rehab_dashboard.core.config.fuzzy_system import parse_system
 
 FIS = Path(__file__).parent / "data" / "fis"
@@ -80,8 +82,7 @@ def test_a_3x5_system_shows_its_own_rule_table_and_figures(connect) -> None:
     assert "not in use" in str(g.rules.table.content)
     assert not any(row.visible for row in g.rules.rows) and not g.rules.setter.visible
     # the figures are the system's: its three variables' terms, its surface on its ranges
-    membership = json.loads(g.rules.membership._plotly_json_str)
-    names = {t["name"] for t in membership["data"]}
+    names = {t["name"] for t in membership_shown(g)}
     assert names == {f"{v.name}: {t.name}" for v in (*fis.inputs, fis.output) for t in v.terms}
     surface = json.loads(g.rules.surface._plotly_json_str)
     assert surface["layout"]["xaxis"]["title"]["text"].startswith(fis.inputs[1].name)

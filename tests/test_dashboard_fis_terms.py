@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 
 import numpy as np
+from conftest import membership_shown
 from test_dashboard_fis_system import WATER_TANK, _running, _seen, _settle
 
 from rehab_dashboard.core.config.fuzzy_edit import rules_naming
@@ -25,7 +26,7 @@ def _opened(connect, *, adapt: bool = True):
 
 
 def _figures(g) -> tuple[str, str]:
-    return g.rules.membership._plotly_json_str, g.rules.surface._plotly_json_str
+    return json.dumps(membership_shown(g)), g.rules.surface._plotly_json_str
 
 
 def test_a_parameter_a_shape_and_a_name_edited_run(connect) -> None:
@@ -66,7 +67,7 @@ def test_a_parameter_a_shape_and_a_name_edited_run(connect) -> None:
     assert _running(s).output.terms[2].name == "Full"
     cells = [cell for row in _seen(str(g.rules.table.content)).rows[1:] for cell in row]
     assert "Full" in cells and "High" not in cells  # the table's cells follow
-    names = {t["name"] for t in json.loads(g.rules.membership._plotly_json_str)["data"]}
+    names = {t["name"] for t in membership_shown(g)}
     assert "Water level current: Full" in names
 
 

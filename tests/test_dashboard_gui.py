@@ -11,6 +11,7 @@ import time
 
 import numpy as np
 import pytest
+from conftest import membership_shown
 
 from rehab_dashboard.core.config import DEFAULT_RULES, Config
 from rehab_dashboard.core.controllers import CONTROLLER_NAMES
@@ -392,13 +393,13 @@ def test_fis_upload_sets_rules_and_terms_and_a_bad_one_is_refused(connect) -> No
 
     _, s = connect()
     g = s.gui
-    membership = g.rules.membership._plotly_json_str
+    membership = membership_shown(g)
     g.files.open_fis("clinic.fis", MATLAB_FIS.encode())
     _settle(s)
     fuzzy = s.state.config.fuzzy
     assert fuzzy.fis == "clinic.fis" and fuzzy.ttr_centres[0] == pytest.approx(-0.9)
     assert g.rules.rows[0].options[1] == cell_option(fuzzy.rules[1], 1) == cell_option("NB", 1)
-    assert g.rules.membership._plotly_json_str != membership
+    assert membership_shown(g) != membership
     # the .fis the tab downloads is the uploaded system
     assert fis_text(fuzzy) == fis_text(Config().with_overrides(fis_values(MATLAB_FIS)).fuzzy)
     g.files.open_fis("sugeno.fis", MATLAB_FIS.replace("'mamdani'", "'sugeno'").encode())

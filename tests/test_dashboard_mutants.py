@@ -19,7 +19,6 @@ import imageio.v3 as iio
 import msgspec
 import numpy as np
 import pytest
-import zstandard
 from conftest import WireClient, wait_until
 from test_dashboard_fis_system import _seen
 
@@ -435,14 +434,11 @@ class _RenderingClient(WireClient):
 
     def __init__(self, url: str, size: tuple[int, int]) -> None:
         self.asked: list[tuple[int, int]] = []
-        self._unzip = zstandard.ZstdDecompressor()
         super().__init__(url, image_size=size)
 
     def received(self, data: bytes | str) -> None:
-        assert isinstance(data, bytes) and self._outbox is not None
-        size = int.from_bytes(data[8:16], "little")
-        inner = self._unzip.decompress(data[16 : 16 + size], max_output_size=2**28)
-        for m in msgspec.msgpack.decode(inner)["messages"]:
+        assert self._outbox is not None
+        for m in self.messages(data):
             if m.get("type") == "GetRenderRequestMessage":
                 self.asked.append((m["width"], m["height"]))
                 rgba = np.zeros((m["height"], m["width"], 4), dtype=np.uint8)
@@ -581,14 +577,10 @@ class _FolderClient(WireClient):
 
     def __init__(self, url: str) -> None:
         self.folders: dict[str, bool] = {}
-        self._unzip = zstandard.ZstdDecompressor()
         super().__init__(url)
 
     def received(self, data: bytes | str) -> None:
-        assert isinstance(data, bytes)
-        size = int.from_bytes(data[8:16], "little")
-        inner = self._unzip.decompress(data[16 : 16 + size], max_output_size=2**28)
-        for m in msgspec.msgpack.decode(inner)["messages"]:
+        for m in self.messages(data):
             if m.get("type") == "GuiFolderMessage":
                 props = m["props"]
                 self.folders[props["label"]] = bool(props["expand_by_default"])

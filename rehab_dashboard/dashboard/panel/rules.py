@@ -15,11 +15,12 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
+import plotly.graph_objects as go
 import viser
 
 from rehab_dashboard.core.config import DEFAULT_RULES, Config
 from rehab_dashboard.core.config.fuzzy_system import FuzzySystem
-from rehab_dashboard.core.recovery import LABELS, firing_strengths
+from rehab_dashboard.core.recovery import LABELS, firing_strengths, fuzzy_terms
 from rehab_dashboard.core.recovery.general import rule_strengths
 from rehab_dashboard.core.simulation import SessionResult
 from rehab_dashboard.dashboard.panel.controls import Bindings, Control
@@ -29,7 +30,7 @@ from rehab_dashboard.dashboard.panel.rules_system import system_line, system_tab
 from rehab_dashboard.dashboard.panel.terms_edit import TermsEditor
 from rehab_dashboard.library.replay import judged_run
 from rehab_dashboard.reporting.figures import PLOT_CONFIG, membership_figure, surface_figure
-from rehab_dashboard.reporting.figures.system import loaded_system
+from rehab_dashboard.reporting.figures.system import loaded_system, variable_figure
 from rehab_dashboard.reporting.style import LABEL_COLOURS, LABEL_TEXT
 
 __all__ = [
@@ -88,6 +89,22 @@ def rule_table_html(
     )
 
 
+_EMPTY = go.Figure()
+"""What a hidden figure holds until it is drawn."""
+
+
+def _sugeno_outputs(system: FuzzySystem) -> str:
+    """A Sugeno output's terms (constants and planes: no curve over its range), in words."""
+    if system.type == "mamdani":
+        return ""
+    terms = ", ".join(f"{t.name} {t.kind}" for t in system.output.terms)
+    return f" Output {system.output.name}: {terms}."
+
+
+def _drawer(system: FuzzySystem, v: int, selected: int | None) -> Callable[[], Any]:
+    return lambda: variable_figure(system, v, selected)
+
+
 _DESIGN_TERMS = "Membership functions: five Gaussian terms per variable; neighbours cross at μ = ½."
 
 
@@ -142,10 +159,18 @@ class RuleEditor:
             "Open .fis", icon=viser.Icon.UPLOAD, hint="rules and terms from a MATLAB .fis file"
         )
         self._end = gui.add_markdown(_DESIGN_TERMS)
-        self.terms = TermsEditor(gui, bindings, guard=guard, followed=self._followed)
+        self.terms = TermsEditor(
+            gui, bindings, guard=guard, followed=self._followed, selected=self._term_selected
+        )
         """The fields that edit a general system's terms (shown with one, under its curves)."""
         self.surface: Any = None
         self.membership: Any = None
+        """The 5×5 table's membership functions (hidden while a general system runs)."""
+        self.variables: list[Any] = []
+        """A general system's variables' terms, one figure each (input 1, input 2, a Mamdani
+        output), so that an edit of one variable redraws only its figure."""
+        self._drawn: list[object] = []
+        self._draw_lock = threading.Lock()
         self.control: Control = bindings.add([], self._read, self._write)
         bindings.by_key["fuzzy.rules"] = self.setter
         self._follow_system(loaded_system(config.fuzzy))
@@ -165,6 +190,7 @@ class RuleEditor:
             _DESIGN_TERMS
             if system is None
             else f"Membership functions of {system_line(system)}, on each variable's range."
+            + _sugeno_outputs(system)
         )
         self._redraw_table()
 
@@ -253,11 +279,52 @@ class RuleEditor:
                 order=self.reset.order + 0.5,
             )
             self.membership = gui.add_plotly(
-                membership_figure(config.fuzzy),
-                aspect=2.0,
-                config=PLOT_CONFIG,
-                order=self._end.order + 0.5,
+                membership_figure(), aspect=2.0, config=PLOT_CONFIG, order=self._end.order + 0.5
             )
+            self.variables = [
+                gui.add_plotly(
+                    _EMPTY,
+                    aspect=0.5,
+                    config=PLOT_CONFIG,
+                    visible=False,
+                    order=self._end.order + 0.5 + 0.1 * (v + 1),
+                )
+                for v in range(3)
+            ]
+        self._drawn = [None] * 4
+        self.draw_terms(config.fuzzy)
+
+    def draw_terms(self, terms: Any) -> None:
+        """Draw the membership functions of ``terms`` (a config's ``fuzzy`` group): the 5×5
+        table's figure, or a general system's variables one figure each, the term being edited
+        drawn wide; only a figure whose curves changed is sent again."""
+        self._draw_terms(loaded_system(terms), terms)
+
+    def _term_selected(self) -> None:
+        if self.terms.system is not None:
+            self._draw_terms(self.terms.system, None)
+
+    def _draw_terms(self, system: FuzzySystem | None, terms: Any) -> None:
+        if self.membership is None:
+            return
+        with self._draw_lock:
+            figures: list[tuple[object, Callable[[], Any]]] = []
+            if system is None:
+                figures.append((fuzzy_terms(terms), lambda: membership_figure(terms)))
+            else:
+                picked_v, picked_t = self.terms.selected
+                variables = [*system.inputs, system.output]
+                figures.append((None, lambda: _EMPTY))  # hidden
+                for v in range(3 if system.type == "mamdani" else 2):
+                    sel = picked_t if v == picked_v else None
+                    figures.append(((variables[v], sel), _drawer(system, v, sel)))
+            for k, handle in enumerate([self.membership, *self.variables]):
+                shown = k < len(figures) and (k == 0) == (system is None)
+                if shown and self._drawn[k] != figures[k][0]:
+                    handle.figure = figures[k][1]()
+                    self._drawn[k] = figures[k][0]
+                if handle.visible != shown:
+                    handle.visible = shown
 
     @property
     def rules(self) -> tuple[str, ...]:

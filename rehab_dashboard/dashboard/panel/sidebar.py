@@ -52,7 +52,7 @@ from rehab_dashboard.dashboard.server.guards import closing_ok
 from rehab_dashboard.dashboard.session import Outcome, SessionState
 from rehab_dashboard.library.replay import played_period
 from rehab_dashboard.library.scenarios import scenario_config
-from rehab_dashboard.reporting.figures import membership_figure, surface_figure
+from rehab_dashboard.reporting.figures import surface_figure
 
 __all__ = ["BUSY_AFTER_S", "DashboardGui", "ExtensionTab"]
 
@@ -253,8 +253,8 @@ class DashboardGui:
                     config.fuzzy.rules, self.screen.shown, selected=self.player.k,
                     terms=config.fuzzy,
                 )  # fmt: skip
-                if terms != self._terms_drawn and self.rules.membership is not None:
-                    self.rules.membership.figure = membership_figure(config.fuzzy)
+                if terms != self._terms_drawn:
+                    self.rules.draw_terms(config.fuzzy)
                 self._terms_drawn = terms
 
     def _on_config(self, config: Config) -> None:

@@ -69,6 +69,8 @@ class TermsEditor:
         guard: Runs the widgets' callbacks.
         followed: Called with the system after the config it runs is shown in the widgets (the
             rule table follows it).
+        selected: Called after the widgets show a term (:attr:`selected`; its curve is drawn
+            wide).
     """
 
     def __init__(
@@ -78,9 +80,11 @@ class TermsEditor:
         *,
         guard: Guard,
         followed: Callable[[FuzzySystem | None], None],
+        selected: Callable[[], None] = lambda: None,
     ) -> None:
         self._bindings = bindings
         self._followed = followed
+        self._selected = selected
         self._lock = threading.RLock()
         self._local = threading.local()
         self._showing = False
@@ -176,6 +180,7 @@ class TermsEditor:
             f"{fewest} to {most} terms per variable. *Remove term* removes **{term.name}** and "
             f"the {gone} rule{'' if gone == 1 else 's'} naming it; the others keep their terms."
         )
+        self._selected()
 
     def _variable_picked(self) -> None:
         system = self.system

@@ -11,6 +11,7 @@ curve over the output range). :func:`system_surface_data` is the surface
 from __future__ import annotations
 
 import functools
+import html
 from typing import Any
 
 import numpy as np
@@ -22,7 +23,13 @@ from rehab_dashboard.core.recovery import system_surface
 from rehab_dashboard.core.recovery.membership import curve
 from rehab_dashboard.reporting.figures._base import FONT, line, make_figure
 
-__all__ = ["TERM_COLOURS", "loaded_system", "system_membership_figure", "system_surface_data"]
+__all__ = [
+    "TERM_COLOURS",
+    "loaded_system",
+    "system_membership_figure",
+    "system_surface_data",
+    "variable_figure",
+]
 
 TERM_COLOURS = (
     "#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf",
@@ -58,8 +65,11 @@ def system_surface_data(
     return xs.astype(np.float32), ys.astype(np.float32), z.astype(np.float32)
 
 
-def _curves(var: Variable, axis: int) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
-    """The curves of ``var``'s terms on subplot ``axis`` and each one's name at its peak."""
+def _curves(
+    var: Variable, axis: int, selected: int | None = None
+) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
+    """The curves of ``var``'s terms on subplot ``axis`` and each one's name at its peak; term
+    ``selected`` (if any) drawn wide and named in bold, the others thinner."""
     x = np.linspace(var.range[0], var.range[1], 201)
     traces, names = [], []
     placed: list[tuple[float, float]] = []  # where the names on the lower line are
@@ -67,9 +77,10 @@ def _curves(var: Variable, axis: int) -> tuple[list[dict[str, Any]], list[dict[s
     for i, t in enumerate(var.terms):
         mu = curve(t.kind, t.params, x)
         colour = TERM_COLOURS[i % len(TERM_COLOURS)]
+        width = 1.5 if selected is None else 3.5 if i == selected else 1.2
         trace = line(
             x.astype(np.float32), mu.astype(np.float32), name=f"{var.name}: {t.name}",
-            colour=colour, axis=axis, legend=False,
+            colour=colour, axis=axis, legend=False, width=width,
         )  # fmt: skip
         trace["hovertemplate"] = f"{trace['name']}<br>%{{x:.3g}}: μ %{{y:.2f}}<extra></extra>"
         traces.append(trace)
@@ -81,8 +92,10 @@ def _curves(var: Variable, axis: int) -> tuple[list[dict[str, Any]], list[dict[s
         near = any(lo < b and a < lo + w for a, b in placed)  # names would overlap: a line up
         if not near:
             placed.append((lo, lo + w))
+        label = html.escape(t.name, quote=False)  # plotly reads the text as HTML
         names.append(
-            {"x": peak, "y": 1.0, "xref": f"x{suffix}", "yref": f"y{suffix}", "text": t.name,
+            {"x": peak, "y": 1.0, "xref": f"x{suffix}", "yref": f"y{suffix}",
+             "text": f"<b>{label}</b>" if i == selected else label,
              "showarrow": False, "yanchor": "bottom", "xanchor": anchor,
              "yshift": 10 if near else 0, "font": {"size": 10, "color": colour}}
         )  # fmt: skip
@@ -135,3 +148,42 @@ def system_membership_figure(system: FuzzySystem) -> go.Figure:
         terms = ", ".join(f"{t.name} {t.kind}" for t in system.output.terms)
         layout["title"] = {"text": f"output {system.output.name}: {terms}", "font": {"size": 11}}
     return make_figure(data, layout)
+
+
+def variable_figure(system: FuzzySystem, v: int, selected: int | None = None) -> go.Figure:
+    """The terms of one variable of ``system`` on its own range, each named at its peak, term
+    ``selected`` drawn wide (the term being edited): one panel of
+    :func:`system_membership_figure`, so an edit of one variable redraws only its curves
+    (design section 9).
+
+    Args:
+        system: the fuzzy system.
+        v: the variable: 0, 1 the inputs, 2 the output (a Mamdani output only: a Sugeno
+            output's terms have no curve over its range).
+        selected: the index of the term drawn wide, or None.
+    """
+    variables = [*system.inputs, system.output]
+    if v == 2 and system.type != "mamdani":
+        raise ValueError("a Sugeno output's terms have no curves")
+    return _variable_figure(variables[v], selected)
+
+
+@functools.lru_cache(maxsize=64)
+def _variable_figure(var: Variable, selected: int | None) -> go.Figure:
+    traces, names = _curves(var, 1, selected)
+    lo, hi = var.range
+    pad = 0.03 * (hi - lo)
+    layout: dict[str, Any] = {
+        "margin": {"l": 40, "r": 10, "t": 16, "b": 8},
+        "font": dict(FONT),
+        "plot_bgcolor": "white",
+        "showlegend": False,
+        "xaxis": {
+            "title": {"text": var.name, "standoff": 2},
+            "range": [lo - pad, hi + pad],
+            "automargin": True,
+        },
+        "yaxis": {"title": {"text": "μ"}, "range": [-0.04, 1.2], "tickvals": [0, 0.5, 1]},
+        "annotations": names,
+    }
+    return make_figure(traces, layout)
