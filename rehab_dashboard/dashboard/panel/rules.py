@@ -284,7 +284,7 @@ class RuleEditor:
             self.variables = [
                 gui.add_plotly(
                     _EMPTY,
-                    aspect=0.5,
+                    aspect=0.6,
                     config=PLOT_CONFIG,
                     visible=False,
                     order=self._end.order + 0.5 + 0.1 * (v + 1),

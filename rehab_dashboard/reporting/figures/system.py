@@ -174,7 +174,7 @@ def _variable_figure(var: Variable, selected: int | None) -> go.Figure:
     lo, hi = var.range
     pad = 0.03 * (hi - lo)
     layout: dict[str, Any] = {
-        "margin": {"l": 40, "r": 10, "t": 16, "b": 8},
+        "margin": {"l": 40, "r": 10, "t": 30, "b": 8},  # the names below the toolbar
         "font": dict(FONT),
         "plot_bgcolor": "white",
         "showlegend": False,
