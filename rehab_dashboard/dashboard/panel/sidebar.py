@@ -244,11 +244,12 @@ class DashboardGui:
         """Follow an accepted config in the widgets that depend on it.
 
         The control surface is redrawn here only when the rules changed (so a rule edit shows
-        at once); after any other edit the recompute's result redraws it."""
+        at once); after any other edit the recompute's result redraws it. The figures are sent
+        at once: viser otherwise holds messages for its next window."""
         self.files.follow_urdf(config)
         terms = _drawn(config)
         if (rules_changed or terms != self._terms_drawn) and self.rules.surface is not None:
-            with self._lock:
+            with self._lock, self.client.atomic():  # the curves and the surface together
                 self.rules.surface.figure = surface_figure(
                     config.fuzzy.rules, self.screen.shown, selected=self.player.k,
                     terms=config.fuzzy,
@@ -256,15 +257,18 @@ class DashboardGui:
                 if terms != self._terms_drawn:
                     self.rules.draw_terms(config.fuzzy)
                 self._terms_drawn = terms
+            self.client.flush()  # now, not a message window (1/60 s) later
 
     def _on_config(self, config: Config) -> None:
         rules_changed = self.rules.rules != config.fuzzy.rules
-        self.bindings.write_all(config)
-        self.bindings.clear_refusals()
-        if config.scenario in self._presets:
-            with self.bindings.syncing():  # show where it came from; no reload
-                self.preset.value = config.scenario
-        self._config_changed(config, rules_changed=rules_changed)
+        with self.client.atomic():  # the fields, the curves and the surface arrive together
+            self.bindings.write_all(config)
+            self.bindings.clear_refusals()
+            if config.scenario in self._presets:
+                with self.bindings.syncing():  # show where it came from; no reload
+                    self.preset.value = config.scenario
+            self._config_changed(config, rules_changed=rules_changed)
+        self.client.flush()  # now, not a message window later
 
     def _preset_config(self) -> Config:
         name = str(self.preset.value)
