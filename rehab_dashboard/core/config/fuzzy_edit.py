@@ -8,7 +8,8 @@ neighbours (a ≤ b ≤ c (≤ d), the order :class:`~.fuzzy_system.Term` itself
 (:data:`~.fuzzy_system.WIDTHS`) in (0, the range's width]; a bell's slope in (0, 100]; a
 sigmoid's slope within ±1000 per range width (steeper is a step); a Sugeno constant within the
 output range, a plane's coefficients any number. A file may hold values outside these (a foot
-beyond the range, as MATLAB users often write): they are kept as they are until edited.
+beyond the range, as MATLAB users often write): they are kept as they are until edited. A
+variable's range is edited by :mod:`.fuzzy_range`.
 
 A removed term takes the rules that name it with it (they have no term to name any more; making
 them "don't care" would widen them to every value of that input); the other rules keep their
@@ -21,6 +22,7 @@ import dataclasses
 import math
 
 from rehab_dashboard.core.config.fuzzy_system import (
+    BOUND,
     MF_PARAMS,
     ORDERED_KINDS,
     SUGENO_OUTPUTS,
@@ -43,8 +45,10 @@ __all__ = [
     "removed_term",
     "reshaped",
     "rules_naming",
+    "term_place",
     "variable_of",
     "with_term",
+    "with_variable",
 ]
 
 EDIT_TERMS = (2, 9)
@@ -66,7 +70,7 @@ PARAM_NAMES = {
 }
 """Each parameter of each kind, in MATLAB's order, as the editor names it."""
 _SLOPES = {"sigmf": (0,), "dsigmf": (0, 2), "psigmf": (0, 2)}
-_FREE = 1e12
+_FREE = BOUND
 """The magnitude no parameter exceeds (the bound :class:`~.fuzzy_system.Term` checks)."""
 
 
@@ -175,12 +179,23 @@ def with_term(system: FuzzySystem, v: int, t: int, term: Term) -> FuzzySystem:
     """
     var = variable_of(system, v)
     terms = (*var.terms[:t], term, *var.terms[t + 1 :])
-    return _with_variable(system, v, dataclasses.replace(var, terms=terms), system.rules)
+    return with_variable(system, v, dataclasses.replace(var, terms=terms), system.rules)
 
 
-def _with_variable(
+def with_variable(
     system: FuzzySystem, v: int, var: Variable, rules: tuple[Rule, ...]
 ) -> FuzzySystem:
+    """``system`` with variable ``v`` replaced by ``var`` and its rules by ``rules`` (checked as
+    any system is).
+
+    Design section 9.
+
+    Args:
+        system: the fuzzy system.
+        v: the variable's index.
+        var: the new variable.
+        rules: the new rules.
+    """
     inputs = list(system.inputs)
     if v < 2:
         inputs[v] = var
@@ -188,8 +203,16 @@ def _with_variable(
     return dataclasses.replace(system, inputs=(inputs[0], inputs[1]), output=output, rules=rules)
 
 
-def _place(kind: str, params: tuple[float, ...]) -> tuple[float, float]:
-    """(centre, spread) of a term: where it peaks and how far from there μ is about ½."""
+def term_place(kind: str, params: tuple[float, ...]) -> tuple[float, float]:
+    """(centre, spread) of a term: where it peaks (a sigmoid's crossover, a constant's value, a
+    plane's constant) and how far from there μ is about ½.
+
+    Design section 9.
+
+    Args:
+        kind: the term's kind.
+        params: its parameters (MATLAB's order, as many as the kind takes).
+    """
     p = params
     if kind in ("trimf", "gbellmf"):
         c = p[1] if kind == "trimf" else p[2]
@@ -236,7 +259,7 @@ def reshaped(term: Term, kind: str, span: tuple[float, float]) -> Term:
     """
     lo, hi = span
     width = hi - lo
-    m, s = _place(term.kind, term.params[: len(PARAM_NAMES[term.kind])])
+    m, s = term_place(term.kind, term.params[: len(PARAM_NAMES[term.kind])])
     m = min(max(m, lo), hi)
     s = min(max(s, width / 50), width / 2)
     a = 4.0 / s  # a sigmoid rising from μ ≈ 0.12 to 0.88 over m ± s/2
@@ -309,7 +332,7 @@ def added_term(system: FuzzySystem, v: int) -> FuzzySystem:
         q = (hi - lo) / 4
         term = Term(f"T{k}", "trimf", tuple(_nice(x, hi - lo) for x in (mid - q, mid, mid + q)))
     grown = dataclasses.replace(var, terms=(*var.terms, term))
-    return _with_variable(system, v, grown, system.rules)
+    return with_variable(system, v, grown, system.rules)
 
 
 def removed_term(system: FuzzySystem, v: int, t: int) -> FuzzySystem:
@@ -342,4 +365,4 @@ def removed_term(system: FuzzySystem, v: int, t: int) -> FuzzySystem:
         a1, a2, c = (shift(k) if i == v else k for i, k in enumerate((*r.antecedent, r.consequent)))
         rules.append(dataclasses.replace(r, antecedent=(a1, a2), consequent=c))
     kept = dataclasses.replace(var, terms=var.terms[:t] + var.terms[t + 1 :])
-    return _with_variable(system, v, kept, tuple(rules))
+    return with_variable(system, v, kept, tuple(rules))

@@ -27,6 +27,7 @@ from rehab_dashboard.core.errors import ConfigError
 __all__ = [
     "AGG_METHODS",
     "AND_METHODS",
+    "BOUND",
     "DEFUZZ_MAMDANI",
     "DEFUZZ_SUGENO",
     "IMP_METHODS",
@@ -70,7 +71,7 @@ MAX_TERMS = 32
 MAX_RULES = 1024
 """The most rules a system may have."""
 _MAX_NAME = 200
-_BOUND = 1e12
+BOUND = 1e12
 """No range bound or parameter is larger in magnitude than this."""
 
 
@@ -87,10 +88,10 @@ def _name(where: str, name: Any) -> str:
 def _number(where: str, v: Any) -> float:
     if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
         raise _fail(
-            where, f"{echo(v)} is not a finite number", f"numbers in [-{_BOUND:g}, {_BOUND:g}]"
+            where, f"{echo(v)} is not a finite number", f"numbers in [-{BOUND:g}, {BOUND:g}]"
         )
-    if abs(v) > _BOUND:
-        raise _fail(where, f"{echo(v)} is out of range", f"numbers in [-{_BOUND:g}, {_BOUND:g}]")
+    if abs(v) > BOUND:
+        raise _fail(where, f"{echo(v)} is out of range", f"numbers in [-{BOUND:g}, {BOUND:g}]")
     return float(v)
 
 

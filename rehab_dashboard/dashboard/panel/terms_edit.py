@@ -1,6 +1,8 @@
 """The membership functions of a general system, edited under their curves (design section 9).
 
-*Variable* and *Term* choose a term; *Name*, *Shape* and its parameters (one field each, named
+*Variable* and *Term* choose a term; *Range lo* and *Range hi* change the variable's range (the
+terms' parameters kept, as MATLAB keeps them: :mod:`~rehab_dashboard.core.config.fuzzy_range`;
+the line under the fields names the terms whose place then lies outside it); *Name*, *Shape* and its parameters (one field each, named
 as :data:`~rehab_dashboard.core.config.fuzzy_edit.PARAM_NAMES` names them, each with its allowed
 range, :func:`~rehab_dashboard.core.config.fuzzy_edit.param_range`) change it; *Add term* and
 *Remove term* change how many terms the variable has (the rules naming a removed term go with it,
@@ -33,6 +35,12 @@ from rehab_dashboard.core.config.fuzzy_edit import (
     rules_naming,
     variable_of,
     with_term,
+)
+from rehab_dashboard.core.config.fuzzy_range import (
+    RANGE_ENDS,
+    beyond_range,
+    end_range,
+    with_range,
 )
 from rehab_dashboard.core.config.fuzzy_system import FuzzySystem, Term, system_json
 from rehab_dashboard.dashboard.panel.bindings import Bindings, Control, format_value
@@ -85,6 +93,7 @@ class TermsEditor:
         self._local = threading.local()
         self._showing = False
         self._shown: list[str] = []
+        self._shown_range: list[str] = []
         self.system: FuzzySystem | None = None
         """The system the widgets show."""
         self.selected = (0, 0)
@@ -92,6 +101,8 @@ class TermsEditor:
         self.folder = gui.add_folder("Edit terms", visible=False)
         with self.folder:
             self.variable: Any = gui.add_dropdown("Variable", ("—",), hint="the variable edited")
+            self.range: list[Any] = [gui.add_text(f"Range {e}", "") for e in RANGE_ENDS]
+            """The variable's range [lo, hi] (the terms' parameters kept as they are)."""
             self.term: Any = gui.add_dropdown("Term", ("—",), hint="the term edited")
             self.name: Any = gui.add_text("Term name", "", hint="its name (unique in its variable)")
             self.shape: Any = gui.add_dropdown(
@@ -112,7 +123,7 @@ class TermsEditor:
         self.add.on_click(guard.on_event(self._add_clicked))
         self.remove.on_click(guard.on_event(self._remove_clicked))
         self.control: Control = bindings.add(
-            [self.name, *self.params], self._read, self._write, self._check
+            [*self.range, self.name, *self.params], self._read, self._write, self._check
         )
 
     # -- showing --------------------------------------------------------------------------
@@ -143,6 +154,10 @@ class TermsEditor:
                 labels = tuple(variable_label(system, k) for k in range(3))
                 self.variable.options = labels
                 self.variable.value = labels[v]
+                self._shown_range = [format_value(x) for x in var.range]
+                for e, field in enumerate(self.range):
+                    field.hint = f"{var.name} range {RANGE_ENDS[e]}: {end_range(var.range, e)}"
+                    field.value = self._shown_range[e]
                 options = tuple(_term_option(k, x.name) for k, x in enumerate(var.terms))
                 self.term.options = options
                 self.term.value = options[t]
@@ -167,7 +182,18 @@ class TermsEditor:
             f"{range_text(param_range(term.kind, term.params, i, var.range))}"
             for i in range(n)
         )
-        self.ranges.content = f"{var.name} on [{lo:.6g}, {hi:.6g}]. Allowed: {each}"
+        ends = " · ".join(f"{e} ∈ {end_range(var.range, i)}" for i, e in enumerate(RANGE_ENDS))
+        beyond = beyond_range(var)
+        outside = (
+            f" Outside the range (kept as they are; inputs are clipped to it): "
+            f"{', '.join(beyond)}."
+            if beyond
+            else ""
+        )
+        self.ranges.content = (
+            f"{var.name} on [{lo:.6g}, {hi:.6g}] (range {ends}).{outside} "
+            f"Allowed for {term.name}: {each}"
+        )
         gone = len(rules_naming(system, v, t))
         fewest, most = EDIT_TERMS
         self.add.disabled = len(var.terms) >= most
@@ -239,9 +265,19 @@ class TermsEditor:
             self._local.change = None
 
     def _typed(self, system: FuzzySystem) -> FuzzySystem:
-        """``system`` with the selected term as its fields hold it (the fields changed since it
-        was shown each checked against its range)."""
+        """``system`` with the selected variable's range and term as the fields hold them (the
+        fields changed since they were shown each checked against its range; a new range first,
+        so the parameters are checked against it)."""
         v, t = self.selected
+        ends = [
+            (e, str(field.value))
+            for e, (field, shown) in enumerate(zip(self.range, self._shown_range, strict=False))
+            if str(field.value) != shown
+        ]
+        for e, typed in ends[::-1] if self._moves_up(system, ends) else ends:
+            field = f"{variable_of(system, v).name} range {RANGE_ENDS[e]}"
+            allowed = end_range(variable_of(system, v).range, e)
+            system = with_range(system, v, e, parse_value(field, typed, float, allowed=allowed))
         var = variable_of(system, v)
         term = var.terms[t]
         where = f"{var.name} · {term.name}"
@@ -262,6 +298,17 @@ class TermsEditor:
             value = parse_value(field, typed, float, allowed=range_text(bounds))
             params[i] = check_param(field, bounds, value)
         return with_term(system, v, t, Term(name, term.kind, tuple(params)))
+
+    def _moves_up(self, system: FuzzySystem, ends: list[tuple[int, str]]) -> bool:
+        """Whether both ends were typed and the new lo is at or above the old hi (so hi goes
+        first); a lo that does not read is said as it is."""
+        if len(ends) < 2:
+            return False
+        try:
+            lo = float(parse_value("lo", ends[0][1], float))
+        except ConfigError:
+            return False
+        return lo >= variable_of(system, self.selected[0]).range[1]
 
     def _read(self) -> dict[str, Any]:
         self._local.error = None
