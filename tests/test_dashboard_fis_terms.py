@@ -1,15 +1,22 @@
 """The membership functions of a loaded general system, edited on the Fuzzy rules tab: each edit
 is a new ``fuzzy.system`` that runs (the curves, the surface and the session follow), a value out
-of its range is refused in one line and the rule table follows added and removed terms."""
+of its range is refused in one line and the rule table follows added and removed terms; a
+variable's range edited runs with its terms kept, and the figures' axes follow; *Reset to preset*
+and *Reset rules to default* after such edits run the preset's or the design's table, and a file
+opened again is shown as the file has it."""
 
 from __future__ import annotations
 
+import base64
+import html
 import json
 
 import numpy as np
+import pytest
 from test_dashboard_fis_system import WATER_TANK, _running, _seen, _settle
 
 from rehab_dashboard.core.config.fuzzy_edit import rules_naming
+from rehab_dashboard.core.config.fuzzy_range import end_range
 from rehab_dashboard.core.config.fuzzy_system import parse_system
 from rehab_dashboard.core.recovery.general import rule_strengths
 
@@ -201,3 +208,180 @@ def test_the_general_table_shows_the_rules_firing_strengths(connect) -> None:
     g.player.iteration.value = 1
     _settle(s)
     assert "μ " not in str(g.rules.table.content)
+
+
+def _axes(g) -> tuple[dict, dict, np.ndarray, np.ndarray]:
+    """The membership figure's x axes 1 and 2 (input 1, input 2) and the surface's x (input 2)
+    and y (input 1) grids, as the page is sent them."""
+    layout = json.loads(g.rules.membership._plotly_json_str)["layout"]
+    heat = json.loads(g.rules.surface._plotly_json_str)["data"][0]
+
+    def grid(a):
+        return np.frombuffer(base64.b64decode(a["bdata"]), dtype=a["dtype"])
+
+    return layout["xaxis"], layout["xaxis2"], grid(heat["x"]), grid(heat["y"])
+
+
+def test_a_range_edited_runs_and_the_figures_axes_follow(connect) -> None:
+    """Input 2's *Range lo* and *Range hi* typed: each runs with every term and rule kept, the
+    membership panel's axis and the surface's grid span the new range, the fields' allowed
+    ranges follow it (a foot that could not pass the old hi now may), the line under the
+    fields names the terms left outside; the output's lo raised, the session's Δε follows."""
+    s, g, editor = _opened(connect)
+    fis = _running(s)
+    editor.select(1, 4)  # Water level prev [5, 20]: Too High trimf [17.5 20 25]
+    assert [f.value for f in editor.range] == ["5", "20"]
+    assert editor.range[0].label == "Range lo" and editor.range[1].label == "Range hi"
+    assert editor.range[0].hint.endswith(end_range((5.0, 20.0), 0))
+    assert "[20, 20]" in editor.params[2].hint  # c: right foot, the range ends at 20
+    _, x2, xs, _ = _axes(g)
+    assert x2["range"] == pytest.approx([5 - 0.45, 20 + 0.45]) and (xs[0], xs[-1]) == (5, 20)
+    delta = g.shown.ilic.metric("delta_epsilon")
+
+    editor.range[1].value = "30"
+    _settle(s)
+    new = _running(s)
+    assert new.inputs[1].range == (5.0, 30.0)
+    assert new.inputs[1].terms == fis.inputs[1].terms and new.rules == fis.rules
+    assert new.inputs[0] == fis.inputs[0] and new.output == fis.output
+    assert editor.range[1].value == "30" and "[20, 30]" in editor.params[2].hint
+    assert editor.range[0].hint.endswith(end_range((5.0, 30.0), 0))
+    x1, x2, xs, ys = _axes(g)
+    assert x2["range"] == pytest.approx([5 - 0.75, 30 + 0.75]) and (xs[0], xs[-1]) == (5, 30)
+    assert x1["range"] == pytest.approx([0.5 - 0.03, 1.5 + 0.03]) and (ys[0], ys[-1]) == (0.5, 1.5)
+    editor.params[2].value = "28"  # refused before: the range ended at 20
+    _settle(s)
+    assert _running(s).inputs[1].terms[4].params == (17.5, 20.0, 28.0)
+
+    editor.range[0].value = "-1"
+    _settle(s)
+    new = _running(s)
+    assert new.inputs[1].range == (-1.0, 30.0) and editor.range[0].value == "-1"
+    _, x2, xs, _ = _axes(g)
+    assert x2["range"][0] == pytest.approx(-1 - 0.93) and xs[0] == -1
+
+    editor.range[0].value = "12"  # narrower: the terms whose peak is below 12 are named
+    _settle(s)
+    assert _running(s).inputs[1].terms[:3] == fis.inputs[1].terms[:3]
+    line = "Outside the range (kept as they are; inputs are clipped to it): Too Low, Low, Medium."
+    assert line in str(editor.ranges.content)  # Medium: trapmf [7.5 10 12.5 15], centre 11.25
+    assert _axes(g)[1]["range"] == pytest.approx([12 - 0.54, 30 + 0.54])
+
+    editor.select(2, 0)  # the output [5, 20]: a lo of 16 cuts the rules' sets below it
+    editor.range[0].value = "16"
+    _settle(s)
+    assert _running(s).output.range == (16.0, 20.0)
+    assert json.loads(g.rules.membership._plotly_json_str)["layout"]["xaxis3"][
+        "range"
+    ] == pytest.approx([16 - 0.12, 20 + 0.12])
+    assert not np.allclose(g.shown.ilic.metric("delta_epsilon"), delta)
+
+
+def test_a_refused_range_leaves_the_system_and_the_fields_as_they_were(connect) -> None:
+    """lo at hi, hi below lo and text that is no number: each refused in one line naming the
+    variable's end, the value and what it may take; the system that runs, the figures and the
+    fields stay as they were."""
+    s, g, editor = _opened(connect, adapt=False)
+    editor.select(2, 0)  # the output, Water level current [5, 20]
+    before, figures = s.state.config, _figures(g)
+    for end, typed, line in (
+        (0, "20", "Water level current range lo: 20 is out of range; allowed: [-1e+12, 20), "
+                  "at least 1e-09 below hi"),
+        (1, "4,5", "Water level current range hi: 4.5 is out of range; allowed: (5, 1e+12], "
+                   "at least 1e-09 above lo"),
+        (1, "abc", "Water level current range hi: 'abc' is not a number; allowed: (5, 1e+12], "
+                   "at least 1e-09 above lo"),
+        (0, "inf", "Water level current range lo: inf is out of range; allowed: [-1e+12, 20), "
+                   "at least 1e-09 below hi"),
+    ):  # fmt: skip
+        said = len(g.feedback.notes.said)
+        editor.range[end].value = typed
+        _settle(s)
+        assert g.feedback.notes.said[said:] == [("Value not accepted", line)]
+        assert html.escape(line) in g.status_text and "Traceback" not in g.status_text
+        assert s.state.config == before and _figures(g) == figures
+        assert [f.value for f in editor.range] == ["5", "20"]  # the fields go back
+    editor.range[1].value = "25"
+    _settle(s)
+    assert _running(s).output.range == (5.0, 25.0)
+    assert "fuzzy.system" not in g.bindings.refusals  # a value taken: the line goes
+
+
+def _edited(s, editor) -> None:
+    """Terms added and removed, a parameter, a shape and a range edited."""
+    editor.select(0, 0)
+    editor.add.value = True
+    _settle(s)
+    editor.select(1, 0)
+    editor.remove.value = True
+    _settle(s)
+    editor.select(2, 2)
+    editor.params[1].value = "16"
+    _settle(s)
+    editor.shape.value = "gaussmf"
+    _settle(s)
+    editor.range[1].value = "40"
+    _settle(s)
+    new = _running(s)
+    assert len(new.inputs[0].terms) == 4 and len(new.inputs[1].terms) == 4
+    assert new.output.range == (5.0, 40.0) and new.output.terms[2].kind == "gaussmf"
+
+
+def _shows_the_file(s, g, editor) -> None:
+    """The file opened again: the editor shows its terms from the first, as the file has them."""
+    from rehab_dashboard.library.fis import fis_system
+
+    fis = fis_system(WATER_TANK.read_text())
+    g.files.open_fis(WATER_TANK.name, WATER_TANK.read_bytes())
+    _settle(s)
+    assert _running(s) == fis and editor.folder.visible
+    assert editor.selected == (0, 0) and editor.term.options == (
+        "1. Cheap", "2. Expensive", "3. Medium"
+    )  # fmt: skip
+    assert [f.value for f in editor.range] == ["0.5", "1.5"]
+    assert [p.value for p in editor.params] == ["0", "0.5", "0.75", "1"]
+    editor.select(2, 2)
+    assert editor.shape.value == "trimf" and editor.name.value == "High"
+    assert [p.value for p in editor.params[:3]] == ["12.5", "15", "17.5"]
+    assert [f.value for f in editor.range] == ["5", "20"]
+    assert len(g.rules.system_rules.rows) == 3
+
+
+def test_reset_to_preset_after_term_edits_runs_the_preset(connect, start_config) -> None:
+    """After terms added and removed and a parameter, a shape and a range edited, *Reset to
+    preset* runs the preset's config (the file's system was an edit on it, so it goes with the
+    others): the 5×5 table and its terms are shown, the term editor hidden; the file opened
+    again is shown as the file has it, not as it was edited."""
+    from rehab_dashboard.reporting.figures import membership_figure
+
+    s, g, editor = _opened(connect)
+    _edited(s, editor)
+    g.reset_preset.value = True
+    _settle(s)
+    assert s.state.config == start_config
+    assert s.state.config.fuzzy.system == "" and g.shown.config == start_config
+    assert not editor.folder.visible and g.rules.system is None and editor.system is None
+    assert all(row.visible for row in g.rules.rows)
+    assert g.rules.rules == tuple(start_config.fuzzy.rules)
+    shown = json.loads(g.rules.membership._plotly_json_str)
+    drawn = json.loads(membership_figure(start_config.fuzzy).to_json())
+    assert (shown["data"], shown["layout"]) == (drawn["data"], drawn["layout"])
+    _shows_the_file(s, g, editor)
+
+
+def test_reset_rules_after_term_edits_runs_the_default_table(connect) -> None:
+    """After the same edits *Reset rules to default* runs the design's table and terms, the
+    other edits kept (fuzzy adaptation on); the term editor is hidden and the file opened again
+    is shown as the file has it."""
+    from rehab_dashboard.core.config import Config
+
+    s, g, editor = _opened(connect)
+    _edited(s, editor)
+    g.rules.reset.value = True
+    _settle(s)
+    cfg = s.state.config
+    assert cfg.fuzzy.system == "" and cfg.fuzzy.enabled
+    assert tuple(cfg.fuzzy.rules) == tuple(Config().fuzzy.rules)
+    assert not editor.folder.visible and g.rules.system is None
+    assert "Membership functions: five Gaussian terms" in str(g.rules._end.content)
+    _shows_the_file(s, g, editor)

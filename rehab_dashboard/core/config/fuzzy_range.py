@@ -2,14 +2,15 @@
 
 A variable is named by its index, as in :mod:`.fuzzy_edit` (0 and 1 the inputs, 2 the output).
 An end may take any finite value within ±:data:`~.fuzzy_system.BOUND` that keeps lo < hi (the
-checks :class:`~.fuzzy_system.Variable` makes) and the range at least :data:`MIN_WIDTH` wide. The terms' parameters are kept as they are, as
-MATLAB keeps them when a range changes: a system is valid with parameters beyond its ranges (a
-foot outside the range is common in MATLAB's own files), the evaluator clips each input to its
-range and samples a Mamdani output on its range, so a new range neither changes nor refuses any
-term. What changes is what the fields allow (:func:`~.fuzzy_edit.param_range` is relative to the
-range) and what is drawn; :func:`beyond_range` names the terms whose place then lies outside the
-range (a term wholly outside an input's range never fires; outside a Mamdani output's range it
-adds nothing), so the editor can say so.
+checks :class:`~.fuzzy_system.Variable` makes) and the range at least :data:`MIN_WIDTH` wide.
+The terms' parameters are kept as they are, as MATLAB keeps them when a range changes: a system
+is valid with parameters beyond its ranges (a foot outside the range is common in MATLAB's own
+files), the evaluator clips each input to its range and samples a Mamdani output on its range,
+so a new range neither changes nor refuses any term. What changes is what the fields allow
+(:func:`~.fuzzy_edit.param_range` is relative to the range) and what is drawn;
+:func:`beyond_range` names the terms whose place then lies outside the range (a term wholly
+outside an input's range never fires; outside a Mamdani output's range it adds nothing), so the
+editor can say so.
 """
 
 from __future__ import annotations

@@ -2,15 +2,16 @@
 
 *Variable* and *Term* choose a term; *Range lo* and *Range hi* change the variable's range (the
 terms' parameters kept, as MATLAB keeps them: :mod:`~rehab_dashboard.core.config.fuzzy_range`;
-the line under the fields names the terms whose place then lies outside it); *Name*, *Shape* and its parameters (one field each, named
-as :data:`~rehab_dashboard.core.config.fuzzy_edit.PARAM_NAMES` names them, each with its allowed
+the line under the fields names the terms whose place then lies outside it); *Name*, *Shape*
+and its parameters (one field each, named as
+:data:`~rehab_dashboard.core.config.fuzzy_edit.PARAM_NAMES` names them, each with its allowed
 range, :func:`~rehab_dashboard.core.config.fuzzy_edit.param_range`) change it; *Add term* and
 *Remove term* change how many terms the variable has (the rules naming a removed term go with it,
 as the line under the buttons says). Every change is a new ``fuzzy.system`` given to the
-sidebar's edit, as a rule edit is (:mod:`.rules_edit`): a parameter typed is tried as it is typed
-and read for good when typing pauses, like any number field; a value out of its range is refused
-in one line naming the field, the value and the range, and the fields go back to the system that
-runs.
+sidebar's edit, as a rule edit is (:mod:`.rules_edit`): a value typed (a range's end, a
+parameter) is tried as it is typed and read for good when typing pauses, like any number field;
+a value out of its range is refused in one line naming the field, the value and the range, and
+the fields go back to the system that runs.
 """
 
 from __future__ import annotations
@@ -137,6 +138,8 @@ class TermsEditor:
                 return
             self.system = system
             self.folder.visible = system is not None
+            if system is None:  # the next system shown (a file opened again) from its start
+                self.selected = (0, 0)
             if system is not None and (again or not self._bindings.pending):
                 self._refresh(system)
 
@@ -182,16 +185,14 @@ class TermsEditor:
             f"{range_text(param_range(term.kind, term.params, i, var.range))}"
             for i in range(n)
         )
-        ends = " · ".join(f"{e} ∈ {end_range(var.range, i)}" for i, e in enumerate(RANGE_ENDS))
         beyond = beyond_range(var)
         outside = (
-            f" Outside the range (kept as they are; inputs are clipped to it): "
-            f"{', '.join(beyond)}."
+            f" Outside the range (kept as they are; inputs are clipped to it): {', '.join(beyond)}."
             if beyond
             else ""
         )
         self.ranges.content = (
-            f"{var.name} on [{lo:.6g}, {hi:.6g}] (range {ends}).{outside} "
+            f"{var.name} on [{lo:.6g}, {hi:.6g}] (its ends: lo < hi, within ±1e+12).{outside} "
             f"Allowed for {term.name}: {each}"
         )
         gone = len(rules_naming(system, v, t))
