@@ -83,3 +83,52 @@ def test_a_term_parameter_typed_in_the_page_moves_its_curve(open_page) -> None:
     assert session.state.wait_idle(30.0)
     assert parse_system(session.state.config.fuzzy.system).output.terms[2].params[1] == 13.75
     assert box.input_value() == "13.75"
+
+
+AXIS = """(name) => {
+  const p = [...document.querySelectorAll('.js-plotly-plot')]
+    .find(e => e.data && e.data.some(t => t.name === name));
+  return p && p._fullLayout && p._fullLayout.xaxis2 ? JSON.stringify(p._fullLayout.xaxis2.range)
+    : null;
+}"""
+"""The range of the membership figure's second x axis (input 2) as the page drew it."""
+
+
+def test_a_range_typed_in_the_page_runs_and_the_axis_follows(open_page) -> None:
+    """Input 2's *Range hi* typed in the page: the system runs with the new range, the page's
+    axis of input 2 spans it, and a range refused puts the field back."""
+    page, session = open_page()
+    page.get_by_role("tab", name="Fuzzy rules", exact=True).click()
+    with page.expect_file_chooser() as chooser:
+        page.get_by_role("button", name="Open .fis", exact=True).click()
+    chooser.value.set_files(str(WATER_TANK))
+    name = "Water level prev: Too Low"
+    page.wait_for_function(f"() => ({AXIS})({json.dumps(name)}) !== null", timeout=30000)
+    assert session.state.wait_idle(30.0)
+    assert json.loads(page.evaluate(AXIS, name)) == pytest.approx([5 - 0.45, 20 + 0.45])
+
+    _choose(page, "Variable", "Input 2: Water level prev")
+    box = _field(page, "Range hi")
+    box.wait_for(timeout=10000)
+    assert box.input_value() == "20"
+    box.fill("30")
+    page.wait_for_function(
+        f"() => {{ const r = ({AXIS})({json.dumps(name)}); return r !== null && "
+        "JSON.parse(r)[1] > 30; }",
+        timeout=30000,
+    )
+    deadline = time.monotonic() + 30.0
+    while time.monotonic() < deadline and session.gui.bindings.pending:  # read for good
+        time.sleep(0.05)
+    assert session.state.wait_idle(30.0)
+    from rehab_dashboard.core.config.fuzzy_system import parse_system
+
+    assert parse_system(session.state.config.fuzzy.system).inputs[1].range == (5.0, 30.0)
+    assert json.loads(page.evaluate(AXIS, name)) == pytest.approx([5 - 0.75, 30 + 0.75])
+
+    box.fill("2")  # below lo: refused once typing pauses, the field shows 30 again
+    page.wait_for_function("(el) => el.value === '30'", arg=box.element_handle(), timeout=30000)
+    assert parse_system(session.state.config.fuzzy.system).inputs[1].range == (5.0, 30.0)
+    page.get_by_text("Water level prev range hi: 2 is out of range", exact=False).first.wait_for(
+        timeout=10000
+    )
