@@ -6,6 +6,8 @@ default) of each kind:
 
 * a fuzzy rule cell (a click on a new label in the *Set* row) until the control surface in the
   page holds the new surface;
+* the same rule cell with fuzzy adaptation on (the Controller tab's checkbox) until the page holds
+  the new surface and the session's new path on it (the path needs the recomputed session);
 * with the water tank .fis (a 3×5 Mamdani system, ``tests/data/fis``) opened through *Open .fis*:
   a rule cell of its N×M table (a click on a new term in *Then*) and a membership function's
   parameter (the output term High's peak typed in its field), the cell until the control surface
@@ -34,9 +36,9 @@ baseline in the same page and run, it times plotly's ``Plotly.react`` of the for
 (22 traces on 4×2 subplots) against uPlot's ``setData`` of one trace chart, both to a drawn chart.
 
 Run with ``python benchmarks/bench_dashboard.py`` (``--json`` ends with one JSON line; ``--pause``
-sets the seconds between edits, 1 by default). Targets: gain edit p95 ≤ 150 ms, rule edit (5×5 or
-N×M) and membership function edit p95 ≤ 100 ms, iteration change p95 ≤ 50 ms, page usable with
-drawn plots ≤ 4 s.
+sets the seconds between edits, 1 by default). Targets: gain edit p95 ≤ 150 ms, rule edit (5×5,
+with the path, or N×M) and membership function edit p95 ≤ 100 ms, iteration change p95 ≤ 50 ms,
+page usable with drawn plots ≤ 4 s.
 """
 
 from __future__ import annotations
@@ -74,6 +76,7 @@ VIEWPORT = {"width": 1600, "height": 1000}
 TARGETS = {
     "gain_edit_ms": 150.0,
     "rule_edit_ms": 100.0,
+    "rule_path_edit_ms": 100.0,
     "system_rule_edit_ms": 100.0,
     "term_edit_ms": 100.0,
     "iteration_ms": 50.0,
@@ -154,6 +157,14 @@ BOTH_DRAWN = (
   window.__tDone = (d && d >= window.__tEdit) ? d : performance.now(); return true; }"""
 )
 """Both the surface and the curve are new and drawn: the time of the later draw."""
+SURFACE_PATH_SIG = (
+    """() => { const p = ("""
+    + SURFACE
+    + """)(); if (!p || !p._fullData || p._fullData.length < 2) return null;
+  const t = p._fullData[1];
+  return JSON.stringify([p.data[0].z, Array.from(t.x), Array.from(t.y)]); }"""
+)
+"""The surface and the session's path on it (fuzzy adaptation on) as the page drew them."""
 PLOTS_READY = """() => {
   const ups = Object.values((window.__viserTestpoints || {}).uplots || {});
   const drawn = ups.filter(u => u.chart.data && u.chart.data[0].length > 2
@@ -270,6 +281,30 @@ def _general_edits(page: Any, wire: Wire, n: int, pause: float) -> tuple[Any, An
         time.sleep(pause)
         term[1].append(wire.total - start)
     return (*cell, *term)
+
+
+def _adaptation(page: Any, on: bool) -> None:
+    """Turn fuzzy adaptation on or off on the Controller tab, then show the Fuzzy rules tab."""
+    page.get_by_role("tab", name="Controller", exact=True).click()
+    box = page.get_by_role("checkbox", name="Fuzzy adaptation", exact=True)
+    box.check() if on else box.uncheck()
+    time.sleep(1.5)  # its result arrives
+    page.get_by_role("tab", name="Fuzzy rules", exact=True).click()
+    page.wait_for_function(f"() => ({SURFACE_SIG})() !== null", timeout=30000)
+    time.sleep(1.0)
+
+
+def _adapted_rule_edits(
+    page: Any, wire: Wire, n: int, edit: Callable[[int], None], pause: float
+) -> tuple[list[float], list[int]]:
+    """With fuzzy adaptation on: rule cell edits until the surface and the session's new path
+    on it are drawn (the path needs the recomputed session); adaptation is off again after."""
+    _adaptation(page, True)
+    page.wait_for_function(f"() => ({SURFACE_PATH_SIG})() !== null", timeout=30000)
+    try:
+        return _edits(page, wire, n, edit, SURFACE_PATH_SIG, "__tDrawPlotly", pause)
+    finally:
+        _adaptation(page, False)
 
 
 def _stats(ms: list[float]) -> dict[str, float]:
@@ -404,6 +439,7 @@ def main(argv: list[str] | None = None) -> int:
             rule_ms, rule_bytes = _edits(
                 page, wire, args.edits, edit_rule, SURFACE_SIG, "__tDrawPlotly", args.pause
             )
+            path_ms, path_bytes = _adapted_rule_edits(page, wire, args.edits, edit_rule, args.pause)
             sys_ms, sys_bytes, term_ms, term_bytes = _general_edits(
                 page, wire, args.edits, args.pause
             )
@@ -432,6 +468,7 @@ def main(argv: list[str] | None = None) -> int:
     rows = (
         ("gain_edit_ms", "typed K_P", gain_ms, gain_bytes),
         ("rule_edit_ms", "rule cell", rule_ms, rule_bytes),
+        ("rule_path_edit_ms", "rule cell, path too", path_ms, path_bytes),
         ("system_rule_edit_ms", "3×5 .fis rule cell", sys_ms, sys_bytes),
         ("term_edit_ms", ".fis term (curve+surf)", term_ms, term_bytes),
         ("iteration_ms", "iteration slider", it_ms, it_bytes),
@@ -473,6 +510,7 @@ def main(argv: list[str] | None = None) -> int:
     out["bytes_per_update_kind"] = {
         "gain": int(statistics.median(gain_bytes)),
         "rule": int(statistics.median(rule_bytes)),
+        "rule_path": int(statistics.median(path_bytes)),
         "system_rule": int(statistics.median(sys_bytes)),
         "term": int(statistics.median(term_bytes)),
         "iteration": int(statistics.median(it_bytes)),

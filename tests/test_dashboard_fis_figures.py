@@ -9,6 +9,7 @@ import threading
 import time
 from typing import Any
 
+import numpy as np
 from conftest import WireClient, membership_shown
 from test_dashboard_fis_system import WATER_TANK, _running, _settle
 
@@ -124,3 +125,69 @@ def test_a_sugeno_system_shows_its_inputs_and_names_its_outputs(connect) -> None
     shown = [h.visible for h in g.rules.variables]
     assert shown == [True, True, False] and not g.rules.membership.visible
     assert all(f"{t.name} {t.kind}" in str(g.rules._end.content) for t in fis.output.terms)
+
+
+def _path(handle: Any) -> list[list[float]]:
+    """The session path drawn on a surface figure as the page receives it: x_F, x_T."""
+    import base64
+
+    import numpy as np
+
+    data = json.loads(handle._plotly_json_str)["data"]
+    assert len(data) >= 2, "no path on the surface"
+
+    def values(a: Any) -> list[float]:
+        if isinstance(a, dict):
+            return np.frombuffer(base64.b64decode(a["bdata"]), dtype=a["dtype"]).tolist()
+        return list(a)
+
+    return [values(data[1]["x"]), values(data[1]["y"])]
+
+
+def _adapting(connect, kind: type[WireClient], wait_s: float):
+    client, s = connect(kind)
+    g = s.gui
+    g.bindings.by_key["fuzzy.enabled"].value = True  # the session adapts: a path on the surface
+    _settle(s)
+    g.surface_due._wait_s = wait_s
+    assert isinstance(client, _FigureClient)
+    client.quiet()
+    return client, s, g
+
+
+def test_with_adaptation_a_rule_edit_draws_the_surface_once_with_the_new_path(connect) -> None:
+    """Fuzzy adaptation on: a rule edit's surface waits for the session's new path and is sent
+    once, with that path (the page redraws the heatmap once, not twice)."""
+    from rehab_dashboard.library.replay import judged_run
+
+    client, s, g = _adapting(connect, _FigureClient, wait_s=10.0)
+    path = _path(g.rules.surface)
+    before = client.count(g.rules.surface)
+    g.rules.set_cell("ZE", "ZE", "PB")
+    _settle(s)
+    client.quiet()
+    assert client.count(g.rules.surface) - before == 1
+    run = judged_run(g.shown)
+    assert run is not None
+    ms = run.metrics[1:]
+    new = _path(g.rules.surface)
+    assert new != path
+    assert new[0] == [float(np.float32(np.clip(m.x_f, -1, 1))) for m in ms]
+    assert new[1] == [float(np.float32(np.clip(m.x_t, -1, 1))) for m in ms]
+
+
+def test_with_adaptation_a_slow_result_still_gets_the_surface_drawn_at_once(connect) -> None:
+    """When the result takes longer than the wait, the new surface is drawn with the path on
+    screen, and the result's path follows."""
+    from rehab_dashboard.library.replay import judged_run
+
+    client, s, g = _adapting(connect, _FigureClient, wait_s=0.0)
+    before = client.count(g.rules.surface)
+    g.rules.set_cell("ZE", "ZE", "PB")
+    _settle(s)
+    client.quiet()
+    assert client.count(g.rules.surface) - before >= 1
+    run = judged_run(g.shown)
+    assert run is not None
+    new = _path(g.rules.surface)
+    assert new[0] == [float(np.float32(np.clip(m.x_f, -1, 1))) for m in run.metrics[1:]]

@@ -302,28 +302,24 @@ def test_a_loaded_session_shows_its_scenario_in_the_preset_dropdown(connect) -> 
 
 def test_a_gain_edit_draws_the_control_surface_once(connect, monkeypatch) -> None:
     import rehab_dashboard.dashboard.panel.rules as rules_module
-    import rehab_dashboard.dashboard.panel.sidebar as gui_module
 
     _, s = connect()
     g = s.gui
     calls: list[str] = []
-    for module in (gui_module, rules_module):
-        real = module.surface_figure
+    real = rules_module.surface_figure
 
-        def counted(*args, _real=real, _name=module.__name__, **kwargs):
-            calls.append(_name)
-            return _real(*args, **kwargs)
+    def counted(*args, **kwargs):
+        calls.append("surface")
+        return real(*args, **kwargs)
 
-        monkeypatch.setattr(module, "surface_figure", counted)
+    monkeypatch.setattr(rules_module, "surface_figure", counted)
     g.bindings.by_key["controller.kp"].value = 4.0
     _settle(s)
     assert len(calls) == 1, calls
     calls.clear()
     surface = g.rules.surface._plotly_json_str
     g.rules.set_cell("ZE", "ZE", "PB")
-    assert calls[:1] == [
-        "rehab_dashboard.dashboard.panel.sidebar"
-    ]  # a rule edit redraws the surface at once
+    assert calls[:1] == ["surface"]  # adaptation off: a rule edit redraws the surface at once
     assert g.rules.surface._plotly_json_str != surface
     _settle(s)
 

@@ -47,12 +47,12 @@ from rehab_dashboard.dashboard.panel.plots import PlotsPanel
 from rehab_dashboard.dashboard.panel.rules import RuleEditor
 from rehab_dashboard.dashboard.panel.status import outcome_status_html, status_html
 from rehab_dashboard.dashboard.panel.summary import config_line, result_line, summary_html
+from rehab_dashboard.dashboard.panel.surface_due import SurfaceDue
 from rehab_dashboard.dashboard.scene.arm import ArmScene
 from rehab_dashboard.dashboard.server.guards import closing_ok
 from rehab_dashboard.dashboard.session import Outcome, SessionState
-from rehab_dashboard.library.replay import played_period
+from rehab_dashboard.library.replay import judged_run, played_period
 from rehab_dashboard.library.scenarios import scenario_config
-from rehab_dashboard.reporting.figures import surface_figure
 
 __all__ = ["BUSY_AFTER_S", "DashboardGui", "ExtensionTab"]
 
@@ -62,8 +62,7 @@ BUSY_AFTER_S = 0.25
 """A recompute running longer than this shows "computing…" in the status line."""
 
 
-def _drawn(config: Config) -> tuple[object, str]:
-    """What the membership figure draws: the 5×5 terms and the general system, if any."""
+def _drawn(config: Config) -> tuple[object, str]:  # what the membership figures draw
     return fuzzy_terms(config.fuzzy), config.fuzzy.system
 
 
@@ -131,6 +130,7 @@ class DashboardGui:
         """The notification slot, the refusal lines, one notification per edit."""
         self.edits = Edits(state, self.bindings, self.feedback, self._config_changed)
         """What an edit does (tried, refused or accepted)."""
+        self.surface_due = SurfaceDue(self._draw_surface)
         self.tabs = gui.add_tab_group()
         with self.tabs.add_tab("Patient"):
             self.preset = build_patient_tab(gui, self.bindings, config, presets=presets)
@@ -175,7 +175,7 @@ class DashboardGui:
             scene=self.scene,
             lock=self._lock,
             guard=guard,
-            refuse=self._refuse,
+            refuse=lambda message: self.feedback.refused(message, ()),
             edit=self.edits.edit,
             config_changed=lambda cfg: self._config_changed(cfg, rules_changed=False),
         )
@@ -231,33 +231,35 @@ class DashboardGui:
         self._closed = True
         self.feedback.close()
         self.later.cancel()
+        self.surface_due.cancel()
         self.bindings.cancel()
         if self._busy_timer is not None:
             self._busy_timer.cancel()
         self.player.close()
 
     # -- edits ------------------------------------------------------------------------------
-    def _refuse(self, message: str) -> None:
-        self.feedback.refused(message, ())
-
     def _config_changed(self, config: Config, *, rules_changed: bool) -> None:
         """Follow an accepted config in the widgets that depend on it.
 
-        The control surface is redrawn here only when the rules changed (so a rule edit shows
-        at once); after any other edit the recompute's result redraws it. The figures are sent
-        at once: viser otherwise holds messages for its next window."""
+        The control surface is redrawn only when the fuzzy system changed, at once or with the
+        session's new path (:mod:`.surface_due`); after any other edit the recompute's result
+        redraws it. The figures are sent at once: viser otherwise holds messages for its next
+        window."""
         self.files.follow_urdf(config)
         terms = _drawn(config)
         if (rules_changed or terms != self._terms_drawn) and self.rules.surface is not None:
             with self._lock, self.client.atomic():  # the curves and the surface together
-                self.rules.surface.figure = surface_figure(
-                    config.fuzzy.rules, self.screen.shown, selected=self.player.k,
-                    terms=config.fuzzy,
-                )  # fmt: skip
                 if terms != self._terms_drawn:
                     self.rules.draw_terms(config.fuzzy)
                 self._terms_drawn = terms
+                self.surface_due.edited(wait=judged_run(self.screen.shown) is not None)
             self.client.flush()  # now, not a message window (1/60 s) later
+
+    def _draw_surface(self) -> None:
+        with self._lock, closing_ok(self.client), self.client.atomic():
+            if not self._closed:
+                self._render_surface()
+        self.client.flush()
 
     def _on_config(self, config: Config) -> None:
         rules_changed = self.rules.rules != config.fuzzy.rules
@@ -324,6 +326,8 @@ class DashboardGui:
             self.screen.shown = outcome.shown
             self.screen.controllers = runs_shown(outcome.shown, str(self.show.value))
             self.show.disabled = self.screen.controllers == ("recorded",)  # a log: no controllers
+            if self.surface_due.take():  # a fuzzy edit's surface with this path, ahead of all
+                self._draw_surface()
             with self.client.atomic():  # status, traces and convergence arrive together
                 self._outcome = outcome
                 if outcome.rolled_back and not self.bindings.pending:  # a half-typed value is
