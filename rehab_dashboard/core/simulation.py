@@ -19,38 +19,24 @@ Example::
 
 from __future__ import annotations
 
-import math
 import os
 import threading
 import time
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass
-from functools import lru_cache
 from typing import Any
 
 import numpy as np
 
-from rehab_dashboard.core.adaptation import AdaptationStep, TargetAdapter
+from rehab_dashboard.core.adaptation import TargetAdapter
 from rehab_dashboard.core.config import Config
 from rehab_dashboard.core.controllers import CONTROLLERS, ControllerSpec, controller_gains
 from rehab_dashboard.core.controllers import controller_spec as _controller_spec
 from rehab_dashboard.core.dynamics import Robot, robot_array
-from rehab_dashboard.core.iterations import POOLED, run_iterations
 from rehab_dashboard.core.iterations import should_stop as learning_stops
-from rehab_dashboard.core.kernel import (
-    RK4,
-    SEMI_IMPLICIT_EULER,
-    Samples,
-    TimeTable,
-    Trial,
-    empty_memory,
-    empty_samples,
-    run_trial,
-    time_table,
-)
-from rehab_dashboard.core.limb import LimbState, limb_model, limb_state
-from rehab_dashboard.core.metrics import TrialMeasures, measure_trial, settling, trial_measures
-from rehab_dashboard.core.reference import CONSTANT, PERIOD, desired_trajectory, target_code
+from rehab_dashboard.core.kernel import Samples, empty_memory, empty_samples, run_trial
+from rehab_dashboard.core.limb import limb_model, limb_state
+from rehab_dashboard.core.metrics import measure_trial
+from rehab_dashboard.core.reference import CONSTANT, target_code
 from rehab_dashboard.core.results import (
     METRIC_KEYS,
     METRIC_UNITS,
@@ -64,7 +50,17 @@ from rehab_dashboard.core.results import (
     metric_unit,
     trace_unit,
 )
-from rehab_dashboard.core.smoothness import desired_length, hand_smoothness_rows
+from rehab_dashboard.core.session_parts import (
+    Compiled,
+    Shared,
+    compiled_measures,
+    iteration_measures,
+    run_compiled,
+    samples_per_iteration,
+    session_inputs,
+    smoothness_rows,
+    trial_of,
+)
 
 __all__ = [
     "METRIC_KEYS",
@@ -81,78 +77,9 @@ __all__ = [
     "metric_unit",
     "run_session",
     "samples_per_iteration",
+    "session_metrics",
     "trace_unit",
 ]
-
-
-@dataclass(frozen=True)
-class _Shared:
-    """What both controllers of a session share: the model arrays and the random draws."""
-
-    t: np.ndarray
-    qd: np.ndarray
-    qd_dot: np.ndarray
-    draws: np.ndarray
-    noise: np.ndarray
-    table: TimeTable
-    """The kernel's time table (:func:`kernel.time_table`), the same for every controller."""
-    wanted: float
-    """The desired hand path's length over one period (:func:`smoothness.desired_length`)."""
-
-
-def _draws(cfg: Config, samples: int) -> tuple[np.ndarray, np.ndarray]:
-    rng = np.random.default_rng(cfg.session.seed)
-    n = cfg.session.iterations
-    draws = rng.uniform(-1.0, 1.0, size=(n, samples))
-    std = cfg.sensing.encoder_noise
-    noise = rng.normal(0.0, std, size=(n, samples, 2)) if std > 0 else np.zeros((n, 0, 2))
-    return draws, noise
-
-
-@lru_cache(maxsize=32)
-def _period(
-    samples: int, dt: float, substeps: int, kind: int, spasm_start: float, spasm_duration: float
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, TimeTable]:
-    """The times, q_d and q̇_d of one period and the kernel's time table: the same for every
-    session with these settings (a cohort's patients share them), so computed once and kept
-    read-only."""
-    t = np.arange(samples) * dt
-    qd, qd_dot, _ = desired_trajectory(t)
-    table = time_table(samples, dt, substeps, kind, spasm_start, spasm_duration)
-    for a in (t, qd, qd_dot, *table):
-        a.flags.writeable = False
-    return t, qd, qd_dot, table
-
-
-@lru_cache(maxsize=32)
-def _desired_length_of(qd: _Frozen, robot: Robot) -> float:
-    return desired_length(qd.array, robot)
-
-
-def _desired_length(qd: np.ndarray, robot: Robot) -> float:
-    """:func:`~rehab_dashboard.core.smoothness.desired_length`, once per period and robot."""
-    return _desired_length_of(_Frozen(qd), robot)
-
-
-class _Frozen:
-    """A read-only array as a cache key, by identity (the arrays of :func:`_period`)."""
-
-    def __init__(self, array: np.ndarray) -> None:
-        self.array = array
-
-    def __hash__(self) -> int:
-        return id(self.array)
-
-    def __eq__(self, other: object) -> bool:
-        return isinstance(other, _Frozen) and other.array is self.array
-
-
-def samples_per_iteration(cfg: Config) -> int:
-    """Control samples in one period of a session of ``cfg``.
-
-    Design sections 1 and 5: T = 1 s at 1 kHz gives 1000.
-    """
-    return round(PERIOD / cfg.session.dt)
 
 
 class Cancelled(Exception):
@@ -191,17 +118,7 @@ def run_session(
     Design section 8.
     """
     start = time.perf_counter()
-    samples = samples_per_iteration(cfg)
-    draws, noise = _draws(cfg, samples)
-    s = cfg.session
-    t, qd, qd_dot, table = _period(
-        samples, float(s.dt), int(s.substeps), target_code(cfg.exercise.target),
-        float(cfg.limb.spasm_start), float(cfg.limb.spasm_duration),
-    )  # fmt: skip
-    wanted = _desired_length(qd, robot_array(cfg.robot))
-    shared = _Shared(
-        t=t, qd=qd, qd_dot=qd_dot, draws=draws, noise=noise, table=table, wanted=wanted
-    )
+    shared = session_inputs(cfg)
     names = list(controllers)
     specs = [_controller_spec(name) for name in names]
     if parallel and len(names) > 1 and _CORES > 1:
@@ -240,34 +157,45 @@ def _on_two_threads(run: Callable[[ControllerSpec], ControllerRun],
     return [first, *later]
 
 
-def _trace(out: Samples, shared: _Shared, n: int) -> Trace:
+def _trace(out: Samples, shared: Shared, n: int) -> Trace:
     """The first ``n`` samples of the kernel's output, each signal taken by its name."""
     recorded = {name: getattr(out, name)[:n] for name in Samples._fields}
     return Trace(t=shared.t[:n], qd=shared.qd[:n], qd_dot=shared.qd_dot[:n], **recorded)
 
 
+def _stack(cfg: Config, shared: Shared) -> Samples:
+    """Room for the samples of every iteration, one row each: the smoothness of all of them is
+    measured at once after the loop (it feeds neither the adapter nor the learning stop)."""
+    n = cfg.session.iterations
+    return Samples(*(np.empty((n, *a.shape)) for a in empty_samples(shared.t.size)))
+
+
+def _compiles(cfg: Config, spec: ControllerSpec, should_stop: object = None) -> bool:
+    """Whether the controller ``spec`` runs its iterations in one compiled call: without a fuzzy
+    adapter, and (the dashboard's session may be stopped between iterations) no ``should_stop``
+    to ask before each."""
+    adapts = spec.learns and cfg.fuzzy.enabled
+    return not adapts and _COMPILED_LOOP and should_stop is None
+
+
 def _run_controller(
     cfg: Config,
     spec: ControllerSpec,
-    shared: _Shared,
+    shared: Shared,
     should_stop: Callable[[], bool] | None = None,
 ) -> ControllerRun:
     s = cfg.session
     samples = shared.t.size
     robot = robot_array(cfg.robot)
+    stack = _stack(cfg, shared)
+    if _compiles(cfg, spec, should_stop):
+        return _run_compiled(cfg, spec, shared, stack)
     gains = controller_gains(cfg.controller)
     kind = target_code(cfg.exercise.target)
     nominal = cfg.exercise.amplitude
     x0 = np.array(cfg.exercise.initial_state, dtype=float)
     memory = empty_memory(samples, zeros=True)
     adapter = TargetAdapter(cfg.fuzzy, nominal) if spec.learns and cfg.fuzzy.enabled else None
-    # every iteration's output is one row of these, so the smoothness of all of them is measured
-    # at once after the loop (it feeds neither the adapter nor the learning stop)
-    stack = Samples(*(np.empty((s.iterations, *a.shape)) for a in empty_samples(samples)))
-    if adapter is None and _COMPILED_LOOP and should_stop is None:
-        # one compiled call for every iteration; a session that may be stopped between
-        # iterations (the dashboard's) takes the loop below, which asks before each
-        return _run_compiled(cfg, spec, shared, stack)
     learn = True
     history: list[float] = []
     done: list[tuple[Trace, dict[str, Any]]] = []
@@ -276,7 +204,7 @@ def _run_controller(
             raise Cancelled(f"stopped before iteration {k} of {spec.name}")
         state = limb_state(cfg.limb, k, s.iterations)
         amplitude = adapter.amplitude if adapter else nominal
-        trial = _trial(cfg, spec, amplitude, learn)
+        trial = trial_of(cfg, spec, amplitude, learn)
         out = Samples(*(a[k - 1] for a in stack))
         next_memory = empty_memory(samples)
         end = run_trial(
@@ -291,7 +219,8 @@ def _run_controller(
             trace.saturated, constant_target=kind == CONSTANT,
         )  # fmt: skip
         step = adapter.update(m.ttr, m.mean_force) if adapter else None
-        done.append((trace, _measures(cfg, k, m, step, amplitude, end.energy, state, not learn)))
+        measures = iteration_measures(cfg, k, m, step, amplitude, end.energy, state, not learn)
+        done.append((trace, measures))
         if spec.learns:
             if learn:
                 memory = next_memory
@@ -301,99 +230,68 @@ def _run_controller(
     return ControllerRun(spec.name, _iterations(done, stack, shared, robot), None, None)
 
 
-def _trial(cfg: Config, spec: ControllerSpec, amplitude: float, learn: bool) -> Trial:
-    """The kernel's settings of one iteration."""
-    s = cfg.session
-    return Trial(
-        controller=spec.code,
-        amplitude=float(amplitude),
-        nominal=float(cfg.exercise.amplitude),
-        dt=float(s.dt),
-        integrator=RK4 if s.integrator == "rk4" else SEMI_IMPLICIT_EULER,
-        substeps=int(s.substeps),
-        filter_tau=float(cfg.sensing.filter_tau),
-        filter_slope=cfg.sensing.filter_start == "slope",
-        torque_max=math.inf if cfg.robot.torque_max is None else float(cfg.robot.torque_max),
-        disturbance=float(cfg.disturbance.amplitude),
-        learn=learn,
-    )
-
-
 _COMPILED_LOOP = True
 """Run a controller without a fuzzy adapter in one compiled call (:mod:`.iterations`); the
 interpreter's loop, which the adapter needs, gives the same results (the tests compare them)."""
 
 
 def _run_compiled(
-    cfg: Config, spec: ControllerSpec, shared: _Shared, stack: Samples
+    cfg: Config, spec: ControllerSpec, shared: Shared, stack: Samples
 ) -> ControllerRun:
-    """:func:`_run_controller` without an adapter: the iterations in one compiled call."""
-    s = cfg.session
-    n = s.iterations
-    states = [limb_state(cfg.limb, k, n) for k in range(1, n + 1)]
-    base = limb_model(cfg.limb, states[0])
-    measures = np.empty((n, POOLED))
-    frozen = np.zeros(n, dtype=np.bool_)
+    """:func:`_run_controller` without an adapter: the iterations in one compiled call
+    (:func:`~rehab_dashboard.core.session_parts.run_compiled`), then each one's trace."""
+    run: Compiled = run_compiled(cfg, spec, shared, stack)
+    measures = compiled_measures(cfg, run, shared, stack)
+    n = shared.t.size
+    rows = [(_trace(Samples(*(a[k] for a in stack)), shared, n), m) for k, m in enumerate(measures)]
     robot = robot_array(cfg.robot)
-    done, lost = run_iterations(
-        _trial(cfg, spec, cfg.exercise.amplitude, True), robot, base,
-        np.array([st.rom for st in states], dtype=np.float64),
-        np.array([st.effort for st in states], dtype=np.float64),
-        np.array([st.spasm for st in states], dtype=np.bool_),
-        controller_gains(cfg.controller), shared.table,
-        np.array(cfg.exercise.initial_state, dtype=float), shared.draws, shared.noise, stack,
-        spec.learns, float(cfg.controller.stop_tol), (shared.t, shared.qd, shared.qd_dot),
-        measures, frozen,
-    )  # fmt: skip
-    constant = target_code(cfg.exercise.target) == CONSTANT
-    rows: list[tuple[Trace, dict[str, Any]]] = []
-    for k in range(done):
-        trace = _trace(Samples(*(a[k] for a in stack)), shared, shared.t.size)
-        over = settling(trace.t, trace.F, trace.Fkd) if constant else (None, None)
-        m = trial_measures(measures[k, :10].tolist(), float(measures[k, 10]), *over)
-        energy, state = float(measures[k, 11]), states[k]
-        amplitude = cfg.exercise.amplitude
-        rows.append(
-            (trace, _measures(cfg, k + 1, m, None, amplitude, energy, state, bool(frozen[k])))
-        )
-    if done < n:
-        trace = _trace(Samples(*(a[done] for a in stack)), shared, lost)
-        return ControllerRun(spec.name, _iterations(rows, stack, shared, robot), done + 1, trace)
-    return ControllerRun(spec.name, _iterations(rows, stack, shared, robot), None, None)
-
-
-def _measures(
-    cfg: Config, k: int, m: TrialMeasures, step: AdaptationStep | None, amplitude: float,
-    energy: float, state: LimbState, frozen: bool,
-) -> dict[str, Any]:  # fmt: skip
-    """The measures of iteration k (design section 10) as IterationMetrics' fields, less the
-    smoothness measures."""
-    return dict(
-        k=k,
-        **vars(m),
-        epsilon=step.epsilon if step else 0.0,
-        target_amplitude=amplitude,
-        energy=energy,
-        recovery=state.recovery,
-        spasm=state.spasm,
-        x_t=step.x_t if step else 0.0,
-        x_f=step.x_f if step else 0.0,
-        delta_epsilon=step.delta_epsilon if step else 0.0,
-        learning_frozen=frozen,
-        torque_limit_exceeded=m.peak_torque > cfg.session.torque_limit,
-    )
+    lost = None
+    if run.done < cfg.session.iterations:
+        lost = _trace(Samples(*(a[run.done] for a in stack)), shared, run.lost)
+    at = None if lost is None else run.done + 1
+    return ControllerRun(spec.name, _iterations(rows, stack, shared, robot), at, lost)
 
 
 def _iterations(
-    done: list[tuple[Trace, dict[str, Any]]], stack: Samples, shared: _Shared, robot: Robot
+    done: list[tuple[Trace, dict[str, Any]]], stack: Samples, shared: Shared, robot: Robot
 ) -> tuple[Iteration, ...]:
     """The completed iterations, their smoothness measured together (the first rows of
     ``stack``)."""
-    n = len(done)
-    smooth = hand_smoothness_rows(
-        shared.t, stack.q[:n], stack.qdot[:n], shared.qd, robot, wanted=shared.wanted
-    )
+    smooth = smoothness_rows(stack, len(done), shared, robot)
     return tuple(
         Iteration(k=measures["k"], trace=trace, metrics=IterationMetrics(**measures, **vars(hs)))
         for (trace, measures), hs in zip(done, smooth, strict=True)
     )
+
+
+def session_metrics(
+    cfg: Config, controllers: Iterable[str] = CONTROLLERS
+) -> dict[str, list[dict[str, Any]]]:
+    """The measures of a session of ``cfg`` without its traces: for each of ``controllers``, the
+    fields of :class:`IterationMetrics` of each completed iteration (k = 1, 2, … up to a
+    divergence), those of :func:`run_session` to the bit; the controllers one after the other.
+
+    A controller without a fuzzy adapter runs as :func:`run_session` runs it (the same compiled
+    call, measures and smoothness) and builds no trace; one with an adapter runs the
+    interpreter's loop of :func:`run_session`. What a cohort runs for each patient.
+
+    Args:
+        cfg: the session's config.
+        controllers: the controllers to run, by name (``ilic``, ``impedance``).
+
+    Design sections 8 and 10.
+    """
+    shared = session_inputs(cfg)
+    robot = robot_array(cfg.robot)
+    out: dict[str, list[dict[str, Any]]] = {}
+    for name in controllers:
+        spec = _controller_spec(name)
+        if not _compiles(cfg, spec):
+            out[name] = [vars(m) for m in _run_controller(cfg, spec, shared).metrics]
+            continue
+        stack = _stack(cfg, shared)
+        run = run_compiled(cfg, spec, shared, stack)
+        rows = compiled_measures(cfg, run, shared, stack)
+        smooth = smoothness_rows(stack, run.done, shared, robot)
+        out[name] = [{**m, **vars(hs)} for m, hs in zip(rows, smooth, strict=True)]
+    return out

@@ -40,7 +40,7 @@ import math
 from collections.abc import Sequence
 from typing import Any
 
-from rehab_dashboard.core.simulation import IterationMetrics, run_session
+from rehab_dashboard.core.simulation import IterationMetrics, session_metrics
 from rehab_dashboard.library.cohort_spec import (
     MAX_PATIENTS,
     CohortSpec,
@@ -99,22 +99,18 @@ def run_patients(spec: CohortSpec, patients: Sequence[int]) -> dict[str, list[An
     for i in patients:
         cfg = patient_config(spec, i)
         values = {key: _cell(cfg.get(key)) for key in spec.keys}
-        result = run_session(cfg, spec.controllers, parallel=False)
+        runs = session_metrics(cfg, spec.controllers)
         n = cfg.session.iterations
         for name in spec.controllers:
-            done = result.runs[name].metrics  # k = 1, 2, … up to a divergence
+            done = runs[name]  # k = 1, 2, … up to a divergence
             lost = n - len(done)
             cols["patient"].extend([i] * n)
             cols["controller"].extend([name] * n)
             cols["k"].extend(range(1, n + 1))
             for key in spec.keys:
                 cols[key].extend([values[key]] * n)
-            # the measures' fields column by column: one transposition of the rows' values
-            names = list(vars(done[0])) if done else []
-            by_field = dict(zip(names, zip(*(vars(m).values() for m in done), strict=True),
-                                strict=True))  # fmt: skip
             for col in measures:
-                got = by_field.get(col, ())
+                got = [row[col] for row in done]
                 cols[col].extend([math.nan if v is None else v for v in got] + [blank[col]] * lost)
             cols["diverged"].extend([False] * len(done) + [True] * lost)
     return cols

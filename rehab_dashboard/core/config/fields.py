@@ -15,6 +15,7 @@ import math
 import sys
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from functools import cache
 from typing import Any
 
 from rehab_dashboard.core.config.text import (
@@ -186,10 +187,17 @@ def field_kind(f: dataclasses.Field[Any]) -> type:
     return tuple
 
 
+@cache
+def _kind_and_allowed(f: dataclasses.Field[Any]) -> tuple[type, str]:
+    """:func:`field_kind` and :func:`allowed_text` of the field ``f``: its metadata never
+    changes, so once per field (a field is hashed by identity)."""
+    kind = field_kind(f)
+    return kind, allowed_text(f.metadata, kind)
+
+
 def _check(key: str, value: Any, f: dataclasses.Field[Any]) -> Any:
     meta = f.metadata
-    kind = field_kind(f)
-    allowed = allowed_text(meta, kind)
+    kind, allowed = _kind_and_allowed(f)
     if value is None:
         if meta["optional"]:
             return None
