@@ -74,6 +74,7 @@ import numpy as np
 
 from rehab_dashboard.core.dynamics import Robot, forward_kinematics
 from rehab_dashboard.core.smoothness_pass import (
+    hand_measures,
     hand_rows,
     ldlj_row,
     lowpass_coefficients,
@@ -167,7 +168,7 @@ def sparc_rows(
     nfft, f = _frequencies(n, float(fs), float(cutoff), int(pad_level))
     bins = f.size
     if pruned is None:
-        pruned = n * bins <= _PRUNED_COST * nfft * math.log2(nfft)
+        pruned = _prunes(n, nfft, bins)
     fast = finite & moving & (v.min(axis=1) >= 0.0) if pruned and bins else np.zeros(len(v), bool)
     if fast.any():  # |V(f)| <= V(0) for these
         rows = np.flatnonzero(fast)
@@ -188,6 +189,13 @@ def _frequencies(n: int, fs: float, cutoff: float, pad_level: int) -> tuple[int,
     return nfft, f
 
 
+def _prunes(n: int, nfft: int, bins: int) -> bool:
+    """Whether SPARC of ``n`` samples takes the pruned spectrum of its ``bins`` bins of an
+    ``nfft``-point transform: while that is cheaper than the full FFT (:data:`_PRUNED_COST`)."""
+    return bins > 0 and n * bins <= _PRUNED_COST * nfft * math.log2(nfft)
+
+
+@lru_cache(maxsize=16)
 def _lowpass(dt: float, cutoff: float) -> tuple[np.ndarray, bool]:
     """The low-pass's coefficients at 1/``dt`` and whether it applies (a cut-off below the
     Nyquist frequency)."""
@@ -315,14 +323,23 @@ def hand_smoothness_rows(
     if not dt > 0.0:
         return [nan] * rows
     c, filtered = _lowpass(dt, LDLJ_CUTOFF_HZ)
-    speed, length, ldljs = hand_rows(
-        np.ascontiguousarray(q, dtype=np.float64), np.ascontiguousarray(qdot, dtype=np.float64),
-        robot, dt, c, filtered, round(LDLJ_EDGE / dt),
-    )  # fmt: skip
+    q = np.ascontiguousarray(q, dtype=np.float64)
+    qdot = np.ascontiguousarray(qdot, dtype=np.float64)
+    edge = round(LDLJ_EDGE / dt)
+    n, fs = q.shape[1], 1.0 / dt
+    nfft, f = _frequencies(n, fs, SPARC_CUTOFF_HZ, SPARC_PAD_LEVEL)
+    if _prunes(n, nfft, f.size):  # SPARC in the same compiled call
+        tables = spectrum_tables(n, nfft, f.size)
+        found = hand_measures(
+            q, qdot, robot, dt, c, filtered, edge, tables, f, SPARC_AMPLITUDE_THRESHOLD
+        )
+        sparcs, length, ldljs = found[0].tolist(), found[1], found[2]
+    else:
+        speed, length, ldljs = hand_rows(q, qdot, robot, dt, c, filtered, edge)
+        sparcs = sparc_rows(speed, fs).tolist()
     if wanted is None:
         wanted = desired_length(qd, robot)
     ratios = length / wanted if wanted > 0 else np.full(rows, math.nan)
-    sparcs = sparc_rows(speed, 1.0 / dt).tolist()
     return [
         HandSmoothness(sparc=s, ldlj=j, path_length_ratio=r)
         for s, j, r in zip(sparcs, ldljs.tolist(), ratios.tolist(), strict=True)

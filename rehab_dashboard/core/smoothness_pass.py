@@ -12,7 +12,8 @@
   shorter), each pass started in the filter's steady state for its first sample. The tests pin
   both to ``scipy.signal.butter`` and ``scipy.signal.filtfilt``.
 
-SPARC's spectrum below its cut-off is :mod:`.spectrum`'s.
+SPARC's spectrum below its cut-off is :mod:`.spectrum`'s; :func:`hand_measures` is
+:func:`hand_rows` and SPARC of its speeds by that spectrum in one compiled call.
 
 Only numpy and numba; no I/O.
 """
@@ -31,10 +32,12 @@ from rehab_dashboard.core.dynamics import (
     link_trig,
     shifted_sincos,
 )
+from rehab_dashboard.core.spectrum import SpectrumTables, sparc_pruned_rows
 
 __all__ = [
     "ANCHOR",
     "PAD",
+    "hand_measures",
     "hand_rows",
     "ldlj_row",
     "lowpass_coefficients",
@@ -250,3 +253,44 @@ def hand_rows(
         length[r] = path_length_row(hand)
         ldlj[r] = ldlj_row(v, dt, c, filtered, edge)
     return speed, length, ldlj
+
+
+@njit(cache=True, nogil=True)
+def hand_measures(
+    q: np.ndarray,
+    qdot: np.ndarray,
+    p: Robot,
+    dt: float,
+    c: np.ndarray,
+    filtered: bool,
+    edge: int,
+    tables: SpectrumTables,
+    freqs: np.ndarray,
+    threshold: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(SPARC, path length, LDLJ), ``(rows,)`` each, of the hand for each row of ``q`` [rad] and
+    ``qdot`` [rad/s]: :func:`hand_rows` (with ``p``, ``dt``, ``c``, ``filtered`` and ``edge``),
+    then :func:`~rehab_dashboard.core.spectrum.sparc_pruned_rows` (with ``tables``, ``freqs``
+    [Hz] and ``threshold``) of the speeds that are finite and not all zero; NaN for the others.
+    A speed is never negative, so its spectrum peaks at 0 Hz, as the pruned spectrum needs.
+
+    The measures of :mod:`.smoothness` (Balasubramanian et al. 2015, eqs. 2–3 and 5), beside
+    those of design section 10; ``dt`` [s].
+    """
+    speed, length, ldlj = hand_rows(q, qdot, p, dt, c, filtered, edge)
+    rows = speed.shape[0]
+    measured = np.empty(rows, dtype=np.int64)
+    count = 0
+    for r in range(rows):
+        finite, moving = True, False
+        for i in range(speed.shape[1]):
+            finite = finite and math.isfinite(speed[r, i])
+            moving = moving or speed[r, i] != 0.0
+        if finite and moving:
+            measured[count] = r
+            count += 1
+    sparc = np.full(rows, math.nan)
+    values = sparc_pruned_rows(speed, measured[:count], tables, freqs, threshold)
+    for i in range(count):
+        sparc[measured[i]] = values[i]
+    return sparc, length, ldlj
