@@ -70,14 +70,15 @@ def kernel_share(spec: object, patients: range) -> tuple[float, float, float]:
     """CPU seconds per patient spent in the compiled iterations (the kernel and the design's
     measures), in the smoothness measures (SPARC, LDLJ, path length ratio) and in the
     interpreter's loop of a fuzzy-adapted ILIC (the kernel and measures of its iterations)."""
-    from rehab_dashboard.core import simulation
+    from rehab_dashboard.core import session_parts, simulation
     from rehab_dashboard.library.cohort import run_patients
 
     spent = {"iterations": 0.0, "smoothness": 0.0, "adapted": 0.0}
-    names = {"iterations": "run_iterations", "smoothness": "hand_smoothness_rows",
-             "adapted": "run_trial"}  # fmt: skip
-    module = vars(simulation)  # the names the session calls, replaced by timed wrappers
-    originals: dict[str, Callable[..., object]] = {k: module[v] for k, v in names.items()}
+    # the names the session calls, in the modules that call them, replaced by timed wrappers
+    names = {"iterations": (vars(session_parts), "run_iterations"),
+             "smoothness": (vars(session_parts), "hand_smoothness_rows"),
+             "adapted": (vars(simulation), "run_trial")}  # fmt: skip
+    originals: dict[str, Callable[..., object]] = {k: m[v] for k, (m, v) in names.items()}
 
     def wrap(kind: str) -> Callable[..., object]:
         fn = originals[kind]
@@ -91,12 +92,12 @@ def kernel_share(spec: object, patients: range) -> tuple[float, float, float]:
 
         return timed_call
 
-    for kind, name in names.items():
+    for kind, (module, name) in names.items():
         module[name] = wrap(kind)
     try:
         run_patients(spec, patients)  # type: ignore[arg-type]
     finally:
-        for kind, name in names.items():
+        for kind, (module, name) in names.items():
             module[name] = originals[kind]
     return tuple(spent[k] / len(patients) for k in names)  # type: ignore[return-value]
 

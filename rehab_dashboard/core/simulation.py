@@ -170,6 +170,22 @@ def _stack(cfg: Config, shared: Shared) -> Samples:
     return Samples(*(np.empty((n, *a.shape)) for a in empty_samples(shared.t.size)))
 
 
+_KEPT = threading.local()
+"""Each thread's stack of :func:`session_metrics`, kept from one session to the next."""
+
+
+def _kept_stack(cfg: Config, shared: Shared) -> Samples:
+    """:func:`_stack` of this thread, made once per shape and reused by every session of the
+    thread (no session keeps it: its rows are written before they are read), which spares the
+    fresh pages of the allocation."""
+    shape = (cfg.session.iterations, shared.t.size)
+    kept = getattr(_KEPT, "stack", None)
+    if kept is None or kept[0] != shape:
+        kept = _KEPT.stack = (shape, _stack(cfg, shared))
+    stack: Samples = kept[1]
+    return stack
+
+
 def _compiles(cfg: Config, spec: ControllerSpec, should_stop: object = None) -> bool:
     """Whether the controller ``spec`` runs its iterations in one compiled call: without a fuzzy
     adapter, and (the dashboard's session may be stopped between iterations) no ``should_stop``
@@ -289,7 +305,7 @@ def session_metrics(
         if not _compiles(cfg, spec):
             out[name] = [vars(m) for m in _run_controller(cfg, spec, shared).metrics]
             continue
-        stack = _stack(cfg, shared)
+        stack = _kept_stack(cfg, shared)
         run = run_compiled(cfg, spec, shared, stack)
         rows = compiled_measures(cfg, run, shared, stack)
         smooth = smoothness_rows(stack, run.done, shared, robot)
