@@ -160,15 +160,28 @@ def ldlj_row(v: np.ndarray, dt: float, c: np.ndarray, filtered: bool, edge: int)
 
     The speed-normalised LDLJ of :mod:`.smoothness`; ``dt`` [s].
     """
-    n, d = v.shape
-    lo, hi = edge, n - 1 - edge
-    if hi - lo < 2:
+    n = v.shape[0]
+    if n - 1 - 2 * edge < 2 or not _finite(v):
         return math.nan
-    for i in range(n):
-        for j in range(d):
+    return _ldlj_of_smooth(zero_lag_lowpass_columns(v, c) if filtered else v, dt, edge)
+
+
+@njit(cache=True, inline="always")
+def _finite(v: np.ndarray) -> bool:
+    """Whether every entry of ``(n, d)`` v is finite."""
+    for i in range(v.shape[0]):
+        for j in range(v.shape[1]):
             if not math.isfinite(v[i, j]):
-                return math.nan
-    smooth = zero_lag_lowpass_columns(v, c) if filtered else v
+                return False
+    return True
+
+
+@njit(cache=True, nogil=True)
+def _ldlj_of_smooth(smooth: np.ndarray, dt: float, edge: int) -> float:
+    """:func:`ldlj_row` of a velocity ``smooth`` ``(n, d)`` already low-passed (or left as it
+    is), finite, with at least 3 samples ``edge`` samples or more from each end."""
+    n, d = smooth.shape
+    lo, hi = edge, n - 1 - edge
     column = np.empty(n)
     acc = np.empty(n)
     jerk = np.empty(n)
@@ -226,7 +239,8 @@ def hand_rows(
     of ``q`` [rad] and ``qdot`` [rad/s], ``(rows, n, 2)`` each, of the robot ``p``, in one pass
     per row: the hand path and velocity J(q) q̇ (design section 2), :func:`path_length_row` of
     the path and :func:`ldlj_row` of the velocity, with its ``c``, ``filtered`` and ``edge``
-    (samples left out at each end).
+    (samples left out at each end); the rows' velocities are low-passed side by side, each
+    component as :func:`ldlj_row` filters it alone.
 
     The measures of :mod:`.smoothness`, beside those of design section 10; ``dt`` [s].
     """
@@ -234,7 +248,7 @@ def hand_rows(
     speed = np.empty((rows, n))
     length = np.zeros(rows)
     ldlj = np.full(rows, math.nan)
-    v = np.empty((n, 2))
+    v = np.empty((n, 2 * rows))  # row r's velocity in columns 2r, 2r + 1
     hand = np.empty((n, 2))
     for r in range(rows):
         c1 = s1 = c12 = s12 = a1 = a12 = 0.0
@@ -248,10 +262,16 @@ def hand_rows(
             a1, a12 = b1, b12
             _, _, hand[i, 0], hand[i, 1] = elbow_hand_of_trig(c1, s1, c12, s12, p)
             vx, vy = hand_velocity_of_trig(c1, s1, c12, s12, qdot[r, i, 0], qdot[r, i, 1], p)
-            v[i, 0], v[i, 1] = vx, vy
+            v[i, 2 * r], v[i, 2 * r + 1] = vx, vy
             speed[r, i] = math.sqrt(vx * vx + vy * vy)
         length[r] = path_length_row(hand)
-        ldlj[r] = ldlj_row(v, dt, c, filtered, edge)
+    if n - 1 - 2 * edge < 2:
+        return speed, length, ldlj
+    # every row's components low-passed side by side: each column's recurrence is its own
+    smooth = zero_lag_lowpass_columns(v, c) if filtered else v
+    for r in range(rows):
+        if _finite(v[:, 2 * r : 2 * r + 2]):
+            ldlj[r] = _ldlj_of_smooth(smooth[:, 2 * r : 2 * r + 2], dt, edge)
     return speed, length, ldlj
 
 
