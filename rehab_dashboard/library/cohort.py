@@ -29,7 +29,8 @@ cell ``i mod C`` (the first grid key varying slowest).
 Every row of a cohort's table is one patient × controller × iteration: the patient's index, the
 controller, k, ``session.seed`` and the varied keys, every field of
 :class:`~rehab_dashboard.core.simulation.IterationMetrics`, and ``diverged`` (the run diverged at or
-before this iteration; its measures are then NaN). Traces never leave :func:`run_patients`.
+before this iteration; its measures are then NaN). :func:`run_patients` builds no trace
+(:func:`~rehab_dashboard.core.simulation.session_metrics`).
 """
 
 from __future__ import annotations
@@ -37,6 +38,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import operator
 from collections.abc import Sequence
 from typing import Any
 
@@ -96,6 +98,7 @@ def run_patients(spec: CohortSpec, patients: Sequence[int]) -> dict[str, list[An
         cols[name] = []
     cols["diverged"] = []
     blank = {name: (False if kind == "bool" else math.nan) for name, kind in measures.items()}
+    fields = operator.itemgetter(*measures)
     for i in patients:
         cfg = patient_config(spec, i)
         values = {key: _cell(cfg.get(key)) for key in spec.keys}
@@ -109,8 +112,12 @@ def run_patients(spec: CohortSpec, patients: Sequence[int]) -> dict[str, list[An
             cols["k"].extend(range(1, n + 1))
             for key in spec.keys:
                 cols[key].extend([values[key]] * n)
-            for col in measures:
-                got = [row[col] for row in done]
-                cols[col].extend([math.nan if v is None else v for v in got] + [blank[col]] * lost)
+            # the measures column by column: one transposition of the rows' values
+            by_column = zip(*map(fields, done), strict=True) if done else [()] * len(measures)
+            for col, got in zip(measures, by_column, strict=True):
+                if None in got:
+                    got = tuple(math.nan if v is None else v for v in got)
+                cols[col].extend(got)
+                cols[col].extend([blank[col]] * lost)
             cols["diverged"].extend([False] * len(done) + [True] * lost)
     return cols

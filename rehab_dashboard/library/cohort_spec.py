@@ -356,5 +356,4 @@ def patient_values(spec: CohortSpec, i: int) -> dict[str, Any]:
 def patient_config(spec: CohortSpec, i: int) -> Config:
     """Patient ``i``'s whole config: the base of ``spec`` with its values
     (:func:`patient_values`)."""
-    cfg = spec.base.with_overrides(patient_values(spec, i))
-    return dataclasses.replace(cfg, scenario=f"{spec.name} patient {i}")
+    return spec.base.with_overrides(patient_values(spec, i), scenario=f"{spec.name} patient {i}")

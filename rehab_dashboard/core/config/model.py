@@ -120,17 +120,19 @@ class Config:
             )
         return cls(scenario=scenario or name)._with(flat, strict=True)
 
-    def with_overrides(self, values: Mapping[str, Any]) -> Self:
+    def with_overrides(self, values: Mapping[str, Any], *, scenario: str | None = None) -> Self:
         """A copy with the ``values`` ``{"group.key": value}`` replaced; values may be strings
-        (CLI form)."""
-        return self._with(values, strict=False)
+        (CLI form). ``scenario``, when given, names the copy."""
+        return self._with(values, strict=False, scenario=scenario)
 
     def with_file_values(self, values: Mapping[str, Any]) -> Self:
         """A copy with the ``values`` ``{"group.key": value}`` replaced, as a file types them: a
         string where a number or a boolean belongs is refused, not parsed."""
         return self._with(values, strict=True)
 
-    def _with(self, values: Mapping[str, Any], *, strict: bool) -> Self:
+    def _with(
+        self, values: Mapping[str, Any], *, strict: bool, scenario: str | None = None
+    ) -> Self:
         groups: dict[str, dict[str, Any]] = {}
         for key, value in values.items():
             group, name = _split_key(key)
@@ -143,6 +145,8 @@ class Config:
                 for k, v in kv.items()
             }
             changes[group] = dataclasses.replace(current, **hinted)
+        if scenario is not None:
+            changes["scenario"] = scenario
         return dataclasses.replace(self, **changes)
 
     # -- reading --------------------------------------------------------------------------
