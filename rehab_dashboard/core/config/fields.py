@@ -38,6 +38,7 @@ __all__ = [
     "ParamGroup",
     "ParamInfo",
     "allowed_text",
+    "check_field",
     "check_rules",
     "cut",
     "cut_middle",
@@ -167,7 +168,7 @@ class ParamGroup:
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):  # type: ignore[arg-type]
             value = getattr(self, f.name)
-            checked = _check(f"{self._prefix}.{f.name}", value, f)
+            checked = check_field(f"{self._prefix}.{f.name}", value, f)
             object.__setattr__(self, f.name, checked)
 
 
@@ -195,7 +196,8 @@ def _kind_and_allowed(f: dataclasses.Field[Any]) -> tuple[type, str]:
     return kind, allowed_text(f.metadata, kind)
 
 
-def _check(key: str, value: Any, f: dataclasses.Field[Any]) -> Any:
+def check_field(key: str, value: Any, f: dataclasses.Field[Any]) -> Any:
+    """``value`` of the field ``f`` of the key ``key`` as the group keeps it, or a refusal."""
     meta = f.metadata
     kind, allowed = _kind_and_allowed(f)
     if value is None:

@@ -13,8 +13,10 @@ from dataclasses import dataclass, field
 from typing import Any, Self
 
 from rehab_dashboard.core.config.fields import (
+    ParamGroup,
     ParamInfo,
     allowed_text,
+    check_field,
     cut,
     echo,
     field_kind,
@@ -144,7 +146,7 @@ class Config:
                 k: v if strict else _coerce(f"{group}.{k}", v, _field(group, k))
                 for k, v in kv.items()
             }
-            changes[group] = dataclasses.replace(current, **hinted)
+            changes[group] = _replaced(group, current, hinted)
         if scenario is not None:
             changes["scenario"] = scenario
         return dataclasses.replace(self, **changes)
@@ -180,20 +182,39 @@ class Config:
         return {k: (a[k], b[k]) for k in a if a[k] != b[k]}
 
 
+def _replaced(name: str, group: Any, values: Mapping[str, Any]) -> Any:
+    """``dataclasses.replace(group, **values)`` of the group ``name``, already checked: the
+    ``values`` are checked as the group's ``__post_init__`` checks them (in the fields' order,
+    the same refusals), the other fields kept as they were checked. A group with checks of its
+    own (the fuzzy system) is made anew."""
+    cls = type(group)
+    if cls.__post_init__ is not ParamGroup.__post_init__:
+        return dataclasses.replace(group, **values)
+    new = object.__new__(cls)
+    new.__dict__.update(group.__dict__)
+    for key, f in _FIELDS[name].items():
+        if key in values:
+            object.__setattr__(new, key, check_field(f"{name}.{key}", values[key], f))
+    return new
+
+
+_FIELDS = {group: {f.name: f for f in dataclasses.fields(cls)} for group, cls in GROUPS.items()}
+"""Each group's fields by name, in their order."""
+
+
 def _split_key(key: str) -> tuple[str, str]:
     group, _, name = key.partition(".")
     if group not in GROUPS or not name:
         raise ConfigError(f"{cut(key)}: unknown key; allowed sections: {', '.join(GROUPS)}")
-    names = {f.name for f in dataclasses.fields(GROUPS[group])}
-    if name not in names:
+    if name not in _FIELDS[group]:
         raise ConfigError(
-            f"{cut(key)}: unknown key; allowed in {group}: {', '.join(sorted(names))}"
+            f"{cut(key)}: unknown key; allowed in {group}: {', '.join(sorted(_FIELDS[group]))}"
         )
     return group, name
 
 
 def _field(group: str, name: str) -> dataclasses.Field[Any]:
-    return next(f for f in dataclasses.fields(GROUPS[group]) if f.name == name)
+    return _FIELDS[group][name]
 
 
 def _coerce(key: str, value: Any, f: dataclasses.Field[Any]) -> Any:
