@@ -62,10 +62,15 @@ class Shared:
     """What both controllers of a session share: the model arrays and the random draws."""
 
     t: np.ndarray
+    """The times of the period's samples [s]."""
     qd: np.ndarray
+    """q_d at those times [rad] (design section 3)."""
     qd_dot: np.ndarray
+    """q̇_d at those times [rad/s]."""
     draws: np.ndarray
+    """The disturbance draws d_m of every iteration, ``(N, n)``."""
     noise: np.ndarray
+    """The encoder noise of every iteration, ``(N, n, 2)`` [rad], or ``(N, 0, 2)`` for none."""
     table: TimeTable
     """The kernel's time table (:func:`kernel.time_table`), the same for every controller."""
     wanted: float
@@ -141,8 +146,11 @@ def session_inputs(cfg: Config) -> Shared:
 
 
 def trial_of(cfg: Config, spec: ControllerSpec, amplitude: float, learn: bool) -> Trial:
-    """The kernel's settings of one iteration of the controller ``spec`` at the target
-    ``amplitude`` [N·m], learning or not (``learn``)."""
+    """The kernel's settings of one iteration of a session of ``cfg``, of the controller
+    ``spec`` at the target ``amplitude`` [N·m], learning or not (``learn``).
+
+    Design sections 5 and 8.
+    """
     s = cfg.session
     return Trial(
         controller=spec.code,
@@ -204,9 +212,9 @@ def run_compiled(cfg: Config, spec: ControllerSpec, shared: Shared, stack: Sampl
 def compiled_measures(
     cfg: Config, run: Compiled, shared: Shared, stack: Samples
 ) -> list[dict[str, Any]]:
-    """:func:`iteration_measures` of each iteration :func:`run_compiled` completed (``run``, its
-    samples in ``stack``); the settling time and the overshoot from the samples for a constant
-    target.
+    """:func:`iteration_measures` of each iteration of a session of ``cfg`` that
+    :func:`run_compiled` completed (``run``, on the ``shared`` inputs, its samples in
+    ``stack``); the settling time and the overshoot from the samples for a constant target.
 
     Design section 10.
     """
@@ -259,7 +267,11 @@ def iteration_measures(
 
 def smoothness_rows(stack: Samples, n: int, shared: Shared, robot: Robot) -> list[HandSmoothness]:
     """The smoothness measures of the first ``n`` iterations in ``stack``, all at once
-    (:func:`~rehab_dashboard.core.smoothness.hand_smoothness_rows`), of the ``robot``."""
+    (:func:`~rehab_dashboard.core.smoothness.hand_smoothness_rows`), of the ``robot``, at the
+    times and against the desired path of the ``shared`` inputs.
+
+    Reported beside the measures of design section 10.
+    """
     return hand_smoothness_rows(
         shared.t, stack.q[:n], stack.qdot[:n], shared.qd, robot, wanted=shared.wanted
     )

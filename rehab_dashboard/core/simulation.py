@@ -7,7 +7,8 @@ B2); the ILIC learning memory (σ̂, ς̂), indexed by the sample of the period,
 iteration to the next. After each ILIC iteration the fuzzy adapter may rescale the target; the
 traditional impedance controller keeps the nominal target and does not learn. The clinical
 smoothness measures (:mod:`.smoothness`), which feed neither the adapter nor the learning stop,
-are computed for all iterations of a controller at once after its last one.
+are computed for all iterations of a controller at once after its last one. A cohort runs
+:func:`session_metrics`: the same session, its measures without its traces.
 
 Example::
 

@@ -197,7 +197,8 @@ def _kind_and_allowed(f: dataclasses.Field[Any]) -> tuple[type, str]:
 
 
 def check_field(key: str, value: Any, f: dataclasses.Field[Any]) -> Any:
-    """``value`` of the field ``f`` of the key ``key`` as the group keeps it, or a refusal."""
+    """``value`` of the field ``f`` of the key ``key`` as the group keeps it, or a refusal
+    naming the key, the value and the allowed range (design section 12)."""
     meta = f.metadata
     kind, allowed = _kind_and_allowed(f)
     if value is None:
