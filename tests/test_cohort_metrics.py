@@ -26,6 +26,7 @@ CASES = [
                               "session.substeps": 3, "controller.law": "sliding"}),
     ("paper-variable-force", {"controller.law": "printed", "controller.kp": 5000,
                               "controller.rho": 5000}),  # ILIC diverges
+    ("paper-constant-force", {"session.iterations": 70}),  # a stack too long to keep
 ]  # fmt: skip
 
 

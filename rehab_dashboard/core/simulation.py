@@ -173,13 +173,19 @@ def _stack(cfg: Config, shared: Shared) -> Samples:
 
 _KEPT = threading.local()
 """Each thread's stack of :func:`session_metrics`, kept from one session to the next."""
+_KEPT_SAMPLES = 64_000
+"""The most samples (iterations × samples per iteration) of a kept stack: 64 one-second
+iterations at 1 kHz, some 9 MB."""
 
 
 def _kept_stack(cfg: Config, shared: Shared) -> Samples:
     """:func:`_stack` of this thread, made once per shape and reused by every session of the
     thread (no session keeps it: its rows are written before they are read), which spares the
-    fresh pages of the allocation."""
+    fresh pages of the allocation. A stack of more than :data:`_KEPT_SAMPLES` samples is made
+    for the session alone."""
     shape = (cfg.session.iterations, shared.t.size)
+    if shape[0] * shape[1] > _KEPT_SAMPLES:
+        return _stack(cfg, shared)
     kept = getattr(_KEPT, "stack", None)
     if kept is None or kept[0] != shape:
         kept = _KEPT.stack = (shape, _stack(cfg, shared))
