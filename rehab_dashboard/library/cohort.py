@@ -29,7 +29,8 @@ cell ``i mod C`` (the first grid key varying slowest).
 Every row of a cohort's table is one patient × controller × iteration: the patient's index, the
 controller, k, ``session.seed`` and the varied keys, every field of
 :class:`~rehab_dashboard.core.simulation.IterationMetrics`, and ``diverged`` (the run diverged at or
-before this iteration; its measures are then NaN). Traces never leave :func:`run_patients`.
+before this iteration; its measures are then NaN). :func:`run_patients` builds no trace
+(:func:`~rehab_dashboard.core.simulation.session_metrics`).
 """
 
 from __future__ import annotations
@@ -37,10 +38,11 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import operator
 from collections.abc import Sequence
 from typing import Any
 
-from rehab_dashboard.core.simulation import IterationMetrics, run_session
+from rehab_dashboard.core.simulation import IterationMetrics, session_metrics
 from rehab_dashboard.library.cohort_spec import (
     MAX_PATIENTS,
     CohortSpec,
@@ -96,25 +98,26 @@ def run_patients(spec: CohortSpec, patients: Sequence[int]) -> dict[str, list[An
         cols[name] = []
     cols["diverged"] = []
     blank = {name: (False if kind == "bool" else math.nan) for name, kind in measures.items()}
+    fields = operator.itemgetter(*measures)
     for i in patients:
         cfg = patient_config(spec, i)
         values = {key: _cell(cfg.get(key)) for key in spec.keys}
-        result = run_session(cfg, spec.controllers, parallel=False)
+        runs = session_metrics(cfg, spec.controllers)
         n = cfg.session.iterations
         for name in spec.controllers:
-            done = result.runs[name].metrics  # k = 1, 2, … up to a divergence
+            done = runs[name]  # k = 1, 2, … up to a divergence
             lost = n - len(done)
             cols["patient"].extend([i] * n)
             cols["controller"].extend([name] * n)
             cols["k"].extend(range(1, n + 1))
             for key in spec.keys:
                 cols[key].extend([values[key]] * n)
-            # the measures' fields column by column: one transposition of the rows' values
-            names = list(vars(done[0])) if done else []
-            by_field = dict(zip(names, zip(*(vars(m).values() for m in done), strict=True),
-                                strict=True))  # fmt: skip
-            for col in measures:
-                got = by_field.get(col, ())
-                cols[col].extend([math.nan if v is None else v for v in got] + [blank[col]] * lost)
+            # the measures column by column: one transposition of the rows' values
+            by_column = zip(*map(fields, done), strict=True) if done else [()] * len(measures)
+            for col, got in zip(measures, by_column, strict=True):
+                if None in got:
+                    got = tuple(math.nan if v is None else v for v in got)
+                cols[col].extend(got)
+                cols[col].extend([blank[col]] * lost)
             cols["diverged"].extend([False] * len(done) + [True] * lost)
     return cols

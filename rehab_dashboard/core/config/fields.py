@@ -15,6 +15,7 @@ import math
 import sys
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from functools import cache
 from typing import Any
 
 from rehab_dashboard.core.config.text import (
@@ -37,6 +38,7 @@ __all__ = [
     "ParamGroup",
     "ParamInfo",
     "allowed_text",
+    "check_field",
     "check_rules",
     "cut",
     "cut_middle",
@@ -166,7 +168,7 @@ class ParamGroup:
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):  # type: ignore[arg-type]
             value = getattr(self, f.name)
-            checked = _check(f"{self._prefix}.{f.name}", value, f)
+            checked = check_field(f"{self._prefix}.{f.name}", value, f)
             object.__setattr__(self, f.name, checked)
 
 
@@ -186,10 +188,19 @@ def field_kind(f: dataclasses.Field[Any]) -> type:
     return tuple
 
 
-def _check(key: str, value: Any, f: dataclasses.Field[Any]) -> Any:
-    meta = f.metadata
+@cache
+def _kind_and_allowed(f: dataclasses.Field[Any]) -> tuple[type, str]:
+    """:func:`field_kind` and :func:`allowed_text` of the field ``f``: its metadata never
+    changes, so once per field (a field is hashed by identity)."""
     kind = field_kind(f)
-    allowed = allowed_text(meta, kind)
+    return kind, allowed_text(f.metadata, kind)
+
+
+def check_field(key: str, value: Any, f: dataclasses.Field[Any]) -> Any:
+    """``value`` of the field ``f`` of the key ``key`` as the group keeps it, or a refusal
+    naming the key, the value and the allowed range (design section 12)."""
+    meta = f.metadata
+    kind, allowed = _kind_and_allowed(f)
     if value is None:
         if meta["optional"]:
             return None
