@@ -302,7 +302,10 @@ def _adapted_rule_edits(
     _adaptation(page, True)
     page.wait_for_function(f"() => ({SURFACE_PATH_SIG})() !== null", timeout=30000)
     try:
-        return _edits(page, wire, n, edit, SURFACE_PATH_SIG, "__tDrawPlotly", pause)
+        # the cell goes on from where the n edits before left it, so the first one changes it
+        return _edits(
+            page, wire, n, lambda i: edit(i + n), SURFACE_PATH_SIG, "__tDrawPlotly", pause
+        )
     finally:
         _adaptation(page, False)
 
