@@ -279,7 +279,7 @@ class RuleEditor:
                 order=self.reset.order + 0.5,
             )
             self.membership = gui.add_plotly(
-                membership_figure(), aspect=2.0, config=PLOT_CONFIG, order=self._end.order + 0.5
+                membership_figure(), aspect=0.9, config=PLOT_CONFIG, order=self._end.order + 0.5
             )
             self.variables = [
                 gui.add_plotly(
