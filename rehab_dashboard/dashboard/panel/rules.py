@@ -10,6 +10,7 @@ path, a reset to the default table, .fis download and upload, and the membership
 
 from __future__ import annotations
 
+import functools
 import threading
 from collections.abc import Callable, Sequence
 from typing import Any
@@ -99,10 +100,6 @@ def _sugeno_outputs(system: FuzzySystem) -> str:
         return ""
     terms = ", ".join(f"{t.name} {t.kind}" for t in system.output.terms)
     return f" Output {system.output.name}: {terms}."
-
-
-def _drawer(system: FuzzySystem, v: int, selected: int | None) -> Callable[[], Any]:
-    return lambda: variable_figure(system, v, selected)
 
 
 _DESIGN_TERMS = "Membership functions: five Gaussian terms per variable; neighbours cross at μ = ½."
@@ -308,23 +305,23 @@ class RuleEditor:
         if self.membership is None:
             return
         with self._draw_lock:
-            figures: list[tuple[object, Callable[[], Any]]] = []
+            # for each figure (the 5×5 one, then the variables'): what it draws, and how, or None
+            wanted: list[tuple[object, Callable[[], Any]] | None] = [None] * 4
             if system is None:
-                figures.append((fuzzy_terms(terms), lambda: membership_figure(terms)))
+                wanted[0] = (fuzzy_terms(terms), functools.partial(membership_figure, terms))
             else:
                 picked_v, picked_t = self.terms.selected
-                variables = [*system.inputs, system.output]
-                figures.append((None, lambda: _EMPTY))  # hidden
-                for v in range(3 if system.type == "mamdani" else 2):
+                variables = [*system.inputs, system.output][: 3 if system.type == "mamdani" else 2]
+                for v, var in enumerate(variables):
                     sel = picked_t if v == picked_v else None
-                    figures.append(((variables[v], sel), _drawer(system, v, sel)))
+                    wanted[v + 1] = ((var, sel), functools.partial(variable_figure, system, v, sel))
             for k, handle in enumerate([self.membership, *self.variables]):
-                shown = k < len(figures) and (k == 0) == (system is None)
-                if shown and self._drawn[k] != figures[k][0]:
-                    handle.figure = figures[k][1]()
-                    self._drawn[k] = figures[k][0]
-                if handle.visible != shown:
-                    handle.visible = shown
+                want = wanted[k]
+                if want is not None and self._drawn[k] != want[0]:
+                    handle.figure = want[1]()
+                    self._drawn[k] = want[0]
+                if handle.visible != (want is not None):
+                    handle.visible = want is not None
 
     @property
     def rules(self) -> tuple[str, ...]:
