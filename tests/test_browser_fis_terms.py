@@ -38,17 +38,24 @@ def _choose(page, label: str, option: str) -> None:
     page.get_by_role("option", name=option, exact=True).click()
 
 
-def test_a_term_parameter_typed_in_the_page_moves_its_curve(open_page) -> None:
-    """Open the water tank .fis with *Open .fis*, choose the output's term High, type a new
-    peak: the config runs it and the page's curve of that term changes to the new triangle."""
+def _opened(open_page, sig: str, name: str):
+    """A page with the water tank .fis opened by *Open .fis* on the Fuzzy rules tab, once
+    ``sig(name)`` reads the figure of the trace ``name`` in it and the session is idle."""
     page, session = open_page()
     page.get_by_role("tab", name="Fuzzy rules", exact=True).click()
     with page.expect_file_chooser() as chooser:
         page.get_by_role("button", name="Open .fis", exact=True).click()
     chooser.value.set_files(str(WATER_TANK))
-    name = "Water level current: High"
-    page.wait_for_function(f"() => ({CURVE})({json.dumps(name)}) !== null", timeout=30000)
+    page.wait_for_function(f"() => ({sig})({json.dumps(name)}) !== null", timeout=30000)
     assert session.state.wait_idle(30.0)
+    return page, session
+
+
+def test_a_term_parameter_typed_in_the_page_moves_its_curve(open_page) -> None:
+    """Open the water tank .fis with *Open .fis*, choose the output's term High, type a new
+    peak: the config runs it and the page's curve of that term changes to the new triangle."""
+    name = "Water level current: High"
+    page, session = _opened(open_page, CURVE, name)
     before = page.evaluate(CURVE, name)
 
     _choose(page, "Variable", "Output: Water level current")
@@ -98,14 +105,8 @@ as the page drew it."""
 def test_a_range_typed_in_the_page_runs_and_the_axis_follows(open_page) -> None:
     """Input 2's *Range hi* typed in the page: the system runs with the new range, the page's
     axis of input 2 spans it, and a range refused puts the field back."""
-    page, session = open_page()
-    page.get_by_role("tab", name="Fuzzy rules", exact=True).click()
-    with page.expect_file_chooser() as chooser:
-        page.get_by_role("button", name="Open .fis", exact=True).click()
-    chooser.value.set_files(str(WATER_TANK))
     name = "Water level prev: Too Low"
-    page.wait_for_function(f"() => ({AXIS})({json.dumps(name)}) !== null", timeout=30000)
-    assert session.state.wait_idle(30.0)
+    page, session = _opened(open_page, AXIS, name)
     assert json.loads(page.evaluate(AXIS, name)) == pytest.approx([5 - 0.45, 20 + 0.45])
 
     _choose(page, "Variable", "Input 2: Water level prev")
