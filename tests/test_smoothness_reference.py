@@ -21,6 +21,7 @@ from rehab_dashboard.core.smoothness import (
     sparc_rows,
 )
 from rehab_dashboard.core.smoothness_pass import lowpass_coefficients, zero_lag_lowpass
+from rehab_dashboard.core.spectrum import GROUP, pruned_spectra, pruned_spectrum, spectrum_tables
 from rehab_dashboard.library.scenarios import scenario_config
 
 
@@ -77,6 +78,21 @@ def test_the_pruned_spectrum_gives_the_full_ffts_sparc_and_the_authors_code_to_1
         assert pruned == pytest.approx(ref, abs=1e-12)
         worst = max(worst, abs(pruned - full), abs(pruned - ref))
     assert len(profiles) > 20 and worst < 1e-12
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 15, 16, 17, 31, 32, 33, 47, 64, 65, 1000, 1003])
+def test_the_folded_blocks_give_the_ffts_magnitudes_at_every_length(n: int) -> None:
+    """Every block, the last one short (even, odd, shorter than half a block), folds about its
+    centre with the samples past the end as zeros: each bin below the cut-off is |FFT| to
+    10⁻¹³ of V(0), for rows in one group and in two."""
+    rng = np.random.default_rng(n)
+    v = np.abs(rng.normal(size=(GROUP + 3, n))).cumsum(axis=1)
+    nfft = 2 ** (int(np.ceil(np.log2(n))) + 4)
+    bins = min(164, nfft // 2 + 1)
+    got = pruned_spectra(v, np.arange(v.shape[0]), spectrum_tables(n, nfft, bins))
+    want = np.abs(np.fft.rfft(v, nfft, axis=1))[:, :bins]
+    assert np.max(np.abs(got - want) / want[:, :1]) < 1e-13
+    assert np.array_equal(got[2], pruned_spectrum(v[2], spectrum_tables(n, nfft, bins)))
 
 
 def test_sparc_reproduces_the_reference_codes_published_example() -> None:

@@ -2,10 +2,16 @@
 
 |V(f_k)| of a zero-padded DFT at its first ``bins`` frequencies, the bins SPARC reads (those up to
 its 10 Hz cut-off: 164 of the 8 193 of a 16 384-point transform at 1 kHz), as a direct sum in
-blocks of :data:`BLOCK` samples: V(f_k) = Σ_b W^(k·bB) Σ_j v[bB + j] W^(k·j), W = e^(−2πi/N),
-every twiddle factor taken from the exact angle 2π((k·m) mod N)/N. A speed is never negative, so
-its spectrum peaks at 0 Hz (|V(f)| ≤ V(0)) and needs no other bin to be normalised. The tests pin
-it to numpy's FFT and to the authors' SPARC code to 10⁻¹².
+blocks of :data:`BLOCK` samples, each block folded about its centre c_b = bB + (B − 1)/2:
+
+    V(f_k) = Σ_b W^(k·c_b) Σ_i [(x⁺ + x⁻) cos(θ_k t_i) − i (x⁺ − x⁻) sin(θ_k t_i)],
+
+x^± = v[c_b ± t_i], t_i = i + ½ (i < B/2), θ_k = 2πk/N, W = e^(−2πi/N), v zero beyond its end.
+A pair of samples shares one product per bin with each of cos and sin, so the sum takes half
+the products of the plain one; every twiddle factor comes from the exact angle
+π((k·m) mod 2N)/N of an integer m = 2t or 2c_b. A speed is never negative, so its spectrum
+peaks at 0 Hz (|V(f)| ≤ V(0)) and needs no other bin to be normalised. The tests pin it to
+numpy's FFT and to the authors' SPARC code to 10⁻¹².
 
 Only numpy and numba; no I/O.
 """
@@ -22,6 +28,7 @@ from numba import njit
 __all__ = [
     "BLOCK",
     "GROUP",
+    "HALF",
     "SpectrumTables",
     "pruned_spectra",
     "pruned_spectrum",
@@ -31,7 +38,10 @@ __all__ = [
 ]
 
 BLOCK = 32
-"""Samples per block of the pruned DFT (:func:`pruned_spectrum`)."""
+"""Samples per block of the pruned DFT (:func:`pruned_spectrum`): a multiple of 8, so a block
+folds into pairs that the sweeps take four at a time."""
+HALF = BLOCK // 2
+"""Pairs of samples per block."""
 GROUP = 8
 """Rows of :func:`pruned_spectra` that share a sweep over the twiddle factors."""
 
@@ -40,11 +50,11 @@ class SpectrumTables(NamedTuple):
     """The twiddle factors of :func:`pruned_spectrum` for one length, padding and bin count."""
 
     inner_cos: np.ndarray
-    """cos(2π (k·j mod N)/N), ``(BLOCK, bins)``."""
+    """cos(θ_k t_i) of each pair's offset t_i = i + ½ from its block's centre, ``(HALF, bins)``."""
     inner_sin: np.ndarray
     """−sin of the same angles."""
     outer_cos: np.ndarray
-    """cos(2π (k·bB mod N)/N) of each block b, ``(blocks, bins)``."""
+    """cos(θ_k c_b) of each block's centre c_b, ``(blocks, bins)``."""
     outer_sin: np.ndarray
     """−sin of the same angles."""
 
@@ -52,15 +62,18 @@ class SpectrumTables(NamedTuple):
 @lru_cache(maxsize=16)
 def spectrum_tables(n: int, nfft: int, bins: int) -> SpectrumTables:
     """The twiddle factors of an ``nfft``-point DFT of ``n`` samples at its first ``bins``
-    frequencies (:func:`pruned_spectrum`); the angles from exact integer products mod ``nfft``.
+    frequencies (:func:`pruned_spectrum`); the angles π((k·m) mod 2N)/N from exact integer
+    products, m twice a pair's offset or a block's centre.
 
     SPARC's spectrum (Balasubramanian et al. 2015, eq. 2).
     """
     k = np.arange(bins, dtype=np.int64)
     blocks = (n + BLOCK - 1) // BLOCK
-    inner = np.outer(np.arange(BLOCK, dtype=np.int64), k) % nfft
-    outer = np.outer(np.arange(blocks, dtype=np.int64) * BLOCK, k) % nfft
-    a, b = 2.0 * np.pi * inner / nfft, 2.0 * np.pi * outer / nfft
+    offsets = 2 * np.arange(HALF, dtype=np.int64) + 1  # 2 t_i
+    centres = 2 * BLOCK * np.arange(blocks, dtype=np.int64) + (BLOCK - 1)  # 2 c_b
+    inner = np.outer(offsets, k) % (2 * nfft)
+    outer = np.outer(centres, k) % (2 * nfft)
+    a, b = np.pi * inner / nfft, np.pi * outer / nfft
     return SpectrumTables(
         inner_cos=np.ascontiguousarray(np.cos(a)), inner_sin=np.ascontiguousarray(-np.sin(a)),
         outer_cos=np.ascontiguousarray(np.cos(b)), outer_sin=np.ascontiguousarray(-np.sin(b)),
@@ -93,6 +106,8 @@ def pruned_spectra(v: np.ndarray, rows: np.ndarray, tables: SpectrumTables) -> n
     bins = tables.inner_cos.shape[1]
     ic, ins, oc, osn = tables.inner_cos, tables.inner_sin, tables.outer_cos, tables.outer_sin
     out = np.empty((rows.shape[0], bins))
+    sums = np.empty((GROUP, HALF))  # x⁺ + x⁻ of each pair of a block
+    diffs = np.empty((GROUP, HALF))  # x⁺ − x⁻
     for first in range(0, rows.shape[0], GROUP):
         group = rows[first : first + GROUP]
         g = group.shape[0]
@@ -102,33 +117,26 @@ def pruned_spectra(v: np.ndarray, rows: np.ndarray, tables: SpectrumTables) -> n
         part_im = np.empty((g, bins))
         for b in range((n + BLOCK - 1) // BLOCK):
             start = b * BLOCK
-            m = min(BLOCK, n - start)
+            for r in range(g):
+                x = v[group[r]]
+                for i in range(HALF):
+                    up, down = start + HALF + i, start + HALF - 1 - i
+                    xu = x[up] if up < n else 0.0
+                    xd = x[down] if down < n else 0.0
+                    sums[r, i] = xu + xd
+                    diffs[r, i] = xu - xd
             part_re[:] = 0.0
             part_im[:] = 0.0
-            j = 0
-            while j + 4 <= m:  # four samples per sweep over the bins
+            for j in range(0, HALF, 4):  # four pairs per sweep over the bins
                 c0, c1, c2, c3 = ic[j], ic[j + 1], ic[j + 2], ic[j + 3]
                 s0, s1, s2, s3 = ins[j], ins[j + 1], ins[j + 2], ins[j + 3]
                 for r in range(g):
-                    x = v[group[r]]
-                    x0, x1, x2, x3 = (
-                        x[start + j],
-                        x[start + j + 1],
-                        x[start + j + 2],
-                        x[start + j + 3],
-                    )
+                    a0, a1, a2, a3 = sums[r, j], sums[r, j + 1], sums[r, j + 2], sums[r, j + 3]
+                    d0, d1, d2, d3 = diffs[r, j], diffs[r, j + 1], diffs[r, j + 2], diffs[r, j + 3]
                     pr, pi = part_re[r], part_im[r]
                     for k in range(bins):
-                        pr[k] += x0 * c0[k] + x1 * c1[k] + x2 * c2[k] + x3 * c3[k]
-                        pi[k] += x0 * s0[k] + x1 * s1[k] + x2 * s2[k] + x3 * s3[k]
-                j += 4
-            while j < m:
-                for r in range(g):
-                    x0 = v[group[r], start + j]
-                    for k in range(bins):
-                        part_re[r, k] += x0 * ic[j, k]
-                        part_im[r, k] += x0 * ins[j, k]
-                j += 1
+                        pr[k] += a0 * c0[k] + a1 * c1[k] + a2 * c2[k] + a3 * c3[k]
+                        pi[k] += d0 * s0[k] + d1 * s1[k] + d2 * s2[k] + d3 * s3[k]
             for r in range(g):
                 for k in range(bins):
                     wr, wi = oc[b, k], osn[b, k]
