@@ -19,8 +19,9 @@ a shared machine run it twice and compare figures of similar load:
 - the first session in a fresh process (numba's cache warm); baseline a fresh interpreter that
   imports numpy and scipy; target ≤ 2 s;
 - the same session through the command line, ``rehab-dashboard simulate --json``: the marginal
-  cost of one 8-iteration session, from the fastest of three runs of 8 and of 408 iterations,
-  in wall time and in CPU time (both threads'); baseline the in-process session; target ≤ 5 ms.
+  cost of one 8-iteration session, from the fastest of seven runs of 8 and of 408 iterations
+  (taking turns), in wall time and in CPU time (both threads'); baseline the in-process
+  session; target ≤ 5 ms.
   A fresh process's start (about a second) varies by more than the 400 iterations cost on a
   shared machine, so the same command is also run in this process (its ``main``, the output
   to ``os.devnull``), the fastest of five runs of each.
@@ -75,6 +76,8 @@ FIRST_SESSION = (
     "run_session(make_config('paper-variable-force'));"
     "print(time.perf_counter() - t0)"
 )
+CLI_PAIRS = 7
+"""Runs of the command line of each length (8 and 408 iterations), taking turns."""
 BARE = "import time; t0 = time.perf_counter(); import numpy, scipy; print(time.perf_counter() - t0)"
 
 
@@ -232,9 +235,10 @@ def main() -> None:
         centroid.PARALLEL_POINTS = run_serially
 
     cli_seconds(8)
-    # the fastest of three runs each: a difference of two medians is swamped by a shared machine
-    runs8 = [cli_seconds(8) for _ in range(3)]
-    runs408 = [cli_seconds(408) for _ in range(3)]
+    # the fastest of seven runs each, the two lengths taking turns: a difference of two medians
+    # is swamped by a shared machine, and turns keep a slow minute from falling on one length
+    pairs = [(cli_seconds(8), cli_seconds(408)) for _ in range(CLI_PAIRS)]
+    runs8, runs408 = [p[0] for p in pairs], [p[1] for p in pairs]
     short, long = min(r[0] for r in runs8), min(r[0] for r in runs408)
     marginal = (long - short) / 50
     marginal_cpu = (min(r[1] for r in runs408) - min(r[1] for r in runs8)) / 50
