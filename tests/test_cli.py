@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import os
 import subprocess
 import sys
 
@@ -291,3 +292,24 @@ def test_a_count_of_one_is_said_in_the_singular(capsys):
         "0 patients",
     )
     assert (agree(1, "does", "do"), agree(3, "does", "do")) == ("does", "do")
+
+
+@pytest.mark.parametrize(
+    "args",
+    [["simulate", "--show-config"], ["simulate", "--json"], ["fuzzy", "--point", "0.5", "0"]],
+)
+def test_a_reader_that_closes_the_pipe_early_gets_no_complaint(args):
+    """``rehab-dashboard ... | head``: the reader is gone before the command writes, so its
+    writes meet a closed pipe, while the command runs (a long output) or at its end (a short
+    one, still in the buffer); the command ends quietly (exit 0, nothing on stderr). Its output
+    is block-buffered, as in a user's shell (no PYTHONUNBUFFERED)."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONUNBUFFERED"}
+    read, write = os.pipe()
+    os.close(read)  # before the command has written a byte
+    try:
+        p = subprocess.run([sys.executable, "-m", "rehab_dashboard", *args], stdout=write,
+                           stderr=subprocess.PIPE, text=True, timeout=120, env=env)  # fmt: skip
+    finally:
+        os.close(write)
+    assert p.returncode == 0
+    assert p.stderr == ""

@@ -11,6 +11,7 @@ import argparse
 import json
 import logging
 import math
+import os
 import sys
 from collections.abc import Sequence
 from typing import Any
@@ -226,6 +227,17 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _quiet_stdout() -> None:
+    """Point standard output at the null device, so the interpreter's flush at exit finds no
+    closed pipe to complain of."""
+    try:
+        null = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(null, sys.stdout.fileno())
+        os.close(null)
+    except (OSError, ValueError):  # no file descriptor behind stdout (a caller's StringIO)
+        pass
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``rehab-dashboard`` console script."""
     parser = build_parser()
@@ -239,13 +251,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     try:
         check_outputs(args)
-        return int(args.func(args) or 0)
+        code = int(args.func(args) or 0)
+        sys.stdout.flush()  # a reader that closed the pipe early is met here, not at exit
+        return code
     except RehabError as exc:  # every refusal: config, files, library, command
         print(f"rehab-dashboard: error: {printable(str(exc))}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         return 130
-    except BrokenPipeError:
+    except BrokenPipeError:  # the reader took what it wanted (``| head``): nothing more to say
+        _quiet_stdout()
         return 0
     except Exception as exc:
         if args.debug:
