@@ -56,7 +56,9 @@ __all__ = [
     "mass_of_cos",
     "plane_gravity",
     "robot_array",
+    "rotated_sincos",
     "shifted_sincos",
+    "step_sincos",
 ]
 
 SHIFT_MAX = 1.0 / 32.0
@@ -272,9 +274,8 @@ def link_trig(q1: float, q2: float) -> tuple[float, float, float, float]:
 def shifted_sincos(s: float, c: float, q: float, delta: float) -> tuple[float, float]:
     """(sin(q + δ), cos(q + δ)) for ``delta`` = δ, given ``s`` = sin q and ``c`` = cos q.
 
-    For |δ| ≤ :data:`SHIFT_MAX`: sin(q + δ) = s + (c sin δ − s (1 − cos δ)) and cos(q + δ) =
-    c − (s sin δ + c (1 − cos δ)), sin δ to δ⁷/7! and 1 − cos δ to δ⁸/8!; otherwise the C
-    library's sin and cos of q + δ.
+    For |δ| ≤ :data:`SHIFT_MAX`: :func:`rotated_sincos` by :func:`step_sincos` of δ; otherwise the
+    C library's sin and cos of q + δ.
 
     The links of design section 2 at a nearby angle (the RK4 stages of eq. 4, the hand's path);
     ``q``, ``delta`` [rad].
@@ -283,10 +284,34 @@ def shifted_sincos(s: float, c: float, q: float, delta: float) -> tuple[float, f
     if abs(d) > SHIFT_MAX:
         x = q + d
         return math.sin(x), math.cos(x)
+    sd, omc = step_sincos(d)
+    return rotated_sincos(s, c, sd, omc)
+
+
+@njit(cache=True, inline="always")
+def step_sincos(delta: float) -> tuple[float, float]:
+    """(sin δ, 1 − cos δ) of a small step ``delta`` = δ (|δ| ≤ :data:`SHIFT_MAX`, where these
+    truncations are within an ulp or so): sin δ to δ⁷/7! and 1 − cos δ to δ⁸/8!, nested.
+
+    The step of :func:`shifted_sincos`, apart so that a loop over many steps can take them all
+    before its recurrence; ``delta`` [rad].
+    """
+    d = delta
     d2 = d * d
     sd = d * (1.0 - d2 * (1.0 / 6.0) * (1.0 - d2 * (1.0 / 20.0) * (1.0 - d2 * (1.0 / 42.0))))
     omc = d2 * 0.5 * (1.0 - d2 * (1.0 / 12.0) * (1.0 - d2 * (1.0 / 30.0)
                                                 * (1.0 - d2 * (1.0 / 56.0))))  # fmt: skip
+    return sd, omc
+
+
+@njit(cache=True, inline="always")
+def rotated_sincos(s: float, c: float, sd: float, omc: float) -> tuple[float, float]:
+    """(sin(q + δ), cos(q + δ)) = (s + (c sin δ − s (1 − cos δ)), c − (s sin δ + c (1 − cos δ)))
+    from ``s`` = sin q, ``c`` = cos q and :func:`step_sincos`' ``sd`` = sin δ and ``omc`` =
+    1 − cos δ: the angle-sum identities, the small corrections added last.
+
+    The links of design section 2 at a nearby angle, as :func:`shifted_sincos` takes them.
+    """
     return s + (c * sd - s * omc), c - (s * sd + c * omc)
 
 

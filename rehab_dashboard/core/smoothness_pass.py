@@ -26,11 +26,14 @@ import numpy as np
 from numba import njit
 
 from rehab_dashboard.core.dynamics import (
+    SHIFT_MAX,
     Robot,
     elbow_hand_of_trig,
     hand_velocity_of_trig,
     link_trig,
+    rotated_sincos,
     shifted_sincos,
+    step_sincos,
 )
 from rehab_dashboard.core.spectrum import SpectrumTables, sparc_pruned_rows
 
@@ -139,14 +142,20 @@ def zero_lag_lowpass_columns(x: np.ndarray, c: np.ndarray) -> np.ndarray:
 
 
 @njit(cache=True, inline="always")
-def _gradient(x: np.ndarray, dt: float, out: np.ndarray) -> None:
-    """``numpy.gradient(x, dt)`` of ``(n,)`` x (n ≥ 2): central differences, one-sided at the
-    ends."""
-    n = x.shape[0]
-    out[0] = (x[1] - x[0]) / dt
-    for i in range(1, n - 1):
-        out[i] = (x[i + 1] - x[i - 1]) / (2.0 * dt)
-    out[n - 1] = (x[n - 1] - x[n - 2]) / dt
+def _gradient(x: np.ndarray, dt: float, out: np.ndarray, lo: int, hi: int) -> None:
+    """Rows ``lo`` … ``hi`` of ``numpy.gradient(x, dt, axis=0)`` of ``(n, d)`` x (n ≥ 2) in
+    ``out``: central differences, one-sided at the ends; the columns side by side."""
+    n, d = x.shape
+    for i in range(lo, hi + 1):
+        if i == 0:
+            for j in range(d):
+                out[0, j] = (x[1, j] - x[0, j]) / dt
+        elif i == n - 1:
+            for j in range(d):
+                out[n - 1, j] = (x[n - 1, j] - x[n - 2, j]) / dt
+        else:
+            for j in range(d):
+                out[i, j] = (x[i + 1, j] - x[i - 1, j]) / (2.0 * dt)
 
 
 @njit(cache=True, nogil=True)
@@ -163,7 +172,7 @@ def ldlj_row(v: np.ndarray, dt: float, c: np.ndarray, filtered: bool, edge: int)
     n = v.shape[0]
     if n - 1 - 2 * edge < 2 or not _finite(v):
         return math.nan
-    return _ldlj_of_smooth(zero_lag_lowpass_columns(v, c) if filtered else v, dt, edge)
+    return _ldlj_of_smooth(zero_lag_lowpass_columns(v, c) if filtered else v, dt, edge, 1)[0]
 
 
 @njit(cache=True, inline="always")
@@ -177,36 +186,47 @@ def _finite(v: np.ndarray) -> bool:
 
 
 @njit(cache=True, nogil=True)
-def _ldlj_of_smooth(smooth: np.ndarray, dt: float, edge: int) -> float:
-    """:func:`ldlj_row` of a velocity ``smooth`` ``(n, d)`` already low-passed (or left as it
-    is), finite, with at least 3 samples ``edge`` samples or more from each end."""
-    n, d = smooth.shape
+def _ldlj_of_smooth(smooth: np.ndarray, dt: float, edge: int, rows: int) -> np.ndarray:
+    """:func:`ldlj_row` of each of ``rows`` velocities side by side in ``smooth`` ``(n, d·rows)``
+    (component j of row r in column j·rows + r), already low-passed (or left as they are), with
+    at least 3 samples ``edge`` samples or more from each end; ``(rows,)``. A row that is not
+    finite gives a meaningless value."""
+    n, w = smooth.shape
+    d = w // rows
     lo, hi = edge, n - 1 - edge
-    column = np.empty(n)
-    acc = np.empty(n)
-    jerk = np.empty(n)
-    j2 = np.zeros(n)
-    for j in range(d):
-        column[:] = smooth[:, j]
-        _gradient(column, dt, acc)
-        _gradient(acc, dt, jerk)
-        for i in range(lo, hi + 1):
-            j2[i] += jerk[i] * jerk[i]
-    top = 0.0  # the peak speed's square (the square root is monotone and correctly rounded)
-    integral = 0.0
+    acc = np.empty((n, w))
+    _gradient(smooth, dt, acc, max(lo - 1, 0), min(hi + 1, n - 1))
+    jerk = np.empty((n, w))
+    _gradient(acc, dt, jerk, lo, hi)
+    top = np.zeros(rows)  # the peak speed's square (the square root is monotone and exact)
+    integral = np.zeros(rows)
+    j2 = np.empty(rows)
+    last = np.empty(rows)
+    s = np.empty(rows)
     for i in range(lo, hi + 1):
-        s = 0.0
+        j2[:] = 0.0
+        s[:] = 0.0
         for j in range(d):
-            s += smooth[i, j] * smooth[i, j]
-        top = max(top, s)
+            for r in range(rows):
+                k = j * rows + r
+                j2[r] += jerk[i, k] * jerk[i, k]
+                s[r] += smooth[i, k] * smooth[i, k]
+        for r in range(rows):
+            top[r] = max(top[r], s[r])
         if i > lo:
-            integral += 0.5 * (j2[i] + j2[i - 1])
-    peak = math.sqrt(top)
-    integral *= dt
-    if not (peak > 0.0 and integral > 0.0):
-        return math.nan
+            for r in range(rows):
+                integral[r] += 0.5 * (j2[r] + last[r])
+        last[:] = j2
+    out = np.empty(rows)
     duration = (hi - lo) * dt
-    return -math.log(duration**3 / peak**2 * integral)
+    for r in range(rows):
+        peak = math.sqrt(top[r])
+        total = integral[r] * dt
+        if not (peak > 0.0 and total > 0.0):
+            out[r] = math.nan
+        else:
+            out[r] = -math.log(duration**3 / peak**2 * total)
+    return out
 
 
 @njit(cache=True, nogil=True)
@@ -215,14 +235,65 @@ def path_length_row(x: np.ndarray) -> float:
 
     The path length of :mod:`.smoothness`, beside the measures of design section 10.
     """
-    total = 0.0
-    for i in range(1, x.shape[0]):
-        s = 0.0
-        for j in range(x.shape[1]):
-            dx = x[i, j] - x[i - 1, j]
-            s += dx * dx
-        total += math.sqrt(s)
+    return _path_lengths(x, 1)[0]
+
+
+@njit(cache=True, nogil=True)
+def _path_lengths(x: np.ndarray, rows: int) -> np.ndarray:
+    """:func:`path_length_row` of each of ``rows`` paths side by side in ``x`` ``(n, d·rows)``
+    (coordinate j of row r in column j·rows + r), ``(rows,)``."""
+    n, w = x.shape
+    d = w // rows
+    total = np.zeros(rows)
+    s = np.empty(rows)
+    for i in range(1, n):
+        s[:] = 0.0
+        for j in range(d):
+            for r in range(rows):
+                dx = x[i, j * rows + r] - x[i - 1, j * rows + r]
+                s[r] += dx * dx
+        for r in range(rows):
+            total[r] += math.sqrt(s[r])
     return total
+
+
+@njit(cache=True, nogil=True)
+def _link_trig_rows(q: np.ndarray, sn: np.ndarray, cs: np.ndarray) -> None:
+    """The sines ``sn`` and cosines ``cs`` ``(n, 2·rows)`` of each row's links (q1 in column r,
+    q1 + q2 in column rows + r) for ``q`` ``(rows, n, 2)``: :func:`link_trig` at every
+    :data:`ANCHOR`-th sample, :func:`shifted_sincos` of the previous sample's between, its
+    steps' terms (:func:`step_sincos`) taken for all samples first, then the rows' recurrences
+    side by side."""
+    rows, n = q.shape[0], q.shape[1]
+    w = 2 * rows
+    angle = np.empty((n, w))
+    for r in range(rows):
+        for i in range(n):
+            angle[i, r] = q[r, i, 0]
+            angle[i, rows + r] = q[r, i, 0] + q[r, i, 1]
+    sd = np.empty((n, w))
+    omc = np.empty((n, w))
+    far = np.zeros(n, dtype=np.int64)  # steps past SHIFT_MAX at each sample
+    for i in range(1, n):
+        for j in range(w):
+            sd[i, j], omc[i, j] = step_sincos(angle[i, j] - angle[i - 1, j])
+        for j in range(w):
+            far[i] += abs(angle[i, j] - angle[i - 1, j]) > SHIFT_MAX
+    for i in range(n):
+        if i % ANCHOR == 0:
+            for r in range(rows):
+                cs[i, r], sn[i, r], cs[i, rows + r], sn[i, rows + r] = link_trig(
+                    q[r, i, 0], q[r, i, 1]
+                )
+            continue
+        for j in range(w):
+            sn[i, j], cs[i, j] = rotated_sincos(sn[i - 1, j], cs[i - 1, j], sd[i, j], omc[i, j])
+        if far[i]:  # those steps by the C library, as shifted_sincos takes them
+            for j in range(w):
+                a = angle[i - 1, j]
+                if abs(angle[i, j] - a) > SHIFT_MAX:
+                    sn[i, j], cs[i, j] = shifted_sincos(sn[i - 1, j], cs[i - 1, j], a,
+                                                        angle[i, j] - a)  # fmt: skip
 
 
 @njit(cache=True, nogil=True)
@@ -236,42 +307,39 @@ def hand_rows(
     edge: int,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(speed ``(rows, n)``, path length ``(rows,)``, LDLJ ``(rows,)``) of the hand for each row
-    of ``q`` [rad] and ``qdot`` [rad/s], ``(rows, n, 2)`` each, of the robot ``p``, in one pass
-    per row: the hand path and velocity J(q) q̇ (design section 2), :func:`path_length_row` of
-    the path and :func:`ldlj_row` of the velocity, with its ``c``, ``filtered`` and ``edge``
-    (samples left out at each end); the rows' velocities are low-passed side by side, each
-    component as :func:`ldlj_row` filters it alone.
+    of ``q`` [rad] and ``qdot`` [rad/s], ``(rows, n, 2)`` each, of the robot ``p``: the hand path
+    and velocity J(q) q̇ (design section 2), :func:`path_length_row` of the path and
+    :func:`ldlj_row` of the velocity, with its ``c``, ``filtered`` and ``edge`` (samples left out
+    at each end); the rows side by side, each as alone.
 
     The measures of :mod:`.smoothness`, beside those of design section 10; ``dt`` [s].
     """
     rows, n = q.shape[0], q.shape[1]
     speed = np.empty((rows, n))
-    length = np.zeros(rows)
     ldlj = np.full(rows, math.nan)
-    v = np.empty((n, 2 * rows))  # row r's velocity in columns 2r, 2r + 1
-    hand = np.empty((n, 2))
-    for r in range(rows):
-        c1 = s1 = c12 = s12 = a1 = a12 = 0.0
-        for i in range(n):
-            b1, b12 = q[r, i, 0], q[r, i, 0] + q[r, i, 1]
-            if i % ANCHOR == 0:
-                c1, s1, c12, s12 = link_trig(q[r, i, 0], q[r, i, 1])
-            else:  # from the previous sample's, the angles moved by a small step
-                s1, c1 = shifted_sincos(s1, c1, a1, b1 - a1)
-                s12, c12 = shifted_sincos(s12, c12, a12, b12 - a12)
-            a1, a12 = b1, b12
-            _, _, hand[i, 0], hand[i, 1] = elbow_hand_of_trig(c1, s1, c12, s12, p)
+    sn = np.empty((n, 2 * rows))
+    cs = np.empty((n, 2 * rows))
+    _link_trig_rows(q, sn, cs)
+    v = np.empty((n, 2 * rows))  # row r's velocity in columns r, rows + r
+    hand = np.empty((n, 2 * rows))  # and its path
+    for i in range(n):
+        for r in range(rows):
+            c1, s1, c12, s12 = cs[i, r], sn[i, r], cs[i, rows + r], sn[i, rows + r]
+            _, _, hand[i, r], hand[i, rows + r] = elbow_hand_of_trig(c1, s1, c12, s12, p)
             vx, vy = hand_velocity_of_trig(c1, s1, c12, s12, qdot[r, i, 0], qdot[r, i, 1], p)
-            v[i, 2 * r], v[i, 2 * r + 1] = vx, vy
+            v[i, r], v[i, rows + r] = vx, vy
             speed[r, i] = math.sqrt(vx * vx + vy * vy)
-        length[r] = path_length_row(hand)
+    length = _path_lengths(hand, rows)
     if n - 1 - 2 * edge < 2:
         return speed, length, ldlj
     # every row's components low-passed side by side: each column's recurrence is its own
-    smooth = zero_lag_lowpass_columns(v, c) if filtered else v
+    found = _ldlj_of_smooth(zero_lag_lowpass_columns(v, c) if filtered else v, dt, edge, rows)
     for r in range(rows):
-        if _finite(v[:, 2 * r : 2 * r + 2]):
-            ldlj[r] = _ldlj_of_smooth(smooth[:, 2 * r : 2 * r + 2], dt, edge)
+        finite = True
+        for i in range(n):
+            finite = finite and math.isfinite(v[i, r]) and math.isfinite(v[i, rows + r])
+        if finite:
+            ldlj[r] = found[r]
     return speed, length, ldlj
 
 
