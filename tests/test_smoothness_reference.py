@@ -190,3 +190,56 @@ def test_low_passed_every_jerk_estimator_reads_the_same_trend() -> None:
     raw_gradient = _ldlj_series("raw gradient")["paper-variable-force ilic"]
     raw_second = _ldlj_series("raw second differences")["paper-variable-force ilic"]
     assert np.sign(raw_gradient[-1] - raw_gradient[0]) != np.sign(raw_second[-1] - raw_second[0])
+
+
+def _plain_hand_measures(q: np.ndarray, qdot: np.ndarray, robot, dt: float):
+    """Speed, path length and LDLJ of one iteration by numpy and scipy alone: the links'
+    directions by np.cos and np.sin at every sample, J(q) q̇, the summed step lengths, and
+    :func:`reference_ldlj` of the velocity."""
+    q12 = q[:, 0] + q[:, 1]
+    hand = np.stack([robot.l1 * np.cos(q[:, 0]) + robot.l2 * np.cos(q12),
+                     robot.l1 * np.sin(q[:, 0]) + robot.l2 * np.sin(q12)], axis=1)  # fmt: skip
+    w12 = qdot[:, 0] + qdot[:, 1]
+    v = np.stack([-robot.l1 * np.sin(q[:, 0]) * qdot[:, 0] - robot.l2 * np.sin(q12) * w12,
+                  robot.l1 * np.cos(q[:, 0]) * qdot[:, 0] + robot.l2 * np.cos(q12) * w12],
+                 axis=1)  # fmt: skip
+    length = float(np.sqrt((np.diff(hand, axis=0) ** 2).sum(axis=1)).sum())
+    ldlj_value = reference_ldlj(v, dt) if np.isfinite(v).all() else math.nan
+    return np.sqrt((v * v).sum(axis=1)), length, ldlj_value
+
+
+def test_the_hands_pass_is_numpys_kinematics_and_the_documented_ldlj() -> None:
+    """:func:`hand_rows` of a stack of iterations (the rows side by side, the links' sines by
+    steps between anchors) gives each row's speed, path length and LDLJ of plain numpy forward
+    kinematics, scipy's filtfilt and numpy's gradient: real sessions, an arm too fast for the
+    series steps (the C library's sines there), and a row with a non-finite sample."""
+    from rehab_dashboard.core.smoothness import _lowpass
+    from rehab_dashboard.core.smoothness_pass import hand_rows
+
+    dt = 0.001
+    c, filtered = _lowpass(dt, LDLJ_CUTOFF_HZ)
+    edge = round(LDLJ_EDGE / dt)
+    stacks = []
+    for name in SCENARIOS:
+        cfg = scenario_config(name).with_overrides({"session.iterations": 3})
+        for run in run_session(cfg).runs.values():
+            q = np.stack([it.trace.q for it in run.iterations])
+            stacks.append((q, np.stack([it.trace.qdot for it in run.iterations])))
+    robot = robot_array(scenario_config(SCENARIOS[0]).robot)
+    rng = np.random.default_rng(8)
+    q = np.cumsum(rng.normal(scale=0.2, size=(3, 1000, 2)), axis=1)  # steps beyond 1/32 rad
+    q[2, 400, 1] = math.nan
+    stacks.append((q, np.gradient(q, dt, axis=1)))
+    assert (np.abs(np.diff(q[:2], axis=1)) > 1 / 32).sum() > 1000
+    for q, qdot in stacks:
+        speed, length, ldljs = hand_rows(q, qdot, robot, dt, c, filtered, edge)
+        for r in range(len(q)):
+            want_speed, want_length, want_ldlj = _plain_hand_measures(q[r], qdot[r], robot, dt)
+            assert np.array_equal(np.isnan(speed[r]), np.isnan(want_speed))
+            ok = ~np.isnan(want_speed)
+            assert np.allclose(speed[r][ok], want_speed[ok], rtol=1e-12, atol=1e-15)
+            if math.isnan(want_length):
+                assert math.isnan(length[r]) and math.isnan(ldljs[r])
+                continue
+            assert length[r] == pytest.approx(want_length, rel=1e-12)
+            assert ldljs[r] == pytest.approx(want_ldlj, rel=1e-9)

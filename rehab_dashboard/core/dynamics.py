@@ -293,8 +293,8 @@ def step_sincos(delta: float) -> tuple[float, float]:
     """(sin δ, 1 − cos δ) of a small step ``delta`` = δ (|δ| ≤ :data:`SHIFT_MAX`, where these
     truncations are within an ulp or so): sin δ to δ⁷/7! and 1 − cos δ to δ⁸/8!, nested.
 
-    The step of :func:`shifted_sincos`, apart so that a loop over many steps can take them all
-    before its recurrence; ``delta`` [rad].
+    The step of :func:`shifted_sincos` (the links of design section 2 at a nearby angle), apart
+    so that a loop over many steps can take them all before its recurrence; ``delta`` [rad].
     """
     d = delta
     d2 = d * d

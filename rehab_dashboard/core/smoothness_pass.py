@@ -1,11 +1,14 @@
 """The compiled passes behind :mod:`.smoothness`: the hand's motion, its path length and LDLJ.
 
-* :func:`hand_rows`: one pass over each iteration's q and q̇ gives the hand's speed (for SPARC),
-  its path length and its LDLJ: the hand path and velocity from
+* :func:`hand_rows`: each iteration's q and q̇ give the hand's speed (for SPARC), its path
+  length and its LDLJ: the hand path and velocity from
   :func:`~rehab_dashboard.core.dynamics.link_trig`,
   :func:`~rehab_dashboard.core.dynamics.elbow_hand_of_trig` and
   :func:`~rehab_dashboard.core.dynamics.hand_velocity_of_trig` (the one definition of the
-  kinematics), the velocity low-passed by :func:`zero_lag_lowpass`, then differentiated.
+  kinematics), the velocity low-passed by :func:`zero_lag_lowpass`, then differentiated. The
+  iterations run side by side, sample by sample (each row's column its own recurrence), the
+  independent steps of a recurrence taken for all samples before it, so the compiled loops run
+  over several rows or samples at once; every value is that of the row alone, in the same order.
 * :func:`lowpass_coefficients` and :func:`zero_lag_lowpass`: a second-order Butterworth low-pass
   (bilinear transform with pre-warping) run forward and backward, as ``scipy.signal.filtfilt``
   runs it by default: odd extension by 3 × 3 = 9 samples at each end (fewer when the trace is
@@ -172,7 +175,7 @@ def ldlj_row(v: np.ndarray, dt: float, c: np.ndarray, filtered: bool, edge: int)
     n = v.shape[0]
     if n - 1 - 2 * edge < 2 or not _finite(v):
         return math.nan
-    return _ldlj_of_smooth(zero_lag_lowpass_columns(v, c) if filtered else v, dt, edge, 1)[0]
+    return float(_ldlj_of_smooth(zero_lag_lowpass_columns(v, c) if filtered else v, dt, edge, 1)[0])
 
 
 @njit(cache=True, inline="always")
@@ -192,7 +195,7 @@ def _ldlj_of_smooth(smooth: np.ndarray, dt: float, edge: int, rows: int) -> np.n
     at least 3 samples ``edge`` samples or more from each end; ``(rows,)``. A row that is not
     finite gives a meaningless value."""
     n, w = smooth.shape
-    d = w // rows
+    d = w // max(rows, 1)
     lo, hi = edge, n - 1 - edge
     acc = np.empty((n, w))
     _gradient(smooth, dt, acc, max(lo - 1, 0), min(hi + 1, n - 1))
@@ -204,8 +207,9 @@ def _ldlj_of_smooth(smooth: np.ndarray, dt: float, edge: int, rows: int) -> np.n
     last = np.empty(rows)
     s = np.empty(rows)
     for i in range(lo, hi + 1):
-        j2[:] = 0.0
-        s[:] = 0.0
+        for r in range(rows):
+            j2[r] = 0.0
+            s[r] = 0.0
         for j in range(d):
             for r in range(rows):
                 k = j * rows + r
@@ -213,10 +217,10 @@ def _ldlj_of_smooth(smooth: np.ndarray, dt: float, edge: int, rows: int) -> np.n
                 s[r] += smooth[i, k] * smooth[i, k]
         for r in range(rows):
             top[r] = max(top[r], s[r])
-        if i > lo:
-            for r in range(rows):
+        for r in range(rows):
+            if i > lo:
                 integral[r] += 0.5 * (j2[r] + last[r])
-        last[:] = j2
+            last[r] = j2[r]
     out = np.empty(rows)
     duration = (hi - lo) * dt
     for r in range(rows):
@@ -235,7 +239,7 @@ def path_length_row(x: np.ndarray) -> float:
 
     The path length of :mod:`.smoothness`, beside the measures of design section 10.
     """
-    return _path_lengths(x, 1)[0]
+    return float(_path_lengths(x, 1)[0])
 
 
 @njit(cache=True, nogil=True)
@@ -243,11 +247,12 @@ def _path_lengths(x: np.ndarray, rows: int) -> np.ndarray:
     """:func:`path_length_row` of each of ``rows`` paths side by side in ``x`` ``(n, d·rows)``
     (coordinate j of row r in column j·rows + r), ``(rows,)``."""
     n, w = x.shape
-    d = w // rows
+    d = w // max(rows, 1)
     total = np.zeros(rows)
     s = np.empty(rows)
     for i in range(1, n):
-        s[:] = 0.0
+        for r in range(rows):
+            s[r] = 0.0
         for j in range(d):
             for r in range(rows):
                 dx = x[i, j * rows + r] - x[i - 1, j * rows + r]
