@@ -88,7 +88,7 @@ def _command(
     return m11 * v1 + m12 * v2, m12 * v1 + m22 * v2
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")  # into the kernel's loop: no call per sample
 def ilic_torque(
     w1: float,
     w2: float,
