@@ -181,6 +181,10 @@ def test_refusals_name_the_reason() -> None:
     assert "Input1: range [10 0]; allowed: lo < hi" in _refused(
         good.replace("Range=[-1 1]", "Range=[10 0]", 1)
     )
+    # narrower than the editor's fields can follow (a sigmoid's slope would pass the bound)
+    assert "Input1: range [0 1e-300]; allowed: lo < hi, at least 1e-09 apart" in _refused(
+        good.replace("Range=[-1 1]", "Range=[0 1e-300]", 1)
+    )
     assert "not a .fis" in _refused("hello")
 
 

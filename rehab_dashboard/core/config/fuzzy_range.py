@@ -1,8 +1,9 @@
 """The range [lo, hi] of a fuzzy system's variable, edited one end at a time (design section 9).
 
 A variable is named by its index, as in :mod:`.fuzzy_edit` (0 and 1 the inputs, 2 the output).
-An end may take any finite value within ±:data:`~.fuzzy_system.BOUND` that keeps lo < hi (the
-checks :class:`~.fuzzy_system.Variable` makes) and the range at least :data:`MIN_WIDTH` wide.
+An end may take any finite value within ±:data:`~.fuzzy_system.BOUND` that keeps lo < hi and the
+range at least :data:`~.fuzzy_system.MIN_WIDTH` wide (the checks :class:`~.fuzzy_system.Variable`
+makes).
 The terms' parameters are kept as they are, as MATLAB keeps them when a range changes: a system
 is valid with parameters beyond its ranges (a foot outside the range is common in MATLAB's own
 files), the evaluator clips each input to its range and samples a Mamdani output on its range,
@@ -24,14 +25,10 @@ from rehab_dashboard.core.config.fuzzy_edit import (
     variable_of,
     with_variable,
 )
-from rehab_dashboard.core.config.fuzzy_system import BOUND, FuzzySystem, Variable
+from rehab_dashboard.core.config.fuzzy_system import BOUND, MIN_WIDTH, FuzzySystem, Variable
 from rehab_dashboard.core.errors import ConfigError
 
 __all__ = ["MIN_WIDTH", "RANGE_ENDS", "beyond_range", "end_range", "with_range"]
-
-MIN_WIDTH = 1e-9
-"""The narrowest range an edit makes: a sigmoid's slope may be ±1000 per range width
-(:func:`~.fuzzy_edit.param_range`), which at this width is the bound a parameter may reach."""
 
 RANGE_ENDS = ("lo", "hi")
 """The names of a range's two ends, as the editor's fields and refusals give them."""

@@ -34,6 +34,7 @@ __all__ = [
     "MAX_RULES",
     "MAX_TERMS",
     "MF_PARAMS",
+    "MIN_WIDTH",
     "ORDERED_KINDS",
     "OR_METHODS",
     "SUGENO_OUTPUTS",
@@ -73,6 +74,10 @@ MAX_RULES = 1024
 _MAX_NAME = 200
 BOUND = 1e12
 """No range bound or parameter is larger in magnitude than this."""
+MIN_WIDTH = 1e-9
+"""The narrowest range a variable may have: a sigmoid's slope may be ±1000 per range width
+(:func:`~.fuzzy_edit.param_range`), which at this width is the bound a parameter may reach
+(:data:`BOUND`); on a narrower range the editor's fields would have no consistent limits."""
 
 
 def _fail(where: str, what: str, allowed: str) -> ConfigError:
@@ -145,8 +150,8 @@ class Variable:
         if len(self.range) != 2:
             raise _fail(where, f"range {echo(self.range)}", "[lo hi]")
         lo, hi = (_number(f"{where} range", v) for v in self.range)
-        if not lo < hi:
-            raise _fail(where, f"range [{lo:g} {hi:g}]", "lo < hi")
+        if not hi - lo >= MIN_WIDTH:
+            raise _fail(where, f"range [{lo:g} {hi:g}]", f"lo < hi, at least {MIN_WIDTH:g} apart")
         object.__setattr__(self, "range", (lo, hi))
         if not 1 <= len(self.terms) <= MAX_TERMS:
             raise _fail(where, f"{len(self.terms)} terms", f"1 to {MAX_TERMS}")
