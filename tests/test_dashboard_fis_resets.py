@@ -89,3 +89,44 @@ def test_reset_rules_after_term_edits_runs_the_default_table(connect) -> None:
     assert not editor.folder.visible and g.rules.system is None
     assert "Membership functions: five Gaussian terms" in str(g.rules._end.content)
     _shows_the_file(s, g, editor)
+
+
+def test_reset_to_preset_of_a_dashboard_started_with_a_fis_goes_back_to_that_file(
+    warmed, wait_until
+) -> None:
+    """A dashboard started from a config file that holds a .fis (``serve --config plan.toml``,
+    its own preset beside the named ones) shows that system at once; after its terms were
+    edited, *Reset to preset* goes back to the start config: the file's system as the file has
+    it, its 3×5 table, and the term editor still on the term being edited (the output's High),
+    now with the file's values."""
+    from conftest import WireClient
+
+    from rehab_dashboard.dashboard.app import Dashboard
+    from rehab_dashboard.library.fis import fis_system, fis_values
+
+    values = {**fis_values(WATER_TANK.read_text()), "fuzzy.enabled": True}
+    start = warmed.with_overrides(values, scenario="plan.toml")
+    fis = fis_system(WATER_TANK.read_text())
+    d = Dashboard(start, port=0, extensions=(), plotly_after_s=0.0)
+    client = WireClient(d.ws_url)
+    try:
+        new = wait_until(lambda: set(d.sessions), timeout=20.0)
+        s = d.sessions[min(new)]
+        _settle(s)
+        wait_until(lambda: s.gui.shown is not None and s.gui.plots_added)
+        g, editor = s.gui, s.gui.rules.terms
+        assert _running(s) == fis and editor.folder.visible and len(g.rules.system_rules.rows) == 3
+        assert g.preset.value == "plan.toml"
+        _edited(s, editor)
+        assert _running(s) != fis
+        g.reset_preset.value = True
+        _settle(s)
+        assert s.state.config == start and g.shown.config == start and _running(s) == fis
+        assert editor.folder.visible and editor.selected == (2, 2)
+        assert editor.shape.value == "trimf" and editor.name.value == "High"
+        assert [p.value for p in editor.params[:3]] == ["12.5", "15", "17.5"]
+        assert [f.value for f in editor.range] == ["5", "20"]
+        assert len(g.rules.system_rules.rows) == 3 and not any(r.visible for r in g.rules.rows)
+    finally:
+        client.close()
+        d.stop()
