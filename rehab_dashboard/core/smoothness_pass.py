@@ -201,7 +201,7 @@ def _ldlj_of_smooth(smooth: np.ndarray, dt: float, edge: int, rows: int) -> np.n
     _gradient(smooth, dt, acc, max(lo - 1, 0), min(hi + 1, n - 1))
     jerk = np.empty((n, w))
     _gradient(acc, dt, jerk, lo, hi)
-    top = np.zeros(rows)  # the peak speed's square (the square root is monotone and exact)
+    top = np.zeros(rows)  # the peak speed's square (the square root is monotone, correctly rounded)
     integral = np.zeros(rows)
     j2 = np.empty(rows)
     last = np.empty(rows)
