@@ -110,9 +110,11 @@ LDLJ_CUTOFF_HZ = 10.0
 """The cut-off of the zero-lag low-pass of the hand's motion before LDLJ differentiates it [Hz]."""
 LDLJ_EDGE = 0.1
 """LDLJ leaves out this much at each end of a trace, where the low-pass sees one side only [s]."""
-_PRUNED_COST = 4.0
+_PRUNED_COST = 2.5
 """The pruned spectrum is used while its n × bins products are at most this many times
-N log₂ N (the full FFT's order of work)."""
+N log₂ N (the full FFT's order of work): where the two took the same time on this project's
+machine (one profile of 2 048 to 8 192 samples at 100 Hz to 1 kHz: the pruned one 2.4 × faster
+at 2.56, 12 % slower at 2.94)."""
 
 
 def sparc(
