@@ -265,6 +265,9 @@ def test_a_range_edited_runs_and_the_figures_axes_follow(connect) -> None:
     assert _running(s).inputs[1].terms[:3] == fis.inputs[1].terms[:3]
     line = "Outside the range (kept as they are; inputs are clipped to it): Too Low, Low, Medium."
     assert line in str(editor.ranges.content)  # Medium: trapmf [7.5 10 12.5 15], centre 11.25
+    assert "on [12, 30] (its ends: lo < hi, at least 1e-09 apart, within ±1e+12)." in str(
+        editor.ranges.content
+    )
     assert _axes(g)[1]["range"] == pytest.approx([12 - 0.54, 30 + 0.54])
 
     editor.select(2, 0)  # the output [5, 20]: a lo of 16 cuts the rules' sets below it

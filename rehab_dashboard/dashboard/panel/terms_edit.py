@@ -43,7 +43,13 @@ from rehab_dashboard.core.config.fuzzy_range import (
     end_range,
     with_range,
 )
-from rehab_dashboard.core.config.fuzzy_system import BOUND, FuzzySystem, Term, system_json
+from rehab_dashboard.core.config.fuzzy_system import (
+    BOUND,
+    MIN_WIDTH,
+    FuzzySystem,
+    Term,
+    system_json,
+)
 from rehab_dashboard.dashboard.panel.bindings import Bindings, Control, format_value
 from rehab_dashboard.dashboard.panel.notices import Guard
 from rehab_dashboard.reporting.figures.system import loaded_system
@@ -196,7 +202,8 @@ class TermsEditor:
             else ""
         )
         self.ranges.content = (
-            f"{var.name} on [{lo:.6g}, {hi:.6g}] (its ends: lo < hi, within ±{BOUND:.6g})."
+            f"{var.name} on [{lo:.6g}, {hi:.6g}] (its ends: lo < hi, at least {MIN_WIDTH:g} "
+            f"apart, within ±{BOUND:.6g})."
             f"{outside} Allowed for {term.name}: {each}"
         )
         gone = len(rules_naming(system, v, t))
