@@ -340,10 +340,7 @@ def hand_rows(
     # every row's components low-passed side by side: each column's recurrence is its own
     found = _ldlj_of_smooth(zero_lag_lowpass_columns(v, c) if filtered else v, dt, edge, rows)
     for r in range(rows):
-        finite = True
-        for i in range(n):
-            finite = finite and math.isfinite(v[i, r]) and math.isfinite(v[i, rows + r])
-        if finite:
+        if _finite(v[:, r::rows]):  # row r's components, columns r and rows + r
             ldlj[r] = found[r]
     return speed, length, ldlj
 
