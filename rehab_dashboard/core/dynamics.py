@@ -30,10 +30,10 @@ from collections.abc import Sequence
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 from numpy.typing import ArrayLike
 
 from rehab_dashboard.core.config import RobotParams
+from rehab_dashboard.core.jit import njit
 
 __all__ = [
     "SHIFT_MAX",
@@ -54,6 +54,7 @@ __all__ = [
     "mass",
     "mass_matrix",
     "mass_of_cos",
+    "near_sincos",
     "plane_gravity",
     "robot_array",
     "rotated_sincos",
@@ -130,7 +131,7 @@ def file_angles(q: ArrayLike, signs: Sequence[float], offsets: Sequence[float]) 
     return out
 
 
-@njit(cache=True)
+@njit()
 def mass(q2: float, p: Robot) -> tuple[float, float, float]:
     """(m11, m12, m22) of M(q) (paper section 3) for the robot ``p``.
 
@@ -139,7 +140,7 @@ def mass(q2: float, p: Robot) -> tuple[float, float, float]:
     return mass_of_cos(math.cos(q2), p)
 
 
-@njit(cache=True)
+@njit()
 def mass_of_cos(c2: float, p: Robot) -> tuple[float, float, float]:
     """:func:`mass` from ``c2`` = cos q2 (when the caller has it already), for the robot ``p``.
 
@@ -152,7 +153,7 @@ def mass_of_cos(c2: float, p: Robot) -> tuple[float, float, float]:
     return m11, m12, m22
 
 
-@njit(cache=True)
+@njit()
 def coriolis(q2: float, qd1: float, qd2: float, p: Robot) -> tuple[float, float, float]:
     """(c11, c12, c21) of C(q, q̇) for the robot ``p``; c22 = 0 (paper section 3).
 
@@ -161,7 +162,7 @@ def coriolis(q2: float, qd1: float, qd2: float, p: Robot) -> tuple[float, float,
     return coriolis_of_sin(math.sin(q2), qd1, qd2, p)
 
 
-@njit(cache=True)
+@njit()
 def coriolis_of_sin(s2: float, qd1: float, qd2: float, p: Robot) -> tuple[float, float, float]:
     """:func:`coriolis` from ``s2`` = sin q2 (when the caller has it already), for the robot ``p``.
 
@@ -171,7 +172,7 @@ def coriolis_of_sin(s2: float, qd1: float, qd2: float, p: Robot) -> tuple[float,
     return -h * qd2, -h * (qd1 + qd2), h * qd1
 
 
-@njit(cache=True)
+@njit()
 def gravity(q1: float, q2: float, p: Robot) -> tuple[float, float]:
     """G(q) (paper section 3) of the robot ``p``, gravity acting in the plane of motion.
 
@@ -180,7 +181,7 @@ def gravity(q1: float, q2: float, p: Robot) -> tuple[float, float]:
     return gravity_of_cos(math.cos(q1), math.cos(q1 + q2), p)
 
 
-@njit(cache=True)
+@njit()
 def gravity_of_cos(c1: float, c12: float, p: Robot) -> tuple[float, float]:
     """:func:`gravity` from ``c1`` = cos q1 and ``c12`` = cos(q1 + q2) (when the caller has them
     already), for the robot ``p``.
@@ -257,7 +258,7 @@ def _flat(a: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(a.reshape(-1, 2), dtype=np.float64)
 
 
-@njit(cache=True, inline="always")
+@njit(inline="always")
 def link_trig(q1: float, q2: float) -> tuple[float, float, float, float]:
     """cos q1, sin q1, cos(q1 + q2), sin(q1 + q2): the directions of the two links.
 
@@ -270,7 +271,7 @@ def link_trig(q1: float, q2: float) -> tuple[float, float, float, float]:
     return math.cos(q1), math.sin(q1), math.cos(q12), math.sin(q12)
 
 
-@njit(cache=True, inline="always")
+@njit(inline="always")
 def shifted_sincos(s: float, c: float, q: float, delta: float) -> tuple[float, float]:
     """(sin(q + δ), cos(q + δ)) for ``delta`` = δ, given ``s`` = sin q and ``c`` = cos q.
 
@@ -288,7 +289,23 @@ def shifted_sincos(s: float, c: float, q: float, delta: float) -> tuple[float, f
     return rotated_sincos(s, c, sd, omc)
 
 
-@njit(cache=True, inline="always")
+@njit(inline="always")
+def near_sincos(s: float, c: float, delta: float) -> tuple[float, float]:
+    """:func:`shifted_sincos` without the C library: the same values for |δ| ≤
+    :data:`SHIFT_MAX`, NaN beyond (a caller that takes NaN for a diverged run repeats that run
+    with :func:`shifted_sincos`). Free of calls, so a loop over many runs side by side
+    compiles to vector instructions (:mod:`~rehab_dashboard.core.lanes`).
+
+    ``delta`` [rad]; ``s``, ``c`` = sin q, cos q.
+    """
+    sd, omc = step_sincos(delta)
+    a, b = rotated_sincos(s, c, sd, omc)
+    if abs(delta) > SHIFT_MAX:
+        return math.nan, math.nan
+    return a, b
+
+
+@njit(inline="always")
 def step_sincos(delta: float) -> tuple[float, float]:
     """(sin δ, 1 − cos δ) of a small step ``delta`` = δ (|δ| ≤ :data:`SHIFT_MAX`, where these
     truncations are within an ulp or so): sin δ to δ⁷/7! and 1 − cos δ to δ⁸/8!, nested.
@@ -304,7 +321,7 @@ def step_sincos(delta: float) -> tuple[float, float]:
     return sd, omc
 
 
-@njit(cache=True, inline="always")
+@njit(inline="always")
 def rotated_sincos(s: float, c: float, sd: float, omc: float) -> tuple[float, float]:
     """(sin(q + δ), cos(q + δ)) = (s + (c sin δ − s (1 − cos δ)), c − (s sin δ + c (1 − cos δ)))
     from ``s`` = sin q, ``c`` = cos q and :func:`step_sincos`' ``sd`` = sin δ and ``omc`` =
@@ -315,7 +332,7 @@ def rotated_sincos(s: float, c: float, sd: float, omc: float) -> tuple[float, fl
     return s + (c * sd - s * omc), c - (s * sd + c * omc)
 
 
-@njit(cache=True, inline="always")
+@njit(inline="always")
 def elbow_hand_of_trig(
     c1: float, s1: float, c12: float, s12: float, p: Robot
 ) -> tuple[float, float, float, float]:
@@ -329,7 +346,7 @@ def elbow_hand_of_trig(
     return ex, ey, ex + p.l2 * c12, ey + p.l2 * s12
 
 
-@njit(cache=True, inline="always")
+@njit(inline="always")
 def hand_velocity_of_trig(
     c1: float, s1: float, c12: float, s12: float, qd1: float, qd2: float, p: Robot
 ) -> tuple[float, float]:
@@ -342,7 +359,7 @@ def hand_velocity_of_trig(
     return -p.l1 * s1 * qd1 - p.l2 * s12 * w12, p.l1 * c1 * qd1 + p.l2 * c12 * w12
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def _kinematics_rows(q: np.ndarray, qdot: np.ndarray, p: Robot) -> np.ndarray:
     """Elbow, hand and (when ``qdot`` has the rows of ``q``) hand velocity of ``(m, 2)`` q, as
     a ``(3, m, 2)`` array, in one compiled pass."""

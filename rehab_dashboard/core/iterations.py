@@ -12,10 +12,10 @@ to the bit (``tests/test_simulation.py``).
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from rehab_dashboard.core.controllers import Gains
 from rehab_dashboard.core.dynamics import Robot
+from rehab_dashboard.core.jit import njit
 from rehab_dashboard.core.kernel import Memory, Samples, Trial, run_trial
 from rehab_dashboard.core.limb import Limb
 from rehab_dashboard.core.metrics import BAND_START, pooled_sums, saturated_rows
@@ -28,7 +28,7 @@ POOLED = 12
 :func:`~rehab_dashboard.core.metrics.pooled_sums`, the saturated fraction and E_k."""
 
 
-@njit(cache=True)
+@njit()
 def should_stop(history: np.ndarray, count: int, tol: float) -> bool:
     """The learning stop of paper section 4 after ``count`` iterations of RMS force errors
     ``history`` [N·m]: the last below ``tol`` [N·m], or grown twice in a row; never for
@@ -44,7 +44,7 @@ def should_stop(history: np.ndarray, count: int, tol: float) -> bool:
     return count >= 3 and last > history[count - 2] > history[count - 3]
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def run_iterations(
     trial: Trial,
     robot: Robot,

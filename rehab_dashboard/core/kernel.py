@@ -32,7 +32,6 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
 from rehab_dashboard.core.controllers import ILIC, Gains
 from rehab_dashboard.core.controllers.ilic import ilic_torque, impedance_error
@@ -44,6 +43,7 @@ from rehab_dashboard.core.dynamics import (
     mass_of_cos,
     shifted_sincos,
 )
+from rehab_dashboard.core.jit import njit
 from rehab_dashboard.core.limb import Limb, spasm_weights
 from rehab_dashboard.core.plant import (
     RK4,
@@ -52,6 +52,7 @@ from rehab_dashboard.core.plant import (
     acceleration,
     limb_force_row,
     step_from,
+    table_row,
 )
 from rehab_dashboard.core.reference import CONSTANT, desired_trajectory, target_profile
 
@@ -198,7 +199,7 @@ def time_table(
     )
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def run_trial(
     trial: Trial,
     robot: Robot,
@@ -326,8 +327,9 @@ def run_trial(
                 g1, g2 = limb_force_row(table, i0 + 2 * j, s1, s2, s3, s4, limb, nominal)
                 a1, a2 = acceleration(s2, s4, sn1, cs1, sn2, cs2, u1 + g1, u2 + g2, robot)
             s1, s2, s3, s4 = step_from(
-                table, i0 + 2 * j, s1, s2, s3, s4, a1, a2, sn1, cs1, sn2, cs2, u1, u2, h, robot,
-                limb, nominal, trial.integrator,
+                table_row(table, i0 + 2 * j + 1), table_row(table, i0 + 2 * j + 2), s1, s2, s3,
+                s4, a1, a2, sn1, cs1, sn2, cs2, u1, u2, h, robot, limb, nominal,
+                trial.integrator, True,
             )  # fmt: skip
         # |x| <= limit is False for NaN, so this also catches a non-finite state
         if not (abs(s1) <= Q_LIMIT and abs(s3) <= Q_LIMIT):

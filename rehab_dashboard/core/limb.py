@@ -18,9 +18,9 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
 from rehab_dashboard.core.config import LimbParams
+from rehab_dashboard.core.jit import njit
 
 __all__ = [
     "Limb",
@@ -128,7 +128,7 @@ def limb_model(p: LimbParams, state: LimbState) -> Limb:
     )
 
 
-@njit(cache=True)
+@njit()
 def spasm_weight(t: float, t0: float, d: float) -> float:
     """Raised cosine w(t): 0 outside [t0, t0 + d], rising to 1 at the middle.
 
@@ -139,7 +139,7 @@ def spasm_weight(t: float, t0: float, d: float) -> float:
     return 0.5 * (1.0 - math.cos(2.0 * math.pi * (t - t0) / d))
 
 
-@njit(cache=True)
+@njit()
 def spasm_weights(t: np.ndarray, t0: float, d: float) -> np.ndarray:
     """:func:`spasm_weight` at every time of ``t`` (the kernel's time table, the 3D view).
 
@@ -151,7 +151,7 @@ def spasm_weights(t: np.ndarray, t0: float, d: float) -> np.ndarray:
     return out
 
 
-@njit(cache=True)
+@njit()
 def interaction_torque(
     q1: float,
     qd1: float,

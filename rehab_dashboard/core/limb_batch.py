@@ -8,14 +8,14 @@ of thousands of times per repetition, too many for a call from Python per sample
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from rehab_dashboard.core.jit import njit
 from rehab_dashboard.core.limb import Limb, interaction_torque
 
 __all__ = ["limb_torques"]
 
 
-@njit(cache=True)
+@njit()
 def limb_torques(
     q: np.ndarray,
     qdot: np.ndarray,

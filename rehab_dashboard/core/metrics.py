@@ -22,7 +22,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
+
+from rehab_dashboard.core.jit import njit
 
 __all__ = [
     "BAND_START",
@@ -124,7 +125,7 @@ def _overshoot(f: np.ndarray, target: np.ndarray, scale: np.ndarray, first: int)
     return 100.0 * worst
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def pooled_sums(
     t: np.ndarray,
     q: np.ndarray,
@@ -241,7 +242,7 @@ def saturated_fraction(saturated: np.ndarray | None) -> float:
     return float(saturated_rows(rows))
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def saturated_rows(saturated: np.ndarray) -> float:
     """The rows of ``saturated`` ``(n, j)`` with any entry above ½, over n; NaN if any entry is
     not finite.

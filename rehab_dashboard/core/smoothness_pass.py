@@ -26,7 +26,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from rehab_dashboard.core.dynamics import (
     SHIFT_MAX,
@@ -38,6 +37,7 @@ from rehab_dashboard.core.dynamics import (
     shifted_sincos,
     step_sincos,
 )
+from rehab_dashboard.core.jit import njit
 from rehab_dashboard.core.spectrum import SpectrumTables, sparc_pruned_rows
 
 __all__ = [
@@ -61,7 +61,7 @@ sample and from the previous sample's by :func:`~rehab_dashboard.core.dynamics.s
 between (a few ulps from the library's)."""
 
 
-@njit(cache=True)
+@njit()
 def lowpass_coefficients(cutoff: float, fs: float) -> np.ndarray:
     """[b0, b1, b2, a1, a2] (a0 = 1) of the second-order Butterworth low-pass at ``cutoff`` for
     samples at ``fs``: the bilinear transform of 1/(s² + √2 s + 1) with the cut-off pre-warped,
@@ -79,7 +79,7 @@ def lowpass_coefficients(cutoff: float, fs: float) -> np.ndarray:
     )
 
 
-@njit(cache=True, inline="always")
+@njit(inline="always")
 def _lfilter_pass(x: np.ndarray, y: np.ndarray, c: np.ndarray, forward: bool) -> None:
     """y = the filter ``c`` over each column of ``(m, d)`` x (transposed direct form II),
     forward or from the end, started in the steady state of the first sample it reads; the
@@ -105,7 +105,7 @@ def _lfilter_pass(x: np.ndarray, y: np.ndarray, c: np.ndarray, forward: bool) ->
             y[n, j] = yn
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def zero_lag_lowpass(x: np.ndarray, c: np.ndarray) -> np.ndarray:
     """``x`` ``(n,)`` filtered forward and backward by :func:`lowpass_coefficients`' ``c``, as
     ``scipy.signal.filtfilt(b, a, x)`` does by default (odd extension by :data:`PAD` samples, or
@@ -119,7 +119,7 @@ def zero_lag_lowpass(x: np.ndarray, c: np.ndarray) -> np.ndarray:
     return zero_lag_lowpass_columns(x.reshape(-1, 1), c)[:, 0].copy()
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def zero_lag_lowpass_columns(x: np.ndarray, c: np.ndarray) -> np.ndarray:
     """:func:`zero_lag_lowpass` by the coefficients ``c`` of each column of ``x`` ``(n, d)``, the
     columns side by side.
@@ -144,7 +144,7 @@ def zero_lag_lowpass_columns(x: np.ndarray, c: np.ndarray) -> np.ndarray:
     return back[pad : pad + n].copy()
 
 
-@njit(cache=True, inline="always")
+@njit(inline="always")
 def _gradient(x: np.ndarray, dt: float, out: np.ndarray, lo: int, hi: int) -> None:
     """Rows ``lo`` … ``hi`` of ``numpy.gradient(x, dt, axis=0)`` of ``(n, d)`` x (n ≥ 2) in
     ``out``: central differences, one-sided at the ends; the columns side by side."""
@@ -161,7 +161,7 @@ def _gradient(x: np.ndarray, dt: float, out: np.ndarray, lo: int, hi: int) -> No
                 out[i, j] = (x[i + 1, j] - x[i - 1, j]) / (2.0 * dt)
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def ldlj_row(v: np.ndarray, dt: float, c: np.ndarray, filtered: bool, edge: int) -> float:
     """LDLJ of one velocity ``v`` ``(n, d)`` [m/s] sampled every ``dt`` s (Balasubramanian et al.
     2015, eq. 5): each component low-passed (:func:`zero_lag_lowpass` by the coefficients ``c``
@@ -178,7 +178,7 @@ def ldlj_row(v: np.ndarray, dt: float, c: np.ndarray, filtered: bool, edge: int)
     return float(_ldlj_of_smooth(zero_lag_lowpass_columns(v, c) if filtered else v, dt, edge, 1)[0])
 
 
-@njit(cache=True, inline="always")
+@njit(inline="always")
 def _finite(v: np.ndarray) -> bool:
     """Whether every entry of ``(n, d)`` v is finite."""
     for i in range(v.shape[0]):
@@ -188,7 +188,7 @@ def _finite(v: np.ndarray) -> bool:
     return True
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def _ldlj_of_smooth(smooth: np.ndarray, dt: float, edge: int, rows: int) -> np.ndarray:
     """:func:`ldlj_row` of each of ``rows`` velocities side by side in ``smooth`` ``(n, d·rows)``
     (component j of row r in column j·rows + r), already low-passed (or left as they are), with
@@ -233,7 +233,7 @@ def _ldlj_of_smooth(smooth: np.ndarray, dt: float, edge: int, rows: int) -> np.n
     return out
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def path_length_row(x: np.ndarray) -> float:
     """Σ‖x_{n+1} − x_n‖ of one path ``x`` ``(n, d)``, the sum taken in order.
 
@@ -242,7 +242,7 @@ def path_length_row(x: np.ndarray) -> float:
     return float(_path_lengths(x, 1)[0])
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def _path_lengths(x: np.ndarray, rows: int) -> np.ndarray:
     """:func:`path_length_row` of each of ``rows`` paths side by side in ``x`` ``(n, d·rows)``
     (coordinate j of row r in column j·rows + r), ``(rows,)``."""
@@ -262,7 +262,7 @@ def _path_lengths(x: np.ndarray, rows: int) -> np.ndarray:
     return total
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def _link_trig_rows(q: np.ndarray, sn: np.ndarray, cs: np.ndarray) -> None:
     """The sines ``sn`` and cosines ``cs`` ``(n, 2·rows)`` of each row's links (q1 in column r,
     q1 + q2 in column rows + r) for ``q`` ``(rows, n, 2)``: :func:`link_trig` at every
@@ -301,7 +301,7 @@ def _link_trig_rows(q: np.ndarray, sn: np.ndarray, cs: np.ndarray) -> None:
                                                         angle[i, j] - a)  # fmt: skip
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def hand_rows(
     q: np.ndarray,
     qdot: np.ndarray,
@@ -345,7 +345,7 @@ def hand_rows(
     return speed, length, ldlj
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def hand_measures(
     q: np.ndarray,
     qdot: np.ndarray,

@@ -23,7 +23,8 @@ from functools import lru_cache
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
+
+from rehab_dashboard.core.jit import njit
 
 __all__ = [
     "BLOCK",
@@ -80,7 +81,7 @@ def spectrum_tables(n: int, nfft: int, bins: int) -> SpectrumTables:
     )  # fmt: skip
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def pruned_spectrum(v: np.ndarray, tables: SpectrumTables) -> np.ndarray:
     """|V(f_k)| of ``v`` ``(n,)`` zero-padded to the N points of ``tables``
     (:func:`spectrum_tables`), at their first bins.
@@ -92,7 +93,7 @@ def pruned_spectrum(v: np.ndarray, tables: SpectrumTables) -> np.ndarray:
     return out
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def pruned_spectra(v: np.ndarray, rows: np.ndarray, tables: SpectrumTables) -> np.ndarray:
     """:func:`pruned_spectrum` with ``tables`` of the ``rows`` of ``v`` ``(m, n)``,
     ``(len(rows), bins)``.
@@ -148,7 +149,7 @@ def pruned_spectra(v: np.ndarray, rows: np.ndarray, tables: SpectrumTables) -> n
     return out
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def spectral_arc(mag: np.ndarray, peak: float, freqs: np.ndarray, threshold: float) -> float:
     """SPARC from the magnitudes ``mag`` at the frequencies ``freqs`` [Hz] up to the cut-off and the
     spectrum's ``peak``: the arc length of V̂ = mag/peak from the first to the last bin with
@@ -179,7 +180,7 @@ def spectral_arc(mag: np.ndarray, peak: float, freqs: np.ndarray, threshold: flo
     return -arc
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def sparc_pruned_rows(
     v: np.ndarray, rows: np.ndarray, tables: SpectrumTables, freqs: np.ndarray, threshold: float
 ) -> np.ndarray:

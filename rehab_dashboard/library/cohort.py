@@ -29,8 +29,9 @@ cell ``i mod C`` (the first grid key varying slowest).
 Every row of a cohort's table is one patient × controller × iteration: the patient's index, the
 controller, k, ``session.seed`` and the varied keys, every field of
 :class:`~rehab_dashboard.core.simulation.IterationMetrics`, and ``diverged`` (the run diverged at or
-before this iteration; its measures are then NaN). :func:`run_patients` builds no trace
-(:func:`~rehab_dashboard.core.simulation.session_metrics`).
+before this iteration; its measures are then NaN). :func:`run_patients` builds no trace: it
+takes each patient's :func:`~rehab_dashboard.core.simulation.session_metrics`, the runs of many
+patients side by side (:func:`~rehab_dashboard.core.session_batch.batch_metrics`).
 """
 
 from __future__ import annotations
@@ -42,7 +43,8 @@ import operator
 from collections.abc import Sequence
 from typing import Any
 
-from rehab_dashboard.core.simulation import IterationMetrics, session_metrics
+from rehab_dashboard.core.session_batch import batch_metrics
+from rehab_dashboard.core.simulation import IterationMetrics
 from rehab_dashboard.library.cohort_spec import (
     MAX_PATIENTS,
     CohortSpec,
@@ -99,10 +101,10 @@ def run_patients(spec: CohortSpec, patients: Sequence[int]) -> dict[str, list[An
     cols["diverged"] = []
     blank = {name: (False if kind == "bool" else math.nan) for name, kind in measures.items()}
     fields = operator.itemgetter(*measures)
-    for i in patients:
-        cfg = patient_config(spec, i)
+    order = list(patients)
+    cfgs = [patient_config(spec, i) for i in order]
+    for i, cfg, runs in zip(order, cfgs, batch_metrics(cfgs, spec.controllers), strict=True):
         values = {key: _cell(cfg.get(key)) for key in spec.keys}
-        runs = session_metrics(cfg, spec.controllers)
         n = cfg.session.iterations
         for name in spec.controllers:
             done = runs[name]  # k = 1, 2, … up to a divergence

@@ -21,15 +21,14 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
-
 from rehab_dashboard.core.controllers import Gains
 from rehab_dashboard.core.controllers.limit import saturate
+from rehab_dashboard.core.jit import njit
 
 __all__ = ["ilic_torque", "impedance_error", "switching"]
 
 
-@njit(cache=True)
+@njit()
 def impedance_error(
     x: float, x_dot: float, fe: float, fkd_dot: float, f_dot: float, ctl: Gains
 ) -> tuple[float, float]:
@@ -45,7 +44,7 @@ def impedance_error(
     return ctl.a_x * x + ctl.cd * x_dot - fe, ctl.a_x * x_dot - (fkd_dot - f_dot)
 
 
-@njit(cache=True)
+@njit()
 def switching(s: float, ctl: Gains) -> float:
     """φ(s) of the sliding variable ``s``: sgn(s) as printed, or the boundary layer sat(s/δ)
     (R1) when the gains ``ctl`` say so.
@@ -61,7 +60,7 @@ def switching(s: float, ctl: Gains) -> float:
     return 0.0
 
 
-@njit(cache=True)
+@njit()
 def _command(
     w1: float,
     w2: float,
@@ -88,7 +87,7 @@ def _command(
     return m11 * v1 + m12 * v2, m12 * v1 + m22 * v2
 
 
-@njit(cache=True, inline="always")  # into the kernel's loop: no call per sample
+@njit(inline="always")  # into the kernel's loop: no call per sample
 def ilic_torque(
     w1: float,
     w2: float,

@@ -12,15 +12,14 @@ swaps M_d and K_d). The command is then clipped to the actuator limit ±τ_max p
 
 from __future__ import annotations
 
-from numba import njit
-
 from rehab_dashboard.core.controllers import Gains
 from rehab_dashboard.core.controllers.limit import saturate
+from rehab_dashboard.core.jit import njit
 
 __all__ = ["impedance_torque"]
 
 
-@njit(cache=True)
+@njit()
 def impedance_torque(
     x1: float,
     x2: float,

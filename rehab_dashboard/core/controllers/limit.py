@@ -3,12 +3,12 @@ controller."""
 
 from __future__ import annotations
 
-from numba import njit
+from rehab_dashboard.core.jit import njit
 
 __all__ = ["saturate"]
 
 
-@njit(cache=True)
+@njit()
 def saturate(tau: float, limit: float) -> tuple[float, bool]:
     """(τ clipped to ±limit, whether it was beyond); ``limit = inf`` is no limit.
 

@@ -15,9 +15,9 @@ import threading
 from typing import Any
 
 import numpy as np
-from numba import njit
 from numpy.typing import NDArray
 
+from rehab_dashboard.core.jit import njit
 from rehab_dashboard.core.recovery.terms import OUTPUT_UNIVERSE, W_AREA, W_MOMENT, Sampled
 
 __all__ = ["BLOCK", "PARALLEL_POINTS", "defuzzify"]
@@ -28,7 +28,7 @@ _LOADED_IN = os.getpid()
 _CORES = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
 
 
-@njit(cache=True)
+@njit()
 def _aggregated(cuts: Any, mf: Any, k: int) -> float:
     """max over terms of min(cut, sampled term) at universe sample k."""
     f = 0.0
@@ -39,7 +39,7 @@ def _aggregated(cuts: Any, mf: Any, k: int) -> float:
     return f
 
 
-@njit(cache=True)
+@njit()
 def _aggregated_at(cuts: Any, x: Any, mf: Any, slope: Any, j: int, u: float) -> float:
     """The same at a point u of segment j, with each term linearly interpolated (np.interp);
     ``slope`` the terms' slope on each segment (``Sampled.slope``)."""
@@ -51,14 +51,14 @@ def _aggregated_at(cuts: Any, x: Any, mf: Any, slope: Any, j: int, u: float) -> 
     return f
 
 
-@njit(cache=True)
+@njit()
 def _segment(x1: float, y1: float, x2: float, y2: float) -> tuple[float, float]:
     """(area, moment) of the linear piece from (x1, y1) to (x2, y2)."""
     h = x2 - x1
     return 0.5 * h * (y1 + y2), h / 6.0 * ((2.0 * x1 + x2) * y1 + (x1 + 2.0 * x2) * y2)
 
 
-@njit(cache=True)
+@njit()
 def _segment_of(x: Any, u: float) -> int:
     """The segment j with x[j] <= u < x[j + 1], clamped to [0, len(x) − 2]."""
     lo = 0
@@ -72,7 +72,7 @@ def _segment_of(x: Any, u: float) -> int:
     return lo
 
 
-@njit(cache=True)
+@njit()
 def _crossings(c: float, x: Any, m: Any, peak: int, out: Any, n: int) -> int:
     """Append to ``out`` where the sampled unimodal term ``m`` crosses level ``c``.
 
@@ -109,7 +109,7 @@ def _crossings(c: float, x: Any, m: Any, peak: int, out: Any, n: int) -> int:
     return n
 
 
-@njit(cache=True)
+@njit()
 def _base_block(
     cuts: Any, first: int, count: int, mf: Any, wa: Any, wm: Any, area: Any, moment: Any,
     scratch: Any,
@@ -150,7 +150,7 @@ BLOCK = 32
 """Points whose base sums go side by side (:func:`_base_block`)."""
 
 
-@njit(cache=True)
+@njit()
 def _scratch(nterms: int) -> Any:
     """The scratch arrays of :func:`_base_block`: the cuts of a block's points by term, their
     aggregated curve at one sample, and the four partial sums of area and moment."""
@@ -159,7 +159,7 @@ def _scratch(nterms: int) -> Any:
     )  # fmt: skip
 
 
-@njit(cache=True, inline="always")
+@njit(inline="always")
 def _max_min(
     c0: float, c1: float, c2: float, c3: float, c4: float,
     m0: float, m1: float, m2: float, m3: float, m4: float,
@@ -170,7 +170,7 @@ def _max_min(
     return max(max(f01, f23), min(c4, m4))
 
 
-@njit(cache=True)
+@njit()
 def _centroid(
     c: Any, x: Any, mf: Any, slope: Any, peak: Any, area: float, moment: float, extra: Any
 ) -> float:
@@ -209,7 +209,7 @@ def _centroid(
     return moment / max(area, 2.220446049250313e-16)
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def _centroid_range(
     cuts: Any, start: int, stop: int, x: Any, mf: Any, slope: Any, peak: Any, wa: Any, wm: Any,
     out: Any,
@@ -229,7 +229,7 @@ def _centroid_range(
             out[first + p] = _centroid(c, x, mf, slope, peak, area[p], moment[p], extra)
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def _centroids(cuts: Any, x: Any, mf: Any, slope: Any, peak: Any, wa: Any, wm: Any) -> Any:
     """Centroid of the aggregated output for each row of ``cuts`` (points × five terms)."""
     out = np.empty(cuts.shape[0])

@@ -29,7 +29,6 @@ import functools
 from typing import Any, NamedTuple
 
 import numpy as np
-from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from rehab_dashboard.core.config.fuzzy_system import (
@@ -42,6 +41,7 @@ from rehab_dashboard.core.config.fuzzy_system import (
     OR_METHODS,
     FuzzySystem,
 )
+from rehab_dashboard.core.jit import njit
 from rehab_dashboard.core.recovery.membership import KINDS, mf
 
 __all__ = [
@@ -161,7 +161,7 @@ def packed(system: FuzzySystem, samples: int = DEFAULT_SAMPLES) -> Packed:
     return out
 
 
-@njit(cache=True)
+@njit()
 def _strengths(x1: float, x2: float, k: Any, p: Any, n: Any, rules: Any, w: Any, m: Any) -> Any:
     """Each rule's strength at the (clipped) inputs (step 2 of the module's docstring)."""
     mu = np.zeros((2, k.shape[1]))
@@ -188,12 +188,12 @@ def _strengths(x1: float, x2: float, k: Any, p: Any, n: Any, rules: Any, w: Any,
     return f
 
 
-@njit(cache=True)
+@njit()
 def _implied(imp: int, s: float, u: float) -> float:
     return min(s, u) if imp == 0 else s * u
 
 
-@njit(cache=True)
+@njit()
 def _mamdani(f: Any, k: Any, rules: Any, m: Any, xs: Any, omf: Any, wa: Any, wm: Any) -> float:
     """Aggregate, then defuzzify (step 4); the middle of the range when nothing fired."""
     nt = omf.shape[0]
@@ -268,7 +268,7 @@ def _mamdani(f: Any, k: Any, rules: Any, m: Any, xs: Any, omf: Any, wa: Any, wm:
     return lo if how == 3 else hi
 
 
-@njit(cache=True)
+@njit()
 def _sugeno(x1: float, x2: float, f: Any, rules: Any, p: Any, m: Any, mid: float) -> float:
     """Σ w z / Σ w (wtaver) or Σ w z (wtsum) (step 3); the middle when nothing fired."""
     num = 0.0
@@ -285,7 +285,7 @@ def _sugeno(x1: float, x2: float, f: Any, rules: Any, p: Any, m: Any, mid: float
     return num / den if m[5] == 0 else num
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def _evaluate(x1s: Any, x2s: Any, k: Any, p: Any, n: Any, rg: Any, rules: Any, w: Any, m: Any,
               xs: Any, omf: Any, wa: Any, wm: Any) -> Any:  # fmt: skip
     out = np.empty(x1s.shape[0])

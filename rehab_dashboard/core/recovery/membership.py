@@ -24,10 +24,10 @@ import math
 from typing import Any
 
 import numpy as np
-from numba import njit
 from numpy.typing import NDArray
 
 from rehab_dashboard.core.config.fuzzy_system import MF_PARAMS
+from rehab_dashboard.core.jit import njit
 
 __all__ = ["KINDS", "curve", "mf"]
 
@@ -35,12 +35,12 @@ KINDS = tuple(MF_PARAMS)
 """The membership functions in the order of their codes (trimf = 0 … zmf = 10)."""
 
 
-@njit(cache=True, inline="always")
+@njit(inline="always")
 def _sig(a: float, c: float, x: float) -> float:
     return 1.0 / (1.0 + math.exp(-a * (x - c)))
 
 
-@njit(cache=True, inline="always")
+@njit(inline="always")
 def _smf(a: float, b: float, x: float) -> float:
     if a >= b:
         return 1.0 if x >= 0.5 * (a + b) else 0.0
@@ -55,7 +55,7 @@ def _smf(a: float, b: float, x: float) -> float:
     return 1.0 - 2.0 * t * t
 
 
-@njit(cache=True, inline="always")
+@njit(inline="always")
 def _zmf(a: float, b: float, x: float) -> float:
     if a >= b:
         return 1.0 if x <= 0.5 * (a + b) else 0.0
@@ -70,7 +70,7 @@ def _zmf(a: float, b: float, x: float) -> float:
     return 2.0 * t * t
 
 
-@njit(cache=True)
+@njit()
 def mf(kind: int, p: Any, x: float) -> float:
     """μ(``x``) of the membership function ``kind`` (its code in :data:`KINDS`) with parameters
     ``p`` (MATLAB's order; see the module's docstring). Design section 9."""
@@ -115,7 +115,7 @@ def mf(kind: int, p: Any, x: float) -> float:
     return _zmf(p[0], p[1], x)  # zmf
 
 
-@njit(cache=True)
+@njit()
 def _curve(kind: int, p: Any, x: Any) -> Any:
     out = np.empty(x.shape[0])
     for i in range(x.shape[0]):

@@ -1,0 +1,415 @@
+"""Many runs of one controller side by side, as vector instructions (design section 8).
+
+A cohort runs thousands of sessions that differ only in their patients. The runs of one
+controller whose settings agree (the robot, the period's time table, the step, the integrator,
+the sensing filter, the actuator limit, the disturbance's scale and the number of iterations)
+and that differ only in the limb, the gains, the target amplitude, the start state and the
+draws run here together, one *lane* each: every sample of :func:`run_lanes` is one loop over the
+lanes, which the compiler turns into vector instructions (8 lanes at a time with AVX-512), where
+:func:`~rehab_dashboard.core.kernel.run_trial` runs one lane at a time.
+
+The arithmetic of a lane is :func:`~rehab_dashboard.core.kernel.run_trial`'s, operation for
+operation, with the same functions: its results are the same to the bit
+(``tests/test_lanes.py``). Two things differ in how they are reached, not in their values:
+
+- the time table's inputs of a sample are read once for all lanes (:func:`~.plant.table_row`);
+- a call to the C library cannot be a vector instruction, so the C library's sines and cosines
+  (every :data:`~.kernel.TRIG_ANCHOR`-th sample, and cos(q1 + q2) of the traditional
+  controller's gravity term) are taken for all lanes in a loop of their own before the sample,
+  and an angle step past :data:`~.dynamics.SHIFT_MAX` gives NaN
+  (:func:`~.dynamics.near_sincos`) instead of the C library's value. Such a step only comes
+  with a fast, diverging arm; a lane whose run diverged, for that or any reason, is marked, and
+  its whole run is repeated by :func:`~rehab_dashboard.core.iterations.run_iterations`.
+
+Lanes run without encoder noise and with one integrator sub-step per sample; other runs take
+:func:`~rehab_dashboard.core.iterations.run_iterations` (:func:`lanes_apply`).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from rehab_dashboard.core.controllers import ILIC, Gains
+from rehab_dashboard.core.controllers.ilic import ilic_torque, impedance_error
+from rehab_dashboard.core.controllers.impedance import impedance_torque
+from rehab_dashboard.core.dynamics import (
+    Robot,
+    coriolis_of_sin,
+    gravity_of_cos,
+    mass_of_cos,
+    near_sincos,
+)
+from rehab_dashboard.core.iterations import should_stop
+from rehab_dashboard.core.jit import njit
+from rehab_dashboard.core.kernel import Q_LIMIT, QDOT_LIMIT, TRIG_ANCHOR, Samples, Trial
+from rehab_dashboard.core.limb import Limb
+from rehab_dashboard.core.metrics import BAND_START, pooled_sums, saturated_rows
+from rehab_dashboard.core.plant import TimeTable, acceleration, limb_force_of, step_from, table_row
+
+__all__ = ["GAINS", "LIMB", "STATE", "WIDTH", "LaneWork", "lane_inputs", "lane_work", "run_lanes"]
+
+WIDTH = 16
+"""Lanes of one call: two vectors of AVX-512, four of AVX2. A constant of the compiled code, so
+that the rows of the working vector are a known distance apart and the compiler can prove that
+a lane's loads and stores do not meet another's (fewer runs are padded)."""
+
+LIMB = 10
+"""Rows of a lane's limb in :func:`run_lanes`' inputs: the fields of
+:class:`~rehab_dashboard.core.limb.Limb` in order (``spasm`` as 0 or 1)."""
+GAINS = 12
+"""Rows of a lane's gains: the fields of :class:`~rehab_dashboard.core.controllers.Gains` in
+order (the flags as 0 or 1)."""
+
+# rows of the lanes' working matrix: the state, then the inputs, then one sample's records
+_Q1, _V1, _Q2, _V2, _SN1, _CS1, _SN2, _CS2, _P1, _P2, _FF1, _FF2, _E, _BAD = range(14)
+_LIMB = 14
+_GAIN = _LIMB + LIMB
+_AMP, _NOM, _LEARN, _DRAW, _MS, _MF1, _MF2, _C12 = range(_GAIN + GAINS, _GAIN + GAINS + 8)
+_REC = _C12 + 1
+# one sample's records: q, q̇, F, F_kd, τ, w, ẇ, σ̂, saturated, then the memory σ̂, ς̂ kept
+_RQ1, _RQ2, _RV1, _RV2, _RF1, _RF2, _RFKD, _RT1, _RT2, _RW1, _RW2 = range(_REC, _REC + 11)
+_RWD1, _RWD2, _RSIG, _RS1, _RS2, _RN1, _RN2 = range(_REC + 11, _REC + 18)
+STATE = _REC + 18
+"""Rows of the lanes' working matrix."""
+
+
+class LaneWork(NamedTuple):
+    """The arrays :func:`run_lanes` works in (:func:`lane_work`): kept from one call to the next
+    by the caller, which spares the fresh pages of an allocation at every call."""
+
+    memory: np.ndarray
+    """σ̂_{k−1}, ς̂_{k−1} of every sample and lane, ``(n, 3, WIDTH)``."""
+    kept: np.ndarray
+    """σ̂_k, ς̂_k, ``(n, 3, WIDTH)``."""
+    records: np.ndarray
+    """One iteration's samples, ``(n, 16, WIDTH)``."""
+    drawn: np.ndarray
+    """One iteration's disturbance draws, ``(n, WIDTH)``."""
+    history: np.ndarray
+    """The RMS force errors of the learning stop, ``(WIDTH, N)``."""
+
+
+def lane_work(samples: int, iterations: int) -> LaneWork:
+    """Room for :func:`run_lanes` of ``samples`` samples and ``iterations`` iterations."""
+    return LaneWork(np.empty((samples, 3, WIDTH)), np.empty((samples, 3, WIDTH)),
+                    np.empty((samples, 16, WIDTH)), np.empty((samples, WIDTH)),
+                    np.empty((WIDTH, iterations)))  # fmt: skip
+
+
+@njit(inline="always")
+def _row(x: np.ndarray, row: int, lane: int) -> float:
+    """Row ``row`` of lane ``lane`` in the working vector ``x``."""
+    return x[row * WIDTH + lane]  # type: ignore[no-any-return]
+
+
+@njit(inline="always")
+def _limb(x: np.ndarray, lane: int) -> Limb:
+    r = _LIMB
+    return Limb(_row(x, r, lane), _row(x, r + 1, lane), _row(x, r + 2, lane),
+                _row(x, r + 3, lane), _row(x, r + 4, lane) != 0.0, _row(x, r + 5, lane),
+                _row(x, r + 6, lane), _row(x, r + 7, lane), _row(x, r + 8, lane),
+                _row(x, r + 9, lane))  # fmt: skip
+
+
+@njit(inline="always")
+def _gains(x: np.ndarray, lane: int) -> Gains:
+    r = _GAIN
+    return Gains(_row(x, r, lane), _row(x, r + 1, lane), _row(x, r + 2, lane),
+                 _row(x, r + 3, lane), _row(x, r + 4, lane), _row(x, r + 5, lane) != 0.0,
+                 _row(x, r + 6, lane), _row(x, r + 7, lane), _row(x, r + 8, lane),
+                 _row(x, r + 9, lane), _row(x, r + 10, lane),
+                 _row(x, r + 11, lane) != 0.0)  # fmt: skip
+
+
+@njit(nogil=True)
+def _trial_lanes(
+    trial: Trial, robot: Robot, table: TimeTable, x: np.ndarray, n_samples: int,
+    draws: np.ndarray, memory: np.ndarray, kept: np.ndarray, records: np.ndarray,
+) -> None:  # fmt: skip
+    """One iteration of every lane: :func:`~rehab_dashboard.core.kernel.run_trial`'s loop
+    (without encoder noise, one sub-step a sample), the lanes side by side.
+
+    ``x`` is the working vector (``(STATE · WIDTH,)``, row r of lane j at r · WIDTH + j): its
+    state rows hold S(0), its input rows
+    the limb, the gains, A_k, F_0d and whether each lane learns; on return its state rows hold
+    the last state, its energy row E_k and its bad row 1 for a lane whose run diverged.
+    ``draws`` ``(n, lanes)``; ``memory`` ``(n, 3, lanes)`` is σ̂_{k−1}, ς̂_{k−1}; ``kept`` is
+    filled with σ̂_k, ς̂_k; ``records`` ``(n, 16, lanes)`` with the samples' q, q̇, F, F_kd, τ, w,
+    ẇ, σ̂ and saturated, in :class:`~rehab_dashboard.core.kernel.Samples`' order.
+    """
+    dt = trial.dt
+    filter_tau = trial.filter_tau
+    alpha = 1.0 - math.exp(-dt / filter_tau)
+    inv_tau = 1.0 / filter_tau
+    torque_max = trial.torque_max
+    disturbance = trial.disturbance
+    ilic = trial.controller == ILIC
+    slope = trial.filter_slope
+    h = dt
+    for lane in range(WIDTH):
+        x[_E * WIDTH + lane] = 0.0
+        x[_BAD * WIDTH + lane] = 0.0
+        x[_P1 * WIDTH + lane] = 0.0
+        x[_P2 * WIDTH + lane] = 0.0
+    for n in range(n_samples):
+        i0 = 2 * n
+        now, half, end = table_row(table, i0), table_row(table, i0 + 1), table_row(table, i0 + 2)
+        p, p_dot = table.p[i0], table.p_dot[i0]
+        qd1, qd2 = table.qd[i0, 0], table.qd[i0, 1]
+        qv1, qv2 = table.qd_dot[i0, 0], table.qd_dot[i0, 1]
+        qa1, qa2 = table.qd_ddot[i0, 0], table.qd_ddot[i0, 1]
+        wave1, wave2 = table.wave[n, 0], table.wave[n, 1]
+        anchor = n % TRIG_ANCHOR == 0
+        # the C library's values, for all lanes before the sample (no vector form)
+        for lane in range(WIDTH):
+            q1, q2 = x[_Q1 * WIDTH + lane], x[_Q2 * WIDTH + lane]
+            if anchor:
+                x[_SN1 * WIDTH + lane], x[_CS1 * WIDTH + lane] = math.sin(q1), math.cos(q1)
+                x[_SN2 * WIDTH + lane], x[_CS2 * WIDTH + lane] = math.sin(q2), math.cos(q2)
+            if not ilic:
+                x[_C12 * WIDTH + lane] = math.cos(q1 + q2)
+            x[_DRAW * WIDTH + lane] = draws[n, lane]
+            x[_MS * WIDTH + lane] = memory[n, 0, lane]
+            x[_MF1 * WIDTH + lane] = memory[n, 1, lane]
+            x[_MF2 * WIDTH + lane] = memory[n, 2, lane]
+        for lane in range(WIDTH):
+            limb = _limb(x, lane)
+            gains = _gains(x, lane)
+            amplitude, nominal = x[_AMP * WIDTH + lane], x[_NOM * WIDTH + lane]
+            q1, v1, q2, v2 = (
+                x[_Q1 * WIDTH + lane],
+                x[_V1 * WIDTH + lane],
+                x[_Q2 * WIDTH + lane],
+                x[_V2 * WIDTH + lane],
+            )
+            sn1, cs1, sn2, cs2 = (
+                x[_SN1 * WIDTH + lane],
+                x[_CS1 * WIDTH + lane],
+                x[_SN2 * WIDTH + lane],
+                x[_CS2 * WIDTH + lane],
+            )
+            if not anchor:
+                sn1, cs1 = near_sincos(sn1, cs1, q1 - x[_P1 * WIDTH + lane])
+                sn2, cs2 = near_sincos(sn2, cs2, q2 - x[_P2 * WIDTH + lane])
+            # -- sensing ---------------------------------------------------------------------
+            f1, f2 = limb_force_of(now, q1, v1, q2, v2, limb, nominal)
+            fkd = amplitude * p
+            fkd_dot = amplitude * p_dot
+            f_filt1, f_filt2 = x[_FF1 * WIDTH + lane], x[_FF2 * WIDTH + lane]
+            if n == 0:  # every store of the loop is made whatever the branches (vector form)
+                lead = filter_tau * fkd_dot if slope else 0.0
+                f_filt1 = f1 - lead
+                f_filt2 = f2 - lead
+            fdot1 = (f1 - f_filt1) * inv_tau
+            fdot2 = (f2 - f_filt2) * inv_tau
+            x[_FF1 * WIDTH + lane] = f_filt1 + alpha * (f1 - f_filt1)
+            x[_FF2 * WIDTH + lane] = f_filt2 + alpha * (f2 - f_filt2)
+            # -- errors (eqs. 1, 14, 15) -----------------------------------------------------
+            x1, x2 = qd1 - q1, qd2 - q2
+            xd1, xd2 = qv1 - v1, qv2 - v2
+            fe1, fe2 = fkd - f1, fkd - f2
+            w1, wd1 = impedance_error(x1, xd1, fe1, fkd_dot, fdot1, gains)
+            w2, wd2 = impedance_error(x2, xd2, fe2, fkd_dot, fdot2, gains)
+            m11, m12, m22 = mass_of_cos(cs2, robot)
+            c11, c12, c21 = coriolis_of_sin(sn2, v1, v2, robot)
+            # -- control ---------------------------------------------------------------------
+            sigma = 0.0
+            n1 = n2 = 0.0
+            if ilic:
+                tau1, tau2, sigma, n1, n2, sat1, sat2 = ilic_torque(
+                    w1, w2, wd1, wd2, m11, m12, m22, c11, c12, c21, _row(x, _MS, lane),
+                    _row(x, _MF1, lane), _row(x, _MF2, lane), gains, _row(x, _LEARN, lane) != 0.0,
+                    torque_max,
+                )  # fmt: skip
+            else:
+                g1, g2 = gravity_of_cos(cs1, x[_C12 * WIDTH + lane], robot)
+                tau1, tau2, sat1, sat2 = impedance_torque(
+                    x1, x2, xd1, xd2, fe1, fe2, qa1, qa2, m11, m12, m22, c11 * v1 + c12 * v2,
+                    c21 * v1, g1, g2, f1, f2, gains, torque_max,
+                )  # fmt: skip
+            (
+                x[_RQ1 * WIDTH + lane],
+                x[_RQ2 * WIDTH + lane],
+                x[_RV1 * WIDTH + lane],
+                x[_RV2 * WIDTH + lane],
+            ) = q1, q2, v1, v2
+            x[_RF1 * WIDTH + lane], x[_RF2 * WIDTH + lane], x[_RFKD * WIDTH + lane] = f1, f2, fkd
+            x[_RT1 * WIDTH + lane], x[_RT2 * WIDTH + lane] = tau1, tau2
+            (
+                x[_RW1 * WIDTH + lane],
+                x[_RW2 * WIDTH + lane],
+                x[_RWD1 * WIDTH + lane],
+                x[_RWD2 * WIDTH + lane],
+            ) = w1, w2, wd1, wd2
+            x[_RSIG * WIDTH + lane], x[_RN1 * WIDTH + lane], x[_RN2 * WIDTH + lane] = sigma, n1, n2
+            x[_RS1 * WIDTH + lane] = 1.0 if sat1 else 0.0
+            x[_RS2 * WIDTH + lane] = 1.0 if sat2 else 0.0
+            x[_E * WIDTH + lane] += (
+                0.5
+                * dt
+                * (gains.kp * (w1 * w1 + w2 * w2) + m11 * wd1 * wd1 + 2.0 * m12 * wd1 * wd2
+                   + m22 * wd2 * wd2)
+            )  # fmt: skip
+            bad = not (math.isfinite(tau1) and math.isfinite(tau2))
+            # -- plant, τ and τ_d held over the step -----------------------------------------
+            dm = disturbance * x[_DRAW * WIDTH + lane]
+            u1 = tau1 + dm * wave1
+            u2 = tau2 + dm * wave2
+            a1, a2 = acceleration(v1, v2, sn1, cs1, sn2, cs2, u1 + f1, u2 + f2, robot)
+            s1, s2, s3, s4 = step_from(half, end, q1, v1, q2, v2, a1, a2, sn1, cs1, sn2, cs2,
+                                       u1, u2, h, robot, limb, nominal, trial.integrator,
+                                       False)  # fmt: skip
+            bad = bad or not (abs(s1) <= Q_LIMIT and abs(s3) <= Q_LIMIT)
+            bad = bad or not (abs(s2) <= QDOT_LIMIT and abs(s4) <= QDOT_LIMIT)
+            x[_BAD * WIDTH + lane] = 1.0 if bad else x[_BAD * WIDTH + lane]
+            x[_P1 * WIDTH + lane], x[_P2 * WIDTH + lane] = q1, q2
+            (
+                x[_SN1 * WIDTH + lane],
+                x[_CS1 * WIDTH + lane],
+                x[_SN2 * WIDTH + lane],
+                x[_CS2 * WIDTH + lane],
+            ) = sn1, cs1, sn2, cs2
+            (
+                x[_Q1 * WIDTH + lane],
+                x[_V1 * WIDTH + lane],
+                x[_Q2 * WIDTH + lane],
+                x[_V2 * WIDTH + lane],
+            ) = s1, s2, s3, s4
+        for r in range(16):
+            for lane in range(WIDTH):
+                records[n, r, lane] = x[(_REC + r) * WIDTH + lane]
+        for lane in range(WIDTH):
+            kept[n, 0, lane] = x[_RSIG * WIDTH + lane]
+            kept[n, 1, lane] = x[_RN1 * WIDTH + lane]
+            kept[n, 2, lane] = x[_RN2 * WIDTH + lane]
+
+
+@njit(nogil=True)
+def run_lanes(
+    trial: Trial,
+    robot: Robot,
+    table: TimeTable,
+    inputs: np.ndarray,
+    x0: np.ndarray,
+    rom: np.ndarray,
+    effort: np.ndarray,
+    spasm: np.ndarray,
+    draws: np.ndarray,
+    stack: Samples,
+    learns: bool,
+    stop_tol: float,
+    signals: tuple[np.ndarray, np.ndarray, np.ndarray],
+    measures: np.ndarray,
+    frozen: np.ndarray,
+    redo: np.ndarray,
+    used: int,
+    work: LaneWork,
+) -> None:
+    """:func:`~rehab_dashboard.core.iterations.run_iterations` of every lane, the lanes side by
+    side at each sample (eq. 4–6, design sections 7, 8, 10).
+
+    Lane j's iteration k writes its samples to ``stack``'s ``[j, k]``, its measures to
+    ``measures[j, k]`` and whether its learning was frozen to ``frozen[j, k]``, as
+    :func:`~rehab_dashboard.core.iterations.run_iterations` writes row k. A lane whose run
+    diverges stops there with ``redo[j]`` set, and its rows are left to that function.
+
+    Args:
+        trial: the settings the lanes share (:class:`~rehab_dashboard.core.kernel.Trial`; its
+            amplitudes and ``learn`` are the lanes' own).
+        robot: the robot the lanes share.
+        table: the period's time table.
+        inputs: :func:`lane_inputs`' working vector of the lanes' limb, gains, A and
+            F_0d amplitudes (the limb's rom, effort and spasm are set per iteration).
+        x0: each lane's start state S(0), ``(lanes, 4)``.
+        rom: each lane's rom at each iteration, ``(lanes, N)``; ``effort`` and ``spasm`` alike.
+        effort: each lane's effort at each iteration.
+        spasm: whether each lane's iteration has a spasm.
+        draws: the disturbance draws, ``(lanes, N, n)``.
+        stack: the samples, each field ``(lanes, N, n, 2)`` or ``(lanes, N, n)``.
+        learns: whether the controller learns (ILIC).
+        stop_tol: the learning stop's tolerance [N·m].
+        signals: the times t [s], q_d [rad] and q̇_d [rad/s] of the period's samples.
+        measures: filled, ``(lanes, N, POOLED)``.
+        frozen: filled, ``(lanes, N)``.
+        redo: set for the lanes whose run diverged, ``(lanes,)``.
+        used: the lanes that hold runs (the first ``used``); the others pad the call to
+            :data:`WIDTH` lanes and are not measured.
+        work: room for the call's own arrays (:func:`lane_work`), of at least n samples and N
+            iterations.
+    """
+    t, qd, qd_dot = signals
+    _, iterations, n = draws.shape
+    x = inputs
+    memory, kept, records, drawn, history = work
+    memory[:n] = 0.0
+    learn = np.ones(WIDTH, dtype=np.bool_)
+    for lane in range(WIDTH):
+        redo[lane] = False
+    for k in range(iterations):
+        for lane in range(WIDTH):
+            for r in range(4):
+                x[r * WIDTH + lane] = x0[lane, r]
+            x[(_LIMB + 2) * WIDTH + lane] = rom[lane, k]
+            x[(_LIMB + 3) * WIDTH + lane] = effort[lane, k]
+            x[(_LIMB + 4) * WIDTH + lane] = 1.0 if spasm[lane, k] else 0.0
+            x[_LEARN * WIDTH + lane] = 1.0 if learn[lane] else 0.0
+            for i in range(n):
+                drawn[i, lane] = draws[lane, k, i]
+        _trial_lanes(trial, robot, table, x, n, drawn, memory, kept, records)
+        for lane in range(used):
+            if redo[lane]:
+                continue
+            if x[_BAD * WIDTH + lane] != 0.0:
+                redo[lane] = True
+                continue
+            q, qdot, f, fkd = (
+                stack.q[lane, k],
+                stack.qdot[lane, k],
+                stack.F[lane, k],
+                stack.Fkd[lane, k],
+            )
+            tau, w, wdot = stack.tau[lane, k], stack.w[lane, k], stack.wdot[lane, k]
+            sigma, saturated = stack.sigma[lane, k], stack.saturated[lane, k]
+            for i in range(n):
+                q[i, 0], q[i, 1] = records[i, 0, lane], records[i, 1, lane]
+                qdot[i, 0], qdot[i, 1] = records[i, 2, lane], records[i, 3, lane]
+                f[i, 0], f[i, 1] = records[i, 4, lane], records[i, 5, lane]
+                fkd[i, 0] = fkd[i, 1] = records[i, 6, lane]
+                tau[i, 0], tau[i, 1] = records[i, 7, lane], records[i, 8, lane]
+                w[i, 0], w[i, 1] = records[i, 9, lane], records[i, 10, lane]
+                wdot[i, 0], wdot[i, 1] = records[i, 11, lane], records[i, 12, lane]
+                sigma[i] = records[i, 13, lane]
+                saturated[i, 0], saturated[i, 1] = records[i, 14, lane], records[i, 15, lane]
+            pooled = pooled_sums(t, q, qdot, qd, qd_dot, f, fkd, tau, BAND_START)
+            for j in range(10):
+                measures[lane, k, j] = pooled[j]
+            measures[lane, k, 10] = saturated_rows(saturated)
+            measures[lane, k, 11] = x[_E * WIDTH + lane]
+            frozen[lane, k] = not learn[lane]
+            if learns:
+                if learn[lane]:
+                    for i in range(n):
+                        for r in range(3):
+                            memory[i, r, lane] = kept[i, r, lane]
+                history[lane, k] = pooled[0]
+                learn[lane] = learn[lane] and not should_stop(history[lane], k + 1, stop_tol)
+
+
+def lane_inputs(
+    limbs: list[Limb], gains: list[Gains], amplitudes: list[tuple[float, float]]
+) -> np.ndarray:
+    """The working vector of :func:`run_lanes`, ``(STATE · WIDTH,)``, with each lane's limb (its
+    fields but rom, effort and spasm, which :func:`run_lanes` sets per iteration), gains and
+    (A, F_0d) amplitudes [N·m] in their rows; lanes past the runs given repeat the first."""
+    x = np.zeros((STATE, WIDTH))
+    pad = [0] * (WIDTH - len(limbs))
+    rows = np.array([[float(v) for v in limb] for limb in limbs])
+    x[_LIMB : _LIMB + LIMB] = rows[list(range(len(limbs))) + pad].T
+    rows = np.array([[float(v) for v in g] for g in gains])
+    x[_GAIN : _GAIN + GAINS] = rows[list(range(len(gains))) + pad].T
+    rows = np.array(amplitudes, dtype=np.float64)
+    x[_AMP : _NOM + 1] = rows[list(range(len(amplitudes))) + pad].T
+    return x.reshape(-1)
