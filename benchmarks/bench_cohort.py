@@ -9,7 +9,8 @@ by the load (the load average is printed with them) and the CPU figures are the 
 CPU time still grows somewhat under load (shared caches and hyper-threads), so compare CPU
 figures taken at similar loads:
 
-- the baseline: ms per patient (both controllers, 8 iterations) in this process, one core, and
+- the baseline: ms per patient (both controllers, 8 iterations) in this process, one core, beside
+  the same patients one session at a time (``session_metrics``, no runs side by side), and
   where one patient's CPU time goes (the compiled iterations: kernel and design's measures;
   the smoothness measures; the rest);
 - ``local`` with worker processes and with threads (the kernel releases the GIL): wall time, ms
@@ -68,14 +69,16 @@ def timed(fn: Callable[[], object]) -> tuple[float, float]:
 
 def kernel_share(spec: object, patients: range) -> tuple[float, float, float]:
     """CPU seconds per patient spent in the compiled iterations (the kernel and the design's
-    measures), in the smoothness measures (SPARC, LDLJ, path length ratio) and in the
-    interpreter's loop of a fuzzy-adapted ILIC (the kernel and measures of its iterations)."""
-    from rehab_dashboard.core import session_parts, simulation
+    measures, one run at a time or side by side), in the smoothness measures (SPARC, LDLJ, path
+    length ratio) and in the interpreter's loop of a fuzzy-adapted ILIC (the kernel and measures
+    of its iterations)."""
+    from rehab_dashboard.core import session_batch, session_parts, simulation
     from rehab_dashboard.library.cohort import run_patients
 
-    spent = {"iterations": 0.0, "smoothness": 0.0, "adapted": 0.0}
+    spent = {"iterations": 0.0, "lanes": 0.0, "smoothness": 0.0, "adapted": 0.0}
     # the names the session calls, in the modules that call them, replaced by timed wrappers
     names = {"iterations": (vars(session_parts), "run_iterations"),
+             "lanes": (vars(session_batch), "run_lanes"),
              "smoothness": (vars(session_parts), "hand_smoothness_rows"),
              "adapted": (vars(simulation), "run_trial")}  # fmt: skip
     originals: dict[str, Callable[..., object]] = {k: m[v] for k, (m, v) in names.items()}
@@ -99,7 +102,8 @@ def kernel_share(spec: object, patients: range) -> tuple[float, float, float]:
     finally:
         for kind, (module, name) in names.items():
             module[name] = originals[kind]
-    return tuple(spent[k] / len(patients) for k in names)  # type: ignore[return-value]
+    compiled = spent["iterations"] + spent["lanes"]
+    return tuple(v / len(patients) for v in (compiled, spent["smoothness"], spent["adapted"]))
 
 
 def main() -> None:
@@ -122,6 +126,14 @@ def main() -> None:
     base = range(args.baseline)
     wall, cpu = timed(lambda: run_patients(spec, base))
     per, per_cpu = wall / args.baseline, cpu / args.baseline
+    from rehab_dashboard.core.simulation import session_metrics
+    from rehab_dashboard.library.cohort import patient_config
+
+    def one_at_a_time() -> None:
+        for i in base:
+            session_metrics(patient_config(spec, i), spec.controllers)
+
+    _, single_cpu = timed(one_at_a_time)
     iterations, smooth, adapted = kernel_share(spec, base)
     n, w = spec.patients, args.workers
     print(
@@ -131,6 +143,10 @@ def main() -> None:
     print(f"baseline, one core in this process   wall {per * 1e3:6.2f} ms per patient, "
           f"CPU {per_cpu * 1e3:6.2f} ms  (→ {per_cpu * n / w:6.1f} s for {n} on {w} idle "
           f"cores)  [{load()}]")  # fmt: skip
+    print(f"  the same patients one session at a time, no runs side by side: CPU "
+          f"{single_cpu / args.baseline * 1e3:6.2f} ms per patient, ratio "
+          f"{single_cpu / cpu:4.2f}×")  # fmt: skip
+    figures["one_session_at_a_time_cpu_ms_per_patient"] = single_cpu / args.baseline * 1e3
     rest = per_cpu - iterations - smooth - adapted
     half = iterations / 2 * 1e3
     print(f"  of its CPU: compiled iterations {iterations * 1e3:5.2f} ms ({half:4.2f}"
