@@ -84,8 +84,6 @@ class LaneWork(NamedTuple):
     """σ̂_{k−1}, ς̂_{k−1} of every sample and lane, ``(n, 3, WIDTH)``."""
     kept: np.ndarray
     """σ̂_k, ς̂_k, ``(n, 3, WIDTH)``."""
-    records: np.ndarray
-    """One iteration's samples, ``(n, 16, WIDTH)``."""
     drawn: np.ndarray
     """One iteration's disturbance draws, ``(n, WIDTH)``."""
     history: np.ndarray
@@ -95,8 +93,7 @@ class LaneWork(NamedTuple):
 def lane_work(samples: int, iterations: int) -> LaneWork:
     """Room for :func:`run_lanes` of ``samples`` samples and ``iterations`` iterations."""
     return LaneWork(np.empty((samples, 3, WIDTH)), np.empty((samples, 3, WIDTH)),
-                    np.empty((samples, 16, WIDTH)), np.empty((samples, WIDTH)),
-                    np.empty((WIDTH, iterations)))  # fmt: skip
+                    np.empty((samples, WIDTH)), np.empty((WIDTH, iterations)))  # fmt: skip
 
 
 @njit(inline="always")
@@ -127,7 +124,7 @@ def _gains(x: np.ndarray, lane: int) -> Gains:
 @njit(nogil=True)
 def _trial_lanes(
     trial: Trial, robot: Robot, table: TimeTable, x: np.ndarray, n_samples: int,
-    draws: np.ndarray, memory: np.ndarray, kept: np.ndarray, records: np.ndarray,
+    draws: np.ndarray, memory: np.ndarray, kept: np.ndarray, stack: Samples, k: int,
 ) -> None:  # fmt: skip
     """One iteration of every lane: :func:`~rehab_dashboard.core.kernel.run_trial`'s loop
     (without encoder noise, one sub-step a sample), the lanes side by side.
@@ -137,7 +134,7 @@ def _trial_lanes(
     the limb, the gains, A_k, F_0d and whether each lane learns; on return its state rows hold
     the last state, its energy row E_k and its bad row 1 for a lane whose run diverged.
     ``draws`` ``(n, lanes)``; ``memory`` ``(n, 3, lanes)`` is σ̂_{k−1}, ς̂_{k−1}; ``kept`` is
-    filled with σ̂_k, ς̂_k; ``records`` ``(n, 16, lanes)`` with the samples' q, q̇, F, F_kd, τ, w,
+    filled with σ̂_k, ς̂_k; the rows ``[lane, k]`` of ``stack`` with the samples' q, q̇, F, F_kd, τ, w,
     ẇ, σ̂ and saturated, in :class:`~rehab_dashboard.core.kernel.Samples`' order.
     """
     dt = trial.dt
@@ -278,10 +275,23 @@ def _trial_lanes(
                 x[_Q2 * WIDTH + lane],
                 x[_V2 * WIDTH + lane],
             ) = s1, s2, s3, s4
-        for r in range(16):
-            for lane in range(WIDTH):
-                records[n, r, lane] = x[(_REC + r) * WIDTH + lane]
-        for lane in range(WIDTH):
+        for lane in range(WIDTH):  # the records to each lane's own rows, sample after sample
+            stack.q[lane, k, n, 0] = x[_RQ1 * WIDTH + lane]
+            stack.q[lane, k, n, 1] = x[_RQ2 * WIDTH + lane]
+            stack.qdot[lane, k, n, 0] = x[_RV1 * WIDTH + lane]
+            stack.qdot[lane, k, n, 1] = x[_RV2 * WIDTH + lane]
+            stack.F[lane, k, n, 0] = x[_RF1 * WIDTH + lane]
+            stack.F[lane, k, n, 1] = x[_RF2 * WIDTH + lane]
+            stack.Fkd[lane, k, n, 0] = stack.Fkd[lane, k, n, 1] = x[_RFKD * WIDTH + lane]
+            stack.tau[lane, k, n, 0] = x[_RT1 * WIDTH + lane]
+            stack.tau[lane, k, n, 1] = x[_RT2 * WIDTH + lane]
+            stack.w[lane, k, n, 0] = x[_RW1 * WIDTH + lane]
+            stack.w[lane, k, n, 1] = x[_RW2 * WIDTH + lane]
+            stack.wdot[lane, k, n, 0] = x[_RWD1 * WIDTH + lane]
+            stack.wdot[lane, k, n, 1] = x[_RWD2 * WIDTH + lane]
+            stack.sigma[lane, k, n] = x[_RSIG * WIDTH + lane]
+            stack.saturated[lane, k, n, 0] = x[_RS1 * WIDTH + lane]
+            stack.saturated[lane, k, n, 1] = x[_RS2 * WIDTH + lane]
             kept[n, 0, lane] = x[_RSIG * WIDTH + lane]
             kept[n, 1, lane] = x[_RN1 * WIDTH + lane]
             kept[n, 2, lane] = x[_RN2 * WIDTH + lane]
@@ -343,7 +353,8 @@ def run_lanes(
     t, qd, qd_dot = signals
     _, iterations, n = draws.shape
     x = inputs
-    memory, kept, records, drawn, history = work
+    memory, kept, drawn, history = work
+    take = np.zeros(WIDTH, dtype=np.bool_)
     memory[:n] = 0.0
     learn = np.ones(WIDTH, dtype=np.bool_)
     for lane in range(WIDTH):
@@ -358,7 +369,7 @@ def run_lanes(
             x[_LEARN * WIDTH + lane] = 1.0 if learn[lane] else 0.0
             for i in range(n):
                 drawn[i, lane] = draws[lane, k, i]
-        _trial_lanes(trial, robot, table, x, n, drawn, memory, kept, records)
+        _trial_lanes(trial, robot, table, x, n, drawn, memory, kept, stack, k)
         for lane in range(used):
             if redo[lane]:
                 continue
@@ -371,31 +382,23 @@ def run_lanes(
                 stack.F[lane, k],
                 stack.Fkd[lane, k],
             )
-            tau, w, wdot = stack.tau[lane, k], stack.w[lane, k], stack.wdot[lane, k]
-            sigma, saturated = stack.sigma[lane, k], stack.saturated[lane, k]
-            for i in range(n):
-                q[i, 0], q[i, 1] = records[i, 0, lane], records[i, 1, lane]
-                qdot[i, 0], qdot[i, 1] = records[i, 2, lane], records[i, 3, lane]
-                f[i, 0], f[i, 1] = records[i, 4, lane], records[i, 5, lane]
-                fkd[i, 0] = fkd[i, 1] = records[i, 6, lane]
-                tau[i, 0], tau[i, 1] = records[i, 7, lane], records[i, 8, lane]
-                w[i, 0], w[i, 1] = records[i, 9, lane], records[i, 10, lane]
-                wdot[i, 0], wdot[i, 1] = records[i, 11, lane], records[i, 12, lane]
-                sigma[i] = records[i, 13, lane]
-                saturated[i, 0], saturated[i, 1] = records[i, 14, lane], records[i, 15, lane]
+            tau, saturated = stack.tau[lane, k], stack.saturated[lane, k]
             pooled = pooled_sums(t, q, qdot, qd, qd_dot, f, fkd, tau, BAND_START)
             for j in range(10):
                 measures[lane, k, j] = pooled[j]
             measures[lane, k, 10] = saturated_rows(saturated)
             measures[lane, k, 11] = x[_E * WIDTH + lane]
             frozen[lane, k] = not learn[lane]
+            take[lane] = learns and learn[lane]
             if learns:
-                if learn[lane]:
-                    for i in range(n):
-                        for r in range(3):
-                            memory[i, r, lane] = kept[i, r, lane]
                 history[lane, k] = pooled[0]
                 learn[lane] = learn[lane] and not should_stop(history[lane], k + 1, stop_tol)
+        if learns:  # the memory learnt carries over, lane by lane
+            for i in range(n):
+                for r in range(3):
+                    for lane in range(WIDTH):
+                        if take[lane]:
+                            memory[i, r, lane] = kept[i, r, lane]
 
 
 def lane_inputs(
