@@ -111,18 +111,28 @@ class LocalPool:
         self.executor.shutdown(wait=True, cancel_futures=cancel)
 
 
+_TRIM = "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_"
+"""The Dask setting of the environment its nanny gives a worker process for glibc's trim."""
+
+
 class DaskPool:
     """A Dask cluster: a local one of ``workers`` processes, or the scheduler at ``address``."""
 
     def __init__(self, address: str | None, workers: int) -> None:
+        import dask
         from distributed import Client, LocalCluster
 
         self.cluster: Any = None
         if address is None:
-            self.cluster = LocalCluster(
-                n_workers=workers, threads_per_worker=1, processes=True,
-                dashboard_address=None, silence_logs=logging.ERROR,
-            )  # fmt: skip
+            # Dask starts its workers with MALLOC_TRIM_THRESHOLD_=65536, which hands every freed
+            # block past 64 kB back to the system: each patient's arrays then come on fresh
+            # pages, 40 % more CPU a patient (benchmarks/bench_cohort.py). The workers of this
+            # cluster keep the C library's own threshold.
+            with dask.config.set({_TRIM: None, "distributed.worker.profile.enabled": False}):
+                self.cluster = LocalCluster(
+                    n_workers=workers, threads_per_worker=1, processes=True,
+                    dashboard_address=None, silence_logs=logging.ERROR,
+                )  # fmt: skip
             self.client = Client(self.cluster)
         else:
             try:
