@@ -98,6 +98,29 @@ def test_dask_local_cluster_gives_the_same_table(tmp_path):
     same(local, pd.read_parquet(tmp_path / "cohort.parquet"))
 
 
+def _worker_settings() -> tuple[str | None, bool]:
+    import dask
+
+    return os.environ.get("MALLOC_TRIM_THRESHOLD_"), dask.config.get(
+        "distributed.worker.profile.enabled"
+    )
+
+
+@pytest.mark.slow
+def test_a_local_dask_clusters_workers_keep_the_c_librarys_trim_and_no_profiler():
+    # Dask's MALLOC_TRIM_THRESHOLD_=65536 put each patient's arrays on fresh pages (40 % more
+    # CPU a patient); its sampling profiler interrupts the worker's thread every 10 ms
+    from rehab_dashboard.library.cohort_pools import DaskPool
+
+    pool = DaskPool(None, 2)
+    try:
+        settings = pool.client.run(_worker_settings)
+    finally:
+        pool.close(cancel=True)
+    assert len(settings) == 2
+    assert all(got == (None, False) for got in settings.values()), settings
+
+
 def _start_cli(spec: Path, out: Path, *extra: str) -> subprocess.Popen[str]:
     return subprocess.Popen(
         [sys.executable, "-m", "rehab_dashboard", "cohort", str(spec), "--out", str(out),

@@ -159,7 +159,10 @@ def run_cohort(
             progress.close()
             with contextlib.suppress(Exception):
                 pool.close(cancel=True)
-            raise CohortInterrupted(progress.done, total, out_dir) from None
+            # the chunks on disk: a Ctrl-C between a chunk's write and its count is counted
+            on_disk = done_patients(out_dir) if out_dir is not None else None
+            kept = progress.done if on_disk is None else sum(b - a for a, b in on_disk)
+            raise CohortInterrupted(kept, total, out_dir) from None
         finally:
             progress.close()
             if not cancel:
