@@ -146,6 +146,12 @@ def _trial_lanes(
     ilic = trial.controller == ILIC
     slope = trial.filter_slope
     h = dt
+    # the stack's fields as flat rows (one index a store, not four)
+    rq, rv, rf, rk = (stack.q.reshape(-1), stack.qdot.reshape(-1), stack.F.reshape(-1),
+                      stack.Fkd.reshape(-1))  # fmt: skip
+    rt, rw, rwd = stack.tau.reshape(-1), stack.w.reshape(-1), stack.wdot.reshape(-1)
+    rsig, rsat = stack.sigma.reshape(-1), stack.saturated.reshape(-1)
+    lane_pairs = stack.q.shape[1] * stack.q.shape[2] * 2  # a lane's values of a 2-column field
     for lane in range(WIDTH):
         x[_E * WIDTH + lane] = 0.0
         x[_BAD * WIDTH + lane] = 0.0
@@ -275,23 +281,18 @@ def _trial_lanes(
                 x[_Q2 * WIDTH + lane],
                 x[_V2 * WIDTH + lane],
             ) = s1, s2, s3, s4
+        pair = (k * n_samples + n) * 2  # the sample's place in a lane's rows of two columns
         for lane in range(WIDTH):  # the records to each lane's own rows, sample after sample
-            stack.q[lane, k, n, 0] = x[_RQ1 * WIDTH + lane]
-            stack.q[lane, k, n, 1] = x[_RQ2 * WIDTH + lane]
-            stack.qdot[lane, k, n, 0] = x[_RV1 * WIDTH + lane]
-            stack.qdot[lane, k, n, 1] = x[_RV2 * WIDTH + lane]
-            stack.F[lane, k, n, 0] = x[_RF1 * WIDTH + lane]
-            stack.F[lane, k, n, 1] = x[_RF2 * WIDTH + lane]
-            stack.Fkd[lane, k, n, 0] = stack.Fkd[lane, k, n, 1] = x[_RFKD * WIDTH + lane]
-            stack.tau[lane, k, n, 0] = x[_RT1 * WIDTH + lane]
-            stack.tau[lane, k, n, 1] = x[_RT2 * WIDTH + lane]
-            stack.w[lane, k, n, 0] = x[_RW1 * WIDTH + lane]
-            stack.w[lane, k, n, 1] = x[_RW2 * WIDTH + lane]
-            stack.wdot[lane, k, n, 0] = x[_RWD1 * WIDTH + lane]
-            stack.wdot[lane, k, n, 1] = x[_RWD2 * WIDTH + lane]
-            stack.sigma[lane, k, n] = x[_RSIG * WIDTH + lane]
-            stack.saturated[lane, k, n, 0] = x[_RS1 * WIDTH + lane]
-            stack.saturated[lane, k, n, 1] = x[_RS2 * WIDTH + lane]
+            at = lane * lane_pairs + pair
+            rq[at], rq[at + 1] = x[_RQ1 * WIDTH + lane], x[_RQ2 * WIDTH + lane]
+            rv[at], rv[at + 1] = x[_RV1 * WIDTH + lane], x[_RV2 * WIDTH + lane]
+            rf[at], rf[at + 1] = x[_RF1 * WIDTH + lane], x[_RF2 * WIDTH + lane]
+            rk[at] = rk[at + 1] = x[_RFKD * WIDTH + lane]
+            rt[at], rt[at + 1] = x[_RT1 * WIDTH + lane], x[_RT2 * WIDTH + lane]
+            rw[at], rw[at + 1] = x[_RW1 * WIDTH + lane], x[_RW2 * WIDTH + lane]
+            rwd[at], rwd[at + 1] = x[_RWD1 * WIDTH + lane], x[_RWD2 * WIDTH + lane]
+            rsig[at // 2] = x[_RSIG * WIDTH + lane]
+            rsat[at], rsat[at + 1] = x[_RS1 * WIDTH + lane], x[_RS2 * WIDTH + lane]
             kept[n, 0, lane] = x[_RSIG * WIDTH + lane]
             kept[n, 1, lane] = x[_RN1 * WIDTH + lane]
             kept[n, 2, lane] = x[_RN2 * WIDTH + lane]
