@@ -4,7 +4,7 @@ A cohort runs thousands of sessions that differ only in their patients. The runs
 controller whose settings agree (the robot, the period's time table, the step, the integrator,
 the sensing filter, the actuator limit, the disturbance's scale and the number of iterations)
 and that differ only in the limb, the gains, the target amplitude, the start state and the
-draws run here together, one *lane* each: every sample of :func:`run_lanes` is one loop over the
+draws run here together, one *lane* each: every sample of :func:`trial_lanes` is one loop over the
 lanes, which the compiler turns into vector instructions (8 lanes at a time with AVX-512), where
 :func:`~rehab_dashboard.core.kernel.run_trial` runs one lane at a time.
 
@@ -21,6 +21,8 @@ operation, with the same functions: its results are the same to the bit
   with a fast, diverging arm; a lane whose run diverged, for that or any reason, is marked, and
   its whole run is repeated by :func:`~rehab_dashboard.core.iterations.run_iterations`.
 
+A controller's iterations over the lanes are :mod:`.lane_iterations`'.
+
 Lanes run without encoder noise and with one integrator sub-step per sample; other runs take
 :func:`~rehab_dashboard.core.iterations.run_iterations` (:func:`lanes_apply`).
 """
@@ -28,7 +30,6 @@ Lanes run without encoder noise and with one integrator sub-step per sample; oth
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
 
 import numpy as np
 
@@ -42,14 +43,21 @@ from rehab_dashboard.core.dynamics import (
     mass_of_cos,
     near_sincos,
 )
-from rehab_dashboard.core.iterations import should_stop
 from rehab_dashboard.core.jit import njit
 from rehab_dashboard.core.kernel import Q_LIMIT, QDOT_LIMIT, TRIG_ANCHOR, Samples, Trial
 from rehab_dashboard.core.limb import Limb
-from rehab_dashboard.core.metrics import BAND_START, pooled_sums, saturated_rows
 from rehab_dashboard.core.plant import TimeTable, acceleration, limb_force_of, step_from, table_row
 
-__all__ = ["GAINS", "LIMB", "STATE", "WIDTH", "LaneWork", "lane_inputs", "lane_work", "run_lanes"]
+__all__ = [
+    "GAINS",
+    "LIMB",
+    "STATE",
+    "WIDTH",
+    "lane_end",
+    "lane_inputs",
+    "start_iteration",
+    "trial_lanes",
+]
 
 WIDTH = 16
 """Lanes of one call: two vectors of AVX-512, four of AVX2. A constant of the compiled code, so
@@ -57,7 +65,7 @@ that the rows of the working vector are a known distance apart and the compiler 
 a lane's loads and stores do not meet another's (fewer runs are padded)."""
 
 LIMB = 10
-"""Rows of a lane's limb in :func:`run_lanes`' inputs: the fields of
+"""Rows of a lane's limb in :func:`~.lane_iterations.run_lanes`' inputs: the fields of
 :class:`~rehab_dashboard.core.limb.Limb` in order (``spasm`` as 0 or 1)."""
 GAINS = 12
 """Rows of a lane's gains: the fields of :class:`~rehab_dashboard.core.controllers.Gains` in
@@ -76,30 +84,31 @@ STATE = _REC + 18
 """Rows of the lanes' working matrix."""
 
 
-class LaneWork(NamedTuple):
-    """The arrays :func:`run_lanes` works in (:func:`lane_work`): kept from one call to the next
-    by the caller, which spares the fresh pages of an allocation at every call."""
-
-    memory: np.ndarray
-    """σ̂_{k−1}, ς̂_{k−1} of every sample and lane, ``(n, 3, WIDTH)``."""
-    kept: np.ndarray
-    """σ̂_k, ς̂_k, ``(n, 3, WIDTH)``."""
-    drawn: np.ndarray
-    """One iteration's disturbance draws, ``(n, WIDTH)``."""
-    history: np.ndarray
-    """The RMS force errors of the learning stop, ``(WIDTH, N)``."""
-
-
-def lane_work(samples: int, iterations: int) -> LaneWork:
-    """Room for :func:`run_lanes` of ``samples`` samples and ``iterations`` iterations."""
-    return LaneWork(np.empty((samples, 3, WIDTH)), np.empty((samples, 3, WIDTH)),
-                    np.empty((samples, WIDTH)), np.empty((WIDTH, iterations)))  # fmt: skip
-
-
 @njit(inline="always")
 def _row(x: np.ndarray, row: int, lane: int) -> float:
     """Row ``row`` of lane ``lane`` in the working vector ``x``."""
     return x[row * WIDTH + lane]  # type: ignore[no-any-return]
+
+
+@njit(inline="always")
+def start_iteration(
+    x: np.ndarray, lane: int, start: np.ndarray, rom: float, effort: float, spasm: bool,
+    learn: bool,
+) -> None:  # fmt: skip
+    """Set lane ``lane`` of the working vector ``x`` for an iteration: the state S(0)
+    ``start`` ``(4,)``, the limb's ``rom``, ``effort`` and ``spasm``, and whether it learns."""
+    for r in range(4):
+        x[r * WIDTH + lane] = start[r]
+    x[(_LIMB + 2) * WIDTH + lane] = rom
+    x[(_LIMB + 3) * WIDTH + lane] = effort
+    x[(_LIMB + 4) * WIDTH + lane] = 1.0 if spasm else 0.0
+    x[_LEARN * WIDTH + lane] = 1.0 if learn else 0.0
+
+
+@njit(inline="always")
+def lane_end(x: np.ndarray, lane: int) -> tuple[float, bool]:
+    """(E_k, whether the run diverged) of lane ``lane`` after :func:`trial_lanes`."""
+    return x[_E * WIDTH + lane], x[_BAD * WIDTH + lane] != 0.0
 
 
 @njit(inline="always")
@@ -122,20 +131,20 @@ def _gains(x: np.ndarray, lane: int) -> Gains:
 
 
 @njit(nogil=True)
-def _trial_lanes(
+def trial_lanes(
     trial: Trial, robot: Robot, table: TimeTable, x: np.ndarray, n_samples: int,
     draws: np.ndarray, memory: np.ndarray, kept: np.ndarray, stack: Samples, k: int,
 ) -> None:  # fmt: skip
     """One iteration of every lane: :func:`~rehab_dashboard.core.kernel.run_trial`'s loop
     (without encoder noise, one sub-step a sample), the lanes side by side.
 
-    ``x`` is the working vector (``(STATE · WIDTH,)``, row r of lane j at r · WIDTH + j): its
-    state rows hold S(0), its input rows
-    the limb, the gains, A_k, F_0d and whether each lane learns; on return its state rows hold
-    the last state, its energy row E_k and its bad row 1 for a lane whose run diverged.
-    ``draws`` ``(n, lanes)``; ``memory`` ``(n, 3, lanes)`` is σ̂_{k−1}, ς̂_{k−1}; ``kept`` is
-    filled with σ̂_k, ς̂_k; the rows ``[lane, k]`` of ``stack`` with the samples' q, q̇, F, F_kd, τ, w,
-    ẇ, σ̂ and saturated, in :class:`~rehab_dashboard.core.kernel.Samples`' order.
+    ``x`` is :func:`lane_inputs`' working vector (``(STATE · WIDTH,)``, row r of lane j at
+    r · WIDTH + j): its state rows hold S(0) (:func:`start_iteration`), its input rows the
+    limb, the gains, A_k, F_0d and whether each lane learns; on return its state rows hold the
+    last state, its energy row E_k and its bad row 1 for a lane whose run diverged
+    (:func:`lane_end`). ``draws`` ``(n, lanes)``; ``memory`` ``(n, 3, lanes)`` is σ̂_{k−1},
+    ς̂_{k−1}; ``kept`` is filled with σ̂_k, ς̂_k; the rows ``[lane, k]`` of ``stack`` with the
+    samples' q, q̇, F, F_kd, τ, w, ẇ, σ̂ and saturated.
     """
     dt = trial.dt
     filter_tau = trial.filter_tau
@@ -298,116 +307,12 @@ def _trial_lanes(
             kept[n, 2, lane] = x[_RN2 * WIDTH + lane]
 
 
-@njit(nogil=True)
-def run_lanes(
-    trial: Trial,
-    robot: Robot,
-    table: TimeTable,
-    inputs: np.ndarray,
-    x0: np.ndarray,
-    rom: np.ndarray,
-    effort: np.ndarray,
-    spasm: np.ndarray,
-    draws: np.ndarray,
-    stack: Samples,
-    learns: bool,
-    stop_tol: float,
-    signals: tuple[np.ndarray, np.ndarray, np.ndarray],
-    measures: np.ndarray,
-    frozen: np.ndarray,
-    redo: np.ndarray,
-    used: int,
-    work: LaneWork,
-) -> None:
-    """:func:`~rehab_dashboard.core.iterations.run_iterations` of every lane, the lanes side by
-    side at each sample (eq. 4–6, design sections 7, 8, 10).
-
-    Lane j's iteration k writes its samples to ``stack``'s ``[j, k]``, its measures to
-    ``measures[j, k]`` and whether its learning was frozen to ``frozen[j, k]``, as
-    :func:`~rehab_dashboard.core.iterations.run_iterations` writes row k. A lane whose run
-    diverges stops there with ``redo[j]`` set, and its rows are left to that function.
-
-    Args:
-        trial: the settings the lanes share (:class:`~rehab_dashboard.core.kernel.Trial`; its
-            amplitudes and ``learn`` are the lanes' own).
-        robot: the robot the lanes share.
-        table: the period's time table.
-        inputs: :func:`lane_inputs`' working vector of the lanes' limb, gains, A and
-            F_0d amplitudes (the limb's rom, effort and spasm are set per iteration).
-        x0: each lane's start state S(0), ``(lanes, 4)``.
-        rom: each lane's rom at each iteration, ``(lanes, N)``; ``effort`` and ``spasm`` alike.
-        effort: each lane's effort at each iteration.
-        spasm: whether each lane's iteration has a spasm.
-        draws: the disturbance draws, ``(lanes, N, n)``.
-        stack: the samples, each field ``(lanes, N, n, 2)`` or ``(lanes, N, n)``.
-        learns: whether the controller learns (ILIC).
-        stop_tol: the learning stop's tolerance [N·m].
-        signals: the times t [s], q_d [rad] and q̇_d [rad/s] of the period's samples.
-        measures: filled, ``(lanes, N, POOLED)``.
-        frozen: filled, ``(lanes, N)``.
-        redo: set for the lanes whose run diverged, ``(lanes,)``.
-        used: the lanes that hold runs (the first ``used``); the others pad the call to
-            :data:`WIDTH` lanes and are not measured.
-        work: room for the call's own arrays (:func:`lane_work`), of at least n samples and N
-            iterations.
-    """
-    t, qd, qd_dot = signals
-    _, iterations, n = draws.shape
-    x = inputs
-    memory, kept, drawn, history = work
-    take = np.zeros(WIDTH, dtype=np.bool_)
-    memory[:n] = 0.0
-    learn = np.ones(WIDTH, dtype=np.bool_)
-    for lane in range(WIDTH):
-        redo[lane] = False
-    for k in range(iterations):
-        for lane in range(WIDTH):
-            for r in range(4):
-                x[r * WIDTH + lane] = x0[lane, r]
-            x[(_LIMB + 2) * WIDTH + lane] = rom[lane, k]
-            x[(_LIMB + 3) * WIDTH + lane] = effort[lane, k]
-            x[(_LIMB + 4) * WIDTH + lane] = 1.0 if spasm[lane, k] else 0.0
-            x[_LEARN * WIDTH + lane] = 1.0 if learn[lane] else 0.0
-            for i in range(n):
-                drawn[i, lane] = draws[lane, k, i]
-        _trial_lanes(trial, robot, table, x, n, drawn, memory, kept, stack, k)
-        for lane in range(used):
-            if redo[lane]:
-                continue
-            if x[_BAD * WIDTH + lane] != 0.0:
-                redo[lane] = True
-                continue
-            q, qdot, f, fkd = (
-                stack.q[lane, k],
-                stack.qdot[lane, k],
-                stack.F[lane, k],
-                stack.Fkd[lane, k],
-            )
-            tau, saturated = stack.tau[lane, k], stack.saturated[lane, k]
-            pooled = pooled_sums(t, q, qdot, qd, qd_dot, f, fkd, tau, BAND_START)
-            for j in range(10):
-                measures[lane, k, j] = pooled[j]
-            measures[lane, k, 10] = saturated_rows(saturated)
-            measures[lane, k, 11] = x[_E * WIDTH + lane]
-            frozen[lane, k] = not learn[lane]
-            take[lane] = learns and learn[lane]
-            if learns:
-                history[lane, k] = pooled[0]
-                learn[lane] = learn[lane] and not should_stop(history[lane], k + 1, stop_tol)
-        if learns:  # the memory learnt carries over, lane by lane
-            for i in range(n):
-                for r in range(3):
-                    for lane in range(WIDTH):
-                        if take[lane]:
-                            memory[i, r, lane] = kept[i, r, lane]
-
-
 def lane_inputs(
     limbs: list[Limb], gains: list[Gains], amplitudes: list[tuple[float, float]]
 ) -> np.ndarray:
-    """The working vector of :func:`run_lanes`, ``(STATE · WIDTH,)``, with each lane's limb (its
-    fields but rom, effort and spasm, which :func:`run_lanes` sets per iteration), gains and
-    (A, F_0d) amplitudes [N·m] in their rows; lanes past the runs given repeat the first."""
+    """The working vector of :func:`trial_lanes`, ``(STATE · WIDTH,)``, with each lane's limb
+    (its fields but rom, effort and spasm, set per iteration by :func:`start_iteration`), gains
+    and (A, F_0d) amplitudes [N·m] in their rows; lanes past the runs given repeat the first."""
     x = np.zeros((STATE, WIDTH))
     pad = [0] * (WIDTH - len(limbs))
     rows = np.array([[float(v) for v in limb] for limb in limbs])

@@ -24,7 +24,8 @@ from rehab_dashboard.core.controllers import controller_spec as _controller_spec
 from rehab_dashboard.core.dynamics import robot_array
 from rehab_dashboard.core.iterations import POOLED
 from rehab_dashboard.core.kernel import Samples, empty_samples
-from rehab_dashboard.core.lanes import WIDTH, LaneWork, lane_inputs, lane_work, run_lanes
+from rehab_dashboard.core.lane_iterations import LaneWork, lane_work, run_lanes
+from rehab_dashboard.core.lanes import WIDTH, lane_inputs
 from rehab_dashboard.core.limb import limb_model, limb_state
 from rehab_dashboard.core.session_parts import (
     Compiled,
@@ -61,7 +62,7 @@ are written before they are read, and its measures taken before the next batch r
 
 def _kept(iterations: int, samples: int) -> tuple[Samples, LaneWork]:
     """This thread's samples of :data:`WIDTH` lanes (each field ``(WIDTH, N, n, 2)`` or
-    ``(WIDTH, N, n)``) and :func:`~.lanes.lane_work`, made once per shape."""
+    ``(WIDTH, N, n)``) and :func:`~.lane_iterations.lane_work`, made once per shape."""
     shape = (iterations, samples)
     kept = getattr(_KEPT, "room", None)
     if kept is None or kept[0] != shape:
