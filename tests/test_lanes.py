@@ -108,6 +108,32 @@ def test_mixed_settings_run_in_their_own_groups(monkeypatch):
         assert same(rows, session_metrics(cfg))
 
 
+def test_long_runs_and_runs_with_noise_or_sub_steps_go_alone(monkeypatch):
+    from rehab_dashboard.core.session_batch import LANE_SAMPLES
+
+    base = make_config("paper-variable-force")
+    samples = session_inputs(base).t.size
+    long = make_config(
+        "paper-variable-force", overrides={"session.iterations": LANE_SAMPLES // samples + 1}
+    )
+    fits = make_config(
+        "paper-variable-force", overrides={"session.iterations": LANE_SAMPLES // samples}
+    )
+    noisy = make_config("paper-variable-force", overrides={"sensing.encoder_noise": 0.001})
+    steps = make_config("paper-variable-force", overrides={"session.substeps": 2})
+    ilic = controller_spec("ilic")
+    assert lane_key(fits, ilic, session_inputs(fits)) is not None
+    for cfg in (long, noisy, steps):
+        assert lane_key(cfg, ilic, session_inputs(cfg)) is None
+    single = []
+    real = session_batch.session_metrics
+    monkeypatch.setattr(session_batch, "session_metrics",
+                        lambda c, names: single.append(c) or real(c, names))  # fmt: skip
+    got = batch_metrics([long, base, noisy], ["ilic"])
+    assert single == [long, noisy]
+    assert same(got[0], real(long, ["ilic"])) and same(got[1], real(base, ["ilic"]))
+
+
 def test_a_run_that_diverges_is_repeated_as_a_single_session(monkeypatch):
     wild = make_config("paper-variable-force",
                        overrides={"controller.law": "printed", "session.dt": 0.003})  # fmt: skip

@@ -37,18 +37,26 @@ from rehab_dashboard.core.session_parts import (
 )
 from rehab_dashboard.core.simulation import session_metrics
 
-__all__ = ["LANE_WIDTH", "batch_metrics", "lane_key"]
+__all__ = ["LANE_SAMPLES", "LANE_WIDTH", "batch_metrics", "lane_key"]
 
 LANE_WIDTH = WIDTH
 """The most runs side by side in one call of the lane kernel (:data:`~.lanes.WIDTH`)."""
 
 
+LANE_SAMPLES = 32_000
+"""The most samples (iterations × samples per iteration) of a run that goes side by side: the
+lanes' stack, which a thread keeps, is then at most some 70 MB (32 one-second iterations at
+1 kHz); longer runs go alone."""
+
+
 def lane_key(cfg: Config, spec: ControllerSpec, shared: Shared) -> tuple[Any, ...] | None:
     """What the runs of the controller ``spec`` side by side must share, for a session of
     ``cfg`` on the ``shared`` inputs; None for a run the lane kernel does not take (a fuzzy
-    adapter, encoder noise, integrator sub-steps)."""
+    adapter, encoder noise, integrator sub-steps, more than :data:`LANE_SAMPLES` samples)."""
     s = cfg.session
     if (spec.learns and cfg.fuzzy.enabled) or shared.noise.shape[1] > 0 or s.substeps != 1:
+        return None
+    if s.iterations * shared.t.size > LANE_SAMPLES:
         return None
     trial = trial_of(cfg, spec, 0.0, True)._replace(nominal=0.0)
     return (trial, robot_array(cfg.robot), id(shared.table), s.iterations,
