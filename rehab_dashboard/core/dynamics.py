@@ -296,7 +296,8 @@ def near_sincos(s: float, c: float, delta: float) -> tuple[float, float]:
     with :func:`shifted_sincos`). Free of calls, so a loop over many runs side by side
     compiles to vector instructions (:mod:`~rehab_dashboard.core.lanes`).
 
-    ``delta`` [rad]; ``s``, ``c`` = sin q, cos q.
+    The links of design section 2 at a nearby angle (the RK4 stages of eq. 4); ``delta`` [rad];
+    ``s``, ``c`` = sin q, cos q.
     """
     sd, omc = step_sincos(delta)
     a, b = rotated_sincos(s, c, sd, omc)

@@ -22,11 +22,14 @@ from numba import njit as _njit
 
 __all__ = ["njit"]
 
-F = TypeVar("F", bound=Callable[..., Any])
+_F = TypeVar("_F", bound=Callable[..., Any])
 
 
-def njit(**options: Any) -> Callable[[F], F]:
+def njit(**options: Any) -> Callable[[_F], _F]:
     """numba's ``njit`` decorator with ``cache=True`` and ``error_model="numpy"`` and the other
-    ``options`` given; the compiled function keeps the signature of its Python definition."""
-    decorate: Callable[[F], F] = _njit(cache=True, error_model="numpy", **options)
+    ``options`` given; the compiled function keeps the signature of its Python definition.
+
+    The compiled code of design section 8 (the kernel) and of every other compiled function.
+    """
+    decorate: Callable[[_F], _F] = _njit(cache=True, error_model="numpy", **options)
     return decorate

@@ -38,7 +38,8 @@ class LaneWork(NamedTuple):
 
 
 def lane_work(samples: int, iterations: int) -> LaneWork:
-    """Room for :func:`run_lanes` of ``samples`` samples and ``iterations`` iterations."""
+    """Room for :func:`run_lanes` of ``samples`` samples and ``iterations`` iterations (design
+    section 8)."""
     return LaneWork(np.empty((samples, 3, WIDTH)), np.empty((samples, 3, WIDTH)),
                     np.empty((samples, WIDTH)), np.empty((WIDTH, iterations)))  # fmt: skip
 

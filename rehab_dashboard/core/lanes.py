@@ -96,7 +96,11 @@ def start_iteration(
     learn: bool,
 ) -> None:  # fmt: skip
     """Set lane ``lane`` of the working vector ``x`` for an iteration: the state S(0)
-    ``start`` ``(4,)``, the limb's ``rom``, ``effort`` and ``spasm``, and whether it learns."""
+    ``start`` ``(4,)`` [rad, rad/s], the limb's ``rom`` and ``effort`` [1] and ``spasm``, and
+    whether it learns (``learn``).
+
+    Design sections 4 and 8.
+    """
     for r in range(4):
         x[r * WIDTH + lane] = start[r]
     x[(_LIMB + 2) * WIDTH + lane] = rom
@@ -107,7 +111,11 @@ def start_iteration(
 
 @njit(inline="always")
 def lane_end(x: np.ndarray, lane: int) -> tuple[float, bool]:
-    """(E_k, whether the run diverged) of lane ``lane`` after :func:`trial_lanes`."""
+    """(E_k, whether the run diverged) of lane ``lane`` of the working vector ``x`` after
+    :func:`trial_lanes`.
+
+    Design section 8 (E_k of design section 7).
+    """
     return x[_E * WIDTH + lane], x[_BAD * WIDTH + lane] != 0.0
 
 
@@ -136,7 +144,10 @@ def trial_lanes(
     draws: np.ndarray, memory: np.ndarray, kept: np.ndarray, stack: Samples, k: int,
 ) -> None:  # fmt: skip
     """One iteration of every lane: :func:`~rehab_dashboard.core.kernel.run_trial`'s loop
-    (without encoder noise, one sub-step a sample), the lanes side by side.
+    (without encoder noise, one sub-step a sample), the lanes side by side (eq. 4, design
+    sections 5, 7 and 8), of ``n_samples`` samples, with the settings ``trial``, the robot
+    ``robot`` and the time table ``table`` the lanes share, as iteration ``k`` (its rows of
+    ``stack``).
 
     ``x`` is :func:`lane_inputs`' working vector (``(STATE · WIDTH,)``, row r of lane j at
     r · WIDTH + j): its state rows hold S(0) (:func:`start_iteration`), its input rows the
@@ -312,7 +323,10 @@ def lane_inputs(
 ) -> np.ndarray:
     """The working vector of :func:`trial_lanes`, ``(STATE · WIDTH,)``, with each lane's limb
     (its fields but rom, effort and spasm, set per iteration by :func:`start_iteration`), gains
-    and (A, F_0d) amplitudes [N·m] in their rows; lanes past the runs given repeat the first."""
+    and (A, F_0d) amplitudes [N·m] in their rows; lanes past the runs given repeat the first.
+
+    ``limbs``, ``gains`` and ``amplitudes`` hold one entry per run. Design sections 4, 7 and 8.
+    """
     x = np.zeros((STATE, WIDTH))
     pad = [0] * (WIDTH - len(limbs))
     rows = np.array([[float(v) for v in limb] for limb in limbs])

@@ -90,7 +90,8 @@ class Row(NamedTuple):
 
 @njit(inline="always")
 def table_row(table: TimeTable, i: int) -> Row:
-    """Row ``i`` of the time table ``table``, as the limb's F reads it."""
+    """Row ``i`` of the time table ``table``, as the limb's F reads it (design sections 3 and
+    4)."""
     return Row(table.qd[i, 0], table.qd[i, 1], table.qd_dot[i, 0], table.qd_dot[i, 1],
                table.p[i], table.spasm[i])  # fmt: skip
 
@@ -115,7 +116,8 @@ def limb_force_row(
     table: TimeTable, i: int, q1: float, qd1: float, q2: float, qd2: float, limb: Limb,
     nominal: float,
 ) -> tuple[float, float]:  # fmt: skip
-    """:func:`limb_force_of` at row ``i`` of the time table ``table``.
+    """:func:`limb_force_of` at row ``i`` of the time table ``table``, for the kernel's record
+    of the limb ``limb`` and the nominal amplitude ``nominal``.
 
     Design section 4; ``q1``, ``q2`` [rad], ``qd1``, ``qd2`` [rad/s], ``nominal`` [N·m].
     """

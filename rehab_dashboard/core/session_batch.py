@@ -52,7 +52,10 @@ lanes' stack, which a thread keeps, is then at most some 70 MB (32 one-second it
 def lane_key(cfg: Config, spec: ControllerSpec, shared: Shared) -> tuple[Any, ...] | None:
     """What the runs of the controller ``spec`` side by side must share, for a session of
     ``cfg`` on the ``shared`` inputs; None for a run the lane kernel does not take (a fuzzy
-    adapter, encoder noise, integrator sub-steps, more than :data:`LANE_SAMPLES` samples)."""
+    adapter, encoder noise, integrator sub-steps, more than :data:`LANE_SAMPLES` samples).
+
+    Design section 8.
+    """
     s = cfg.session
     if (spec.learns and cfg.fuzzy.enabled) or shared.noise.shape[1] > 0 or s.substeps != 1:
         return None
