@@ -38,6 +38,7 @@ EXEMPT = {
     "core/controllers/": "the controllers and their registry",
     "core/kernel.py": "the kernel's branch of each controller (its code and its learning memory)",
     "core/lanes.py": "the kernel's branch of each controller, for runs side by side",
+    "core/sample.py": "one sample's command: the kernel's branch of each controller",
     "core/iterations.py": "the kernel's side of a session: which controller keeps a memory",
     "reporting/reproduce/": "judges the paper's claims about ILIC and traditional impedance "
     "control, which name them",

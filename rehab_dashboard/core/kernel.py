@@ -34,13 +34,8 @@ from typing import NamedTuple
 import numpy as np
 
 from rehab_dashboard.core.controllers import ILIC, Gains
-from rehab_dashboard.core.controllers.ilic import ilic_torque, impedance_error
-from rehab_dashboard.core.controllers.impedance import impedance_torque
 from rehab_dashboard.core.dynamics import (
     Robot,
-    coriolis_of_sin,
-    gravity_of_cos,
-    mass_of_cos,
     shifted_sincos,
 )
 from rehab_dashboard.core.jit import njit
@@ -55,6 +50,15 @@ from rehab_dashboard.core.plant import (
     table_row,
 )
 from rehab_dashboard.core.reference import CONSTANT, desired_trajectory, target_profile
+from rehab_dashboard.core.sample import (
+    Q_LIMIT,
+    QDOT_LIMIT,
+    bounded,
+    command,
+    filter_start,
+    force_rates,
+    held_input,
+)
 
 __all__ = [
     "QDOT_LIMIT",
@@ -73,10 +77,6 @@ __all__ = [
     "time_table",
 ]
 
-Q_LIMIT = 1e3
-"""|q| beyond which an iteration is declared diverged [rad]."""
-QDOT_LIMIT = 1e5
-"""|q̇| beyond which an iteration is declared diverged [rad/s]."""
 TRIG_ANCHOR = 32
 """Every TRIG_ANCHOR-th sample takes the sines and cosines of q1 and q2 from the C library; the
 others from those at the previous step's start
@@ -234,7 +234,6 @@ def run_trial(
     inv_tau = 1.0 / filter_tau  # a product per sample instead of a division
     has_noise = noise.shape[0] > 0
     h = dt / substeps
-    kp = gains.kp
     energy = 0.0
     f_filt1 = 0.0
     f_filt2 = 0.0
@@ -256,13 +255,8 @@ def run_trial(
         fkd = amplitude * table.p[i0]
         fkd_dot = amplitude * table.p_dot[i0]
         if n == 0:
-            lead = filter_tau * fkd_dot if trial.filter_slope else 0.0
-            f_filt1 = f1 - lead
-            f_filt2 = f2 - lead
-        fdot1 = (f1 - f_filt1) * inv_tau
-        fdot2 = (f2 - f_filt2) * inv_tau
-        f_filt1 += alpha * (f1 - f_filt1)
-        f_filt2 += alpha * (f2 - f_filt2)
+            f_filt1, f_filt2 = filter_start(f1, f2, fkd_dot, filter_tau, trial.filter_slope)
+        fdot1, fdot2, f_filt1, f_filt2 = force_rates(f1, f2, f_filt1, f_filt2, alpha, inv_tau)
         if has_noise:
             m1 = q1 + noise[n, 0]
             m2 = q2 + noise[n, 1]
@@ -275,49 +269,44 @@ def run_trial(
         else:
             mq1, mq2, mv1, mv2 = q1, q2, qd1, qd2
             msn2, mcs2 = sn2, cs2
-        # -- errors (eqs. 1, 14, 15) ---------------------------------------------------------
+        # -- errors and control (eqs. 1, 5, 14, 15) -------------------------------------------
+        ilic = trial.controller == ILIC
+        mcs1 = math.cos(mq1) if has_noise and not ilic else cs1
+        c12 = 0.0 if ilic else math.cos(mq1 + mq2)  # the impedance controller's gravity term
         x1, x2 = table.qd[i0, 0] - mq1, table.qd[i0, 1] - mq2
         xd1, xd2 = table.qd_dot[i0, 0] - mv1, table.qd_dot[i0, 1] - mv2
-        fe1, fe2 = fkd - f1, fkd - f2
-        w1, wd1 = impedance_error(x1, xd1, fe1, fkd_dot, fdot1, gains)
-        w2, wd2 = impedance_error(x2, xd2, fe2, fkd_dot, fdot2, gains)
-        m11, m12, m22 = mass_of_cos(mcs2, robot)
-        c11, c12, c21 = coriolis_of_sin(msn2, mv1, mv2, robot)
-        # -- control ---------------------------------------------------------------------------
-        sigma = 0.0
-        if trial.controller == ILIC:
-            tau1, tau2, sigma, n1, n2, sat1, sat2 = ilic_torque(
-                w1, w2, wd1, wd2, m11, m12, m22, c11, c12, c21,
-                memory.sigma[n], memory.ff[n, 0], memory.ff[n, 1], gains, trial.learn, torque_max,
-            )  # fmt: skip
+        cmd = command(
+            trial.controller, x1, x2, xd1, xd2, fkd, fkd_dot, f1, f2, fdot1, fdot2,
+            table.qd_ddot[i0, 0], table.qd_ddot[i0, 1], msn2, mcs2, mv1, mv2, mcs1, c12,
+            memory.sigma[n], memory.ff[n, 0], memory.ff[n, 1], trial.learn, gains, robot,
+            torque_max, dt,
+        )  # fmt: skip
+        tau1, tau2, sigma, w1, w2, wd1, wd2 = (
+            cmd.tau1,
+            cmd.tau2,
+            cmd.sigma,
+            cmd.w1,
+            cmd.w2,
+            cmd.wd1,
+            cmd.wd2,
+        )
+        if ilic:
             next_memory.sigma[n] = sigma
-            next_memory.ff[n, 0] = n1
-            next_memory.ff[n, 1] = n2
-        else:
-            mcs1 = math.cos(mq1) if has_noise else cs1
-            g1, g2 = gravity_of_cos(mcs1, math.cos(mq1 + mq2), robot)
-            tau1, tau2, sat1, sat2 = impedance_torque(
-                x1, x2, xd1, xd2, fe1, fe2, table.qd_ddot[i0, 0], table.qd_ddot[i0, 1], m11, m12,
-                m22, c11 * mv1 + c12 * mv2, c21 * mv1, g1, g2, f1, f2, gains, torque_max,
-            )  # fmt: skip
+            next_memory.ff[n, 0] = cmd.ff1
+            next_memory.ff[n, 1] = cmd.ff2
         out.q[n, 0], out.q[n, 1], out.qdot[n, 0], out.qdot[n, 1] = q1, q2, qd1, qd2
         out.F[n, 0], out.F[n, 1], out.Fkd[n, 0], out.Fkd[n, 1] = f1, f2, fkd, fkd
         out.tau[n, 0], out.tau[n, 1] = tau1, tau2
         out.w[n, 0], out.w[n, 1], out.wdot[n, 0], out.wdot[n, 1] = w1, w2, wd1, wd2
         out.sigma[n] = sigma
-        out.saturated[n, 0] = 1.0 if sat1 else 0.0
-        out.saturated[n, 1] = 1.0 if sat2 else 0.0
-        energy += (
-            0.5
-            * dt
-            * (kp * (w1 * w1 + w2 * w2) + m11 * wd1 * wd1 + 2.0 * m12 * wd1 * wd2 + m22 * wd2 * wd2)
-        )
+        out.saturated[n, 0] = 1.0 if cmd.sat1 else 0.0
+        out.saturated[n, 1] = 1.0 if cmd.sat2 else 0.0
+        energy += cmd.energy
         if not (math.isfinite(tau1) and math.isfinite(tau2)):
             return TrialEnd(n, energy, True)
         # -- plant, τ and τ_d held over the step ----------------------------------------------
-        dm = trial.disturbance * draws[n]
-        u1 = tau1 + dm * table.wave[n, 0]
-        u2 = tau2 + dm * table.wave[n, 1]
+        u1, u2 = held_input(tau1, tau2, trial.disturbance, draws[n], table.wave[n, 0],
+                            table.wave[n, 1])  # fmt: skip
         # the first stage is at the sample's state: its F and its sines and cosines are known
         a1, a2 = acceleration(qd1, qd2, sn1, cs1, sn2, cs2, u1 + f1, u2 + f2, robot)
         for j in range(substeps):
@@ -331,9 +320,6 @@ def run_trial(
                 s4, a1, a2, sn1, cs1, sn2, cs2, u1, u2, h, robot, limb, nominal,
                 trial.integrator, True,
             )  # fmt: skip
-        # |x| <= limit is False for NaN, so this also catches a non-finite state
-        if not (abs(s1) <= Q_LIMIT and abs(s3) <= Q_LIMIT):
-            return TrialEnd(n + 1, energy, True)
-        if not (abs(s2) <= QDOT_LIMIT and abs(s4) <= QDOT_LIMIT):
+        if not bounded(s1, s2, s3, s4):  # False for a non-finite state too
             return TrialEnd(n + 1, energy, True)
     return TrialEnd(n_samples, energy, False)

@@ -34,19 +34,15 @@ import math
 import numpy as np
 
 from rehab_dashboard.core.controllers import ILIC, Gains
-from rehab_dashboard.core.controllers.ilic import ilic_torque, impedance_error
-from rehab_dashboard.core.controllers.impedance import impedance_torque
 from rehab_dashboard.core.dynamics import (
     Robot,
-    coriolis_of_sin,
-    gravity_of_cos,
-    mass_of_cos,
     near_sincos,
 )
 from rehab_dashboard.core.jit import njit
-from rehab_dashboard.core.kernel import Q_LIMIT, QDOT_LIMIT, TRIG_ANCHOR, Samples, Trial
+from rehab_dashboard.core.kernel import TRIG_ANCHOR, Samples, Trial
 from rehab_dashboard.core.limb import Limb
 from rehab_dashboard.core.plant import TimeTable, acceleration, limb_force_of, step_from, table_row
+from rehab_dashboard.core.sample import bounded, command, filter_start, force_rates, held_input
 
 __all__ = [
     "GAINS",
@@ -223,36 +219,17 @@ def trial_lanes(
             fkd_dot = amplitude * p_dot
             f_filt1, f_filt2 = x[_FF1 * WIDTH + lane], x[_FF2 * WIDTH + lane]
             if n == 0:  # every store of the loop is made whatever the branches (vector form)
-                lead = filter_tau * fkd_dot if slope else 0.0
-                f_filt1 = f1 - lead
-                f_filt2 = f2 - lead
-            fdot1 = (f1 - f_filt1) * inv_tau
-            fdot2 = (f2 - f_filt2) * inv_tau
-            x[_FF1 * WIDTH + lane] = f_filt1 + alpha * (f1 - f_filt1)
-            x[_FF2 * WIDTH + lane] = f_filt2 + alpha * (f2 - f_filt2)
-            # -- errors (eqs. 1, 14, 15) -----------------------------------------------------
-            x1, x2 = qd1 - q1, qd2 - q2
-            xd1, xd2 = qv1 - v1, qv2 - v2
-            fe1, fe2 = fkd - f1, fkd - f2
-            w1, wd1 = impedance_error(x1, xd1, fe1, fkd_dot, fdot1, gains)
-            w2, wd2 = impedance_error(x2, xd2, fe2, fkd_dot, fdot2, gains)
-            m11, m12, m22 = mass_of_cos(cs2, robot)
-            c11, c12, c21 = coriolis_of_sin(sn2, v1, v2, robot)
-            # -- control ---------------------------------------------------------------------
-            sigma = 0.0
-            n1 = n2 = 0.0
-            if ilic:
-                tau1, tau2, sigma, n1, n2, sat1, sat2 = ilic_torque(
-                    w1, w2, wd1, wd2, m11, m12, m22, c11, c12, c21, _row(x, _MS, lane),
-                    _row(x, _MF1, lane), _row(x, _MF2, lane), gains, _row(x, _LEARN, lane) != 0.0,
-                    torque_max,
-                )  # fmt: skip
-            else:
-                g1, g2 = gravity_of_cos(cs1, x[_C12 * WIDTH + lane], robot)
-                tau1, tau2, sat1, sat2 = impedance_torque(
-                    x1, x2, xd1, xd2, fe1, fe2, qa1, qa2, m11, m12, m22, c11 * v1 + c12 * v2,
-                    c21 * v1, g1, g2, f1, f2, gains, torque_max,
-                )  # fmt: skip
+                f_filt1, f_filt2 = filter_start(f1, f2, fkd_dot, filter_tau, slope)
+            fdot1, fdot2, f_filt1, f_filt2 = force_rates(f1, f2, f_filt1, f_filt2, alpha, inv_tau)
+            x[_FF1 * WIDTH + lane], x[_FF2 * WIDTH + lane] = f_filt1, f_filt2
+            # -- errors and control (eqs. 1, 5, 14, 15) ---------------------------------------
+            cmd = command(
+                trial.controller, qd1 - q1, qd2 - q2, qv1 - v1, qv2 - v2, fkd, fkd_dot, f1, f2,
+                fdot1, fdot2, qa1, qa2, sn2, cs2, v1, v2, cs1, x[_C12 * WIDTH + lane],
+                _row(x, _MS, lane), _row(x, _MF1, lane), _row(x, _MF2, lane),
+                _row(x, _LEARN, lane) != 0.0, gains, robot, torque_max, dt,
+            )  # fmt: skip
+            tau1, tau2 = cmd.tau1, cmd.tau2
             (
                 x[_RQ1 * WIDTH + lane],
                 x[_RQ2 * WIDTH + lane],
@@ -266,27 +243,20 @@ def trial_lanes(
                 x[_RW2 * WIDTH + lane],
                 x[_RWD1 * WIDTH + lane],
                 x[_RWD2 * WIDTH + lane],
-            ) = w1, w2, wd1, wd2
-            x[_RSIG * WIDTH + lane], x[_RN1 * WIDTH + lane], x[_RN2 * WIDTH + lane] = sigma, n1, n2
-            x[_RS1 * WIDTH + lane] = 1.0 if sat1 else 0.0
-            x[_RS2 * WIDTH + lane] = 1.0 if sat2 else 0.0
-            x[_E * WIDTH + lane] += (
-                0.5
-                * dt
-                * (gains.kp * (w1 * w1 + w2 * w2) + m11 * wd1 * wd1 + 2.0 * m12 * wd1 * wd2
-                   + m22 * wd2 * wd2)
-            )  # fmt: skip
+            ) = cmd.w1, cmd.w2, cmd.wd1, cmd.wd2
+            x[_RSIG * WIDTH + lane] = cmd.sigma
+            x[_RN1 * WIDTH + lane], x[_RN2 * WIDTH + lane] = cmd.ff1, cmd.ff2
+            x[_RS1 * WIDTH + lane] = 1.0 if cmd.sat1 else 0.0
+            x[_RS2 * WIDTH + lane] = 1.0 if cmd.sat2 else 0.0
+            x[_E * WIDTH + lane] += cmd.energy
             bad = not (math.isfinite(tau1) and math.isfinite(tau2))
             # -- plant, τ and τ_d held over the step -----------------------------------------
-            dm = disturbance * x[_DRAW * WIDTH + lane]
-            u1 = tau1 + dm * wave1
-            u2 = tau2 + dm * wave2
+            u1, u2 = held_input(tau1, tau2, disturbance, x[_DRAW * WIDTH + lane], wave1, wave2)
             a1, a2 = acceleration(v1, v2, sn1, cs1, sn2, cs2, u1 + f1, u2 + f2, robot)
             s1, s2, s3, s4 = step_from(half, end, q1, v1, q2, v2, a1, a2, sn1, cs1, sn2, cs2,
                                        u1, u2, h, robot, limb, nominal, trial.integrator,
                                        False)  # fmt: skip
-            bad = bad or not (abs(s1) <= Q_LIMIT and abs(s3) <= Q_LIMIT)
-            bad = bad or not (abs(s2) <= QDOT_LIMIT and abs(s4) <= QDOT_LIMIT)
+            bad = bad or not bounded(s1, s2, s3, s4)
             x[_BAD * WIDTH + lane] = 1.0 if bad else x[_BAD * WIDTH + lane]
             x[_P1 * WIDTH + lane], x[_P2 * WIDTH + lane] = q1, q2
             (
