@@ -10,7 +10,10 @@ a shared machine run it twice and compare figures of similar load:
   1 kHz) with every measure, the controllers on two threads (the default) and one after the
   other; baseline the plain numpy loop of ``tests/oracle.py``; target ≤ 4 ms;
 - the kernel: ns per RK4 step of one controller's iteration (``run_trial``); baseline the plain
-  loop's; target ≤ 150 ns (1.2 ms per 8000-step controller run);
+  loop's; target ≤ 150 ns (1.2 ms per 8000-step controller run); and the kernel a cohort runs,
+  16 runs of one controller side by side (``core/lanes``, with the design's measures of each
+  iteration): ns per RK4 step of one run, beside the same runs one at a time
+  (``run_iterations``, the same measures);
 - the measures of one controller run (8 iterations: the design's measures, SPARC, LDLJ, the path
   length ratio); baseline the reference implementations of ``tests/test_smoothness_reference.py``
   (the full FFT as the authors' SPARC code takes it, scipy's filtfilt and numpy's gradient);
@@ -139,6 +142,44 @@ def kernel_calls(cfg: Any) -> list[tuple[Any, ...]]:
     return calls
 
 
+def lanes_pair(repeat: int) -> tuple[float, float]:
+    """(side by side, one at a time) seconds per RK4 step of one run: ILIC's and the
+    traditional controller's 8 iterations of 16 patients of the benchmark cohort, with the
+    design's measures, run 16 at a time (``core/lanes``) and one at a time."""
+    import tomllib
+
+    from bench_cohort import SPEC
+
+    from rehab_dashboard.core.controllers import controller_spec
+    from rehab_dashboard.core.session_batch import _run_batch
+    from rehab_dashboard.core.session_parts import run_compiled, session_inputs
+    from rehab_dashboard.core.simulation import _stack
+    from rehab_dashboard.library.cohort import parse_spec, patient_config
+
+    spec = parse_spec(tomllib.loads(SPEC.format(n=16)))
+    cfgs = [patient_config(spec, i) for i in range(16)]
+    shared = [session_inputs(c) for c in cfgs]
+    stacks = [_stack(c, s) for c, s in zip(cfgs, shared, strict=True)]
+    specs = [controller_spec(name) for name in ("ilic", "impedance")]
+    steps = 2 * sum(c.session.iterations * s.t.size for c, s in zip(cfgs, shared, strict=True))
+
+    def side_by_side() -> None:
+        for cs in specs:
+            _run_batch(cfgs, shared, cs)
+
+    def one_at_a_time() -> None:
+        for cs in specs:
+            for c, s, st in zip(cfgs, shared, stacks, strict=True):
+                run_compiled(c, cs, s, st)
+
+    side_by_side()
+    one_at_a_time()
+    runs = max(3, repeat // 8)
+    side = median_time(side_by_side, runs, "lanes") / steps
+    alone = median_time(one_at_a_time, runs, "one at a time") / steps
+    return side, alone
+
+
 def measures_pair(cfg: Any, repeat: int) -> tuple[float, float]:
     """(compiled, reference) seconds for the measures of one controller's 8 iterations."""
     import numpy as np
@@ -215,6 +256,8 @@ def main() -> None:
     kernel = median_time(lambda: [run_trial(*a) for a in calls], args.repeat, "kernel") / steps
     plain_step = plain / steps
 
+    side, alone = lanes_pair(args.repeat)
+
     measures, measures_ref = measures_pair(cfg, args.repeat)
 
     control_surface(101)
@@ -272,6 +315,11 @@ def main() -> None:
             "ratio": plain_step / kernel,
             "target": 150.0,
         },
+        "kernel_side_by_side_ns_per_step": {
+            "sixteen_runs_side_by_side": side * 1e9,
+            "baseline_one_run_at_a_time": alone * 1e9,
+            "ratio": alone / side,
+        },
         "measures_ms_per_controller_run": {
             "compiled": measures * 1e3,
             "fastest": FASTEST["measures"] * 1e3,
@@ -327,6 +375,10 @@ def main() -> None:
           f"{k['per_8000_step_run_ms']:.2f} ms per "
           f"8000-step run; target <= 150 ns); plain loop {k['baseline_plain_numpy']:.0f} ns, "
           f"ratio {k['ratio']:.0f} x")  # fmt: skip
+    lk = f["kernel_side_by_side_ns_per_step"]
+    print(f"  16 runs side by side, with the design's measures (a cohort's): "
+          f"{lk['sixteen_runs_side_by_side']:.0f} ns per RK4 step of a run; one run at a time "
+          f"{lk['baseline_one_run_at_a_time']:.0f} ns, ratio {lk['ratio']:.2f} x")  # fmt: skip
     m = f["measures_ms_per_controller_run"]
     print(f"measures of one controller run (8 iterations) {m['compiled']:.2f} ms; reference "
           f"code {m['baseline_reference_code']:.2f} ms, ratio {m['ratio']:.1f} x")  # fmt: skip
