@@ -21,7 +21,7 @@ from rehab_dashboard.core.limb import Limb
 from rehab_dashboard.core.metrics import BAND_START, pooled_sums, saturated_rows
 from rehab_dashboard.core.plant import TimeTable
 
-__all__ = ["POOLED", "run_iterations", "should_stop"]
+__all__ = ["POOLED", "measure_iteration", "run_iterations", "should_stop"]
 
 POOLED = 12
 """Columns of :func:`run_iterations`' measures: the 10 pooled sums of
@@ -42,6 +42,27 @@ def should_stop(history: np.ndarray, count: int, tol: float) -> bool:
     if last < tol:
         return True
     return count >= 3 and last > history[count - 2] > history[count - 3]
+
+
+@njit(inline="always")
+def measure_iteration(
+    signals: tuple[np.ndarray, np.ndarray, np.ndarray], out: Samples, energy: float,
+    row: np.ndarray,
+) -> float:  # fmt: skip
+    """Write one iteration's measures to ``row`` ``(POOLED,)`` (:data:`POOLED`): the pooled sums
+    of its samples ``out`` at the period's ``signals`` (t [s], q_d [rad], q̇_d [rad/s]), the
+    saturated fraction and ``energy`` = E_k; return its RMS force error [N·m], which the
+    learning stop reads.
+
+    Design sections 7 and 10.
+    """
+    t, qd, qd_dot = signals
+    pooled = pooled_sums(t, out.q, out.qdot, qd, qd_dot, out.F, out.Fkd, out.tau, BAND_START)
+    for j in range(10):
+        row[j] = pooled[j]
+    row[10] = saturated_rows(out.saturated)
+    row[11] = energy
+    return pooled[0]
 
 
 @njit(nogil=True)
@@ -91,7 +112,6 @@ def run_iterations(
         measures: filled with each iteration's measures, ``(N, POOLED)`` (:data:`POOLED`).
         frozen: filled with whether each iteration's learning was frozen, ``(N,)``.
     """
-    t, qd, qd_dot = signals
     n = draws.shape[1]
     memory = Memory(np.zeros(n), np.zeros((n, 2)))
     history = np.empty(draws.shape[0])
@@ -109,15 +129,11 @@ def run_iterations(
                         next_memory)  # fmt: skip
         if end.diverged:
             return k, end.samples
-        pooled = pooled_sums(t, out.q, out.qdot, qd, qd_dot, out.F, out.Fkd, out.tau, BAND_START)
-        for j in range(10):
-            measures[k, j] = pooled[j]
-        measures[k, 10] = saturated_rows(out.saturated)
-        measures[k, 11] = end.energy
+        force_rms = measure_iteration(signals, out, end.energy, measures[k])
         frozen[k] = not learn
         if learns:
             if learn:
                 memory = next_memory
-            history[k] = pooled[0]
+            history[k] = force_rms
             learn = learn and not should_stop(history, k + 1, stop_tol)
     return draws.shape[0], 0

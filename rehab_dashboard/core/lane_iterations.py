@@ -13,11 +13,10 @@ from typing import NamedTuple
 import numpy as np
 
 from rehab_dashboard.core.dynamics import Robot
-from rehab_dashboard.core.iterations import should_stop
+from rehab_dashboard.core.iterations import measure_iteration, should_stop
 from rehab_dashboard.core.jit import njit
 from rehab_dashboard.core.kernel import Samples, Trial
 from rehab_dashboard.core.lanes import WIDTH, lane_end, start_iteration, trial_lanes
-from rehab_dashboard.core.metrics import BAND_START, pooled_sums, saturated_rows
 from rehab_dashboard.core.plant import TimeTable
 
 __all__ = ["LaneWork", "lane_work", "run_lanes"]
@@ -97,7 +96,6 @@ def run_lanes(
         work: room for the call's own arrays (:func:`lane_work`), of at least n samples and N
             iterations.
     """
-    t, qd, qd_dot = signals
     _, iterations, n = draws.shape
     x = inputs
     memory, kept, drawn, history = work
@@ -120,22 +118,15 @@ def run_lanes(
             if bad:
                 redo[lane] = True
                 continue
-            q, qdot, f, fkd = (
-                stack.q[lane, k],
-                stack.qdot[lane, k],
-                stack.F[lane, k],
-                stack.Fkd[lane, k],
-            )
-            tau, saturated = stack.tau[lane, k], stack.saturated[lane, k]
-            pooled = pooled_sums(t, q, qdot, qd, qd_dot, f, fkd, tau, BAND_START)
-            for j in range(10):
-                measures[lane, k, j] = pooled[j]
-            measures[lane, k, 10] = saturated_rows(saturated)
-            measures[lane, k, 11] = energy
+            out = Samples(stack.q[lane, k], stack.qdot[lane, k], stack.F[lane, k],
+                          stack.Fkd[lane, k], stack.tau[lane, k], stack.w[lane, k],
+                          stack.wdot[lane, k], stack.sigma[lane, k],
+                          stack.saturated[lane, k])  # fmt: skip
+            force_rms = measure_iteration(signals, out, energy, measures[lane, k])
             frozen[lane, k] = not learn[lane]
             take[lane] = learns and learn[lane]
             if learns:
-                history[lane, k] = pooled[0]
+                history[lane, k] = force_rms
                 learn[lane] = learn[lane] and not should_stop(history[lane], k + 1, stop_tol)
         if learns:  # the memory learnt carries over, lane by lane
             for i in range(n):
