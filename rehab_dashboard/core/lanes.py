@@ -293,16 +293,13 @@ def lane_inputs(
 ) -> np.ndarray:
     """The working vector of :func:`trial_lanes`, ``(STATE · WIDTH,)``, with each lane's limb
     (its fields but rom, effort and spasm, set per iteration by :func:`start_iteration`), gains
-    and (A, F_0d) amplitudes [N·m] in their rows; lanes past the runs given repeat the first.
+    and (A, F_0d) amplitudes [N·m] in their rows.
 
-    ``limbs``, ``gains`` and ``amplitudes`` hold one entry per run. Design sections 4, 7 and 8.
+    ``limbs``, ``gains`` and ``amplitudes`` hold one entry per lane, :data:`WIDTH` each.
+    Design sections 4, 7 and 8.
     """
     x = np.zeros((STATE, WIDTH))
-    pad = [0] * (WIDTH - len(limbs))
-    rows = np.array([[float(v) for v in limb] for limb in limbs])
-    x[_LIMB : _LIMB + LIMB] = rows[list(range(len(limbs))) + pad].T
-    rows = np.array([[float(v) for v in g] for g in gains])
-    x[_GAIN : _GAIN + GAINS] = rows[list(range(len(gains))) + pad].T
-    rows = np.array(amplitudes, dtype=np.float64)
-    x[_AMP : _NOM + 1] = rows[list(range(len(amplitudes))) + pad].T
+    x[_LIMB : _LIMB + LIMB] = np.array([[float(v) for v in limb] for limb in limbs]).T
+    x[_GAIN : _GAIN + GAINS] = np.array([[float(v) for v in g] for g in gains]).T
+    x[_AMP : _NOM + 1] = np.array(amplitudes, dtype=np.float64).T
     return x.reshape(-1)

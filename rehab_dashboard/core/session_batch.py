@@ -90,14 +90,15 @@ def _run_batch(
     diverged."""
     first, inputs0 = cfgs[0], shared[0]
     n = first.session.iterations
-    states = [[limb_state(c.limb, k, n) for k in range(1, n + 1)] for c in cfgs]
-    inputs = lane_inputs(
-        [limb_model(c.limb, st[0]) for c, st in zip(cfgs, states, strict=True)],
-        [controller_gains(c.controller) for c in cfgs],
-        [(float(c.exercise.amplitude), float(c.exercise.amplitude)) for c in cfgs],
-    )
     used = len(cfgs)
     pad = list(range(used)) + [0] * (WIDTH - used)  # the padding lanes repeat the first run
+    states = [[limb_state(c.limb, k, n) for k in range(1, n + 1)] for c in cfgs]
+    lanes = [(cfgs[j], states[j], shared[j]) for j in pad]
+    inputs = lane_inputs(
+        [limb_model(c.limb, st[0]) for c, st, _ in lanes],
+        [controller_gains(c.controller) for c, _, _ in lanes],
+        [(float(c.exercise.amplitude), float(c.exercise.amplitude)) for c, _, _ in lanes],
+    )
     stack, work = _kept(n, inputs0.t.size)
     measures = np.empty((WIDTH, n, POOLED))
     frozen = np.zeros((WIDTH, n), dtype=np.bool_)
@@ -105,11 +106,11 @@ def _run_batch(
     run_lanes(
         trial_of(first, spec, first.exercise.amplitude, True), robot_array(first.robot),
         inputs0.table, inputs,
-        np.array([cfgs[j].exercise.initial_state for j in pad], dtype=float),
-        np.array([[st.rom for st in states[j]] for j in pad], dtype=np.float64),
-        np.array([[st.effort for st in states[j]] for j in pad], dtype=np.float64),
-        np.array([[st.spasm for st in states[j]] for j in pad], dtype=np.bool_),
-        np.stack([shared[j].draws for j in pad]), stack, spec.learns,
+        np.array([c.exercise.initial_state for c, _, _ in lanes], dtype=float),
+        np.array([[st.rom for st in row] for _, row, _ in lanes], dtype=np.float64),
+        np.array([[st.effort for st in row] for _, row, _ in lanes], dtype=np.float64),
+        np.array([[st.spasm for st in row] for _, row, _ in lanes], dtype=np.bool_),
+        np.stack([sh.draws for _, _, sh in lanes]), stack, spec.learns,
         float(first.controller.stop_tol), (inputs0.t, inputs0.qd, inputs0.qd_dot), measures,
         frozen, redo, used, work,
     )  # fmt: skip
