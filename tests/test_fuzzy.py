@@ -201,6 +201,28 @@ def test_control_surface_shape_and_orientation() -> None:
     assert np.all(z[0] < -0.3)
 
 
+@settings(max_examples=15, deadline=None)
+@given(rules=rule_tables, seed=st.integers(0, 2**32 - 1))
+def test_the_surface_is_evaluate_on_its_grid_to_the_bit(rules: tuple[str, ...], seed: int) -> None:
+    """The surface takes its rule strengths grid-wise (``terms.grid_cuts``) and its centroids 32
+    points at a time: each of its values is that of ``evaluate`` at the point, to the bit, for
+    any rule table and any terms."""
+    from rehab_dashboard.core.recovery.terms import Terms
+
+    rng = np.random.default_rng(seed)
+    terms = Terms(
+        tuple(np.sort(rng.uniform(-1.0, 1.0, 5))), tuple(rng.uniform(0.03, 0.6, 5)),
+        tuple(np.sort(rng.uniform(-1.0, 1.0, 5))), tuple(rng.uniform(0.03, 0.6, 5)),
+        tuple(np.sort(rng.uniform(-0.5, 0.5, 5))), tuple(rng.uniform(0.01, 0.4, 5)),
+    )  # fmt: skip
+    xs, ys, z = control_surface(37, rules, terms=terms)  # 1369 points: parts on both cores
+    t, f = np.meshgrid(ys, xs, indexing="ij")
+    assert np.array_equal(z, evaluate(t, f, rules, terms=terms))
+    pick = rng.integers(0, 37, (6, 2))
+    for i, j in pick:
+        assert z[i, j] == evaluate(float(ys[i]), float(xs[j]), rules, terms=terms)
+
+
 def test_control_surface_refuses_a_bad_size() -> None:
     with pytest.raises(ValueError, match="n must be"):
         control_surface(1)
@@ -265,7 +287,16 @@ def test_the_control_surface_is_the_same_to_the_bit_on_every_run_and_serially() 
     mu_t, mu_f = input_memberships(xs, system.ttr), input_memberships(xs, system.force)
     firing = np.minimum(mu_t[:, None, :, None], mu_f[None, :, None, :]).reshape(-1, 25)
     c = np.ascontiguousarray(cuts(firing, rule_codes(DEFAULT_RULES)))
-    args = (c, OUTPUT_UNIVERSE, system.output, system.slope, system.peak, W_AREA, W_MOMENT)
+    args = (
+        c,
+        OUTPUT_UNIVERSE,
+        system.output,
+        system.by_sample,
+        system.slope,
+        system.peak,
+        W_AREA,
+        W_MOMENT,
+    )
     serial = centroid._centroids(*args)
     assert np.array_equal(centroid._centroids_parallel(*args), serial)
     assert np.array_equal(serial.reshape(101, 101), first)

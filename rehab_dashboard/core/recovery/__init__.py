@@ -75,6 +75,7 @@ from rehab_dashboard.core.recovery.terms import (
     validate_rules,
 )
 from rehab_dashboard.core.recovery.terms import cuts as _cuts
+from rehab_dashboard.core.recovery.terms import grid_cuts as _grid_cuts
 from rehab_dashboard.core.recovery.terms import input_memberships as _input_memberships
 from rehab_dashboard.core.recovery.terms import inputs as _inputs
 from rehab_dashboard.core.recovery.terms import rule_codes as _rule_codes
@@ -194,8 +195,7 @@ def control_surface(
     xs = np.linspace(-1.0, 1.0, int(n))
     ys = xs.copy()
     mu_t, mu_f = _input_memberships(ys, system.ttr), _input_memberships(xs, system.force)
-    firing = np.minimum(mu_t[:, None, :, None], mu_f[None, :, None, :]).reshape(n * n, 25)
-    z = _defuzzify(_cuts(firing, codes), system).reshape(n, n)
+    z = _defuzzify(_grid_cuts(mu_t, mu_f, codes), system).reshape(n, n)
     return xs, ys, z
 
 

@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 from rehab_dashboard.core.jit import njit
 from rehab_dashboard.core.recovery.terms import OUTPUT_UNIVERSE, W_AREA, W_MOMENT, Sampled
 
-__all__ = ["BLOCK", "PARALLEL_POINTS", "defuzzify"]
+__all__ = ["BLOCK", "PARALLEL_POINTS", "TERMS", "defuzzify"]
 
 PARALLEL_POINTS = 512
 """From this many points on (a control surface) the centroids are shared among the cores."""
@@ -28,53 +28,55 @@ _LOADED_IN = os.getpid()
 _CORES = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
 
 
-@njit()
-def _aggregated(cuts: Any, mf: Any, k: int) -> float:
-    """max over terms of min(cut, sampled term) at universe sample k."""
-    f = 0.0
-    for lab in range(cuts.shape[0]):
-        v = min(cuts[lab], mf[lab, k])
-        if v > f:
-            f = v
-    return f
+TERMS = 5
+"""The output terms NB → PB."""
 
 
-@njit()
-def _aggregated_at(cuts: Any, x: Any, mf: Any, slope: Any, j: int, u: float) -> float:
+@njit(inline="always")
+def _max_min(
+    c0: float, c1: float, c2: float, c3: float, c4: float,
+    m0: float, m1: float, m2: float, m3: float, m4: float,
+) -> float:  # fmt: skip
+    """max over the five terms of min(cut, term) at one sample."""
+    f01 = max(min(c0, m0), min(c1, m1))
+    f23 = max(min(c2, m2), min(c3, m3))
+    return max(max(f01, f23), min(c4, m4))
+
+
+@njit(inline="always")
+def _aggregated(
+    c0: float, c1: float, c2: float, c3: float, c4: float, mf: Any, k: int
+) -> float:  # fmt: skip
+    """The aggregated output at universe sample k: :func:`_max_min` of the cuts ``c0`` … ``c4``
+    and the sampled terms ``mf`` there."""
+    return _max_min(c0, c1, c2, c3, c4, mf[0, k], mf[1, k], mf[2, k], mf[3, k], mf[4, k])
+
+
+@njit(inline="always")
+def _aggregated_at(
+    c0: float, c1: float, c2: float, c3: float, c4: float, x: Any, mf: Any, slope: Any, j: int,
+    u: float,
+) -> float:  # fmt: skip
     """The same at a point u of segment j, with each term linearly interpolated (np.interp);
     ``slope`` the terms' slope on each segment (``Sampled.slope``)."""
-    f = 0.0
-    for lab in range(cuts.shape[0]):
-        v = min(cuts[lab], slope[lab, j] * (u - x[j]) + mf[lab, j])
-        if v > f:
-            f = v
-    return f
+    d = u - x[j]
+    return _max_min(
+        c0, c1, c2, c3, c4, slope[0, j] * d + mf[0, j], slope[1, j] * d + mf[1, j],
+        slope[2, j] * d + mf[2, j], slope[3, j] * d + mf[3, j], slope[4, j] * d + mf[4, j],
+    )  # fmt: skip
 
 
-@njit()
+@njit(inline="always")
 def _segment(x1: float, y1: float, x2: float, y2: float) -> tuple[float, float]:
     """(area, moment) of the linear piece from (x1, y1) to (x2, y2)."""
     h = x2 - x1
     return 0.5 * h * (y1 + y2), h / 6.0 * ((2.0 * x1 + x2) * y1 + (x1 + 2.0 * x2) * y2)
 
 
-@njit()
-def _segment_of(x: Any, u: float) -> int:
-    """The segment j with x[j] <= u < x[j + 1], clamped to [0, len(x) − 2]."""
-    lo = 0
-    hi = x.shape[0] - 1
-    while hi - lo > 1:
-        mid = (lo + hi) // 2
-        if x[mid] <= u:
-            lo = mid
-        else:
-            hi = mid
-    return lo
-
-
-@njit()
-def _crossings(c: float, x: Any, m: Any, peak: int, out: Any, n: int) -> int:
-    """Append to ``out`` where the sampled unimodal term ``m`` crosses level ``c``.
+@njit(inline="always")
+def _crossings(c: float, x: Any, m: Any, peak: int, out: Any, seg: Any, n: int) -> int:
+    """Append to ``out`` where the sampled unimodal term ``m`` crosses level ``c``, and to ``seg``
+    the segment that holds each crossing.
 
     Those are the points ``skfuzzy.fuzzymath.fuzzy_ops._interp_universe_fast`` finds: the
     segments where ``m >= c`` changes, interpolated linearly. Returns the new count.
@@ -93,6 +95,7 @@ def _crossings(c: float, x: Any, m: Any, peak: int, out: Any, n: int) -> int:
     if lo > 0:
         j = lo - 1
         out[n] = x[j] + (c - m[j]) * (x[j + 1] - x[j]) / (m[j + 1] - m[j])
+        seg[n] = j
         n += 1
     lo = peak  # last index of the falling side with m >= c
     hi = last
@@ -105,101 +108,101 @@ def _crossings(c: float, x: Any, m: Any, peak: int, out: Any, n: int) -> int:
     if lo < last:
         j = lo
         out[n] = x[j] + (c - m[j]) * (x[j + 1] - x[j]) / (m[j + 1] - m[j])
+        seg[n] = j
         n += 1
     return n
-
-
-@njit()
-def _base_block(
-    cuts: Any, first: int, count: int, mf: Any, wa: Any, wm: Any, area: Any, moment: Any,
-    scratch: Any,
-) -> None:  # fmt: skip
-    """(area, moment) of the clipped-and-aggregated five terms over the base universe samples,
-    for the ``count`` points ``first`` … ``first + count − 1`` of ``cuts``, written to the first
-    ``count`` entries of ``area`` and ``moment`` (``scratch``: :func:`_scratch`).
-
-    For each point the sums run in four interleaved partial sums (samples k mod 4) added at the
-    end, (a0 + a1) + (a2 + a3): a fixed order in strict IEEE arithmetic. The points of a block
-    go side by side (the compiler packs them into vectors), each with its own sums, so a point's
-    values do not depend on the others of its block. (With ``fastmath`` reassociation the
-    compiler chose the order, and the last bit differed between a freshly compiled copy and one
-    loaded from numba's cache; a cohort's table must not depend on which worker compiled its
-    code.)
-    """
-    c, f, sa, sm = scratch
-    for lab in range(5):
-        for p in range(count):
-            c[lab, p] = cuts[first + p, lab]
-    sa[:, :count] = 0.0
-    sm[:, :count] = 0.0
-    for k in range(wa.shape[0]):
-        m0, m1, m2, m3, m4 = mf[0, k], mf[1, k], mf[2, k], mf[3, k], mf[4, k]
-        for p in range(count):
-            f[p] = _max_min(c[0, p], c[1, p], c[2, p], c[3, p], c[4, p], m0, m1, m2, m3, m4)
-        w1, w2 = wa[k], wm[k]
-        lane_a, lane_m = sa[k & 3], sm[k & 3]
-        for p in range(count):
-            lane_a[p] += w1 * f[p]
-            lane_m[p] += w2 * f[p]
-    for p in range(count):
-        area[p] = (sa[0, p] + sa[1, p]) + (sa[2, p] + sa[3, p])
-        moment[p] = (sm[0, p] + sm[1, p]) + (sm[2, p] + sm[3, p])
 
 
 BLOCK = 32
 """Points whose base sums go side by side (:func:`_base_block`)."""
 
 
+@njit(inline="always")
+def _base_block(
+    cuts: Any, first: int, count: int, by_sample: Any, wa: Any, wm: Any, area: Any, moment: Any,
+    scratch: Any,
+) -> None:  # fmt: skip
+    """(area, moment) of the clipped-and-aggregated five terms over the base universe samples,
+    for the ``count`` (≤ :data:`BLOCK`) points ``first`` … ``first + count − 1`` of ``cuts``,
+    written to the first ``count`` entries of ``area`` and ``moment``; ``by_sample`` the terms
+    sample by sample (``Sampled.by_sample``), ``scratch``: :func:`_scratch`.
+
+    For each point the sums run in four interleaved partial sums (samples k mod 4) added at the
+    end, (a0 + a1) + (a2 + a3): a fixed order in strict IEEE arithmetic. The points of a block
+    go side by side, :data:`BLOCK` of them in every pass (the missing ones of the last block cut
+    at 0), each with its own sums, so a point's values do not depend on the others of its
+    block. With the block's width known when the loop is compiled and every array flat, the
+    compiler packs the points into vectors with no run-time checks. (With ``fastmath``
+    reassociation the compiler chose the order, and the last bit differed between a freshly
+    compiled copy and one loaded from numba's cache; a cohort's table must not depend on which
+    worker compiled its code.)
+    """
+    c, sa, sm = scratch
+    for lab in range(TERMS):
+        for p in range(BLOCK):
+            c[lab * BLOCK + p] = cuts[first + p, lab] if p < count else 0.0
+    for i in range(4 * BLOCK):
+        sa[i] = 0.0
+        sm[i] = 0.0
+    for k in range(wa.shape[0]):
+        m0, m1, m2, m3, m4 = (by_sample[k, 0], by_sample[k, 1], by_sample[k, 2],
+                              by_sample[k, 3], by_sample[k, 4])  # fmt: skip
+        w1, w2 = wa[k], wm[k]
+        r = (k & 3) * BLOCK
+        for p in range(BLOCK):
+            f = _max_min(c[p], c[BLOCK + p], c[2 * BLOCK + p], c[3 * BLOCK + p],
+                         c[4 * BLOCK + p], m0, m1, m2, m3, m4)  # fmt: skip
+            sa[r + p] += w1 * f
+            sm[r + p] += w2 * f
+    for p in range(count):
+        area[p] = (sa[p] + sa[BLOCK + p]) + (sa[2 * BLOCK + p] + sa[3 * BLOCK + p])
+        moment[p] = (sm[p] + sm[BLOCK + p]) + (sm[2 * BLOCK + p] + sm[3 * BLOCK + p])
+
+
 @njit()
-def _scratch(nterms: int) -> Any:
-    """The scratch arrays of :func:`_base_block`: the cuts of a block's points by term, their
-    aggregated curve at one sample, and the four partial sums of area and moment."""
-    return (
-        np.empty((nterms, BLOCK)), np.empty(BLOCK), np.empty((4, BLOCK)), np.empty((4, BLOCK))
-    )  # fmt: skip
+def _scratch() -> Any:
+    """The scratch arrays of :func:`_base_block`, flat: the cuts of a block's points by term,
+    and the four partial sums of area and moment."""
+    return np.empty(TERMS * BLOCK), np.empty(4 * BLOCK), np.empty(4 * BLOCK)
 
 
 @njit(inline="always")
-def _max_min(
-    c0: float, c1: float, c2: float, c3: float, c4: float,
-    m0: float, m1: float, m2: float, m3: float, m4: float,
-) -> float:  # fmt: skip
-    """max over the five terms of min(cut, term) at one sample."""
-    f01 = max(min(c0, m0), min(c1, m1))
-    f23 = max(min(c2, m2), min(c3, m3))
-    return max(max(f01, f23), min(c4, m4))
-
-
-@njit()
 def _centroid(
-    c: Any, x: Any, mf: Any, slope: Any, peak: Any, area: float, moment: float, extra: Any
-) -> float:
-    """Centroid of the aggregated output clipped at the five ``c``, from its base sums ``area``
-    and ``moment`` (:func:`_base_block`) and the crossing points (``extra``: scratch);
-    ``slope`` the terms' slope on each segment (``Sampled.slope``)."""
-    nterms = c.shape[0]
-    n = 0
-    for lab in range(nterms):
-        n = _crossings(c[lab], x, mf[lab], peak[lab], extra, n)
-    for a in range(1, n):  # insertion sort of the (few) crossing points
+    cuts: Any, p: int, x: Any, mf: Any, slope: Any, peak: Any, area: float, moment: float,
+    extra: Any, seg: Any,
+) -> float:  # fmt: skip
+    """Centroid of the aggregated output clipped at the five cuts of row ``p`` of ``cuts``, from
+    its base sums ``area`` and ``moment`` (:func:`_base_block`) and the crossing points and
+    their segments (``extra``, ``seg``: scratch); ``slope`` the terms' slope on each segment
+    (``Sampled.slope``)."""
+    c0, c1, c2, c3, c4 = cuts[p, 0], cuts[p, 1], cuts[p, 2], cuts[p, 3], cuts[p, 4]
+    n = _crossings(c0, x, mf[0], peak[0], extra, seg, 0)
+    n = _crossings(c1, x, mf[1], peak[1], extra, seg, n)
+    n = _crossings(c2, x, mf[2], peak[2], extra, seg, n)
+    n = _crossings(c3, x, mf[3], peak[3], extra, seg, n)
+    n = _crossings(c4, x, mf[4], peak[4], extra, seg, n)
+    for a in range(1, n):  # insertion sort of the (few) crossing points, with their segments
         v = extra[a]
+        sv = seg[a]
         b = a - 1
         while b >= 0 and extra[b] > v:
             extra[b + 1] = extra[b]
+            seg[b + 1] = seg[b]
             b -= 1
         extra[b + 1] = v
+        seg[b + 1] = sv
     prev_j = -1
     prev_u = 0.0
     prev_f = 0.0
     for a in range(n):
         u = extra[a]
-        j = _segment_of(x, u)
-        fu = _aggregated_at(c, x, mf, slope, j, u)
+        j = seg[a]
+        fu = _aggregated_at(c0, c1, c2, c3, c4, x, mf, slope, j, u)
         if j == prev_j:
             xl, fl = prev_u, prev_f
         else:
-            xl, fl = x[j], _aggregated(c, mf, j)
-        xr, fr = x[j + 1], _aggregated(c, mf, j + 1)
+            xl, fl = x[j], _aggregated(c0, c1, c2, c3, c4, mf, j)
+        xr, fr = x[j + 1], _aggregated(c0, c1, c2, c3, c4, mf, j + 1)
         a1, m1 = _segment(xl, fl, u, fu)
         a2, m2 = _segment(u, fu, xr, fr)
         a0, m0 = _segment(xl, fl, xr, fr)
@@ -211,33 +214,38 @@ def _centroid(
 
 @njit(nogil=True)
 def _centroid_range(
-    cuts: Any, start: int, stop: int, x: Any, mf: Any, slope: Any, peak: Any, wa: Any, wm: Any,
-    out: Any,
+    cuts: Any, start: int, stop: int, x: Any, mf: Any, by_sample: Any, slope: Any, peak: Any,
+    wa: Any, wm: Any, out: Any,
 ) -> None:  # fmt: skip
     """``out[p]`` = the centroid of the aggregated output for each row p of ``cuts`` (points ×
     five terms) from ``start`` to ``stop``, :data:`BLOCK` points' base sums at a time."""
-    nterms = cuts.shape[1]
-    scratch = _scratch(nterms)
-    extra = np.empty(2 * nterms)
+    scratch = _scratch()
+    extra = np.empty(2 * TERMS)
+    seg = np.empty(2 * TERMS, dtype=np.int64)
     area = np.empty(BLOCK)
     moment = np.empty(BLOCK)
     for first in range(start, stop, BLOCK):
         count = min(BLOCK, stop - first)
-        _base_block(cuts, first, count, mf, wa, wm, area, moment, scratch)
+        _base_block(cuts, first, count, by_sample, wa, wm, area, moment, scratch)
         for p in range(count):
-            c = cuts[first + p]
-            out[first + p] = _centroid(c, x, mf, slope, peak, area[p], moment[p], extra)
+            out[first + p] = _centroid(
+                cuts, first + p, x, mf, slope, peak, area[p], moment[p], extra, seg
+            )
 
 
 @njit(nogil=True)
-def _centroids(cuts: Any, x: Any, mf: Any, slope: Any, peak: Any, wa: Any, wm: Any) -> Any:
+def _centroids(
+    cuts: Any, x: Any, mf: Any, by_sample: Any, slope: Any, peak: Any, wa: Any, wm: Any
+) -> Any:
     """Centroid of the aggregated output for each row of ``cuts`` (points × five terms)."""
     out = np.empty(cuts.shape[0])
-    _centroid_range(cuts, 0, cuts.shape[0], x, mf, slope, peak, wa, wm, out)
+    _centroid_range(cuts, 0, cuts.shape[0], x, mf, by_sample, slope, peak, wa, wm, out)
     return out
 
 
-def _centroids_parallel(cuts: Any, x: Any, mf: Any, slope: Any, peak: Any, wa: Any, wm: Any) -> Any:
+def _centroids_parallel(
+    cuts: Any, x: Any, mf: Any, by_sample: Any, slope: Any, peak: Any, wa: Any, wm: Any
+) -> Any:
     """:func:`_centroids` with the points in one contiguous part per core, each part on its own
     thread (the compiled loop releases the GIL, so they run at once); each point's arithmetic
     is the same, so the values are the same to the bit on every run. Plain threads rather than
@@ -247,15 +255,15 @@ def _centroids_parallel(cuts: Any, x: Any, mf: Any, slope: Any, peak: Any, wa: A
     parts = max(1, min(_CORES, npts // BLOCK))
     size = -(-npts // parts)
     bounds = [(min(npts, i * size), min(npts, (i + 1) * size)) for i in range(parts)]
+    args = (x, mf, by_sample, slope, peak, wa, wm, out)
     threads = [
-        threading.Thread(target=_centroid_range,
-                         args=(cuts, a, b, x, mf, slope, peak, wa, wm, out), daemon=True)
+        threading.Thread(target=_centroid_range, args=(cuts, a, b, *args), daemon=True)
         for a, b in bounds[1:]
-    ]  # fmt: skip
+    ]
     for t in threads:
         t.start()
     try:
-        _centroid_range(cuts, *bounds[0], x, mf, slope, peak, wa, wm, out)
+        _centroid_range(cuts, *bounds[0], *args)
     finally:
         for t in threads:
             t.join()
@@ -272,7 +280,7 @@ def defuzzify(cuts: NDArray[np.float64], system: Sampled) -> NDArray[np.float64]
     parallel = len(cuts) >= PARALLEL_POINTS and os.getpid() == _LOADED_IN and _CORES > 1
     run = _centroids_parallel if parallel else _centroids
     z: NDArray[np.float64] = run(
-        np.ascontiguousarray(cuts), OUTPUT_UNIVERSE, system.output, system.slope, system.peak,
-        W_AREA, W_MOMENT,
+        np.ascontiguousarray(cuts), OUTPUT_UNIVERSE, system.output, system.by_sample,
+        system.slope, system.peak, W_AREA, W_MOMENT,
     )  # fmt: skip
     return z

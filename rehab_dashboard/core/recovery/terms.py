@@ -20,6 +20,7 @@ from skfuzzy import gaussmf
 from rehab_dashboard.core.config import DEFAULT_RULES as _CONFIG_DEFAULT_RULES
 from rehab_dashboard.core.config import FuzzyParams
 from rehab_dashboard.core.config.fields import check_rules as _check_rules
+from rehab_dashboard.core.jit import njit
 
 __all__ = [
     "DEFAULT_RULES",
@@ -37,6 +38,7 @@ __all__ = [
     "Terms",
     "cuts",
     "fuzzy_terms",
+    "grid_cuts",
     "input_memberships",
     "inputs",
     "rule_codes",
@@ -152,6 +154,9 @@ class Sampled(NamedTuple):
     slope: NDArray[np.float64]
     """The Δε terms' slope on each segment of :data:`OUTPUT_UNIVERSE`, ``(5, 1000)``:
     (μ[j + 1] − μ[j]) / (u[j + 1] − u[j]), the slope ``np.interp`` takes between two samples."""
+    by_sample: NDArray[np.float64]
+    """The Δε terms sample by sample, ``(1001, 5)``: :attr:`output` transposed, so that the five
+    terms at one sample are adjacent (the centroid's base sums read them so)."""
 
 
 @functools.lru_cache(maxsize=16)
@@ -164,6 +169,7 @@ def sampled_system(terms: Terms) -> Sampled:
         output=out,
         peak=np.argmax(out, axis=1).astype(np.int64),
         slope=_read_only((out[:, 1:] - out[:, :-1]) / np.diff(OUTPUT_UNIVERSE)),
+        by_sample=_read_only(np.ascontiguousarray(out.T)),
     )
 
 
@@ -252,4 +258,32 @@ def cuts(firing: NDArray[np.float64], codes: NDArray[np.int64]) -> NDArray[np.fl
         cells = np.flatnonzero(codes == lab)
         if cells.size:
             out[:, lab] = firing[:, cells].max(axis=1)
+    return out
+
+
+@njit()
+def grid_cuts(
+    mu_t: NDArray[np.float64], mu_f: NDArray[np.float64], codes: NDArray[np.int64]
+) -> NDArray[np.float64]:
+    """:func:`cuts` on the grid of every x_T with every x_F, from the memberships ``mu_t``
+    ``(n_T, 5)`` of the x_T and ``mu_f`` ``(n_F, 5)`` of the x_F (:func:`input_memberships`) and
+    the rule table's ``codes`` (:func:`rule_codes`): row ``i · n_F + j`` is that of ``mu_t[i]``
+    and ``mu_f[j]``. The rule cells' strengths min(μ_T, μ_F) (AND = min) are taken as they are
+    met, without the grid's ``(points, 25)`` strengths; the same values, a max and a min being
+    exact.
+
+    Design section 9.
+    """
+    nt, nf = mu_t.shape[0], mu_f.shape[0]
+    out = np.zeros((nt * nf, len(LABELS)))
+    for i in range(nt):
+        for j in range(nf):
+            row = out[i * nf + j]
+            for r in range(5):
+                a = mu_t[i, r]
+                for col in range(5):
+                    v = min(a, mu_f[j, col])
+                    lab = codes[r * 5 + col]
+                    if v > row[lab]:
+                        row[lab] = v
     return out
