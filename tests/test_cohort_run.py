@@ -98,18 +98,28 @@ def test_dask_local_cluster_gives_the_same_table(tmp_path):
     same(local, pd.read_parquet(tmp_path / "cohort.parquet"))
 
 
-def _worker_settings() -> tuple[str | None, bool]:
+def _worker_settings() -> tuple[str | None, bool, bool, bool]:
+    import sys
+
     import dask
 
-    return os.environ.get("MALLOC_TRIM_THRESHOLD_"), dask.config.get(
-        "distributed.worker.profile.enabled"
+    kernel = sys.modules.get("rehab_dashboard.core.iterations")
+    lanes = sys.modules.get("rehab_dashboard.core.lane_iterations")
+    return (
+        os.environ.get("MALLOC_TRIM_THRESHOLD_"),
+        dask.config.get("distributed.worker.profile.enabled"),
+        # before any task: the compiled kernels loaded, and the task's module imported
+        bool(kernel and kernel.run_iterations.signatures and lanes and lanes.run_lanes.signatures),
+        "rehab_dashboard.library.cohort_dir" in sys.modules,
     )
 
 
 @pytest.mark.slow
 def test_a_local_dask_clusters_workers_keep_the_c_librarys_trim_and_no_profiler():
     # Dask's MALLOC_TRIM_THRESHOLD_=65536 put each patient's arrays on fresh pages (40 % more
-    # CPU a patient); its sampling profiler interrupts the worker's thread every 10 ms
+    # CPU a patient); its sampling profiler interrupts the worker's thread every 10 ms. The
+    # workers are forked from a fork server that loaded the kernel and the task's module once
+    # (a spawned worker imported and loaded both anew: some 1.3 s of CPU each).
     from rehab_dashboard.library.cohort_pools import DaskPool
 
     pool = DaskPool(None, 2)
@@ -118,7 +128,7 @@ def test_a_local_dask_clusters_workers_keep_the_c_librarys_trim_and_no_profiler(
     finally:
         pool.close(cancel=True)
     assert len(settings) == 2
-    assert all(got == (None, False) for got in settings.values()), settings
+    assert all(got == (None, False, True, True) for got in settings.values()), settings
 
 
 def _start_cli(spec: Path, out: Path, *extra: str) -> subprocess.Popen[str]:

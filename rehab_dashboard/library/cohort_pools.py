@@ -113,12 +113,33 @@ class LocalPool:
 
 _TRIM = "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_"
 """The Dask setting of the environment its nanny gives a worker process for glibc's trim."""
+_METHOD = "distributed.worker.multiprocessing-method"
+"""The Dask setting of how a nanny starts its worker process (Dask's default: spawn)."""
+_PRELOAD = ["distributed", "rehab_dashboard.library._cohort_worker"]
+"""What the fork server loads once for every worker process forked from it."""
+
+
+def _preload_fork_server() -> None:
+    """Have the fork server load Dask and the compiled kernel once (:data:`_PRELOAD`), so that
+    each worker forked from it starts with them, where a spawned worker imports both anew.
+
+    Dask names its own list on its first use of the fork server; it is asked first, then this
+    list replaces it. A fork server already running (an earlier cohort of this process) keeps
+    what it loaded."""
+    import multiprocessing
+
+    from distributed.utils import get_mp_context
+
+    get_mp_context()
+    multiprocessing.get_context("forkserver").set_forkserver_preload(_PRELOAD)
 
 
 class DaskPool:
     """A Dask cluster: a local one of ``workers`` processes, or the scheduler at ``address``."""
 
     def __init__(self, address: str | None, workers: int) -> None:
+        import multiprocessing
+
         import dask
         from distributed import Client, LocalCluster
 
@@ -127,8 +148,15 @@ class DaskPool:
             # Dask starts its workers with MALLOC_TRIM_THRESHOLD_=65536, which hands every freed
             # block past 64 kB back to the system: each patient's arrays then come on fresh
             # pages, 40 % more CPU a patient (benchmarks/bench_cohort.py). The workers of this
-            # cluster keep the C library's own threshold.
-            with dask.config.set({_TRIM: None, "distributed.worker.profile.enabled": False}):
+            # cluster keep the C library's own threshold. They are forked from a fork server
+            # that has loaded Dask and the kernel once (:func:`_preload_fork_server`).
+            forks = "forkserver" in multiprocessing.get_all_start_methods()
+            settings: dict[str, Any] = {_TRIM: None, "distributed.worker.profile.enabled": False}
+            if forks:
+                settings[_METHOD] = "forkserver"
+            with dask.config.set(settings):
+                if forks:
+                    _preload_fork_server()
                 self.cluster = LocalCluster(
                     n_workers=workers, threads_per_worker=1, processes=True,
                     dashboard_address=None, silence_logs=logging.ERROR,
