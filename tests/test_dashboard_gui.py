@@ -368,6 +368,38 @@ def test_serve_says_when_the_port_asked_for_is_busy(warmed: Config) -> None:
     assert f"port {port} is in use; serving on {served[0]}" in out.getvalue()
 
 
+def test_serve_says_it_prepares_the_simulation_and_when_it_compiled(
+    warmed: Config, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A first start compiles the kernels (about a minute, with nothing else on the screen):
+    serve says so before it starts, and after a start that compiled, that later ones reuse it;
+    a start that loaded them says nothing more."""
+    import importlib
+    import io
+    import signal
+
+    from rehab_dashboard.dashboard.app import serve
+
+    serve_module = importlib.import_module("rehab_dashboard.dashboard.app.serve")
+
+    def run() -> list[str]:
+        out = io.StringIO()
+        assert (
+            serve(warmed, port=0, out=out, ready=lambda d: signal.raise_signal(signal.SIGINT)) == 0
+        )
+        return out.getvalue().splitlines()
+
+    lines = run()  # the kernels are loaded: no word of compiling
+    assert lines[0].startswith("rehab-dashboard: preparing the simulation (the first start")
+    assert [i for i, line in enumerate(lines) if " serving " in line] == [1]
+    assert not any("compiled in" in line for line in lines)
+    real = serve_module.warm_up
+    monkeypatch.setattr(serve_module, "warm_up", lambda cfg: real(cfg) + 40.0)  # as cold as that
+    lines = run()
+    assert lines[1].startswith("rehab-dashboard: compiled in 4")
+    assert lines[1].endswith(" s; later starts reuse it")
+
+
 def test_a_late_busy_timer_never_covers_the_result(connect, monkeypatch) -> None:
     """The "computing…" timer of a finished computation must not overwrite its "done" status."""
     _, s = connect()

@@ -28,6 +28,10 @@ __all__ = ["serve"]
 
 log = logging.getLogger(__name__)
 
+COMPILED_S = 10.0
+"""A start-up that took longer than this [s] compiled the kernels (numba's cache was empty): it
+says so, and that later starts load them instead (a second or two)."""
+
 
 def serve(
     config: Config,
@@ -95,8 +99,12 @@ def serve(
             "the access token) can open and use the dashboard",
             host,
         )
+    print("rehab-dashboard: preparing the simulation (the first start after an install compiles "
+          "it for this machine, about a minute)", file=out, flush=True)  # fmt: skip
     seconds = warm_up(config)
     log.info("kernels ready in %.1f s", seconds)
+    if seconds > COMPILED_S:
+        print(f"rehab-dashboard: compiled in {seconds:.0f} s; later starts reuse it", file=out)
     stop = threading.Event()
 
     def _stop(_sig: int, _frame: FrameType | None) -> None:
