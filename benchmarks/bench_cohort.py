@@ -5,9 +5,10 @@
 Prints, measured in this run, wall time and CPU time side by side. The CPU time (user + system of
 this process and of its worker processes, ``resource.getrusage``) does not count the time other
 programs hold the cores, which the wall time does: on a loaded machine the wall figures are bound
-by the load (the load average is printed with them) and the CPU figures are the ones to compare.
-CPU time still grows somewhat under load (shared caches and hyper-threads), so compare CPU
-figures taken at similar loads:
+by the load (the load average is printed with them, and the share of the CPU time the virtual
+machine's host took for other machines, ``_host.Stolen``, which the load average does not show)
+and the CPU figures are the ones to compare. CPU time still grows somewhat under load (shared
+caches and hyper-threads), so compare CPU figures taken at similar loads:
 
 - the baseline: ms per patient (both controllers, 8 iterations) in this process, one core, beside
   the same patients one session at a time (``session_metrics``, no runs side by side), and
@@ -36,6 +37,9 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _host import Stolen
+
 SPEC = """
 name = "benchmark"
 scenario = "paper-variable-force"
@@ -56,15 +60,24 @@ def cpu_seconds() -> float:
     return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
 
 
+_LAST: dict[str, float | None] = {"stolen": None}
+"""The stolen share of the CPU [%] during the last :func:`timed` call."""
+
+
 def load() -> str:
-    return f"load {os.getloadavg()[0]:.1f}"
+    """The load average and the share of the CPU the host took during the last timed call."""
+    p = _LAST["stolen"]
+    return f"load {os.getloadavg()[0]:.1f}, stolen {'?' if p is None else f'{p:.0f} %'}"
 
 
 def timed(fn: Callable[[], object]) -> tuple[float, float]:
     """(wall, CPU) seconds of ``fn()``."""
+    stolen = Stolen()
     c, t = cpu_seconds(), time.perf_counter()
     fn()
-    return time.perf_counter() - t, cpu_seconds() - c
+    wall, cpu = time.perf_counter() - t, cpu_seconds() - c
+    _LAST["stolen"] = stolen.percent()
+    return wall, cpu
 
 
 def kernel_share(spec: object, patients: range) -> tuple[float, float, float]:
@@ -160,6 +173,7 @@ def main() -> None:
         "cpu_smoothness_ms": smooth * 1e3,
         "cpu_rest_ms": rest * 1e3,
         "load": os.getloadavg()[0],
+        "stolen_percent": _LAST["stolen"],
     }
 
     def run(**kw: object) -> tuple[float, float]:
@@ -181,6 +195,7 @@ def main() -> None:
             "speed_up_over_baseline": per * n / dt,
             "target_s": 20.0 * n / 10_000,
             "load": os.getloadavg()[0],
+            "stolen_percent": _LAST["stolen"],
         }
         print(f"local, {mode:<9}   wall {dt:7.1f} s  {dt / n * 1e3:6.2f} ms per patient  "
               f"speed-up {per * n / dt:4.2f}×;  CPU {cpu / n * 1e3:6.2f} ms per patient "
@@ -190,8 +205,12 @@ def main() -> None:
     print(f"faster local mode: {best} ({results[best]:.1f} s)")
     if "dask" not in args.skip:
         dt, cpu = run(scheduler="dask")
-        figures["dask"] = {"wall_s": dt, "ratio_to_local": dt / results[best],
-                           "load": os.getloadavg()[0]}  # fmt: skip
+        figures["dask"] = {
+            "wall_s": dt,
+            "ratio_to_local": dt / results[best],
+            "load": os.getloadavg()[0],
+            "stolen_percent": _LAST["stolen"],
+        }
         print(f"dask LocalCluster, {w} workers  wall {dt:7.1f} s  {dt / n * 1e3:6.2f} ms per "
               f"patient  ratio to local {dt / results[best]:4.2f}×;  CPU {cpu / n * 1e3:6.2f} "
               f"ms per patient  [{load()}]  (target ≤ 1.3×)")  # fmt: skip

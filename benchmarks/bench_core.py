@@ -3,8 +3,9 @@
     python benchmarks/bench_core.py [--repeat N] [--json]
 
 Medians over repeated runs in one process, and beside each the fastest repeat (on a shared
-machine, the figure of a quiet moment); the machine's load average is printed with them, so on
-a shared machine run it twice and compare figures of similar load:
+machine, the figure of a quiet moment); the machine's load average and the share of its CPU
+time its host took for other machines (``_host.Stolen``) are printed with them, so on a shared
+machine run it twice and compare figures of similar load:
 
 - one 8-iteration ``paper-variable-force`` session of both controllers (16 000 RK4 steps at
   1 kHz) with every measure, the controllers on two threads (the default) and one after the
@@ -45,6 +46,9 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _host import Stolen
 
 ROOT = Path(__file__).resolve().parent.parent
 TESTS = ROOT / "tests"
@@ -237,6 +241,7 @@ def main() -> None:
     from rehab_dashboard.core.recovery import centroid, control_surface
 
     load_start = os.getloadavg()
+    stolen = Stolen()
     fresh(FIRST_SESSION)  # fill numba's cache if this is the first run of the checkout
     first = statistics.median(fresh(FIRST_SESSION) for _ in range(3))
     bare = statistics.median(fresh(BARE) for _ in range(3))
@@ -297,6 +302,7 @@ def main() -> None:
             "start": [round(x, 2) for x in load_start],
             "end": [round(x, 2) for x in os.getloadavg()],
         },
+        "stolen_percent": stolen.percent(),
         "statistic": "median of the repeats; fastest_* the fastest repeat",
         "session_ms": {
             "two_threads": session * 1e3,
@@ -357,7 +363,7 @@ def main() -> None:
         return
     f = figures
     print(f"{f['machine']}; load average {f['load_average']['start']} -> "
-          f"{f['load_average']['end']}")  # fmt: skip
+          f"{f['load_average']['end']}; {stolen.text()}")  # fmt: skip
     s = f["session_ms"]
     print("session, 8 iterations x 2 controllers (16 000 steps, RK4 1 kHz), every measure")
     print(
