@@ -223,6 +223,57 @@ def test_the_surface_is_evaluate_on_its_grid_to_the_bit(rules: tuple[str, ...], 
         assert z[i, j] == evaluate(float(ys[i]), float(xs[j]), rules, terms=terms)
 
 
+CENTROID_BITS = "147920c3ef9d036f"
+"""The first 16 hex digits of the SHA-256 of the 531 centroids of
+:func:`test_the_centroids_keep_their_bits`, as the evaluator computed them before its base sums
+ran 32 points side by side over flat arrays (b32c047): that rewrite kept every bit."""
+
+
+def test_the_centroids_keep_their_bits() -> None:
+    """The compiled centroid's values are pinned to the bit on terms built with IEEE basic
+    operations only (bumps (1 − ((u − c)/w)²)², no exp), so the pin holds on any machine: 529
+    grid points of cuts, all at 0 and all at 1, terms peaking at the universe's edges."""
+    import hashlib
+
+    from rehab_dashboard.core.recovery import OUTPUT_UNIVERSE, centroid
+    from rehab_dashboard.core.recovery.terms import W_AREA, W_MOMENT
+
+    x = OUTPUT_UNIVERSE
+    centres, widths = (-0.5, -0.2, 0.0, 0.3, 0.5), (0.3, 0.15, 0.25, 0.1, 0.4)
+    bumps = [
+        np.maximum(0.0, 1.0 - ((x - c) / w) ** 2) ** 2 for c, w in zip(centres, widths, strict=True)
+    ]
+    mf = np.array(bumps)
+    peak = np.argmax(mf, axis=1).astype(np.int64)
+    slope = (mf[:, 1:] - mf[:, :-1]) / np.diff(x)
+    g = np.arange(23) / 22.0
+    grid = [[a, b, a * b, 1.0 - a, (a + b) / 2] for a in g for b in g]
+    cuts = np.ascontiguousarray(np.array([*grid, [0.0] * 5, [1.0] * 5]))
+    by_sample = np.ascontiguousarray(mf.T)
+    z = centroid._centroids(cuts, x, mf, by_sample, slope, peak, W_AREA, W_MOMENT)
+    assert hashlib.sha256(z.tobytes()).hexdigest()[:16] == CENTROID_BITS
+    assert np.array_equal(
+        centroid._centroids_parallel(cuts, x, mf, by_sample, slope, peak, W_AREA, W_MOMENT), z
+    )
+
+
+def test_the_grid_cuts_are_those_of_the_broadcast_strengths_nan_included() -> None:
+    """``terms.grid_cuts`` (the surface's) gives :func:`terms.cuts` of the broadcast
+    min(μ_T, μ_F) to the bit, a NaN membership's NaN included."""
+    from rehab_dashboard.core.recovery.terms import cuts, grid_cuts
+
+    rng = np.random.default_rng(3)
+    for _ in range(100):
+        nt, nf = rng.integers(1, 12, 2)
+        mu_t, mu_f = rng.random((nt, 5)), rng.random((nf, 5))
+        mu_t[rng.random((nt, 5)) < 0.1] = np.nan
+        mu_f[rng.random((nf, 5)) < 0.1] = np.nan
+        mu_t[rng.random((nt, 5)) < 0.1] = 0.0
+        codes = rng.integers(0, 5, 25)
+        firing = np.minimum(mu_t[:, None, :, None], mu_f[None, :, None, :]).reshape(-1, 25)
+        assert np.array_equal(grid_cuts(mu_t, mu_f, codes), cuts(firing, codes), equal_nan=True)
+
+
 def test_control_surface_refuses_a_bad_size() -> None:
     with pytest.raises(ValueError, match="n must be"):
         control_surface(1)

@@ -74,9 +74,24 @@ def _segment(x1: float, y1: float, x2: float, y2: float) -> tuple[float, float]:
 
 
 @njit(inline="always")
+def _segment_at(x: Any, u: float, j: int) -> int:
+    """The segment k with x[k] <= u < x[k + 1], clamped to [0, len(x) − 2] (0 for a NaN ``u``),
+    found from segment ``j``, the one ``u`` was interpolated on: the same or a neighbour (a
+    crossing interpolated to the end of its segment rounds onto the next one's start)."""
+    last = x.shape[0] - 2
+    if u != u:
+        return 0
+    while j < last and x[j + 1] <= u:
+        j += 1
+    while j > 0 and x[j] > u:
+        j -= 1
+    return j
+
+
+@njit(inline="always")
 def _crossings(c: float, x: Any, m: Any, peak: int, out: Any, seg: Any, n: int) -> int:
     """Append to ``out`` where the sampled unimodal term ``m`` crosses level ``c``, and to ``seg``
-    the segment that holds each crossing.
+    the segment that holds each crossing (:func:`_segment_at`).
 
     Those are the points ``skfuzzy.fuzzymath.fuzzy_ops._interp_universe_fast`` finds: the
     segments where ``m >= c`` changes, interpolated linearly. Returns the new count.
@@ -94,8 +109,9 @@ def _crossings(c: float, x: Any, m: Any, peak: int, out: Any, seg: Any, n: int) 
             lo = mid + 1
     if lo > 0:
         j = lo - 1
-        out[n] = x[j] + (c - m[j]) * (x[j + 1] - x[j]) / (m[j + 1] - m[j])
-        seg[n] = j
+        u = x[j] + (c - m[j]) * (x[j + 1] - x[j]) / (m[j + 1] - m[j])
+        out[n] = u
+        seg[n] = _segment_at(x, u, j)
         n += 1
     lo = peak  # last index of the falling side with m >= c
     hi = last
@@ -107,8 +123,9 @@ def _crossings(c: float, x: Any, m: Any, peak: int, out: Any, seg: Any, n: int) 
             hi = mid - 1
     if lo < last:
         j = lo
-        out[n] = x[j] + (c - m[j]) * (x[j + 1] - x[j]) / (m[j + 1] - m[j])
-        seg[n] = j
+        u = x[j] + (c - m[j]) * (x[j + 1] - x[j]) / (m[j + 1] - m[j])
+        out[n] = u
+        seg[n] = _segment_at(x, u, j)
         n += 1
     return n
 

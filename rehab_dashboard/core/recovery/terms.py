@@ -270,7 +270,7 @@ def grid_cuts(
     the rule table's ``codes`` (:func:`rule_codes`): row ``i · n_F + j`` is that of ``mu_t[i]``
     and ``mu_f[j]``. The rule cells' strengths min(μ_T, μ_F) (AND = min) are taken as they are
     met, without the grid's ``(points, 25)`` strengths; the same values, a max and a min being
-    exact.
+    exact (a NaN strength too: it stays, as in :func:`cuts`).
 
     Design section 9.
     """
@@ -282,8 +282,8 @@ def grid_cuts(
             for r in range(5):
                 a = mu_t[i, r]
                 for col in range(5):
-                    v = min(a, mu_f[j, col])
+                    v = np.minimum(a, mu_f[j, col])  # NaN if either is, as np.minimum's
                     lab = codes[r * 5 + col]
-                    if v > row[lab]:
+                    if v > row[lab] or v != v:  # a NaN strength stays, as in np.max
                         row[lab] = v
     return out
