@@ -110,7 +110,7 @@ def _worker_settings() -> tuple[str | None, bool, bool, bool]:
         dask.config.get("distributed.worker.profile.enabled"),
         # before any task: the compiled kernels loaded, and the task's module imported
         bool(kernel and kernel.run_iterations.signatures and lanes and lanes.run_lanes.signatures),
-        "rehab_dashboard.library.cohort_dir" in sys.modules,
+        "rehab_dashboard.library._cohort_worker" in sys.modules,  # the fork server's preload
     )
 
 
@@ -120,15 +120,23 @@ def test_a_local_dask_clusters_workers_keep_the_c_librarys_trim_and_no_profiler(
     # CPU a patient); its sampling profiler interrupts the worker's thread every 10 ms. The
     # workers are forked from a fork server that loaded the kernel and the task's module once
     # (a spawned worker imported and loaded both anew: some 1.3 s of CPU each).
+    import dask
+    import distributed  # noqa: F401  (its config)
+
     from rehab_dashboard.library.cohort_pools import DaskPool
 
+    method = dask.config.get("distributed.worker.multiprocessing-method")
     pool = DaskPool(None, 2)
     try:
         settings = pool.client.run(_worker_settings)
+        pool.client.restart()  # the nannies start their workers again, as after a crash
+        again = pool.client.run(_worker_settings)
     finally:
         pool.close(cancel=True)
-    assert len(settings) == 2
-    assert all(got == (None, False, True, True) for got in settings.values()), settings
+    assert len(settings) == len(again) == 2
+    for got in (settings, again):
+        assert all(v == (None, False, True, True) for v in got.values()), got
+    assert dask.config.get("distributed.worker.multiprocessing-method") == method  # restored
 
 
 def _start_cli(spec: Path, out: Path, *extra: str) -> subprocess.Popen[str]:

@@ -372,10 +372,12 @@ def test_serve_says_it_prepares_the_simulation_and_when_it_compiled(
     warmed: Config, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """A first start compiles the kernels (about a minute, with nothing else on the screen):
-    serve says so before it starts, and after a start that compiled, that later ones reuse it;
-    a start that loaded them says nothing more."""
+    serve says so before it starts, and after a start that compiled (``core.jit.compiled_here``
+    grew), that later ones reuse it; a start that found them all in numba's cache says nothing
+    more."""
     import importlib
     import io
+    import itertools
     import signal
 
     from rehab_dashboard.dashboard.app import serve
@@ -393,11 +395,12 @@ def test_serve_says_it_prepares_the_simulation_and_when_it_compiled(
     assert lines[0].startswith("rehab-dashboard: preparing the simulation (the first start")
     assert [i for i, line in enumerate(lines) if " serving " in line] == [1]
     assert not any("compiled in" in line for line in lines)
-    real = serve_module.warm_up
-    monkeypatch.setattr(serve_module, "warm_up", lambda cfg: real(cfg) + 40.0)  # as cold as that
+    misses = itertools.count(7)  # one machine code compiled during the warm-up
+    monkeypatch.setattr(serve_module, "compiled_here", lambda: next(misses))
     lines = run()
-    assert lines[1].startswith("rehab-dashboard: compiled in 4")
+    assert lines[1].startswith("rehab-dashboard: compiled in ")
     assert lines[1].endswith(" s; later starts reuse it")
+    assert " serving " in lines[2]
 
 
 def test_a_late_busy_timer_never_covers_the_result(connect, monkeypatch) -> None:

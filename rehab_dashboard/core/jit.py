@@ -20,9 +20,11 @@ from typing import Any, TypeVar
 
 from numba import njit as _njit
 
-__all__ = ["njit"]
+__all__ = ["compiled_here", "njit"]
 
 _F = TypeVar("_F", bound=Callable[..., Any])
+_DISPATCHERS: list[Any] = []
+"""Every function compiled through :func:`njit`, for :func:`compiled_here`."""
 
 
 def njit(**options: Any) -> Callable[[_F], _F]:
@@ -31,5 +33,20 @@ def njit(**options: Any) -> Callable[[_F], _F]:
 
     The compiled code of design section 8 (the kernel) and of every other compiled function.
     """
-    decorate: Callable[[_F], _F] = _njit(cache=True, error_model="numpy", **options)
+    base = _njit(cache=True, error_model="numpy", **options)
+
+    def decorate(fn: _F) -> _F:
+        dispatcher: _F = base(fn)
+        _DISPATCHERS.append(dispatcher)
+        return dispatcher
+
     return decorate
+
+
+def compiled_here() -> int:
+    """How many machine codes of the core's compiled functions this process has compiled, not
+    found in numba's cache (one per function and argument types): 0 once the cache is warm.
+
+    Design section 8 (the kernel's compiled code).
+    """
+    return sum(sum(d.stats.cache_misses.values()) for d in _DISPATCHERS)

@@ -14,5 +14,8 @@ from rehab_dashboard.library.cohort_dir import chunk_frame
 __all__ = ["chunk_frame"]
 
 _SMALL = Config().with_overrides({"session.iterations": 1, "session.dt": 0.01})
-run_session(_SMALL)
-batch_metrics([_SMALL])
+try:  # a fork server whose preload raised would start no worker; a worker reports the error
+    run_session(_SMALL)
+    batch_metrics([_SMALL])
+except Exception:
+    pass

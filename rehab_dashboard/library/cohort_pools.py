@@ -14,6 +14,7 @@ import logging
 import os
 import re
 import signal
+import sys
 import threading
 import time
 from collections.abc import Iterator
@@ -124,8 +125,9 @@ def _preload_fork_server() -> None:
     each worker forked from it starts with them, where a spawned worker imports both anew.
 
     Dask names its own list on its first use of the fork server; it is asked first, then this
-    list replaces it. A fork server already running (an earlier cohort of this process) keeps
-    what it loaded."""
+    list replaces it. A fork server already running (one a local pool of this process started)
+    keeps what it loaded and the environment it started with (without the variables Dask sets
+    for its workers, such as ``OMP_NUM_THREADS=1``); its workers then import Dask themselves."""
     import multiprocessing
 
     from distributed.utils import get_mp_context
@@ -144,23 +146,35 @@ class DaskPool:
         from distributed import Client, LocalCluster
 
         self.cluster: Any = None
+        self._settings: Any = None
         if address is None:
             # Dask starts its workers with MALLOC_TRIM_THRESHOLD_=65536, which hands every freed
             # block past 64 kB back to the system: each patient's arrays then come on fresh
             # pages, 40 % more CPU a patient (benchmarks/bench_cohort.py). The workers of this
-            # cluster keep the C library's own threshold. They are forked from a fork server
-            # that has loaded Dask and the kernel once (:func:`_preload_fork_server`).
-            forks = "forkserver" in multiprocessing.get_all_start_methods()
+            # cluster keep the C library's own threshold. On Linux they are forked from a fork
+            # server that has loaded Dask and the kernel once (:func:`_preload_fork_server`),
+            # unless the user's Dask config names a start method of its own. The settings hold
+            # until the cluster closes: a worker that a nanny starts again (after a crash) is
+            # started as the first ones were.
             settings: dict[str, Any] = {_TRIM: None, "distributed.worker.profile.enabled": False}
+            forks = (
+                sys.platform.startswith("linux")
+                and "forkserver" in multiprocessing.get_all_start_methods()
+                and dask.config.get(_METHOD, "spawn") == "spawn"
+            )
             if forks:
                 settings[_METHOD] = "forkserver"
-            with dask.config.set(settings):
+            self._settings = dask.config.set(settings)
+            try:
                 if forks:
                     _preload_fork_server()
                 self.cluster = LocalCluster(
                     n_workers=workers, threads_per_worker=1, processes=True,
                     dashboard_address=None, silence_logs=logging.ERROR,
                 )  # fmt: skip
+            except BaseException:
+                self._settings.__exit__(None, None, None)
+                raise
             self.client = Client(self.cluster)
         else:
             try:
@@ -191,8 +205,13 @@ class DaskPool:
         try:
             self.client.close()
         finally:
-            if self.cluster is not None:
-                self.cluster.close()
+            try:
+                if self.cluster is not None:
+                    self.cluster.close()
+            finally:
+                if self._settings is not None:
+                    self._settings.__exit__(None, None, None)
+                    self._settings = None
 
 
 def make_pool(scheduler: str, workers: int, local_mode: str) -> LocalPool | DaskPool:

@@ -12,6 +12,7 @@ from types import FrameType
 from typing import TextIO
 
 from rehab_dashboard.core.config import Config, ConfigError
+from rehab_dashboard.core.jit import compiled_here
 from rehab_dashboard.core.simulation import SessionResult
 from rehab_dashboard.dashboard.app.dashboard import Dashboard, is_loopback, warm_up
 from rehab_dashboard.dashboard.server.access import AccessPolicy, new_token
@@ -27,10 +28,6 @@ from rehab_dashboard.dashboard.tabs.sessions_store import LibrarySettings
 __all__ = ["serve"]
 
 log = logging.getLogger(__name__)
-
-COMPILED_S = 10.0
-"""A start-up that took longer than this [s] compiled the kernels (numba's cache was empty): it
-says so, and that later starts load them instead (a second or two)."""
 
 
 def serve(
@@ -101,9 +98,10 @@ def serve(
         )
     print("rehab-dashboard: preparing the simulation (the first start after an install compiles "
           "it for this machine, about a minute)", file=out, flush=True)  # fmt: skip
+    compiled = compiled_here()
     seconds = warm_up(config)
     log.info("kernels ready in %.1f s", seconds)
-    if seconds > COMPILED_S:
+    if compiled_here() > compiled:  # not all found in numba's cache: compiled now, and kept
         print(f"rehab-dashboard: compiled in {seconds:.0f} s; later starts reuse it", file=out)
     stop = threading.Event()
 
