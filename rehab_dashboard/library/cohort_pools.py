@@ -56,6 +56,10 @@ WATCH_S = 1.0
 """How often a worker process checks that its parent still runs [s]."""
 
 
+_WORKER = "rehab_dashboard.library._cohort_worker"
+"""The module a fork server loads for its workers: the compiled kernels and the task's module."""
+
+
 def _worker_start(parent: int | None) -> None:
     """Worker processes leave Ctrl-C to the client, which stops them cleanly, and end with their
     parent (``parent``: its pid when known, else the parent at start)."""
@@ -87,7 +91,7 @@ class LocalPool:
                 ctx = multiprocessing.get_context("fork")
             elif "forkserver" in methods:
                 ctx = multiprocessing.get_context("forkserver")
-                ctx.set_forkserver_preload(["rehab_dashboard.library._cohort_worker"])
+                ctx.set_forkserver_preload([_WORKER])
             else:
                 ctx = multiprocessing.get_context("spawn")
             # a forked worker's parent is this process; a fork server's worker's is the server
@@ -116,7 +120,7 @@ _TRIM = "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_"
 """The Dask setting of the environment its nanny gives a worker process for glibc's trim."""
 _METHOD = "distributed.worker.multiprocessing-method"
 """The Dask setting of how a nanny starts its worker process (Dask's default: spawn)."""
-_PRELOAD = ["distributed", "rehab_dashboard.library._cohort_worker"]
+_PRELOAD = ["distributed", _WORKER]
 """What the fork server loads once for every worker process forked from it."""
 
 

@@ -18,7 +18,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rehab_dashboard.core.jit import njit
-from rehab_dashboard.core.recovery.terms import OUTPUT_UNIVERSE, W_AREA, W_MOMENT, Sampled
+from rehab_dashboard.core.recovery.terms import (
+    LABELS,
+    OUTPUT_UNIVERSE,
+    W_AREA,
+    W_MOMENT,
+    Sampled,
+)
 
 __all__ = ["BLOCK", "PARALLEL_POINTS", "TERMS", "defuzzify"]
 
@@ -28,8 +34,8 @@ _LOADED_IN = os.getpid()
 _CORES = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
 
 
-TERMS = 5
-"""The output terms NB → PB."""
+TERMS = len(LABELS)
+"""The output terms NB → PB (five, a constant of the compiled loops)."""
 
 
 @njit(inline="always")
@@ -89,6 +95,17 @@ def _segment_at(x: Any, u: float, j: int) -> int:
 
 
 @njit(inline="always")
+def _add_crossing(c: float, x: Any, m: Any, j: int, out: Any, seg: Any, n: int) -> int:
+    """Append to ``out`` the point of segment ``j`` where the sampled term ``m`` takes the level
+    ``c`` (linearly interpolated), and to ``seg`` its segment (:func:`_segment_at`); returns the
+    new count ``n + 1``."""
+    u = x[j] + (c - m[j]) * (x[j + 1] - x[j]) / (m[j + 1] - m[j])
+    out[n] = u
+    seg[n] = _segment_at(x, u, j)
+    return n + 1
+
+
+@njit(inline="always")
 def _crossings(c: float, x: Any, m: Any, peak: int, out: Any, seg: Any, n: int) -> int:
     """Append to ``out`` where the sampled unimodal term ``m`` crosses level ``c``, and to ``seg``
     the segment that holds each crossing (:func:`_segment_at`).
@@ -108,11 +125,7 @@ def _crossings(c: float, x: Any, m: Any, peak: int, out: Any, seg: Any, n: int) 
         else:
             lo = mid + 1
     if lo > 0:
-        j = lo - 1
-        u = x[j] + (c - m[j]) * (x[j + 1] - x[j]) / (m[j + 1] - m[j])
-        out[n] = u
-        seg[n] = _segment_at(x, u, j)
-        n += 1
+        n = _add_crossing(c, x, m, lo - 1, out, seg, n)
     lo = peak  # last index of the falling side with m >= c
     hi = last
     while lo < hi:
@@ -122,11 +135,7 @@ def _crossings(c: float, x: Any, m: Any, peak: int, out: Any, seg: Any, n: int) 
         else:
             hi = mid - 1
     if lo < last:
-        j = lo
-        u = x[j] + (c - m[j]) * (x[j + 1] - x[j]) / (m[j + 1] - m[j])
-        out[n] = u
-        seg[n] = _segment_at(x, u, j)
-        n += 1
+        n = _add_crossing(c, x, m, lo, out, seg, n)
     return n
 
 

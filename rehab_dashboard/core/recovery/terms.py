@@ -274,16 +274,16 @@ def grid_cuts(
 
     Design section 9.
     """
-    nt, nf = mu_t.shape[0], mu_f.shape[0]
-    out = np.zeros((nt * nf, len(LABELS)))
+    nt, nf, terms = mu_t.shape[0], mu_f.shape[0], len(LABELS)
+    out = np.zeros((nt * nf, terms))
     for i in range(nt):
         for j in range(nf):
             row = out[i * nf + j]
-            for r in range(5):
+            for r in range(terms):
                 a = mu_t[i, r]
-                for col in range(5):
+                for col in range(terms):
                     v = np.minimum(a, mu_f[j, col])  # NaN if either is, as np.minimum's
-                    lab = codes[r * 5 + col]
+                    lab = codes[r * terms + col]
                     if v > row[lab] or v != v:  # a NaN strength stays, as in np.max
                         row[lab] = v
     return out
