@@ -8,6 +8,7 @@ import time
 from pathlib import Path
 
 import pytest
+from conftest import wait_until
 
 pytestmark = pytest.mark.browser
 
@@ -31,6 +32,13 @@ def _field(page, label: str):
         .filter(has_text=re.compile(f"^{re.escape(label)}$"))
         .first.locator("xpath=following::input[not(@type='hidden')][1]")
     )
+
+
+def _shows(box, value: str) -> str:
+    """Wait until the field ``box`` reads ``value`` (a choice in a dropdown redraws the fields
+    a moment later, so the old variable's value can still be there) and return what it reads."""
+    wait_until(lambda: box.input_value() == value, timeout=10.0)
+    return box.input_value()
 
 
 def _choose(page, label: str, option: str) -> None:
@@ -62,7 +70,7 @@ def test_a_term_parameter_typed_in_the_page_moves_its_curve(open_page) -> None:
     _choose(page, "Term", "3. High")
     box = _field(page, "b: peak")
     box.wait_for(timeout=10000)
-    assert box.input_value() == "15"
+    assert _shows(box, "15") == "15"
     box.fill("16.5")
     page.wait_for_function(
         f"(before) => {{ const now = ({CURVE})({json.dumps(name)});"
@@ -112,7 +120,7 @@ def test_a_range_typed_in_the_page_runs_and_the_axis_follows(open_page) -> None:
     _choose(page, "Variable", "Input 2: Water level prev")
     box = _field(page, "Range hi")
     box.wait_for(timeout=10000)
-    assert box.input_value() == "20"
+    assert _shows(box, "20") == "20"
     box.fill("30")
     page.wait_for_function(
         f"() => {{ const r = ({AXIS})({json.dumps(name)}); return r !== null && "
