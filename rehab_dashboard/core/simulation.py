@@ -8,7 +8,9 @@ iteration to the next. After each ILIC iteration the fuzzy adapter may rescale t
 traditional impedance controller keeps the nominal target and does not learn. The clinical
 smoothness measures (:mod:`.smoothness`), which feed neither the adapter nor the learning stop,
 are computed for all iterations of a controller at once after its last one. A cohort runs
-:func:`session_metrics`: the same session, its measures without its traces.
+:func:`session_metrics`: the same session, its measures without its traces. Importing this module
+makes the C library's heap keep what a session frees for the next one
+(:func:`~rehab_dashboard.core.libc.keep_freed_memory`).
 
 Example::
 
@@ -35,6 +37,7 @@ from rehab_dashboard.core.controllers import controller_spec as _controller_spec
 from rehab_dashboard.core.dynamics import Robot, robot_array
 from rehab_dashboard.core.iterations import should_stop as learning_stops
 from rehab_dashboard.core.kernel import Samples, empty_memory, empty_samples, run_trial
+from rehab_dashboard.core.libc import keep_freed_memory
 from rehab_dashboard.core.limb import limb_model, limb_state
 from rehab_dashboard.core.metrics import measure_trial
 from rehab_dashboard.core.reference import CONSTANT, target_code
@@ -81,6 +84,9 @@ __all__ = [
     "session_metrics",
     "trace_unit",
 ]
+
+
+keep_freed_memory()  # a session's arrays on the pages the last one freed (:mod:`.libc`)
 
 
 class Cancelled(Exception):

@@ -37,6 +37,7 @@ from typing import IO, Any
 
 from rehab_dashboard.core.config import ConfigError
 from rehab_dashboard.core.config.fields import echo, echo_path
+from rehab_dashboard.core.libc import c_library
 
 __all__ = [
     "check_out_dir",
@@ -211,12 +212,8 @@ _AT_SYMLINK_FOLLOW = 0x400
 
 
 def _libc() -> Any:
-    try:
-        libc = ctypes.CDLL(None, use_errno=True)
-        libc.linkat  # noqa: B018 -- Linux, BSD
-    except (OSError, AttributeError):
-        return None
-    return libc
+    libc = c_library()
+    return libc if hasattr(libc, "linkat") else None  # Linux, BSD
 
 
 _LIBC = _libc() if hasattr(os, "O_TMPFILE") else None

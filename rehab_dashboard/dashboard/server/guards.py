@@ -10,8 +10,6 @@ server's start) keeps large blocks out of the heap, where what is freed would st
 from __future__ import annotations
 
 import contextlib
-import ctypes
-import ctypes.util
 import gc
 import logging
 import math
@@ -23,6 +21,7 @@ from typing import Any
 import viser
 from viser import _messages
 
+from rehab_dashboard.core.libc import c_library, set_heap_thresholds
 from rehab_dashboard.dashboard.server.internals import speed_up_handles
 
 __all__ = [
@@ -78,21 +77,18 @@ def _cast_one(typ: type, value: Any) -> None:
 
 
 def _libc() -> Any:
-    try:
-        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6")
-        libc.malloc_trim  # noqa: B018 -- glibc only
-    except (OSError, AttributeError):
-        return None
-    return libc
+    libc = c_library()
+    return libc if hasattr(libc, "malloc_trim") else None  # glibc only
 
 
 _LIBC = _libc()
 
 MMAP_THRESHOLD = 128 * 1024
 """Allocations from this size on get pages of their own, given back when freed [bytes]."""
-TRIM_THRESHOLD = 256 * 1024
-"""Free memory at the top of a heap beyond this goes back to the system at once [bytes]."""
-_M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD = -1, -3  # glibc's mallopt parameter numbers (malloc.h)
+TRIM_THRESHOLD = 4 * 1024 * 1024
+"""Free memory at the top of a heap beyond this goes back to the system at once [bytes]: room
+for what one session frees (some 2.4 MB of arrays, each below :data:`MMAP_THRESHOLD`), which the
+next session's arrays then reuse instead of faulting in fresh pages."""
 
 
 def keep_heap_small() -> bool:
@@ -104,11 +100,11 @@ def keep_heap_small() -> bool:
     script) every allocation below that size comes from the heap, where what is freed stays in
     the process. Measured with
     ``benchmarks/bench_load.py`` (thirty tabs): once they had all left, the server held 185 MB
-    more than before they came; with the thresholds fixed, 36 MB more."""
-    if _LIBC is None or not hasattr(_LIBC, "mallopt"):
-        return False
-    mmap = _LIBC.mallopt(_M_MMAP_THRESHOLD, MMAP_THRESHOLD)
-    return bool(mmap and _LIBC.mallopt(_M_TRIM_THRESHOLD, TRIM_THRESHOLD))
+    more than before they came; with the thresholds fixed, 36 MB more. A trim threshold of
+    256 KiB gave a session's arrays back after every session, and each session faulted in some
+    450 fresh pages (``tests/test_libc.py``); :data:`TRIM_THRESHOLD` keeps one session's worth,
+    and :func:`release_memory` still trims it all once tabs have left."""
+    return set_heap_thresholds(MMAP_THRESHOLD, TRIM_THRESHOLD)
 
 
 _M_ARENA_MAX = -8

@@ -1,0 +1,82 @@
+"""The C library's heap (``core/libc``): a process that runs sessions keeps what one frees for the
+next, unless its environment chose glibc's heap options; the dashboard's server keeps a smaller
+heap that still holds a session."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import textwrap
+
+import pytest
+
+from rehab_dashboard.core.libc import (
+    MMAP_THRESHOLD,
+    TRIM_THRESHOLD,
+    c_library,
+    heap_options_from_environment,
+)
+
+pytestmark = pytest.mark.skipif(sys.platform != "linux", reason="glibc's heap")
+
+FAULTS = textwrap.dedent(
+    """
+    import gc, resource, sys
+    from rehab_dashboard import make_config, run_session
+    if sys.argv[1] == "server":
+        from rehab_dashboard.dashboard.server.guards import keep_heap_small
+        assert keep_heap_small()
+    cfg = make_config("paper-variable-force")
+    for _ in range(3):
+        run_session(cfg)
+    gc.collect()
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+    for _ in range(10):
+        run_session(cfg)
+    print((resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before) / 10)
+    """
+)
+"""Page faults per session, over ten sessions after three: in a plain process, or (``server``)
+with the dashboard server's heap."""
+
+
+def _faults(kind: str, **env: str) -> float:
+    clean = {k: v for k, v in os.environ.items() if not k.startswith("MALLOC_")}
+    clean.pop("GLIBC_TUNABLES", None)
+    done = subprocess.run(
+        [sys.executable, "-c", FAULTS, kind], env={**clean, **env},
+        capture_output=True, text=True, timeout=300, check=True,
+    )  # fmt: skip
+    return float(done.stdout.split()[-1])
+
+
+def test_a_process_runs_its_later_sessions_on_the_pages_the_earlier_ones_freed() -> None:
+    """A session's 2.4 MB of arrays (some 600 pages): with the heap kept, a later session faults
+    in a few fresh pages (2 or 48 here, as the helper thread's arena falls); with glibc's trim
+    threshold left at its first 128 KiB (an environment that sets it keeps it), every session
+    faults in hundreds (340–570 here)."""
+    kept = _faults("plain")
+    own = _faults("plain", MALLOC_TRIM_THRESHOLD_="131072")
+    assert kept < 100, kept
+    assert own > 250, own
+
+
+def test_the_servers_smaller_heap_still_holds_a_session() -> None:
+    """The server gives large blocks pages of their own and trims its heap early (so closed
+    tabs' memory goes back), yet a session's arrays stay on the heap's pages."""
+    assert _faults("server") < 100
+
+
+def test_glibcs_heap_options_in_the_environment_are_the_processs_own() -> None:
+    assert not heap_options_from_environment({})
+    assert not heap_options_from_environment({"GLIBC_TUNABLES": "glibc.pthread.rseq=0"})
+    for name in ("MALLOC_TRIM_THRESHOLD_", "MALLOC_MMAP_THRESHOLD_", "MALLOC_TOP_PAD_"):
+        assert heap_options_from_environment({name: "0"})
+    assert heap_options_from_environment({"GLIBC_TUNABLES": "glibc.malloc.trim_threshold=1"})
+
+
+def test_the_thresholds_are_those_glibcs_own_rule_reaches() -> None:
+    assert MMAP_THRESHOLD == 32 * 1024 * 1024  # DEFAULT_MMAP_THRESHOLD_MAX, 64-bit
+    assert TRIM_THRESHOLD == 2 * MMAP_THRESHOLD
+    assert hasattr(c_library(), "mallopt")
