@@ -17,6 +17,9 @@ from rehab_dashboard.core.libc import (
     c_library,
     heap_options_from_environment,
 )
+from rehab_dashboard.dashboard.server import guards
+
+SERVER = (guards.MMAP_THRESHOLD, guards.TRIM_THRESHOLD)
 
 pytestmark = pytest.mark.skipif(sys.platform != "linux", reason="glibc's heap")
 
@@ -66,6 +69,35 @@ def test_the_servers_smaller_heap_still_holds_a_session() -> None:
     """The server gives large blocks pages of their own and trims its heap early (so closed
     tabs' memory goes back), yet a session's arrays stay on the heap's pages."""
     assert _faults("server") < 100
+
+
+def _thresholds(code: str, **env: str) -> str:
+    clean = {k: v for k, v in os.environ.items() if not k.startswith("MALLOC_")}
+    done = subprocess.run(
+        [sys.executable, "-c", code + "\nprint(libc.heap_thresholds())"], env={**clean, **env},
+        capture_output=True, text=True, timeout=120, check=True,
+    )  # fmt: skip
+    return done.stdout.split("\n")[-2]
+
+
+def test_importing_the_simulation_sets_the_thresholds_unless_they_were_chosen() -> None:
+    """Importing the simulation keeps freed memory; thresholds the process set before (the
+    server's) and an environment's own options stay."""
+    plain = "from rehab_dashboard.core import libc\nimport rehab_dashboard.core.simulation"
+    assert _thresholds(plain) == str((MMAP_THRESHOLD, TRIM_THRESHOLD))
+    assert _thresholds(plain, MALLOC_TOP_PAD_="0") == "None"
+    chosen = (
+        "from rehab_dashboard.core import libc\n"
+        f"assert libc.set_heap_thresholds(*{SERVER})\n"
+        "import rehab_dashboard.core.simulation"
+    )
+    assert _thresholds(chosen) == str(SERVER)
+    server = (  # the server's order: the dashboard (and the simulation) first, then its heap
+        "from rehab_dashboard.dashboard.app import dashboard\n"
+        "from rehab_dashboard.core import libc\n"
+        "dashboard.tune_process()"
+    )
+    assert _thresholds(server) == str(SERVER)
 
 
 def test_glibcs_heap_options_in_the_environment_are_the_processs_own() -> None:

@@ -32,6 +32,7 @@ __all__ = [
     "TRIM_THRESHOLD",
     "c_library",
     "heap_options_from_environment",
+    "heap_thresholds",
     "keep_freed_memory",
     "set_heap_thresholds",
 ]
@@ -72,6 +73,10 @@ def heap_options_from_environment(environ: Any = None) -> bool:
     return any(name in env for name in _OPTIONS) or "glibc.malloc." in env.get("GLIBC_TUNABLES", "")
 
 
+_SET: list[tuple[int, int]] = []
+"""The thresholds :func:`set_heap_thresholds` set in this process, in order."""
+
+
 def set_heap_thresholds(mmap_threshold: int, trim_threshold: int) -> bool:
     """Fix glibc's mmap threshold at ``mmap_threshold`` and its trim threshold at
     ``trim_threshold`` [bytes] (which also stops glibc moving them); whether it could (False
@@ -82,16 +87,29 @@ def set_heap_thresholds(mmap_threshold: int, trim_threshold: int) -> bool:
     if _LIBC is None or not hasattr(_LIBC, "mallopt"):
         return False
     mmap = _LIBC.mallopt(_M_MMAP_THRESHOLD, int(mmap_threshold))
-    return bool(mmap and _LIBC.mallopt(_M_TRIM_THRESHOLD, int(trim_threshold)))
+    done = bool(mmap and _LIBC.mallopt(_M_TRIM_THRESHOLD, int(trim_threshold)))
+    if done:
+        _SET.append((int(mmap_threshold), int(trim_threshold)))
+    return done
+
+
+def heap_thresholds() -> tuple[int, int] | None:
+    """The (mmap, trim) thresholds [bytes] that :func:`set_heap_thresholds` set last in this
+    process, or None (glibc's own rule then moves them).
+
+    The heap of the sessions of design section 8.
+    """
+    return _SET[-1] if _SET else None
 
 
 def keep_freed_memory() -> bool:
     """:func:`set_heap_thresholds` at :data:`MMAP_THRESHOLD` and :data:`TRIM_THRESHOLD`, unless
-    the environment sets glibc's heap options (:func:`heap_options_from_environment`); whether
-    they were set.
+    the environment sets glibc's heap options (:func:`heap_options_from_environment`) or this
+    process has set thresholds already (the dashboard's server sets its own before it may first
+    import the simulation); whether they were set.
 
     The heap of the sessions of design section 8.
     """
-    if heap_options_from_environment():
+    if heap_options_from_environment() or _SET:
         return False
     return set_heap_thresholds(MMAP_THRESHOLD, TRIM_THRESHOLD)
