@@ -9,7 +9,9 @@ machine run it twice and compare figures of similar load:
 
 - one 8-iteration ``paper-variable-force`` session of both controllers (16 000 RK4 steps at
   1 kHz) with every measure, the controllers on two threads (the default) and one after the
-  other; baseline the plain numpy loop of ``tests/oracle.py``; target ≤ 4 ms;
+  other; baseline the plain numpy loop of ``tests/oracle.py``; target ≤ 4 ms; and the same
+  session on the heap the simulation keeps (``core/libc``) and on glibc's first thresholds,
+  taking turns, with the page faults of each;
 - the kernel: ns per RK4 step of one controller's iteration (``run_trial``); baseline the plain
   loop's; target ≤ 150 ns (1.2 ms per 8000-step controller run); and the kernel a cohort runs,
   16 runs of one controller side by side (``core/lanes``, with the design's measures of each
@@ -184,6 +186,43 @@ def lanes_pair(repeat: int) -> tuple[float, float]:
     return side, alone
 
 
+def heap_pair(cfg: Any, repeat: int) -> dict[str, Any]:
+    """The session (two threads) on the heap the simulation keeps (``core/libc``) and, taking
+    turns in blocks, on glibc's first thresholds (128 KiB each, where its own rule leaves a
+    session's blocks): the median [ms] and the page faults per session of each."""
+    from rehab_dashboard import run_session
+    from rehab_dashboard.core.libc import heap_thresholds, set_heap_thresholds
+
+    kept = heap_thresholds()
+    if kept is None:  # the environment's own options: nothing to compare
+        return {"kept_thresholds": None}
+    times: dict[str, list[float]] = {"kept": [], "glibc": []}
+    faults = {"kept": 0, "glibc": 0}
+    block = max(repeat // 4, 5)
+    try:
+        for turn in range(8):
+            name = "glibc" if turn % 2 else "kept"
+            set_heap_thresholds(*(kept if name == "kept" else (128 * 1024, 128 * 1024)))
+            run_session(cfg)
+            before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+            for _ in range(block):
+                t0 = time.perf_counter()
+                run_session(cfg)
+                times[name].append(time.perf_counter() - t0)
+            faults[name] += resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before
+    finally:
+        set_heap_thresholds(*kept)
+    runs = 4 * block
+    return {
+        "kept_thresholds": list(kept),
+        "kept_ms": statistics.median(times["kept"]) * 1e3,
+        "kept_faults": faults["kept"] / runs,
+        "baseline_glibc_first_thresholds_ms": statistics.median(times["glibc"]) * 1e3,
+        "baseline_faults": faults["glibc"] / runs,
+        "ratio": statistics.median(times["glibc"]) / statistics.median(times["kept"]),
+    }
+
+
 def measures_pair(cfg: Any, repeat: int) -> tuple[float, float]:
     """(compiled, reference) seconds for the measures of one controller's 8 iterations."""
     import numpy as np
@@ -250,6 +289,7 @@ def main() -> None:
     run_session(cfg)
     session = median_time(lambda: run_session(cfg), args.repeat, "session")
     serial = median_time(lambda: run_session(cfg, parallel=False), args.repeat, "serial")
+    heap = heap_pair(cfg, args.repeat)
     t0 = time.perf_counter()
     for _ in range(args.plain_repeat):
         plain_session(cfg, "ilic")
@@ -312,6 +352,7 @@ def main() -> None:
             "baseline_plain_numpy_ms": plain * 1e3,
             "ratio": plain / session,
             "target_ms": 4.0,
+            "heap": heap,
         },
         "kernel_ns_per_step": {
             "compiled": kernel * 1e9,
@@ -376,6 +417,14 @@ def main() -> None:
     )
     print(f"  plain numpy loop     {s['baseline_plain_numpy_ms']:9.1f} ms   (baseline), "
           f"ratio {s['ratio']:.0f} x")  # fmt: skip
+    hp = s["heap"]
+    if hp["kept_thresholds"] is None:
+        print("  heap: the environment's own glibc options (no comparison)")
+    else:
+        print(f"  heap kept (taking turns) {hp['kept_ms']:5.2f} ms, {hp['kept_faults']:.0f} page "
+              f"faults a session; glibc's first thresholds "
+              f"{hp['baseline_glibc_first_thresholds_ms']:.2f} ms, {hp['baseline_faults']:.0f} "
+              f"faults (baseline), ratio {hp['ratio']:.2f} x")  # fmt: skip
     k = f["kernel_ns_per_step"]
     print(f"kernel {k['compiled']:.0f} ns per RK4 step (fastest {k['fastest']:.0f} ns; "
           f"{k['per_8000_step_run_ms']:.2f} ms per "
