@@ -11,9 +11,10 @@ import pytest
 from rehab_dashboard.core.config import Config, ConfigError
 from rehab_dashboard.core.config.groups import LimbParams
 from rehab_dashboard.core.dynamics import robot_array
+from rehab_dashboard.core.lowpass import zero_lag_lowpass_columns
 from rehab_dashboard.core.simulation import run_session, session_metrics
 from rehab_dashboard.core.smoothness import hand_smoothness_rows, sparc_rows
-from rehab_dashboard.core.smoothness_pass import hand_rows, zero_lag_lowpass_columns
+from rehab_dashboard.core.smoothness_pass import hand_rows
 from rehab_dashboard.library.cohort import parse_spec, patient_config, run_patients
 from rehab_dashboard.library.scenarios import scenario_config
 
@@ -111,6 +112,31 @@ def test_the_hands_pass_and_sparc_in_one_call_are_those_of_the_separate_function
     for i, got in enumerate(rows):
         assert same(got.sparc, float(sparcs[i])) and same(got.ldlj, float(ldljs[i])), i
     assert math.isnan(rows[2].sparc) and math.isnan(rows[3].sparc) and rows[0].sparc < 0
+
+
+def test_many_iterations_measured_block_by_block_are_each_as_alone():
+    """A session of more iterations than :data:`~rehab_dashboard.core.smoothness_pass.ROWS`:
+    the rows are measured a block at a time, and each row's SPARC, path length ratio and LDLJ
+    are those of the row measured alone (a still and a non-finite row in the second block)."""
+    from rehab_dashboard.core.smoothness_pass import ROWS
+
+    p = robot_array(Config().robot)
+    rng = np.random.default_rng(5)
+    t = np.arange(1000) * 0.001
+    base = np.stack([np.sin(2 * np.pi * t), 1.0 + 0.3 * np.cos(2 * np.pi * t)], axis=1)
+    rows = 2 * ROWS + 3
+    q = base + 0.02 * rng.normal(size=(rows, 1000, 2)).cumsum(axis=1) / 30
+    qdot = np.gradient(q, t, axis=1)
+    qdot[ROWS + 1] = 0.0
+    qdot[ROWS + 2, 300, 0] = math.nan
+    together = hand_smoothness_rows(t, q, qdot, base, p)
+    assert len(together) == rows
+    for r in range(rows):
+        (alone,) = hand_smoothness_rows(t, q[r : r + 1], qdot[r : r + 1], base, p)
+        for key in ("sparc", "ldlj", "path_length_ratio"):
+            assert same(getattr(together[r], key), getattr(alone, key)), (r, key)
+    assert math.isnan(together[ROWS + 1].sparc) and math.isnan(together[ROWS + 2].ldlj)
+    assert together[0].sparc < 0 and together[-1].sparc < 0
 
 
 def _lowpass_of(dt: float) -> tuple[np.ndarray, bool]:

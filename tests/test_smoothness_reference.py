@@ -13,6 +13,7 @@ from scipy.signal import butter, filtfilt
 from rehab_dashboard import run_session
 from rehab_dashboard.core.config import SCENARIOS
 from rehab_dashboard.core.dynamics import forward_kinematics, hand_motion, robot_array
+from rehab_dashboard.core.lowpass import lowpass_coefficients, zero_lag_lowpass
 from rehab_dashboard.core.smoothness import (
     LDLJ_CUTOFF_HZ,
     LDLJ_EDGE,
@@ -20,7 +21,6 @@ from rehab_dashboard.core.smoothness import (
     sparc,
     sparc_rows,
 )
-from rehab_dashboard.core.smoothness_pass import lowpass_coefficients, zero_lag_lowpass
 from rehab_dashboard.core.spectrum import GROUP, pruned_spectra, pruned_spectrum, spectrum_tables
 from rehab_dashboard.library.scenarios import scenario_config
 

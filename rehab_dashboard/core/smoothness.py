@@ -73,13 +73,8 @@ from functools import lru_cache
 import numpy as np
 
 from rehab_dashboard.core.dynamics import Robot, forward_kinematics
-from rehab_dashboard.core.smoothness_pass import (
-    hand_measures,
-    hand_rows,
-    ldlj_row,
-    lowpass_coefficients,
-    path_length_row,
-)
+from rehab_dashboard.core.lowpass import lowpass_coefficients
+from rehab_dashboard.core.smoothness_pass import hand_measures, hand_rows, ldlj_row, path_length_row
 from rehab_dashboard.core.spectrum import sparc_pruned_rows, spectral_arc, spectrum_tables
 
 __all__ = [
