@@ -10,8 +10,8 @@ machine run it twice and compare figures of similar load:
 - one 8-iteration ``paper-variable-force`` session of both controllers (16 000 RK4 steps at
   1 kHz) with every measure, the controllers on two threads (the default) and one after the
   other; baseline the plain numpy loop of ``tests/oracle.py``; target ≤ 4 ms; and the same
-  session on the heap the simulation keeps (``core/libc``) and on glibc's first thresholds,
-  taking turns, with the page faults of each;
+  session on the heap the simulation keeps (``core/libc``) and on glibc's first thresholds
+  fixed, taking turns, with the page faults of each;
 - the kernel: ns per RK4 step of one controller's iteration (``run_trial``); baseline the plain
   loop's; target ≤ 150 ns (1.2 ms per 8000-step controller run); and the kernel a cohort runs,
   16 runs of one controller side by side (``core/lanes``, with the design's measures of each
@@ -188,13 +188,14 @@ def lanes_pair(repeat: int) -> tuple[float, float]:
 
 def heap_pair(cfg: Any, repeat: int) -> dict[str, Any]:
     """The session (two threads) on the heap the simulation keeps (``core/libc``) and, taking
-    turns in blocks, on glibc's first thresholds (128 KiB each, where its own rule leaves a
-    session's blocks): the median [ms] and the page faults per session of each."""
+    turns in blocks, on glibc's first thresholds fixed (128 KiB each; glibc left alone starts
+    there and, in most processes, stays there for a session's blocks): the median [ms] and the
+    page faults per session of each."""
     from rehab_dashboard import run_session
     from rehab_dashboard.core.libc import heap_thresholds, set_heap_thresholds
 
     kept = heap_thresholds()
-    if kept is None:  # the environment's own options: nothing to compare
+    if kept is None:  # the environment's own thresholds, or not glibc: nothing to compare
         return {"kept_thresholds": None}
     times: dict[str, list[float]] = {"kept": [], "glibc": []}
     faults = {"kept": 0, "glibc": 0}
@@ -419,10 +420,10 @@ def main() -> None:
           f"ratio {s['ratio']:.0f} x")  # fmt: skip
     hp = s["heap"]
     if hp["kept_thresholds"] is None:
-        print("  heap: the environment's own glibc options (no comparison)")
+        print("  heap: not set (the environment's own thresholds, or not glibc; no comparison)")
     else:
         print(f"  heap kept (taking turns) {hp['kept_ms']:5.2f} ms, {hp['kept_faults']:.0f} page "
-              f"faults a session; glibc's first thresholds "
+              f"faults a session; glibc's first thresholds fixed "
               f"{hp['baseline_glibc_first_thresholds_ms']:.2f} ms, {hp['baseline_faults']:.0f} "
               f"faults (baseline), ratio {hp['ratio']:.2f} x")  # fmt: skip
     k = f["kernel_ns_per_step"]

@@ -30,7 +30,7 @@ FAULTS = textwrap.dedent(
     if sys.argv[1] == "server":
         from rehab_dashboard.dashboard.server.guards import keep_heap_small
         assert keep_heap_small()
-    cfg = make_config("paper-variable-force")
+    cfg = make_config("paper-variable-force", overrides={"session.iterations": int(sys.argv[2])})
     for _ in range(3):
         run_session(cfg)
     gc.collect()
@@ -40,27 +40,35 @@ FAULTS = textwrap.dedent(
     print((resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before) / 10)
     """
 )
-"""Page faults per session, over ten sessions after three: in a plain process, or (``server``)
-with the dashboard server's heap."""
+"""Page faults per session of some iterations, over ten sessions after three: in a plain
+process, or (``server``) with the dashboard server's heap."""
 
 
-def _faults(kind: str, **env: str) -> float:
+def _clean_environment(**env: str) -> dict[str, str]:
     clean = {k: v for k, v in os.environ.items() if not k.startswith("MALLOC_")}
     clean.pop("GLIBC_TUNABLES", None)
+    return {**clean, **env}
+
+
+def _faults(kind: str, iterations: int, **env: str) -> float:
     done = subprocess.run(
-        [sys.executable, "-c", FAULTS, kind], env={**clean, **env},
+        [sys.executable, "-c", FAULTS, kind, str(iterations)], env=_clean_environment(**env),
         capture_output=True, text=True, timeout=300, check=True,
     )  # fmt: skip
     return float(done.stdout.split()[-1])
 
 
-def test_a_process_runs_its_later_sessions_on_the_pages_the_earlier_ones_freed() -> None:
-    """A session's 2.4 MB of arrays (some 600 pages): with the heap kept, a later session faults
-    in a few fresh pages (2 or 48 here, as the helper thread's arena falls); with glibc's trim
-    threshold left at its first 128 KiB (an environment that sets it keeps it), every session
-    faults in hundreds (340–570 here)."""
-    kept = _faults("plain")
-    own = _faults("plain", MALLOC_TRIM_THRESHOLD_="131072")
+@pytest.mark.parametrize("iterations", [8, 30])
+def test_a_process_runs_its_later_sessions_on_the_pages_the_earlier_ones_freed(
+    iterations: int,
+) -> None:
+    """A session's arrays (2.4 MB at 8 iterations, 8.6 MB at 30): on the kept heap a later
+    session faults in a few fresh pages (2 or 48 here, as the helper thread's arena falls);
+    with glibc's trim threshold fixed at its first 128 KiB (an environment that sets it keeps
+    it) every session faults in hundreds (340–570 here at 8 iterations) or thousands.
+    (glibc left alone faults in as many in most processes, and in 2 a session in some.)"""
+    kept = _faults("plain", iterations)
+    own = _faults("plain", iterations, MALLOC_TRIM_THRESHOLD_="131072")
     assert kept < 100, kept
     assert own > 250, own
 
@@ -68,14 +76,13 @@ def test_a_process_runs_its_later_sessions_on_the_pages_the_earlier_ones_freed()
 def test_the_servers_smaller_heap_still_holds_a_session() -> None:
     """The server gives large blocks pages of their own and trims its heap early (so closed
     tabs' memory goes back), yet a session's arrays stay on the heap's pages."""
-    assert _faults("server") < 100
+    assert _faults("server", 8) < 100
 
 
 def _thresholds(code: str, **env: str) -> str:
-    clean = {k: v for k, v in os.environ.items() if not k.startswith("MALLOC_")}
     done = subprocess.run(
-        [sys.executable, "-c", code + "\nprint(libc.heap_thresholds())"], env={**clean, **env},
-        capture_output=True, text=True, timeout=120, check=True,
+        [sys.executable, "-c", code + "\nprint(libc.heap_thresholds())"],
+        env=_clean_environment(**env), capture_output=True, text=True, timeout=120, check=True,
     )  # fmt: skip
     return done.stdout.split("\n")[-2]
 
@@ -100,15 +107,17 @@ def test_importing_the_simulation_sets_the_thresholds_unless_they_were_chosen() 
     assert _thresholds(server) == str(SERVER)
 
 
-def test_glibcs_heap_options_in_the_environment_are_the_processs_own() -> None:
+def test_glibcs_heap_thresholds_in_the_environment_are_the_processs_own() -> None:
     assert not heap_options_from_environment({})
     assert not heap_options_from_environment({"GLIBC_TUNABLES": "glibc.pthread.rseq=0"})
+    assert not heap_options_from_environment({"GLIBC_TUNABLES": "glibc.malloc.arena_max=2"})
+    assert not heap_options_from_environment({"MALLOC_ARENA_MAX": "2"})
     for name in ("MALLOC_TRIM_THRESHOLD_", "MALLOC_MMAP_THRESHOLD_", "MALLOC_TOP_PAD_"):
         assert heap_options_from_environment({name: "0"})
-    assert heap_options_from_environment({"GLIBC_TUNABLES": "glibc.malloc.trim_threshold=1"})
+    tunables = "glibc.malloc.arena_max=2:glibc.malloc.trim_threshold=1"
+    assert heap_options_from_environment({"GLIBC_TUNABLES": tunables})
 
 
-def test_the_thresholds_are_those_glibcs_own_rule_reaches() -> None:
-    assert MMAP_THRESHOLD == 32 * 1024 * 1024  # DEFAULT_MMAP_THRESHOLD_MAX, 64-bit
-    assert TRIM_THRESHOLD == 2 * MMAP_THRESHOLD
-    assert hasattr(c_library(), "mallopt")
+def test_the_c_library_is_glibcs_here() -> None:
+    assert hasattr(c_library(), "mallopt") and hasattr(c_library(), "malloc_trim")
+    assert MMAP_THRESHOLD < TRIM_THRESHOLD

@@ -48,9 +48,10 @@ __all__ = [
 
 ROWS = 8
 """:func:`hand_measures` takes this many rows (iterations) at a time: its working arrays, some
-twelve of n × 2·ROWS values (130 kB at 1000 samples), stay in the cache and below the server's
-mmap threshold (``dashboard/server/guards``) however many iterations a session has; SPARC's
-sweeps take as many (:data:`~rehab_dashboard.core.spectrum.GROUP`)."""
+twelve of n × 2·ROWS values (128 kB at 1000 samples), stay in the cache, and below the
+server's mmap threshold (``dashboard/server/guards``) for up to 1 024 samples an iteration,
+however many iterations a session has; SPARC's sweeps take as many
+(:data:`~rehab_dashboard.core.spectrum.GROUP`)."""
 ANCHOR = 32
 """:func:`hand_rows` takes the links' sines and cosines from the C library at every ANCHOR-th
 sample and from the previous sample's by :func:`~rehab_dashboard.core.dynamics.shifted_sincos`

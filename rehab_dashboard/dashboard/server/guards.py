@@ -102,7 +102,7 @@ def keep_heap_small() -> bool:
     ``benchmarks/bench_load.py`` (thirty tabs): once they had all left, the server held 185 MB
     more than before they came; with the thresholds fixed, 36 MB more. A trim threshold of
     256 KiB gave a session's arrays back after every session, and each session faulted in some
-    450 fresh pages (``tests/test_libc.py``); :data:`TRIM_THRESHOLD` keeps one session's worth,
+    280–450 fresh pages (``tests/test_libc.py``); :data:`TRIM_THRESHOLD` keeps one session's worth,
     and :func:`release_memory` still trims it all once tabs have left."""
     return set_heap_thresholds(MMAP_THRESHOLD, TRIM_THRESHOLD)
 
