@@ -8,6 +8,7 @@ A notebook session::
     result = rd.run_session(cfg)            # ILIC and traditional impedance, same seed
     result.ilic.metric("force_rms")         # per iteration
     result.ilic.iterations[-1].trace.F      # (1000, 2) interaction torque [N·m]
+    rd.measure_session(cfg).ilic.metric("force_rms")  # the same, without the traces
     rd.control_surface(41, cfg.fuzzy.rules) # the fuzzy rules' Δε on a grid
 
 The fuzzy functions load scikit-fuzzy on first use only.
@@ -41,8 +42,11 @@ if TYPE_CHECKING:
         ControllerRun,
         Iteration,
         IterationMetrics,
+        RunMeasures,
+        SessionMeasures,
         SessionResult,
         Trace,
+        measure_session,
         run_session,
     )
     from rehab_dashboard.library.scenarios import load_config
@@ -56,6 +60,8 @@ __all__ = [
     "Iteration",
     "IterationMetrics",
     "RehabError",
+    "RunMeasures",
+    "SessionMeasures",
     "SessionResult",
     "Trace",
     "__version__",
@@ -65,6 +71,7 @@ __all__ = [
     "import_recording",
     "load_config",
     "make_config",
+    "measure_session",
     "param_table",
     "run_cohort",
     "run_session",
@@ -81,9 +88,12 @@ _HOME = {
     "ControllerRun": "rehab_dashboard.core.simulation",
     "Iteration": "rehab_dashboard.core.simulation",
     "IterationMetrics": "rehab_dashboard.core.simulation",
+    "RunMeasures": "rehab_dashboard.core.simulation",
+    "SessionMeasures": "rehab_dashboard.core.simulation",
     "SessionResult": "rehab_dashboard.core.simulation",
     "Trace": "rehab_dashboard.core.simulation",
     "run_session": "rehab_dashboard.core.simulation",
+    "measure_session": "rehab_dashboard.core.simulation",
     "control_surface": "rehab_dashboard.api",
     "evaluate_fuzzy": "rehab_dashboard.api",
     "import_recording": "rehab_dashboard.api",

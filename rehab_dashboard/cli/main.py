@@ -14,7 +14,7 @@ import math
 import os
 import sys
 from collections.abc import Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from rehab_dashboard._version import __version__
 from rehab_dashboard.cli.common import (
@@ -30,6 +30,9 @@ from rehab_dashboard.core.config.fields import cut_middle, printable
 from rehab_dashboard.core.controllers import CONTROLLER_SPECS, CONTROLLERS
 from rehab_dashboard.core.errors import RehabError
 from rehab_dashboard.core.words import numbered
+
+if TYPE_CHECKING:
+    from rehab_dashboard.core.results import SessionMeasures, SessionResult
 
 __all__ = ["add_config_arguments", "build_parser", "config_from_args", "main"]
 
@@ -154,7 +157,7 @@ def _print_config(cfg: Config, out: Any) -> None:
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
-    from rehab_dashboard.core.simulation import run_session
+    from rehab_dashboard.core.simulation import measure_session, run_session
 
     cfg = config_from_args(args, default_scenario="paper-variable-force")
     if args.show_config:
@@ -168,15 +171,18 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     for note in cfg.notes():
         print(f"rehab-dashboard: note: {note}", file=sys.stderr)
     controllers = CONTROLLERS if args.controller == "both" else (args.controller,)
-    result = run_session(cfg, controllers)
+    result: SessionResult | SessionMeasures
     if args.csv:
         from rehab_dashboard.library.export import write_csv_dir
 
+        result = run_session(cfg, controllers)
         try:
             paths = write_csv_dir(result, args.csv)
         except OSError as exc:
             raise CommandError(f"--csv: cannot write to {args.csv!r}: {exc.strerror}") from None
         log.info("wrote %s", ", ".join(str(p) for p in paths))
+    else:  # the table and the JSON read the measures alone, in memory that does not grow
+        result = measure_session(cfg, controllers)
     if args.json:
         # one string, one write: json.dump would encode in Python and write every token alone
         text = json.dumps(result.to_dict(), allow_nan=False, default=_json_default)

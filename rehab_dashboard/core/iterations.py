@@ -84,38 +84,52 @@ def run_iterations(
     signals: tuple[np.ndarray, np.ndarray, np.ndarray],
     measures: np.ndarray,
     frozen: np.ndarray,
+    memory: Memory,
+    history: np.ndarray,
+    learning: np.ndarray,
+    first: int,
 ) -> tuple[int, int]:
-    """Run the iterations k = 1 … N of one controller (eq. 4–6, design sections 7, 8, 10).
+    """Run the iterations k = first + 1 … first + B of one controller, B = the rows of
+    ``draws`` (eq. 4–6, design sections 7, 8, 10).
 
     Iteration k runs :func:`run_trial` with the limb of iteration k and that iteration's draws,
-    and writes its samples, its measures and whether its learning was frozen to row k−1 of
-    ``stack``, ``measures`` and ``frozen``. ILIC's memory starts at zero and carries over.
-    Returns (iterations completed, samples of the diverged iteration that stopped them, or 0).
+    and writes its samples, its measures and whether its learning was frozen to row
+    k − first − 1 of ``stack``, ``measures`` and ``frozen``. ILIC's memory carries over from
+    one iteration to the next, and from one call to the next through ``memory``, ``history``
+    and ``learning``: a session's iterations run in one call or in blocks of consecutive ones,
+    to the same bits. Returns (iterations of the block completed, samples of the diverged
+    iteration that stopped them, or 0).
 
     Args:
         trial: the settings of an iteration (its ``learn`` is set per iteration here).
         robot: the robot.
         limb: the limb; its ``rom``, ``effort`` and ``spasm`` are replaced per iteration.
-        rom: the fraction of the range of motion reached at each iteration, ``(N,)`` [1].
-        effort: the voluntary effort at each iteration, ``(N,)`` [1].
-        spasm: whether each iteration has a spasm, ``(N,)``.
+        rom: the fraction of the range of motion reached at each iteration, ``(B,)`` [1].
+        effort: the voluntary effort at each iteration, ``(B,)`` [1].
+        spasm: whether each iteration has a spasm, ``(B,)``.
         gains: the controller's gains.
         table: :func:`~rehab_dashboard.core.kernel.time_table`'s inputs of the period.
         x0: the start state S(0) = [q1, q̇1, q2, q̇2] of every iteration [rad, rad/s].
-        draws: the disturbance draws d_m,n, ``(N, n)``.
-        noise: the encoder noise, ``(N, n, 2)`` [rad], or ``(N, 0, 2)`` for none.
-        stack: the samples of every iteration, each field ``(N, n, 2)`` or ``(N, n)``.
+        draws: the disturbance draws d_m,n, ``(B, n)``.
+        noise: the encoder noise, ``(B, n, 2)`` [rad], or ``(B, 0, 2)`` for none.
+        stack: the samples of every iteration, each field ``(B, n, 2)`` or ``(B, n)``.
         learns: whether the controller learns (ILIC): its memory carries over and the learning
             stop applies.
         stop_tol: the learning stop's tolerance (:func:`should_stop`) [N·m].
         signals: the times t [s], q_d [rad] and q̇_d [rad/s] of the period's samples.
-        measures: filled with each iteration's measures, ``(N, POOLED)`` (:data:`POOLED`).
-        frozen: filled with whether each iteration's learning was frozen, ``(N,)``.
+        measures: filled with each iteration's measures, ``(B, POOLED)`` (:data:`POOLED`).
+        frozen: filled with whether each iteration's learning was frozen, ``(B,)``.
+        memory: ILIC's memory before iteration first + 1 (zeros before the first), overwritten
+            with the memory after the block.
+        history: the RMS force errors [N·m] of the session's iterations, ``(N,)``: those before
+            the block read, the block's written.
+        learning: whether iteration first + 1 learns, ``(1,)``, overwritten with whether the
+            next block's first does.
+        first: the iterations of the session before the block.
     """
     n = draws.shape[1]
-    memory = Memory(np.zeros(n), np.zeros((n, 2)))
-    history = np.empty(draws.shape[0])
-    learn = True
+    start = memory
+    learn = learning[0]
     for k in range(draws.shape[0]):
         here = Limb(limb.stiffness, limb.damping, rom[k], effort[k], spasm[k], limb.spasm_start,
                     limb.spasm_duration, limb.spasm_gain, limb.qc1, limb.qc2)  # fmt: skip
@@ -134,6 +148,9 @@ def run_iterations(
         if learns:
             if learn:
                 memory = next_memory
-            history[k] = force_rms
-            learn = learn and not should_stop(history, k + 1, stop_tol)
+            history[first + k] = force_rms
+            learn = learn and not should_stop(history, first + k + 1, stop_tol)
+    start.sigma[:] = memory.sigma
+    start.ff[:] = memory.ff
+    learning[0] = learn
     return draws.shape[0], 0

@@ -25,6 +25,8 @@ __all__ = [
     "ControllerRun",
     "Iteration",
     "IterationMetrics",
+    "RunMeasures",
+    "SessionMeasures",
     "SessionResult",
     "Trace",
     "metric_unit",
@@ -250,6 +252,37 @@ class ControllerRun:
         """The measures of every completed iteration."""
         return [it.metrics for it in self.iterations]
 
+    @property
+    def measures(self) -> RunMeasures:
+        """The run without its traces."""
+        return RunMeasures(self.controller, tuple(self.metrics), self.diverged_at)
+
+    def metric(self, name: str) -> np.ndarray:
+        """The measure ``name`` (a field of :class:`IterationMetrics`) over the iterations,
+        ``(k,)`` (None becomes NaN)."""
+        return self.measures.metric(name)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON form of one run (``runs.<controller>`` of :meth:`SessionResult.to_dict`)."""
+        return self.measures.to_dict()
+
+
+@dataclass(frozen=True)
+class RunMeasures:
+    """The measures of one controller's iterations in a session, without their traces."""
+
+    controller: str
+    """``ilic`` or ``impedance``."""
+    metrics: tuple[IterationMetrics, ...]
+    """The measures of every completed iteration; a diverged one is not among them."""
+    diverged_at: int | None
+    """The iteration k that diverged (the run stops there), or None."""
+
+    @property
+    def diverged(self) -> bool:
+        """Whether an iteration diverged."""
+        return self.diverged_at is not None
+
     def metric(self, name: str) -> np.ndarray:
         """The measure ``name`` (a field of :class:`IterationMetrics`) over the iterations,
         ``(k,)`` (None becomes NaN)."""
@@ -257,7 +290,7 @@ class ControllerRun:
         return np.array([math.nan if v is None else v for v in vals], dtype=float)
 
     def to_dict(self) -> dict[str, Any]:
-        """The JSON form of one run (``runs.<controller>`` of :meth:`SessionResult.to_dict`)."""
+        """The JSON form of one run (``runs.<controller>`` of :meth:`SessionMeasures.to_dict`)."""
         return {
             "diverged": self.diverged,
             "diverged_at": self.diverged_at,
@@ -283,6 +316,44 @@ class SessionResult:
 
     @property
     def impedance(self) -> ControllerRun:
+        """The traditional impedance run."""
+        return self.runs["impedance"]
+
+    @property
+    def diverged(self) -> bool:
+        """Whether any controller diverged."""
+        return any(r.diverged for r in self.runs.values())
+
+    @property
+    def measures(self) -> SessionMeasures:
+        """The session without its traces."""
+        runs = {name: run.measures for name, run in self.runs.items()}
+        return SessionMeasures(config=self.config, runs=runs, elapsed_s=self.elapsed_s)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON form of the session (:meth:`SessionMeasures.to_dict`)."""
+        return self.measures.to_dict()
+
+
+@dataclass(frozen=True)
+class SessionMeasures:
+    """A session's measures without its traces: the config it ran and one :class:`RunMeasures`
+    per controller (what :func:`~rehab_dashboard.core.simulation.measure_session` returns)."""
+
+    config: Config
+    """The config the session ran."""
+    runs: dict[str, RunMeasures]
+    """``{controller: run}``, ``ilic`` and ``impedance``."""
+    elapsed_s: float | None
+    """Wall time of the computation [s] (None when unknown)."""
+
+    @property
+    def ilic(self) -> RunMeasures:
+        """The ILIC run."""
+        return self.runs["ilic"]
+
+    @property
+    def impedance(self) -> RunMeasures:
         """The traditional impedance run."""
         return self.runs["impedance"]
 

@@ -34,9 +34,11 @@ from rehab_dashboard.core.iterations import POOLED, run_iterations
 from rehab_dashboard.core.kernel import (
     RK4,
     SEMI_IMPLICIT_EULER,
+    Memory,
     Samples,
     TimeTable,
     Trial,
+    empty_memory,
     time_table,
 )
 from rehab_dashboard.core.limb import LimbState, limb_model, limb_state
@@ -45,9 +47,11 @@ from rehab_dashboard.core.reference import CONSTANT, PERIOD, desired_trajectory,
 from rehab_dashboard.core.smoothness import HandSmoothness, desired_length, hand_smoothness_rows
 
 __all__ = [
+    "Carry",
     "Compiled",
     "Shared",
     "compiled_measures",
+    "first_carry",
     "iteration_measures",
     "run_compiled",
     "samples_per_iteration",
@@ -171,30 +175,65 @@ class Compiled(NamedTuple):
     """What :func:`run_compiled` returns."""
 
     done: int
-    """Iterations completed (N unless one diverged)."""
+    """Iterations of the block completed (all of them unless one diverged)."""
     lost: int
     """Samples of the diverged iteration that stopped them (0 when none did)."""
     measures: np.ndarray
-    """Each iteration's measures, ``(N, POOLED)``
+    """Each iteration's measures, ``(B, POOLED)``
     (:data:`~rehab_dashboard.core.iterations.POOLED`)."""
     frozen: np.ndarray
-    """Whether each iteration's learning was frozen, ``(N,)``."""
+    """Whether each iteration's learning was frozen, ``(B,)``."""
     states: list[LimbState]
     """The limb's state at each iteration."""
+    first: int = 0
+    """The iterations of the session before the block."""
 
 
-def run_compiled(cfg: Config, spec: ControllerSpec, shared: Shared, stack: Samples) -> Compiled:
+class Carry(NamedTuple):
+    """What one block of a controller's iterations hands to the next (:func:`run_compiled`)."""
+
+    memory: Memory
+    """ILIC's learning memory σ̂, ς̂ (eq. 6) before the next block."""
+    history: np.ndarray
+    """The RMS force errors of the session's iterations, ``(N,)`` [N·m] (the learning stop)."""
+    learning: np.ndarray
+    """Whether the next block's first iteration learns, ``(1,)``."""
+
+
+def first_carry(cfg: Config, shared: Shared) -> Carry:
+    """The :class:`Carry` before a session's first iteration: zero memory, learning on."""
+    return Carry(
+        empty_memory(shared.t.size, zeros=True),
+        np.empty(cfg.session.iterations),
+        np.ones(1, dtype=np.bool_),
+    )
+
+
+def run_compiled(
+    cfg: Config,
+    spec: ControllerSpec,
+    shared: Shared,
+    stack: Samples,
+    first: int = 0,
+    carry: Carry | None = None,
+) -> Compiled:
     """The iterations of the controller ``spec`` of a session of ``cfg`` without a fuzzy
-    adapter, in one compiled call on the ``shared`` inputs; iteration k's samples are row k − 1
-    of ``stack``.
+    adapter, in one compiled call on the ``shared`` inputs: those after the ``first``, as many
+    as ``stack`` has rows (or as remain); iteration first + j + 1's samples are row j of
+    ``stack``. A session runs in blocks by passing one ``carry`` (:func:`first_carry`) to the
+    calls of its blocks in turn; without one, the call starts the session.
 
     Design sections 7, 8 and 10.
     """
     s = cfg.session
     n = s.iterations
-    states = [limb_state(cfg.limb, k, n) for k in range(1, n + 1)]
-    measures = np.empty((n, POOLED))
-    frozen = np.zeros(n, dtype=np.bool_)
+    rows = min(stack.q.shape[0], n - first)
+    if carry is None:
+        carry = first_carry(cfg, shared)
+    states = [limb_state(cfg.limb, k, n) for k in range(first + 1, first + rows + 1)]
+    measures = np.empty((rows, POOLED))
+    frozen = np.zeros(rows, dtype=np.bool_)
+    block = slice(first, first + rows)
     done, lost = run_iterations(
         trial_of(cfg, spec, cfg.exercise.amplitude, True), robot_array(cfg.robot),
         limb_model(cfg.limb, states[0]),
@@ -202,11 +241,11 @@ def run_compiled(cfg: Config, spec: ControllerSpec, shared: Shared, stack: Sampl
         np.array([st.effort for st in states], dtype=np.float64),
         np.array([st.spasm for st in states], dtype=np.bool_),
         controller_gains(cfg.controller), shared.table,
-        np.array(cfg.exercise.initial_state, dtype=float), shared.draws, shared.noise, stack,
-        spec.learns, float(cfg.controller.stop_tol), (shared.t, shared.qd, shared.qd_dot),
-        measures, frozen,
+        np.array(cfg.exercise.initial_state, dtype=float), shared.draws[block],
+        shared.noise[block], stack, spec.learns, float(cfg.controller.stop_tol),
+        (shared.t, shared.qd, shared.qd_dot), measures, frozen, *carry, first,
     )  # fmt: skip
-    return Compiled(done, lost, measures, frozen, states)
+    return Compiled(done, lost, measures, frozen, states, first)
 
 
 def compiled_measures(
@@ -226,8 +265,9 @@ def compiled_measures(
         pooled = run.measures[k].tolist()
         m = trial_measures(pooled[:10], pooled[10], *over)
         frozen = bool(run.frozen[k])
+        at = run.first + k + 1
         rows.append(
-            iteration_measures(cfg, k + 1, m, None, amplitude, pooled[11], run.states[k], frozen)
+            iteration_measures(cfg, at, m, None, amplitude, pooled[11], run.states[k], frozen)
         )
     return rows
 

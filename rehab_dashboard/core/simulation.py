@@ -7,8 +7,10 @@ B2); the ILIC learning memory (σ̂, ς̂), indexed by the sample of the period,
 iteration to the next. After each ILIC iteration the fuzzy adapter may rescale the target; the
 traditional impedance controller keeps the nominal target and does not learn. The clinical
 smoothness measures (:mod:`.smoothness`), which feed neither the adapter nor the learning stop,
-are computed for all iterations of a controller at once after its last one. A cohort runs
-:func:`session_metrics`: the same session, its measures without its traces. Importing this module
+are computed for all iterations of a controller at once after its last one.
+:func:`measure_session` gives the same session's measures without its traces, its iterations in
+blocks on room each thread keeps, so a long session's memory does not grow with it; a cohort runs
+:func:`session_metrics`, its measures as dicts. Importing this module
 makes the C library's heap keep what a session frees for the next one
 (:func:`~rehab_dashboard.core.libc.keep_freed_memory`).
 
@@ -22,10 +24,9 @@ Example::
 
 from __future__ import annotations
 
-import os
 import threading
 import time
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator
 from typing import Any
 
 import numpy as np
@@ -49,6 +50,8 @@ from rehab_dashboard.core.results import (
     ControllerRun,
     Iteration,
     IterationMetrics,
+    RunMeasures,
+    SessionMeasures,
     SessionResult,
     Trace,
     metric_unit,
@@ -58,6 +61,7 @@ from rehab_dashboard.core.session_parts import (
     Compiled,
     Shared,
     compiled_measures,
+    first_carry,
     iteration_measures,
     run_compiled,
     samples_per_iteration,
@@ -65,6 +69,7 @@ from rehab_dashboard.core.session_parts import (
     smoothness_rows,
     trial_of,
 )
+from rehab_dashboard.core.threads import each
 
 __all__ = [
     "METRIC_KEYS",
@@ -75,9 +80,12 @@ __all__ = [
     "ControllerRun",
     "Iteration",
     "IterationMetrics",
+    "RunMeasures",
+    "SessionMeasures",
     "SessionResult",
     "Trace",
     "integrator_steps",
+    "measure_session",
     "metric_unit",
     "run_session",
     "samples_per_iteration",
@@ -128,40 +136,38 @@ def run_session(
     shared = session_inputs(cfg)
     names = list(controllers)
     specs = [_controller_spec(name) for name in names]
-    if parallel and len(names) > 1 and _CORES > 1:
-        done = _on_two_threads(lambda spec: _run_controller(cfg, spec, shared, should_stop), specs)
-    else:
-        done = [_run_controller(cfg, spec, shared, should_stop) for spec in specs]
+    done = each(lambda spec: _run_controller(cfg, spec, shared, should_stop), specs, parallel)
     runs = dict(zip(names, done, strict=True))
     return SessionResult(config=cfg, runs=runs, elapsed_s=time.perf_counter() - start)
 
 
-_CORES = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+def measure_session(
+    cfg: Config,
+    controllers: Iterable[str] = CONTROLLERS,
+    *,
+    parallel: bool = True,
+    should_stop: Callable[[], bool] | None = None,
+) -> SessionMeasures:
+    """The measures of the session ``cfg`` without its traces: :func:`run_session`'s
+    measures, divergences and order to the bit, in memory that does not grow with the session.
 
+    Each controller runs its iterations in blocks on room its thread keeps (:func:`_measured`),
+    so a session of many iterations touches no fresh memory for its samples: what the command
+    line's tables and JSON read. ``parallel`` and ``should_stop`` as for :func:`run_session`.
 
-def _on_two_threads(run: Callable[[ControllerSpec], ControllerRun],
-                    specs: list[ControllerSpec]) -> list[ControllerRun]:  # fmt: skip
-    """``run`` of the first spec on this thread and of the others on a helper thread started for
-    them and joined before returning (so the process keeps no thread of its own: a cohort's
-    pool may still fork); an exception on the helper is raised here."""
-    later: list[ControllerRun] = []
-    failed: list[BaseException] = []
+    Design section 8.
+    """
+    start = time.perf_counter()
+    shared = session_inputs(cfg)
+    names = list(controllers)
 
-    def helper() -> None:
-        try:
-            later.extend(run(spec) for spec in specs[1:])
-        except BaseException as exc:  # raised again on the caller's thread
-            failed.append(exc)
+    def measured(spec: ControllerSpec) -> RunMeasures:
+        rows, at = _measured(cfg, spec, shared, should_stop)
+        return RunMeasures(spec.name, tuple(IterationMetrics(**r) for r in rows), at)
 
-    thread = threading.Thread(target=helper, name="rehab-session", daemon=True)
-    thread.start()
-    try:
-        first = run(specs[0])
-    finally:
-        thread.join()
-    if failed:
-        raise failed[0]
-    return [first, *later]
+    specs = [_controller_spec(name) for name in names]
+    runs = dict(zip(names, each(measured, specs, parallel), strict=True))
+    return SessionMeasures(config=cfg, runs=runs, elapsed_s=time.perf_counter() - start)
 
 
 def _trace(out: Samples, shared: Shared, n: int) -> Trace:
@@ -178,23 +184,23 @@ def _stack(cfg: Config, shared: Shared) -> Samples:
 
 
 _KEPT = threading.local()
-"""Each thread's stack of :func:`session_metrics`, kept from one session to the next."""
-_KEPT_SAMPLES = 64_000
-"""The most samples (iterations × samples per iteration) of a kept stack: 64 one-second
-iterations at 1 kHz, some 9 MB."""
+"""Each thread's stack of :func:`_measured`, kept from one session to the next."""
+_BLOCK_SAMPLES = 8_000
+"""The most samples (rows × samples per iteration) of a kept stack: 8 one-second iterations at
+1 kHz, some 1.1 MB, which the core's cache holds while the block's measures read it."""
 
 
 def _kept_stack(cfg: Config, shared: Shared) -> Samples:
-    """:func:`_stack` of this thread, made once per shape and reused by every session of the
-    thread (no session keeps it: its rows are written before they are read), which spares the
-    fresh pages of the allocation. A stack of more than :data:`_KEPT_SAMPLES` samples is made
-    for the session alone."""
-    shape = (cfg.session.iterations, shared.t.size)
-    if shape[0] * shape[1] > _KEPT_SAMPLES:
-        return _stack(cfg, shared)
+    """Room for a block of iterations on this thread: as many rows as :data:`_BLOCK_SAMPLES`
+    samples fill (one at least, and no more than the session's iterations). Made once per shape
+    and reused by every session of the thread (no session keeps it: its rows are written before
+    they are read), which spares the fresh pages of the allocation."""
+    samples = shared.t.size
+    shape = (min(cfg.session.iterations, max(1, _BLOCK_SAMPLES // samples)), samples)
     kept = getattr(_KEPT, "stack", None)
     if kept is None or kept[0] != shape:
-        kept = _KEPT.stack = (shape, _stack(cfg, shared))
+        room = Samples(*(np.empty((shape[0], *a.shape)) for a in empty_samples(samples)))
+        kept = _KEPT.stack = (shape, room)
     stack: Samples = kept[1]
     return stack
 
@@ -213,12 +219,37 @@ def _run_controller(
     shared: Shared,
     should_stop: Callable[[], bool] | None = None,
 ) -> ControllerRun:
-    s = cfg.session
-    samples = shared.t.size
-    robot = robot_array(cfg.robot)
+    """The run of the controller ``spec`` in a session of ``cfg``, every iteration's trace kept
+    (a row each of one stack)."""
     stack = _stack(cfg, shared)
     if _compiles(cfg, spec, should_stop):
         return _run_compiled(cfg, spec, shared, stack)
+    robot = robot_array(cfg.robot)
+    done: list[tuple[Trace, dict[str, Any]]] = []
+    for k, (trace, measures) in enumerate(_interpreted(cfg, spec, shared, stack, should_stop), 1):
+        if measures is None:
+            return ControllerRun(spec.name, _iterations(done, stack, shared, robot), k, trace)
+        done.append((trace, measures))
+    return ControllerRun(spec.name, _iterations(done, stack, shared, robot), None, None)
+
+
+def _interpreted(
+    cfg: Config,
+    spec: ControllerSpec,
+    shared: Shared,
+    stack: Samples,
+    should_stop: Callable[[], bool] | None,
+) -> Iterator[tuple[Trace, dict[str, Any] | None]]:
+    """The iterations of the controller ``spec`` through the interpreter's loop, which the fuzzy
+    adapter needs: for each, its trace (row (k − 1) mod B of the B rows of ``stack``) and its
+    measures less the smoothness; for a diverged one its trace and None, and the run ends.
+
+    Design sections 7, 8 and 9.
+    """
+    s = cfg.session
+    samples = shared.t.size
+    rows = stack.q.shape[0]
+    robot = robot_array(cfg.robot)
     gains = controller_gains(cfg.controller)
     kind = target_code(cfg.exercise.target)
     nominal = cfg.exercise.amplitude
@@ -227,14 +258,13 @@ def _run_controller(
     adapter = TargetAdapter(cfg.fuzzy, nominal) if spec.learns and cfg.fuzzy.enabled else None
     learn = True
     history: list[float] = []
-    done: list[tuple[Trace, dict[str, Any]]] = []
     for k in range(1, s.iterations + 1):
         if should_stop is not None and should_stop():
             raise Cancelled(f"stopped before iteration {k} of {spec.name}")
         state = limb_state(cfg.limb, k, s.iterations)
         amplitude = adapter.amplitude if adapter else nominal
         trial = trial_of(cfg, spec, amplitude, learn)
-        out = Samples(*(a[k - 1] for a in stack))
+        out = Samples(*(a[(k - 1) % rows] for a in stack))
         next_memory = empty_memory(samples)
         end = run_trial(
             trial, robot, limb_model(cfg.limb, state), gains, shared.table, x0,
@@ -242,21 +272,66 @@ def _run_controller(
         )  # fmt: skip
         trace = _trace(out, shared, end.samples)
         if end.diverged:
-            return ControllerRun(spec.name, _iterations(done, stack, shared, robot), k, trace)
+            yield trace, None
+            return
         m = measure_trial(
             trace.t, trace.q, trace.qdot, trace.qd, trace.qd_dot, trace.F, trace.Fkd, trace.tau,
             trace.saturated, constant_target=kind == CONSTANT,
         )  # fmt: skip
         step = adapter.update(m.ttr, m.mean_force) if adapter else None
-        measures = iteration_measures(cfg, k, m, step, amplitude, end.energy, state, not learn)
-        done.append((trace, measures))
+        yield trace, iteration_measures(cfg, k, m, step, amplitude, end.energy, state, not learn)
         if spec.learns:
             if learn:
                 memory = next_memory
             history.append(m.force_rms)
             stop = float(cfg.controller.stop_tol)
             learn = learn and not learning_stops(np.array(history), len(history), stop)
-    return ControllerRun(spec.name, _iterations(done, stack, shared, robot), None, None)
+
+
+def _measured(
+    cfg: Config,
+    spec: ControllerSpec,
+    shared: Shared,
+    should_stop: Callable[[], bool] | None = None,
+) -> tuple[list[dict[str, Any]], int | None]:
+    """The measures of each completed iteration of the controller ``spec`` in a session of
+    ``cfg`` (the fields of :class:`IterationMetrics`) and the iteration that diverged, or None.
+
+    The iterations run in blocks of the rows of this thread's kept stack (:func:`_kept_stack`),
+    each block's smoothness measured before the next block overwrites it; the compiled ones hand
+    ILIC's memory and learning stop from block to block (:class:`Carry`). Each row's measures
+    are its own, whatever shares its block, so they are :func:`run_session`'s to the bit.
+
+    Design sections 8 and 10.
+    """
+    robot = robot_array(cfg.robot)
+    stack = _kept_stack(cfg, shared)
+    out: list[dict[str, Any]] = []
+    if _compiles(cfg, spec, should_stop):
+        carry = first_carry(cfg, shared)
+        for first in range(0, cfg.session.iterations, stack.q.shape[0]):
+            run = run_compiled(cfg, spec, shared, stack, first, carry)
+            out += _smoothed(compiled_measures(cfg, run, shared, stack), stack, shared, robot)
+            if run.done < run.frozen.size:
+                return out, first + run.done + 1
+        return out, None
+    block: list[dict[str, Any]] = []
+    for k, (_, measures) in enumerate(_interpreted(cfg, spec, shared, stack, should_stop), 1):
+        if measures is None:
+            return out + _smoothed(block, stack, shared, robot), k
+        block.append(measures)
+        if len(block) == stack.q.shape[0]:
+            out += _smoothed(block, stack, shared, robot)
+            block = []
+    return out + _smoothed(block, stack, shared, robot), None
+
+
+def _smoothed(
+    measures: list[dict[str, Any]], stack: Samples, shared: Shared, robot: Robot
+) -> list[dict[str, Any]]:
+    """``measures`` of the first rows of ``stack``, each with its smoothness measures."""
+    smooth = smoothness_rows(stack, len(measures), shared, robot)
+    return [{**m, **vars(hs)} for m, hs in zip(measures, smooth, strict=True)]
 
 
 _COMPILED_LOOP = True
@@ -298,11 +373,8 @@ def session_metrics(
 ) -> dict[str, list[dict[str, Any]]]:
     """The measures of a session of ``cfg`` without its traces: for each of ``controllers``, the
     fields of :class:`IterationMetrics` of each completed iteration (k = 1, 2, … up to a
-    divergence), those of :func:`run_session` to the bit; the controllers one after the other.
-
-    A controller without a fuzzy adapter runs as :func:`run_session` runs it (the same compiled
-    call, measures and smoothness) and builds no trace; one with an adapter runs the
-    interpreter's loop of :func:`run_session`. What a cohort runs for each patient.
+    divergence), those of :func:`run_session` to the bit; the controllers one after the other,
+    each as :func:`measure_session` runs it. What a cohort runs for each patient.
 
     Args:
         cfg: the session's config.
@@ -311,16 +383,4 @@ def session_metrics(
     Design sections 8 and 10.
     """
     shared = session_inputs(cfg)
-    robot = robot_array(cfg.robot)
-    out: dict[str, list[dict[str, Any]]] = {}
-    for name in controllers:
-        spec = _controller_spec(name)
-        if not _compiles(cfg, spec):
-            out[name] = [vars(m) for m in _run_controller(cfg, spec, shared).metrics]
-            continue
-        stack = _kept_stack(cfg, shared)
-        run = run_compiled(cfg, spec, shared, stack)
-        rows = compiled_measures(cfg, run, shared, stack)
-        smooth = smoothness_rows(stack, run.done, shared, robot)
-        out[name] = [{**m, **vars(hs)} for m, hs in zip(rows, smooth, strict=True)]
-    return out
+    return {name: _measured(cfg, _controller_spec(name), shared)[0] for name in controllers}

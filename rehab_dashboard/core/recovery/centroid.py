@@ -25,13 +25,13 @@ from rehab_dashboard.core.recovery.terms import (
     W_MOMENT,
     Sampled,
 )
+from rehab_dashboard.core.threads import CORES as _CORES
 
 __all__ = ["BLOCK", "PARALLEL_POINTS", "TERMS", "defuzzify"]
 
 PARALLEL_POINTS = 512
 """From this many points on (a control surface) the centroids are shared among the cores."""
 _LOADED_IN = os.getpid()
-_CORES = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
 
 
 TERMS = len(LABELS)
