@@ -90,9 +90,10 @@ CLI_PAIRS = 7
 BARE = "import time; t0 = time.perf_counter(); import numpy, scipy; print(time.perf_counter() - t0)"
 
 
-def cli_seconds(iterations: int) -> tuple[float, float]:
-    """(wall, CPU) seconds of ``rehab-dashboard simulate --json`` for ``iterations``
-    iterations; the CPU time is the command's user + system time, both of its threads."""
+def cli_seconds(iterations: int) -> tuple[float, float, int]:
+    """(wall, CPU) seconds and page faults of ``rehab-dashboard simulate --json`` for
+    ``iterations`` iterations; the CPU time is the command's user + system time, both of its
+    threads."""
     cmd = [sys.executable, "-m", "rehab_dashboard", "simulate", "--scenario",
            "paper-variable-force", "--json", "--set",
            f"session.iterations={iterations}"]  # fmt: skip
@@ -103,7 +104,7 @@ def cli_seconds(iterations: int) -> tuple[float, float]:
     wall = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime
-    return wall, cpu
+    return wall, cpu, after.ru_minflt - before.ru_minflt
 
 
 def cli_in_process(iterations: int) -> tuple[float, float]:
@@ -331,6 +332,7 @@ def main() -> None:
     short, long = min(r[0] for r in runs8), min(r[0] for r in runs408)
     marginal = (long - short) / 50
     marginal_cpu = (min(r[1] for r in runs408) - min(r[1] for r in runs8)) / 50
+    faults = [int(statistics.median(r[2] for r in runs)) for runs in (runs8, runs408)]
     cli_in_process(8)
     here8 = [cli_in_process(8) for _ in range(5)]
     here408 = [cli_in_process(408) for _ in range(5)]
@@ -393,6 +395,7 @@ def main() -> None:
             "cli": marginal * 1e3,
             "cli_cpu": marginal_cpu * 1e3,
             "runs_s": [short, long],
+            "page_faults": faults,
             "in_this_process": here * 1e3,
             "in_this_process_cpu": here_cpu * 1e3,
             "baseline_in_process": session * 1e3,
@@ -451,7 +454,8 @@ def main() -> None:
     c = f["cli_marginal_ms_per_session"]
     print(f"command line, marginal per 8-iteration session {c['cli']:.2f} ms wall, "
           f"{c['cli_cpu']:.2f} ms CPU of both threads (target <= 5 ms; fastest runs of 8 and 408 "
-          f"iterations: {c['runs_s'][0]:.2f} s, {c['runs_s'][1]:.2f} s); in-process "
+          f"iterations: {c['runs_s'][0]:.2f} s, {c['runs_s'][1]:.2f} s; page faults "
+          f"{c['page_faults'][0]} and {c['page_faults'][1]}); in-process "
           f"{c['baseline_in_process']:.2f} ms, ratio {c['ratio']:.2f} x")  # fmt: skip
     print(f"  the same command in this process {c['in_this_process']:.2f} ms wall, "
           f"{c['in_this_process_cpu']:.2f} ms CPU (fastest of five runs each)")  # fmt: skip

@@ -45,11 +45,15 @@ def _button(page: Any, label: str, j: int) -> Any:
     )
 
 
-def _type(page: Any, session: Any, label: str, text: str) -> None:
-    """Type ``text`` into a field as a person would (key by key) and wait for what it did."""
+def _type(page: Any, session: Any, label: str, text: str, *, paste: bool = False) -> None:
+    """Type ``text`` into a field as a person would (key by key), or with ``paste`` put it
+    there at once, and wait for what it did."""
     box = _field(page, label)
     box.fill("")
-    box.press_sequentially(text, delay=15)
+    if paste:  # no prefix of it is read for good, however long a loaded machine stalls a key
+        box.fill(text)
+    else:
+        box.press_sequentially(text, delay=15)
     handle = next(h for c in session.gui.bindings.controls for h in c.handles if h.label == label)
     deadline = time.monotonic() + 30.0
     while handle.value != text and time.monotonic() < deadline:  # every keystroke arrived
@@ -116,7 +120,9 @@ def test_a_diverging_edit_is_rolled_back_and_the_screen_says_which_config_is_sho
     expect(config_line).to_contain_text("paper-variable-force")
     expect(config_line).to_contain_text("preset as loaded")
     page.get_by_role("tab", name="Controller").click()
-    _type(page, session, "K_P [1/s²]", "5000")
+    # pasted: typed key by key, a stall of 0.6 s before the last key reads 500 for good, which
+    # converges, and the roll-back then goes to 500
+    _type(page, session, "K_P [1/s²]", "5000", paste=True)
     page.get_by_text("Edit undone: diverged", exact=True).wait_for(timeout=20000)
     expect(page.locator(".mantine-Notification-root").last).to_contain_text("K_P: 5000 → 10")
     expect(_field(page, "K_P [1/s²]")).to_have_value("10")

@@ -201,7 +201,11 @@ class Carry(NamedTuple):
 
 
 def first_carry(cfg: Config, shared: Shared) -> Carry:
-    """The :class:`Carry` before a session's first iteration: zero memory, learning on."""
+    """The :class:`Carry` before the first iteration of a session of ``cfg`` on the ``shared``
+    inputs: ILIC's memory zero (eq. 6 starts from σ̂ = 0, ς̂ = 0), learning on.
+
+    Design section 7.
+    """
     return Carry(
         empty_memory(shared.t.size, zeros=True),
         np.empty(cfg.session.iterations),

@@ -148,8 +148,9 @@ def measure_session(
     parallel: bool = True,
     should_stop: Callable[[], bool] | None = None,
 ) -> SessionMeasures:
-    """The measures of the session ``cfg`` without its traces: :func:`run_session`'s
-    measures, divergences and order to the bit, in memory that does not grow with the session.
+    """The measures of the session ``cfg`` (each of ``controllers``) without its traces:
+    :func:`run_session`'s measures, divergences and order to the bit, in memory that does not
+    grow with the session.
 
     Each controller runs its iterations in blocks on room its thread keeps (:func:`_measured`),
     so a session of many iterations touches no fresh memory for its samples: what the command
