@@ -58,19 +58,20 @@ def _faults(kind: str, iterations: int, **env: str) -> float:
     return float(done.stdout.split()[-1])
 
 
-@pytest.mark.parametrize(("iterations", "fresh"), [(8, 150), (30, 1000)])
+@pytest.mark.parametrize(("iterations", "most", "fresh"), [(8, 100, 150), (30, 250, 1000)])
 def test_a_process_runs_its_later_sessions_on_the_pages_the_earlier_ones_freed(
-    iterations: int, fresh: int
+    iterations: int, most: int, fresh: int
 ) -> None:
     """A session's arrays (2.4 MB at 8 iterations, 8.6 MB at 30): on the kept heap a later
-    session faults in a few fresh pages (2 or 48 here, as the helper thread's arena falls);
-    with glibc's trim threshold fixed at its first 128 KiB (an environment that sets it keeps
-    it) every session faults in more than ``fresh``: 250 or 550 here at 8 iterations, as the
-    arenas fall, and some 3 000 at 30. (glibc left alone faults in as many in most processes,
-    and in 2 a session in some.)"""
+    session faults in at most ``most`` fresh pages, as the helper thread's arena falls (2 or 48
+    here at 8 iterations; 2–5 or 122–124 at 30, in 3 processes of 8 of this code and of the code
+    before it alike); with glibc's trim threshold fixed at its first 128 KiB (an environment
+    that sets it keeps it) every session faults in more than ``fresh``: 250 or 550 here at 8
+    iterations, as the arenas fall, and some 3 000 at 30. (glibc left alone faults in as many
+    in most processes, and in 2 a session in some.)"""
     kept = _faults("plain", iterations)
     own = _faults("plain", iterations, MALLOC_TRIM_THRESHOLD_="131072")
-    assert kept < 100, kept
+    assert kept < most, kept
     assert own > fresh, own
 
 
