@@ -86,6 +86,9 @@ INT_CASES = [  # session.seed, allowed [0, 4294967295]
 
 def test_typed_numbers_run_exactly_or_are_refused_out_loud(open_page) -> None:
     page, session = open_page()
+    # typed key by key: a loaded machine can stall a keystroke past the 0.6 s pause, which reads
+    # a prefix ("1" of "1e9") for good, as it would for a person who paused there
+    session.gui.bindings._pause = 3.0
     for tab, label, key, cases in (
         ("Patient", "Limb stiffness K [N·m/rad]", "limb.stiffness", FLOAT_CASES),
         ("Controller", "Seed", "session.seed", INT_CASES),
@@ -218,18 +221,37 @@ def test_playback_cursor_follows_every_few_frames(open_page) -> None:
       for (let i = 0; i < now.length; i++) if (Number.isFinite(now[i])) return d[0][i];
       return null;
     }"""
+    playback = session.gui.playback
+    frames: list[float] = []  # the player's times while playing, and the cursor's moves
+    moves: list[float] = []
+    time_changed, move_cursor = playback.time_changed, playback._move_cursor
+
+    def _frame(t: float, playing: bool) -> None:
+        if playing:
+            frames.append(t)
+        time_changed(t, playing)
+
+    def _move(t: float) -> None:
+        moves.append(t)
+        move_cursor(t)
+
+    playback.time_changed, playback._move_cursor = _frame, _move
     page.get_by_role("button", name="Play", exact=True).click()
     seen = set()
     start = time.monotonic()
-    while time.monotonic() - start < 20.0 and (len(seen) <= 15 or time.monotonic() - start < 3):
+    while time.monotonic() - start < 30.0 and (len(seen) <= 15 or time.monotonic() - start < 3):
         seen.add(page.evaluate(cursor))
         time.sleep(0.05)
-    elapsed = time.monotonic() - start
     page.get_by_role("button", name="Pause", exact=True).click()
-    # A 2 Hz redraw gives 2 positions a second; moved with the frames it gives many more (a
-    # loaded machine draws fewer frames, so the positions are counted until there are 16).
+    playback.time_changed, playback._move_cursor = time_changed, move_cursor
+    # The cursor moves with the frames: every frame of 25 a second sends it (a 2 Hz redraw would
+    # send it with one frame in twelve). Counted against the frames the player drew, not against
+    # the clock: a loaded machine draws fewer frames a second, and the page is polled less often.
+    assert len(frames) > 15 and len(moves) >= 0.8 * len(frames), (len(moves), len(frames))
+    # and the page draws them: many positions, each one the server sent
     assert len(seen) > 15, sorted(x for x in seen if x is not None)
-    assert len(seen) / elapsed > 3.0, (len(seen), elapsed)
+    sent = set(moves)
+    assert all(any(abs(x - m) < 1e-9 for m in sent) for x in seen if x is not None)
     time.sleep(0.5)
     t = session.gui.player.t
     page.wait_for_function(f"() => Math.abs(({cursor})() - {t}) < 1e-9", timeout=10000)
@@ -273,6 +295,13 @@ def _open(browser: Any, dash: Dashboard) -> Any:
     return page
 
 
+def _close(*pages: Any) -> None:
+    """Close the contexts of ``pages`` (opened by :func:`_open`)."""
+    for page in pages:
+        _CONTEXTS.remove(page.context)
+        page.context.close()
+
+
 def _sessions_text(page: Any) -> str:
     return (
         str(page.locator("#rehab-library").inner_text())
@@ -294,6 +323,7 @@ def test_library_modes_in_the_browser(browser: Any, library_server: Any, tmp_pat
     for page in (a, b):
         assert str(tmp_path) not in page.content()
         expect(page.get_by_text("shared by every tab")).to_be_visible()
+    _close(a, b)  # two pages drawing their 3D views starve the next ones on a loaded machine
     # per-tab: a library of each tab's own, downloadable
     per_tab = library_server("per-tab")
     c, d = _open(browser, per_tab), _open(browser, per_tab)
@@ -310,6 +340,7 @@ def test_library_modes_in_the_browser(browser: Any, library_server: Any, tmp_pat
     data = Path(dl.value.path()).read_bytes()
     assert data.startswith(b"SQLite format 3") and b"my own" in data
     assert str(tmp_path) not in c.content()
+    _close(c, d)
     # read-only: load and compare, no save, rename or delete
     read_only = library_server("read-only")
     e = _open(browser, read_only)
