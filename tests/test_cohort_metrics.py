@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pandas as pd
 import pytest
+from bits import same
 
 from rehab_dashboard.core.config import Config, ConfigError
 from rehab_dashboard.core.config.groups import LimbParams
@@ -29,13 +30,6 @@ CASES = [
                               "controller.rho": 5000}),  # ILIC diverges
     ("paper-constant-force", {"session.iterations": 70}),  # a stack too long to keep
 ]  # fmt: skip
-
-
-def same(a: object, b: object) -> bool:
-    """Equal, NaN equal to NaN, and of the same type."""
-    if isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b):
-        return True
-    return type(a) is type(b) and a == b
 
 
 @pytest.mark.parametrize(("name", "overrides"), CASES)

@@ -4,11 +4,11 @@ and diverging runs; and the lanes, not the single-session path, take the runs th
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
 import pytest
+from bits import same
 
 from rehab_dashboard import make_config
 from rehab_dashboard.core import session_batch
@@ -34,17 +34,6 @@ PATIENTS = [
     {"limb.recovery": 0.9, "limb.stiffness": 41.0, "session.seed": 11},
     {"limb.recovery": 0.6, "limb.damping": 0.5, "controller.kp": 14.0, "session.seed": 5},
 ]
-
-
-def same(a: Any, b: Any) -> bool:
-    """Equal, NaN equal to NaN, recursively."""
-    if isinstance(a, dict):
-        return a.keys() == b.keys() and all(same(a[k], b[k]) for k in a)
-    if isinstance(a, list | tuple):
-        return len(a) == len(b) and all(same(x, y) for x, y in zip(a, b, strict=True))
-    if isinstance(a, float) and isinstance(b, float) and math.isnan(a):
-        return math.isnan(b)
-    return bool(a == b) and type(a) is type(b)
 
 
 def configs(scenario: str, variant: dict[str, Any], count: int) -> list[Any]:

@@ -5,11 +5,11 @@ prints them."""
 from __future__ import annotations
 
 import json
-import math
 import tracemalloc
 
 import numpy as np
 import pytest
+from bits import same
 
 from rehab_dashboard.cli.main import main
 from rehab_dashboard.core import simulation
@@ -35,13 +35,6 @@ CASES = [
     ("paper-constant-force", {"controller.law": "printed"}),  # ILIC diverges at 17
     ("recovering-patient", {"controller.law": "printed"}),  # with the adapter, at 26
 ]  # fmt: skip
-
-
-def same(a: object, b: object) -> bool:
-    """Equal, NaN equal to NaN, and of the same type."""
-    if isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b):
-        return True
-    return type(a) is type(b) and a == b
 
 
 def assert_same_runs(got, want) -> None:
@@ -93,6 +86,9 @@ def test_a_block_hands_the_learning_stop_to_the_next():
     assert [b.first for b in blocks] == [0, 5, 10] and [b.done for b in blocks] == [5, 5, 2]
     assert np.array_equal(np.concatenate([b.frozen for b in blocks]), whole.frozen)
     assert np.array_equal(np.concatenate([b.measures for b in blocks]), whole.measures)
+    # a later block without the carry would start from no memory: refused, by name
+    with pytest.raises(ValueError, match=r"first = 5 needs the carry.*allowed without one"):
+        run_compiled(cfg, spec, shared, stack, 5)
 
 
 def _peak_mib(run) -> float:

@@ -225,7 +225,8 @@ def run_compiled(
     adapter, in one compiled call on the ``shared`` inputs: those after the ``first``, as many
     as ``stack`` has rows (or as remain); iteration first + j + 1's samples are row j of
     ``stack``. A session runs in blocks by passing one ``carry`` (:func:`first_carry`) to the
-    calls of its blocks in turn; without one, the call starts the session.
+    calls of its blocks in turn; without one, the call starts the session (``first`` must then
+    be 0: a later block started from no memory would be another session's).
 
     Design sections 7, 8 and 10.
     """
@@ -233,6 +234,11 @@ def run_compiled(
     n = s.iterations
     rows = min(stack.q.shape[0], n - first)
     if carry is None:
+        if first != 0:
+            raise ValueError(
+                f"run_compiled: first = {first} needs the carry of the blocks before it "
+                "(allowed without one: first = 0)"
+            )
         carry = first_carry(cfg, shared)
     states = [limb_state(cfg.limb, k, n) for k in range(first + 1, first + rows + 1)]
     measures = np.empty((rows, POOLED))
