@@ -215,7 +215,11 @@ def playwright_instance() -> Iterator[Any]:
 
 @pytest.fixture(scope="session")
 def browser(playwright_instance: Any) -> Iterator[Any]:
-    """Debian's Chromium, headless, software WebGL."""
+    """Debian's Chromium, headless, software WebGL; an ``expect`` waits up to 15 s (not
+    Playwright's 5: a loaded 2-core machine draws a page's 3D view and its charts slowly)."""
+    from playwright.sync_api import expect
+
+    expect.set_options(timeout=15_000)
     b = playwright_instance.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
     yield b
     b.close()
