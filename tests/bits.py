@@ -1,4 +1,5 @@
-"""The tests' comparison to the bit: equal values of the same type, NaN equal to NaN."""
+"""The tests' comparison to the bit (equal values of the same type, NaN equal to NaN), and the
+sessions they compare: one of each path a session's iterations take."""
 
 from __future__ import annotations
 
@@ -20,3 +21,16 @@ def same(a: Any, b: Any) -> bool:
     if isinstance(a, float) and isinstance(b, float) and math.isnan(a):
         return math.isnan(b)
     return type(a) is type(b) and bool(a == b)
+
+
+CASES = [
+    ("paper-constant-force", {}),  # a constant target: settling time and overshoot
+    ("paper-variable-force", {"sensing.encoder_noise": 1e-4, "controller.stop_tol": 0.05}),
+    ("recovering-patient", {}),  # the fuzzy adapter: the interpreter's loop
+    ("recovering-patient", {"fuzzy.enabled": False, "robot.torque_max": 40.0}),
+    ("paper-variable-force", {"session.integrator": "semi-implicit-euler",
+                              "session.substeps": 3, "controller.law": "sliding"}),
+]  # fmt: skip
+"""``(scenario, overrides)`` of the sessions compared to the bit: a constant target, noise with a
+learning stop, the adapter, a torque limit, semi-implicit Euler with substeps and the sliding law.
+"""

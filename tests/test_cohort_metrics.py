@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import bits
 import numpy as np
 import pandas as pd
 import pytest
@@ -20,12 +21,7 @@ from rehab_dashboard.library.cohort import parse_spec, patient_config, run_patie
 from rehab_dashboard.library.scenarios import scenario_config
 
 CASES = [
-    ("paper-constant-force", {}),  # a constant target: settling time and overshoot
-    ("paper-variable-force", {"sensing.encoder_noise": 1e-4, "controller.stop_tol": 0.05}),
-    ("recovering-patient", {}),  # the fuzzy adapter: the interpreter's loop
-    ("recovering-patient", {"fuzzy.enabled": False, "robot.torque_max": 40.0}),
-    ("paper-variable-force", {"session.integrator": "semi-implicit-euler",
-                              "session.substeps": 3, "controller.law": "sliding"}),
+    *bits.CASES,
     ("paper-variable-force", {"controller.law": "printed", "controller.kp": 5000,
                               "controller.rho": 5000}),  # ILIC diverges
     ("paper-constant-force", {"session.iterations": 70}),  # a stack too long to keep

@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 import tracemalloc
 
+import bits
 import numpy as np
 import pytest
 from bits import same
@@ -26,12 +27,7 @@ from rehab_dashboard.core.simulation import (
 from rehab_dashboard.library.scenarios import scenario_config
 
 CASES = [
-    ("paper-constant-force", {}),  # a constant target: settling time and overshoot
-    ("paper-variable-force", {"sensing.encoder_noise": 1e-4, "controller.stop_tol": 0.05}),
-    ("recovering-patient", {}),  # the fuzzy adapter: the interpreter's loop
-    ("recovering-patient", {"fuzzy.enabled": False, "robot.torque_max": 40.0}),
-    ("paper-variable-force", {"session.integrator": "semi-implicit-euler",
-                              "session.substeps": 3, "controller.law": "sliding"}),
+    *bits.CASES,
     ("paper-constant-force", {"controller.law": "printed"}),  # ILIC diverges at 17
     ("recovering-patient", {"controller.law": "printed"}),  # with the adapter, at 26
 ]  # fmt: skip
