@@ -27,7 +27,7 @@ from __future__ import annotations
 import threading
 import time
 from collections.abc import Callable, Iterable, Iterator
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 
@@ -96,6 +96,8 @@ __all__ = [
 
 keep_freed_memory()  # a session's arrays on the pages the last one freed (:mod:`.libc`)
 
+_Run = TypeVar("_Run")  # what _each_controller returns for each controller
+
 
 class Cancelled(Exception):
     """A session stopped by its ``should_stop`` before it ended (see :func:`run_session`)."""
@@ -133,11 +135,9 @@ def run_session(
     Design section 8.
     """
     start = time.perf_counter()
-    shared = session_inputs(cfg)
-    names = list(controllers)
-    specs = [_controller_spec(name) for name in names]
-    done = each(lambda spec: _run_controller(cfg, spec, shared, should_stop), specs, parallel)
-    runs = dict(zip(names, done, strict=True))
+    runs = _each_controller(
+        cfg, controllers, lambda spec, sh: _run_controller(cfg, spec, sh, should_stop), parallel
+    )
     return SessionResult(config=cfg, runs=runs, elapsed_s=time.perf_counter() - start)
 
 
@@ -159,16 +159,28 @@ def measure_session(
     Design section 8.
     """
     start = time.perf_counter()
-    shared = session_inputs(cfg)
-    names = list(controllers)
 
-    def measured(spec: ControllerSpec) -> RunMeasures:
+    def measured(spec: ControllerSpec, shared: Shared) -> RunMeasures:
         rows, at = _measured(cfg, spec, shared, should_stop)
         return RunMeasures(spec.name, tuple(IterationMetrics(**r) for r in rows), at)
 
-    specs = [_controller_spec(name) for name in names]
-    runs = dict(zip(names, each(measured, specs, parallel), strict=True))
+    runs = _each_controller(cfg, controllers, measured, parallel)
     return SessionMeasures(config=cfg, runs=runs, elapsed_s=time.perf_counter() - start)
+
+
+def _each_controller(
+    cfg: Config,
+    controllers: Iterable[str],
+    run: Callable[[ControllerSpec, Shared], _Run],
+    parallel: bool,
+) -> dict[str, _Run]:
+    """``{name: run(spec, shared)}`` for each of ``controllers``, all on the ``shared`` inputs of
+    the session ``cfg`` (its draws, drawn once), in order; with ``parallel`` on two threads
+    (:func:`~rehab_dashboard.core.threads.each`)."""
+    shared = session_inputs(cfg)
+    names = list(controllers)
+    done = each(lambda spec: run(spec, shared), [_controller_spec(n) for n in names], parallel)
+    return dict(zip(names, done, strict=True))
 
 
 def _trace(out: Samples, shared: Shared, n: int) -> Trace:
@@ -383,5 +395,6 @@ def session_metrics(
 
     Design sections 8 and 10.
     """
-    shared = session_inputs(cfg)
-    return {name: _measured(cfg, _controller_spec(name), shared)[0] for name in controllers}
+    return _each_controller(
+        cfg, controllers, lambda spec, shared: _measured(cfg, spec, shared)[0], parallel=False
+    )
