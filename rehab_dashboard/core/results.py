@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from dataclasses import MISSING, dataclass, field, fields
 from types import MappingProxyType
-from typing import Any
+from typing import Any, Generic, Protocol, TypeVar
 
 import numpy as np
 
@@ -298,8 +298,37 @@ class RunMeasures:
         }
 
 
+class _Diverges(Protocol):
+    @property
+    def diverged(self) -> bool: ...
+
+
+_Run = TypeVar("_Run", bound=_Diverges)
+
+
+class _ByController(Generic[_Run]):
+    """A session's runs by controller: :class:`SessionResult`'s and :class:`SessionMeasures`'s."""
+
+    runs: dict[str, _Run]
+
+    @property
+    def ilic(self) -> _Run:
+        """The ILIC run."""
+        return self.runs["ilic"]
+
+    @property
+    def impedance(self) -> _Run:
+        """The traditional impedance run."""
+        return self.runs["impedance"]
+
+    @property
+    def diverged(self) -> bool:
+        """Whether any controller diverged."""
+        return any(r.diverged for r in self.runs.values())
+
+
 @dataclass(frozen=True)
-class SessionResult:
+class SessionResult(_ByController[ControllerRun]):
     """A session: the config it ran and one :class:`ControllerRun` per controller."""
 
     config: Config
@@ -308,21 +337,6 @@ class SessionResult:
     """``{controller: run}``, ``ilic`` and ``impedance``."""
     elapsed_s: float | None
     """Wall time of the computation [s] (None when unknown, as for a recording)."""
-
-    @property
-    def ilic(self) -> ControllerRun:
-        """The ILIC run."""
-        return self.runs["ilic"]
-
-    @property
-    def impedance(self) -> ControllerRun:
-        """The traditional impedance run."""
-        return self.runs["impedance"]
-
-    @property
-    def diverged(self) -> bool:
-        """Whether any controller diverged."""
-        return any(r.diverged for r in self.runs.values())
 
     @property
     def measures(self) -> SessionMeasures:
@@ -336,7 +350,7 @@ class SessionResult:
 
 
 @dataclass(frozen=True)
-class SessionMeasures:
+class SessionMeasures(_ByController[RunMeasures]):
     """A session's measures without its traces: the config it ran and one :class:`RunMeasures`
     per controller (what :func:`~rehab_dashboard.core.simulation.measure_session` returns)."""
 
@@ -346,21 +360,6 @@ class SessionMeasures:
     """``{controller: run}``, ``ilic`` and ``impedance``."""
     elapsed_s: float | None
     """Wall time of the computation [s] (None when unknown)."""
-
-    @property
-    def ilic(self) -> RunMeasures:
-        """The ILIC run."""
-        return self.runs["ilic"]
-
-    @property
-    def impedance(self) -> RunMeasures:
-        """The traditional impedance run."""
-        return self.runs["impedance"]
-
-    @property
-    def diverged(self) -> bool:
-        """Whether any controller diverged."""
-        return any(r.diverged for r in self.runs.values())
 
     def to_dict(self) -> dict[str, Any]:
         """The JSON form of the session: scenario, seed, config and each run's measures."""
