@@ -91,9 +91,18 @@ def _own(mod: Any) -> Iterator[tuple[str, Any]]:
 
 
 def _methods(cls: type) -> Iterator[tuple[str, Callable[..., Any]]]:
-    for name, member in vars(cls).items():
-        if name.startswith("_"):
+    """The public methods and properties of ``cls``, its own and those it inherits from a base
+    of it in the package (a private base of two public classes, say), each once."""
+    seen: set[str] = set()
+    for name, member in (
+        item
+        for owner in cls.__mro__
+        if owner is cls or owner.__module__.startswith("rehab_dashboard.")
+        for item in vars(owner).items()
+    ):
+        if name.startswith("_") or name in seen:
             continue
+        seen.add(name)
         if isinstance(member, property):
             member = member.fget
         elif isinstance(member, classmethod | staticmethod):
